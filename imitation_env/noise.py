@@ -1,0 +1,92 @@
+"""Execution and observation noise: the paper's "noise (e.g. 5%)".
+
+## Description
+
+Section 2 of the paper: "Both in the simulated execution and observation of actions, noise (e.g.
+5%) is added for simulating imprecision when performed on real physical robots." The paper does not
+say 5% *of what*. :class:`Noise` implements the two natural readings, selected by ``mode``:
+
+| mode           | perturbed coordinate ``i``, ``u ~ U(-1, 1)`` | "5%" means                      |
+|----------------|----------------------------------------------|---------------------------------|
+| ``"range"``    | ``p_i + u * level * extent_i``               | 5% of the workspace's size      |
+|                |                                              | along that axis (default)       |
+| ``"relative"`` | ``p_i * (1 + u * level)``                    | 5% of the value itself          |
+
+* ``"range"`` (default) is the reading that makes the noise independent of where the frame's origin
+  is: with the default arm's workspace extent (0.82, 0.88, 0.46) m, 5% is a displacement of up to
+  (4.1, 4.4, 2.3) cm. ``extent`` is the per-axis size of the workspace (``arm.workspace_high -
+  arm.workspace_low``, metres).
+* ``"relative"`` is de Boer's reading in the vowel-system imitation games that this paper follows
+  (noise proportional to each formant value). Applied to Cartesian coordinates it depends on the
+  frame: a coordinate near 0 gets almost no noise. ``extent`` is validated but unused.
+
+Each coordinate gets its own independent variate ``u``. The number of variates drawn is always
+``points.size``, whatever the level (even 0) and mode, so that a random stream shared with other
+consumers stays aligned when only the noise level changes; ``level = 0`` returns an exact copy.
+
+Units: the units of ``points`` and ``extent`` (metres in this project); ``level`` is a fraction.
+Frames: none; the noise is applied in whatever frame ``points`` are given (the body applies
+execution noise to the commanded gripper points in the world frame and observation noise in the
+camera frame).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = ["Noise", "NoiseMode"]
+
+NoiseMode = Literal["range", "relative"]
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Uniform multiplicative or range-scaled noise at ``level`` (a fraction, e.g. 0.05 = 5%).
+
+    Raises ``ValueError`` at construction if ``level`` is negative, NaN or infinite, or ``mode`` is
+    not one of ``"range"``, ``"relative"``.
+    """
+
+    level: float = 0.05
+    mode: NoiseMode = "range"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.level, bool) or not isinstance(self.level, int | float | np.floating):
+            raise ValueError(f"Noise level must be a number, got {self.level!r}")
+        if not math.isfinite(self.level) or self.level < 0:
+            raise ValueError(f"Noise level must be finite and >= 0, got {self.level!r}")
+        if self.mode not in get_args(NoiseMode):
+            raise ValueError(f"Noise mode must be 'range' or 'relative', got {self.mode!r}")
+
+    def perturb(self, points: ArrayLike, extent: ArrayLike, rng: np.random.Generator) -> np.ndarray:
+        """Return a perturbed copy of ``points`` (..., 3): float64, same shape, frame and units.
+
+        ``extent`` (3,) is the workspace size per axis (m, >= 0). Draws exactly ``points.size``
+        uniform variates from ``rng`` (see the module docstring).
+        """
+        try:
+            points = np.asarray(points, dtype=np.float64)
+            extent = np.asarray(extent, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError("points and extent must be numeric arrays") from error
+        if points.ndim == 0 or points.shape[-1] != 3:
+            raise ValueError(f"points must have shape (..., 3), got {points.shape}")
+        if extent.shape != (3,):
+            raise ValueError(
+                f"extent must have shape (3,) (workspace size per axis), got {extent.shape}"
+            )
+        if not np.isfinite(points).all():
+            raise ValueError("points must be finite (no NaN or inf)")
+        if not (np.isfinite(extent).all() and (extent >= 0).all()):
+            raise ValueError(f"extent must be finite and >= 0, got {extent}")
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        u = rng.uniform(-1.0, 1.0, size=points.shape)
+        if self.mode == "range":
+            return points + u * (self.level * extent)
+        return points * (1.0 + self.level * u)

@@ -1,0 +1,509 @@
+"""The robot arm: a Teach-robot-like 5-DOF arm with a gripper, its kinematics and its motions.
+
+## Description
+
+Section 2 of the paper: each agent has "a robot arm with a gripper" (the commercial Teach-robot);
+execution is "simulated using the forward and inverse kinematics of the robots", and an action is
+"the movement of the gripper from start point to end point". This module is that arm: five revolute
+joints and a gripper point, analytic forward and inverse kinematics, the set of points the gripper
+can reach, and the motion between two gripper points (linear in joint space, hence curved in
+Cartesian space). Noise is not added here (see :mod:`imitation_env.noise`).
+
+## Geometry (defaults of :class:`ArmGeometry`)
+
+| Num | Joint       | Axis                             | Low   | High | Link after the joint    |
+|-----|-------------|----------------------------------|-------|------|-------------------------|
+| 0   | base        | vertical (world z)               | -150° | 150° | base_height = 0.20 m    |
+| 1   | shoulder    | horizontal, across the arm plane | -20°  | 160° | upper_arm   = 0.22 m    |
+| 2   | elbow       | parallel to the shoulder         | -150° | 150° | forearm     = 0.22 m    |
+| 3   | wrist_pitch | parallel to the shoulder         | -135° | 135° | hand        = 0.10 m    |
+| 4   | wrist_roll  | along the hand                   | -170° | 170° | gripper point on axis   |
+
+``base_height`` is table -> shoulder axis (the base joint turns the whole arm about the vertical
+axis through the origin); ``hand`` is wrist-pitch axis -> *gripper point*, the point between the
+fingers that the vision system tracks. ``min_height = 0.02`` m is the lowest gripper height the
+inverse kinematics aims at (the fingers stay above the table).
+
+## Frames, units and angle conventions
+
+Metres and radians. *World frame* = the robot base frame (= every agent's action frame): x forward,
+y left, z up, origin on the table under the base axis. The base angle ``q0`` is the azimuth of the
+arm's vertical plane, measured from +x towards +y. In that plane, with ``rho`` the horizontal
+distance from the base axis, the other pitch joints are elevations: ``q1`` is the upper arm's angle
+above the horizontal; ``q2`` and ``q3`` are the forearm's and hand's angles relative to the
+previous link (positive raises the link's end). The absolute elevations are ``e1 = q1``,
+``e2 = q1 + q2``, ``e3 = q1 + q2 + q3``, and forward kinematics is
+
+    rho = upper_arm cos e1 + forearm cos e2 + hand cos e3
+    z   = base_height + upper_arm sin e1 + forearm sin e2 + hand sin e3
+    x, y = rho cos q0, rho sin q0
+
+The roll ``q4`` turns the gripper about its own axis and does not move the gripper point.
+
+## Inverse kinematics (gripper position, 3 constraints, 5 joints)
+
+* Redundancy rule: the hand points straight down, ``e3 = HAND_PITCH = -pi/2`` (the usual grasping
+  posture of a table-top arm), so the wrist-pitch axis is ``hand`` above the gripper point; the
+  roll is 0. What remains is a planar two-link problem for the wrist axis.
+* The base turns towards the target (``q0 = atan2(y, x)``), so the wrist is never behind the base
+  axis (its elevation ``a`` about the shoulder lies in [-pi/2, pi/2]); on the axis, ``q0 = 0``.
+* Elbow-up branch: ``q2 = -acos((d^2 - upper_arm^2 - forearm^2) / (2 upper_arm forearm)) <= 0``,
+  with ``d`` the shoulder -> wrist-axis distance; then
+  ``q1 = a + atan2(forearm sin(-q2), upper_arm + forearm cos q2)`` and ``q3 = -pi/2 - q1 - q2``.
+
+## Workspace (reachable set)
+
+The points the gripper reaches under this rule with every joint inside its limits. In the shoulder-
+centred polar coordinates ``(d, a)`` of the wrist axis and the base angle ``q0``:
+
+* ``q0`` within the base limits;
+* ``d`` in [0.1139, 0.4400] m: the elbow-up part of the elbow range, [-150°, 0°];
+* ``a`` in an interval ``[a_low(d), a_high(d)]``: the intersection of [-pi/2, pi/2] with what the
+  shoulder limits, the wrist-pitch limits (the hand must stay vertical) and ``min_height`` allow.
+
+It is a solid of revolution (swept over 300° of base angle) whose bounding box, world frame, is
+
+| axis | low      | high    |
+|------|----------|---------|
+| x    | -0.3811  | 0.4400  |
+| y    | -0.4400  | 0.4400  |
+| z    | 0.0200   | 0.4756  |
+
+``Arm.workspace_low`` / ``Arm.workspace_high`` hold the box, computed from the geometry (on a fine
+grid of ``d``, padded outward by 1e-6 m so that it always contains the set). The box also contains
+unreachable points (behind the base limits, close to the base axis, near the top corners).
+
+## Projection of unreachable targets
+
+A target outside the reachable set is never an error: the arm goes to the point obtained by
+clamping, in this order, (1) the base angle to the nearer base limit around the circle (in the
+middle of the excluded sector, rounding decides), (2) ``d`` to its range, (3) ``a`` to
+``[a_low(d), a_high(d)]`` at the clamped ``d``. This is not the Euclidean nearest reachable point,
+but it is the identity on the reachable set, it is idempotent, and it is continuous except
+behind the base (where the nearer limit switches) and on the base axis (where the azimuth is
+undefined and taken as 0). ``reachable_point(p) = FK(IK(p))`` is the result and
+``is_reachable(p)`` compares it with ``p``. A finite target of any size gives finite joints within
+limits; a NaN / inf target, or one of the wrong shape, raises ``ValueError`` naming the argument.
+
+## Motions
+
+``joint_path(start, end, T)``: the joints move linearly from ``IK(start)`` to ``IK(end)`` in
+``T >= 2`` equally spaced samples, both ends included. ``trajectory(start, end, T)`` is its forward
+kinematics: the gripper path ``(T, 3)``, world frame, float64, starting and ending exactly at the
+projected start and end. Because ``e3`` is a sum of linearly interpolated joints, the hand stays
+vertical all along. Neither the arm nor the path is checked against the table: a motion between
+two low, distant points sags below ``min_height``, and below the table (by up to about 3.5 cm with
+the default geometry; the worst case found when sampling pairs of points at the lowest height).
+
+## Sampling
+
+``sample_reachable(rng, n)`` draws points uniformly in the volume of the reachable set: ``q0``
+uniform over the base range, ``d^3`` uniform over its range and ``sin a`` uniform over the range of
+all ``a_low``, ``a_high`` (so the density is proportional to the volume element ``d^2 cos a``), and
+rejection of the draws outside ``[a_low(d), a_high(d)]`` (about 29% are rejected with the
+defaults). It uses only ``rng``; the number of variates drawn varies with the rejections.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = ["HAND_PITCH", "JOINT_NAMES", "ArmGeometry", "Arm", "DEFAULT_GEOMETRY"]
+
+JOINT_NAMES = ("base", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
+
+HAND_PITCH = -math.pi / 2
+"""The redundancy rule: absolute elevation of the hand (wrist-pitch axis -> gripper point), radians.
+
+``-pi/2``: the gripper points straight down at the table, whatever the rest of the arm does.
+"""
+
+_HALF_PI = math.pi / 2
+_TWO_PI = 2 * math.pi
+# Grid over the wrist distance used to validate a geometry and to tabulate its workspace; the
+# bounds of the elevation interval are smooth in the distance, so this is far finer than needed.
+_GRID_SIZE = 20001
+# Outward padding of the tabulated workspace box (m) and of the sampler's elevation range (rad),
+# so that the grid can only make them larger than the true set, never smaller.
+_BOX_PAD = 1e-6
+_ANGLE_PAD = 1e-6
+
+
+def _deg(value: float) -> float:
+    return math.radians(value)
+
+
+def _is_real(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class ArmGeometry:
+    """Teach-robot-like 5-DOF arm: link lengths (m), joint limits (rad), lowest gripper height (m).
+
+    Joint order: ``JOINT_NAMES`` = base, shoulder, elbow, wrist_pitch, wrist_roll. The angle
+    conventions are those of the module docstring. Raises ``ValueError`` if the geometry is not
+    usable by the inverse kinematics (see :meth:`__post_init__`).
+    """
+
+    base_height: float = 0.20
+    upper_arm: float = 0.22
+    forearm: float = 0.22
+    hand: float = 0.10
+    joint_low: tuple[float, ...] = (_deg(-150), _deg(-20), _deg(-150), _deg(-135), _deg(-170))
+    joint_high: tuple[float, ...] = (_deg(150), _deg(160), _deg(150), _deg(135), _deg(170))
+    min_height: float = 0.02
+
+    def __post_init__(self) -> None:
+        """Validate: positive lengths, 5 ordered limits, a non-empty workspace at every reach."""
+        for name in ("base_height", "upper_arm", "forearm", "hand"):
+            value = getattr(self, name)
+            if not (_is_real(value) and math.isfinite(value) and value > 0):
+                raise ValueError(
+                    f"ArmGeometry.{name} must be a positive finite number, got {value!r}"
+                )
+        if not (_is_real(self.min_height) and math.isfinite(self.min_height)):
+            raise ValueError(f"ArmGeometry.min_height must be finite, got {self.min_height!r}")
+        for name in ("joint_low", "joint_high"):
+            limits = getattr(self, name)
+            if not (
+                isinstance(limits, tuple | list)
+                and len(limits) == 5
+                and all(_is_real(v) and math.isfinite(v) for v in limits)
+            ):
+                raise ValueError(
+                    f"ArmGeometry.{name} must hold 5 finite angles (rad), got {limits!r}"
+                )
+        for name, lo, hi in zip(JOINT_NAMES, self.joint_low, self.joint_high, strict=True):
+            if not lo < hi:
+                raise ValueError(
+                    f"ArmGeometry: {name} limits must satisfy low < high, got {lo}, {hi}"
+                )
+        if self.joint_high[0] - self.joint_low[0] > _TWO_PI:
+            raise ValueError("ArmGeometry: the base range must not exceed one turn (2 pi)")
+        elbow_lo, elbow_hi = _elbow_up_range(self)
+        if not elbow_lo < elbow_hi:
+            raise ValueError("ArmGeometry: the elbow limits leave no elbow-up angle (in [-pi, 0])")
+        if _reach(self, elbow_lo) <= 0:
+            raise ValueError("ArmGeometry: the elbow can fold the wrist onto the shoulder axis")
+        distances = np.linspace(_reach(self, elbow_lo), _reach(self, elbow_hi), _GRID_SIZE)
+        low, high = _elevation_bounds(self, distances)
+        if np.any(low > high):
+            bad = distances[np.argmax(low > high)]
+            raise ValueError(
+                f"ArmGeometry: no elevation satisfies the joint limits and min_height at wrist "
+                f"distance {bad:.4f} m from the shoulder; widen the shoulder / wrist-pitch limits"
+            )
+
+
+def _elbow_up_range(g: ArmGeometry) -> tuple[float, float]:
+    """Elbow angles the IK may use: the elbow-up half [-pi, 0] intersected with the limits (rad)."""
+    return max(g.joint_low[2], -math.pi), min(g.joint_high[2], 0.0)
+
+
+def _reach(g: ArmGeometry, elbow: float) -> float:
+    """Shoulder-axis to wrist-pitch-axis distance (m) for an elbow angle (rad), law of cosines."""
+    a, b = g.upper_arm, g.forearm
+    return math.sqrt(max(a * a + b * b + 2 * a * b * math.cos(elbow), 0.0))
+
+
+def _elevation_bounds(g: ArmGeometry, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interval of wrist elevations (rad) the rule allows at wrist distances ``d`` (m), vectorised.
+
+    Array twin of the scalar code in :meth:`Arm._solve`; the tests check that both agree on the
+    boundary of the workspace.
+    """
+    a, b = g.upper_arm, g.forearm
+    cos_elbow = np.clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
+    elbow = -np.arccos(cos_elbow)
+    lift = np.arctan2(b * np.sin(-elbow), a + b * cos_elbow)
+    floor = np.arcsin(np.clip((g.min_height + g.hand - g.base_height) / d, -1.0, 1.0))
+    low = np.maximum.reduce(
+        [
+            np.full_like(d, -_HALF_PI),
+            g.joint_low[1] - lift,
+            HAND_PITCH - g.joint_high[3] - lift - elbow,
+            floor,
+        ]
+    )
+    high = np.minimum.reduce(
+        [
+            np.full_like(d, _HALF_PI),
+            g.joint_high[1] - lift,
+            HAND_PITCH - g.joint_low[3] - lift - elbow,
+        ]
+    )
+    return low, high
+
+
+def _as_point(value: ArrayLike, name: str) -> tuple[float, float, float]:
+    """Validate a (3,) finite point; return it as three Python floats."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a (3,) array of numbers (m), got {value!r}") from error
+    if array.shape != (3,):
+        raise ValueError(f"{name} must have shape (3,) (x, y, z in m), got shape {array.shape}")
+    x, y, z = array.tolist()
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise ValueError(f"{name} must be finite (no NaN or inf), got {array}")
+    return x, y, z
+
+
+def _as_joints(value: ArrayLike, name: str) -> np.ndarray:
+    """Validate a (..., 5) finite array of joint angles; return it as float64."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be an array of joint angles (rad), got {value!r}") from error
+    if array.ndim == 0 or array.shape[-1] != 5:
+        raise ValueError(
+            f"{name} must have shape (..., 5) (joint angles in rad), got {array.shape}"
+        )
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} must be finite (no NaN or inf)")
+    return array
+
+
+def _as_num_samples(value: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ValueError(f"num_samples must be an integer >= 2, got {value!r}")
+    if value < 2:
+        raise ValueError(f"num_samples must be >= 2 (both ends are included), got {value}")
+    return int(value)
+
+
+DEFAULT_GEOMETRY = ArmGeometry()
+
+
+class Arm:
+    """The robot arm: kinematics, reachable set and joint-space motions (world frame, m, rad)."""
+
+    def __init__(self, geometry: ArmGeometry = DEFAULT_GEOMETRY) -> None:
+        if not isinstance(geometry, ArmGeometry):
+            raise ValueError(f"geometry must be an ArmGeometry, got {type(geometry).__name__}")
+        self.geometry = geometry
+        g = geometry
+        self._links = np.array([g.upper_arm, g.forearm, g.hand])
+        self._low = np.array(g.joint_low)
+        self._high = np.array(g.joint_high)
+        self._elbow_lo, self._elbow_hi = _elbow_up_range(g)
+        self._d_min = _reach(g, self._elbow_lo)
+        self._d_max = _reach(g, self._elbow_hi)
+        a, b = g.upper_arm, g.forearm
+        self._constants = (
+            g.joint_low,
+            g.joint_high,
+            a,
+            b,
+            a * a + b * b,
+            2 * a * b,
+            g.hand - g.base_height,
+            g.min_height + g.hand - g.base_height,
+            self._d_min,
+            self._d_max,
+            min(max(0.0, g.joint_low[4]), g.joint_high[4]),  # roll: 0, or the nearer limit
+        )
+
+        distances = np.linspace(self._d_min, self._d_max, _GRID_SIZE)
+        low, high = _elevation_bounds(g, distances)
+        # Horizontal radius and height ranges of the gripper over the (distance, elevation) region:
+        # the radius d cos(e) is largest at the allowed elevation nearest 0 and smallest at an end,
+        # the height d sin(e) is monotone in e.
+        rho_max = float(np.max(distances * np.cos(np.clip(0.0, low, high))))
+        rho_min = float(np.min(distances * np.minimum(np.cos(low), np.cos(high))))
+        z_min = float(np.min(distances * np.sin(low))) + g.base_height - g.hand
+        z_max = float(np.max(distances * np.sin(high))) + g.base_height - g.hand
+        # x = rho cos(theta), y = rho sin(theta): extremes at the base limits or at the axes.
+        lo0, hi0 = g.joint_low[0], g.joint_high[0]
+        thetas = [lo0, hi0] + [k * _HALF_PI for k in range(-4, 5) if lo0 <= k * _HALF_PI <= hi0]
+        xs = [r * math.cos(t) for r in (rho_min, rho_max) for t in thetas]
+        ys = [r * math.sin(t) for r in (rho_min, rho_max) for t in thetas]
+        self.workspace_low = np.array([min(xs), min(ys), z_min]) - _BOX_PAD
+        self.workspace_high = np.array([max(xs), max(ys), z_max]) + _BOX_PAD
+        self.workspace_low.flags.writeable = False
+        self.workspace_high.flags.writeable = False
+        # Proposal range of the uniform sampler (sine of the elevation), padded outward.
+        self._sin_lo = math.sin(max(float(low.min()) - _ANGLE_PAD, -_HALF_PI))
+        self._sin_hi = math.sin(min(float(high.max()) + _ANGLE_PAD, _HALF_PI))
+
+    def __repr__(self) -> str:
+        return f"Arm({self.geometry!r})"
+
+    # --- kinematics -------------------------------------------------------------------------
+
+    def forward_kinematics(self, joints: ArrayLike) -> np.ndarray:
+        """Return the gripper point(s) (..., 3), world frame, m, for joint angles (..., 5), rad.
+
+        Joint limits are not checked: any finite angles have a gripper point.
+        """
+        return self._fk(_as_joints(joints, "joints"))
+
+    def _fk(self, q: np.ndarray) -> np.ndarray:
+        # Absolute elevations of upper arm, forearm and hand in the arm's vertical plane.
+        elevations = np.cumsum(q[..., 1:4], axis=-1)
+        radius = np.cos(elevations) @ self._links
+        height = np.sin(elevations) @ self._links + self.geometry.base_height
+        base = q[..., 0]
+        return np.stack([radius * np.cos(base), radius * np.sin(base), height], axis=-1)
+
+    def link_points(self, joints: ArrayLike) -> np.ndarray:
+        """Return the arm's skeleton (5, 3), world frame, m, for joints (5,): points to draw.
+
+        Rows: base on the table, shoulder axis, elbow axis, wrist-pitch axis, gripper point.
+        """
+        q = _as_joints(joints, "joints")
+        if q.shape != (5,):
+            raise ValueError(f"joints must have shape (5,), got {q.shape}")
+        elevations = np.cumsum(q[1:4])
+        radius = np.concatenate([[0.0, 0.0], np.cumsum(self._links * np.cos(elevations))])
+        height = np.concatenate([[0.0, 0.0], np.cumsum(self._links * np.sin(elevations))])
+        height[1:] += self.geometry.base_height
+        return np.stack([radius * math.cos(q[0]), radius * math.sin(q[0]), height], axis=-1)
+
+    def inverse_kinematics(self, point: ArrayLike) -> np.ndarray:
+        """Return joint angles (5,), rad, within the limits, that put the gripper at ``point``.
+
+        ``point`` is (3,), world frame, m. An unreachable point is first projected onto the
+        reachable set (module docstring, "Projection"), so the result always exists.
+        """
+        return np.array(self._solve(*_as_point(point, "point")))
+
+    def _solve(self, x: float, y: float, z: float) -> tuple[float, float, float, float, float]:
+        """Scalar analytic IK with projection (Python floats: far cheaper than numpy at size 1)."""
+        lo, hi, a, b, sum_sq, twice_ab, hand_drop, floor_rise, d_min, d_max, roll = self._constants
+        base = math.atan2(y, x)
+        if base < lo[0] or base > hi[0]:
+            # Turn to the nearer base limit, measuring angles around the circle.
+            past_high = (base - hi[0]) % _TWO_PI
+            before_low = (lo[0] - base) % _TWO_PI
+            base = hi[0] if past_high <= before_low else lo[0]
+        # Wrist-pitch axis in the arm's vertical plane, relative to the shoulder axis: the rule puts
+        # it `hand` straight above the gripper point.
+        radius = math.hypot(x, y)
+        rise = z + hand_drop
+        distance = min(max(math.hypot(radius, rise), d_min), d_max)
+        elevation = math.atan2(rise, radius)
+        cos_elbow = min(max((distance * distance - sum_sq) / twice_ab, -1.0), 1.0)
+        elbow = -math.acos(cos_elbow)
+        lift = math.atan2(b * math.sin(-elbow), a + b * cos_elbow)
+        floor = math.asin(min(max(floor_rise / distance, -1.0), 1.0))
+        e_low = max(-_HALF_PI, lo[1] - lift, HAND_PITCH - hi[3] - lift - elbow, floor)
+        e_high = min(_HALF_PI, hi[1] - lift, HAND_PITCH - lo[3] - lift - elbow)
+        elevation = min(max(elevation, e_low), e_high)
+        shoulder = elevation + lift
+        wrist_pitch = HAND_PITCH - shoulder - elbow
+        # The clamps above already keep every joint inside its limits; these only absorb rounding.
+        return (
+            min(max(base, lo[0]), hi[0]),
+            min(max(shoulder, lo[1]), hi[1]),
+            min(max(elbow, lo[2]), hi[2]),
+            min(max(wrist_pitch, lo[3]), hi[3]),
+            roll,
+        )
+
+    def reachable_point(self, point: ArrayLike) -> np.ndarray:
+        """Return FK(IK(point)) (3,), world frame, m: where the gripper goes when sent there."""
+        return self._fk(np.array(self._solve(*_as_point(point, "point"))))
+
+    def is_reachable(self, point: ArrayLike, tol: float = 1e-9) -> bool:
+        """Return whether the gripper reaches ``point`` (3,), world frame, to within ``tol`` (m)."""
+        target = np.array(_as_point(point, "point"))
+        if not (isinstance(tol, int | float) and math.isfinite(tol) and tol >= 0):
+            raise ValueError(f"tol must be a finite number >= 0 (m), got {tol!r}")
+        return bool(np.linalg.norm(self._fk(np.array(self._solve(*target))) - target) <= tol)
+
+    # --- motions ------------------------------------------------------------------------------
+
+    def joint_path(self, start: ArrayLike, end: ArrayLike, num_samples: int) -> np.ndarray:
+        """Return the joint-space movement (T, 5), rad, from IK(start) to IK(end), both included.
+
+        ``start`` and ``end`` are gripper points (3,), world frame, m; T = ``num_samples`` >= 2
+        samples equally spaced in time, each joint moving linearly.
+        """
+        q_start = np.array(self._solve(*_as_point(start, "start")))
+        q_end = np.array(self._solve(*_as_point(end, "end")))
+        t = self._times(_as_num_samples(num_samples))
+        # A convex combination of two in-limit angles can round one ulp past a limit.
+        return np.clip((1.0 - t) * q_start + t * q_end, self._low, self._high)
+
+    @staticmethod
+    def _times(num_samples: int) -> np.ndarray:
+        # (1 - t) q0 + t q1 with t exactly 0 and 1 makes the ends exactly the IK solutions.
+        return (np.arange(num_samples, dtype=np.float64) / (num_samples - 1))[:, None]
+
+    def trajectory(self, start: ArrayLike, end: ArrayLike, num_samples: int) -> np.ndarray:
+        """Return the noise-free gripper path (T, 3), world frame, m, float64: FK of ``joint_path``.
+
+        Curved in Cartesian space (the joints, not the gripper, move linearly). Same arguments as
+        :meth:`joint_path`.
+        """
+        q0 = self._solve(*_as_point(start, "start"))
+        q1 = self._solve(*_as_point(end, "end"))
+        n = _as_num_samples(num_samples)
+        # Interpolating the base angle and the absolute link elevations is the same as interpolating
+        # the joints (elevations are sums of joints), and needs only one cos and one sin call.
+        ends = np.array(
+            [
+                (q0[0], q0[1], q0[1] + q0[2], q0[1] + q0[2] + q0[3]),
+                (q1[0], q1[1], q1[1] + q1[2], q1[1] + q1[2] + q1[3]),
+            ]
+        )
+        weights = np.empty((n, 2))
+        weights[:, 1] = np.arange(n) / (n - 1)
+        np.subtract(1.0, weights[:, 1], out=weights[:, 0])
+        angles = weights @ ends
+        cos, sin = np.cos(angles), np.sin(angles)
+        radius = cos[:, 1:] @ self._links
+        out = np.empty((n, 3))
+        np.multiply(radius, cos[:, 0], out=out[:, 0])
+        np.multiply(radius, sin[:, 0], out=out[:, 1])
+        np.add(sin[:, 1:] @ self._links, self.geometry.base_height, out=out[:, 2])
+        return out
+
+    # --- sampling ----------------------------------------------------------------------------
+
+    def sample_reachable(self, rng: np.random.Generator, size: int) -> np.ndarray:
+        """Return ``size`` reachable gripper points (size, 3), world frame, m, uniform in volume.
+
+        Uses only ``rng``. See the module docstring ("Sampling") for the method.
+        """
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 0:
+            raise ValueError(f"size must be an integer >= 0, got {size!r}")
+        g = self.geometry
+        d3_lo, d3_hi = self._d_min**3, self._d_max**3
+        chunks: list[np.ndarray] = []
+        found = 0
+        while found < size:
+            batch = max(2 * (size - found), 16)
+            u = rng.random((batch, 3))
+            # Spherical volume element d^2 cos(e) dd de dtheta around the shoulder: d^3 and sin(e)
+            # uniform give density proportional to it; the rejection keeps the allowed region.
+            distance = np.cbrt(d3_lo + u[:, 0] * (d3_hi - d3_lo))
+            elevation = np.arcsin(self._sin_lo + u[:, 1] * (self._sin_hi - self._sin_lo))
+            base = g.joint_low[0] + u[:, 2] * (g.joint_high[0] - g.joint_low[0])
+            low, high = _elevation_bounds(g, distance)
+            keep = (elevation >= low) & (elevation <= high)
+            distance, elevation, base = distance[keep], elevation[keep], base[keep]
+            radius = distance * np.cos(elevation)
+            chunks.append(
+                np.stack(
+                    [
+                        radius * np.cos(base),
+                        radius * np.sin(base),
+                        distance * np.sin(elevation) + g.base_height - g.hand,
+                    ],
+                    axis=-1,
+                )
+            )
+            found += int(keep.sum())
+        if not chunks:
+            return np.empty((0, 3))
+        return np.concatenate(chunks)[:size]

@@ -1,0 +1,159 @@
+"""What an agent's stereo camera reports: gripper points in the agent's own camera frame.
+
+## Description
+
+Section 2 of the paper: the vision system (a stereo head) finds "the coordinates of the gripper in
+the captured images"; the result is a three-dimensional time series. In simulation the camera is a
+rigid transform of the world frame. Section 5 asks whether the agents need their observation space
+*calibrated* to their action space; an uncalibrated agent simply does not know its :class:`Camera`.
+
+## Frames and units
+
+Metres. The *world frame* is the robot base frame (x forward, y left, z up, origin on the table
+under the base axis; see :mod:`imitation_env.robot`). A camera maps a world point ``p`` to
+
+    c = R p + t          (to_camera)          p = R^T (c - t)          (to_world)
+
+with ``R`` a proper rotation (orthonormal, det +1) and ``t`` a translation (m). Points are row
+vectors of shape ``(..., 3)``.
+
+## Random cameras
+
+:meth:`Camera.random` draws, from the given ``numpy.random.Generator`` only, a rotation uniformly
+distributed over SO(3) (Haar measure: a unit quaternion from a normalised 4-D standard Gaussian)
+and a translation uniform in the ball of radius ``max_translation`` (a Gaussian direction and a
+radius ``max_translation * U^(1/3)``).
+
+## Observation bound
+
+``OBSERVATION_BOUND = 1.5`` (m) bounds every camera-frame coordinate of any observation of a
+reachable gripper point, with noise, under any random camera with the default ``max_translation =
+0.5``:
+
+* every reachable point of the default arm is within ``P = 0.54`` m of the world origin: its
+  wrist-pitch axis is within ``upper_arm + forearm = 0.44`` m of the shoulder axis at ``(0, 0,
+  0.20)`` and the gripper hangs ``hand = 0.10`` m below it, so ``|p| <= 0.44 + |0.20 - 0.10|`` (the
+  actual maximum is 0.519 m);
+* a rotation preserves the norm and ``|t| <= 0.5``, so each camera-frame coordinate satisfies
+  ``|c_i| <= |c| <= P + 0.5 = 1.04`` m; execution noise does not matter here because the arm only
+  ever reaches reachable points;
+* observation noise at level ``l`` adds at most ``l * extent_i <= l * 0.88`` m per coordinate in
+  ``"range"`` mode (the workspace extent is (0.82, 0.88, 0.46) m), or multiplies by at most ``1 +
+  l`` in ``"relative"`` mode.
+
+So the bound holds for any noise level up to 0.4 in either mode (``1.04 * 1.4 = 1.456``, ``1.04 +
+0.4 * 0.88 = 1.392``), eight times the paper's 5%. The environment's observation Box is
+``[-OBSERVATION_BOUND, OBSERVATION_BOUND]`` and observations are clipped to it, so an unusual
+configuration (larger noise, translation or arm) is clipped rather than leaving the space.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = ["Camera", "OBSERVATION_BOUND"]
+
+OBSERVATION_BOUND: float = 1.5
+"""Bound (m) on |coordinate| of any camera-frame observation; derivation in the module docstring."""
+
+_ORTHONORMAL_TOL = 1e-9
+
+
+def _as_points(value: ArrayLike, name: str) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a numeric array of shape (..., 3)") from error
+    if array.ndim == 0 or array.shape[-1] != 3:
+        raise ValueError(f"{name} must have shape (..., 3), got {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} must be finite (no NaN or inf)")
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Camera:
+    """A rigid transform world -> camera frame: ``c = rotation @ p + translation`` (m).
+
+    ``rotation`` (3, 3) must be a proper rotation (orthonormal to 1e-9, det +1) and ``translation``
+    (3,) finite; otherwise ``ValueError``. Both are stored as read-only float64 copies.
+    """
+
+    rotation: np.ndarray
+    translation: np.ndarray
+
+    def __post_init__(self) -> None:
+        try:
+            rotation = np.array(self.rotation, dtype=np.float64)
+            translation = np.array(self.translation, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError("rotation and translation must be numeric arrays") from error
+        if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
+            raise ValueError(f"rotation must be a finite (3, 3) array, got shape {rotation.shape}")
+        if translation.shape != (3,) or not np.isfinite(translation).all():
+            raise ValueError(
+                f"translation must be a finite (3,) array, got shape {translation.shape}"
+            )
+        if np.abs(rotation @ rotation.T - np.eye(3)).max() > _ORTHONORMAL_TOL:
+            raise ValueError("rotation must be orthonormal (R R^T = I)")
+        if np.linalg.det(rotation) < 0:
+            raise ValueError("rotation must be proper (det +1), not a reflection")
+        rotation.flags.writeable = False
+        translation.flags.writeable = False
+        object.__setattr__(self, "rotation", rotation)
+        object.__setattr__(self, "translation", translation)
+
+    def to_camera(self, points_world: ArrayLike) -> np.ndarray:
+        """Return ``points_world`` (..., 3), world frame, in this camera's frame: float64, m."""
+        return _as_points(points_world, "points_world") @ self.rotation.T + self.translation
+
+    def to_world(self, points_camera: ArrayLike) -> np.ndarray:
+        """Return ``points_camera`` (..., 3), camera frame, in the world frame: float64, m."""
+        return (_as_points(points_camera, "points_camera") - self.translation) @ self.rotation
+
+    @classmethod
+    def identity(cls) -> Camera:
+        """Return the calibrated-by-construction camera whose frame is the world frame."""
+        return cls(np.eye(3), np.zeros(3))
+
+    @classmethod
+    def random(cls, rng: np.random.Generator, max_translation: float = 0.5) -> Camera:
+        """Return a camera: uniformly random rotation, translation with ``|t| <= max_translation``.
+
+        Draws only from ``rng``: 4 Gaussians (quaternion), 3 Gaussians and 1 uniform (translation);
+        a degenerate (near-zero) Gaussian vector is redrawn, which has probability ~0.
+        """
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        if (
+            isinstance(max_translation, bool)
+            or not isinstance(max_translation, int | float | np.floating)
+            or not math.isfinite(max_translation)
+            or max_translation < 0
+        ):
+            raise ValueError(
+                f"max_translation must be a finite number >= 0 (m), got {max_translation!r}"
+            )
+        quaternion = rng.standard_normal(4)
+        while np.linalg.norm(quaternion) < 1e-12:
+            quaternion = rng.standard_normal(4)
+        w, x, y, z = quaternion / np.linalg.norm(quaternion)
+        rotation = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        direction = rng.standard_normal(3)
+        while np.linalg.norm(direction) < 1e-12:
+            direction = rng.standard_normal(3)
+        radius = max_translation * rng.random() ** (1.0 / 3.0)
+        return cls(rotation, radius * direction / np.linalg.norm(direction))
+
+    def __repr__(self) -> str:
+        return f"Camera(rotation={self.rotation.tolist()}, translation={self.translation.tolist()})"
