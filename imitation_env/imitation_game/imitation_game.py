@@ -1,0 +1,630 @@
+"""The imitation game (Jansen, De Vylder, de Boer, Belpaeme, 2003) as a PettingZoo environment.
+
+| Import             | ``from imitation_env import imitation_game_v0``          |
+|--------------------|----------------------------------------------------------|
+| Actions            | Continuous                                               |
+| Parallel API       | Yes (``imitation_game_v0.parallel_env``)                 |
+| Agents             | ``agents = ["agent_0", ..., "agent_{N-1}"]``             |
+| Action shape       | ``(7,)``                                                 |
+| Observation        | ``Dict(phase, trajectory, verdict)``                     |
+
+A population of ``num_agents`` simulated robot arms plays imitation games. For every game the
+environment draws, with its own seeded random stream, two different agents: the *initiator* and the
+*imitator*. A game is a few turns, one *phase* each:
+
+1. ``DEMONSTRATE``: the initiator acts with a motion (gripper start and end points). Its arm executes
+   it (execution noise) and the imitator observes the executed trajectory through its own camera
+   (observation noise): that is *O1*.
+2. ``IMITATE``: the imitator, observing O1, acts with a motion. It is executed and observed by the
+   initiator: *O2*.
+3. ``JUDGE``: the initiator, observing O2, gives its verdict: success or failure.
+4. ``FEEDBACK`` (only when ``feedback=True``, the game of section 3): the imitator observes the
+   verdict. Its action is ignored. Without feedback (section 5.2) the game ends at the verdict.
+
+How an agent categorises, shifts, invents and removes its action categories is the business of its
+policy (see ``baselines``): the environment is the world and the protocol, nothing more. To build its
+categories the way the paper assumes ("given an action, the agent can obtain the associated
+observation, simply by executing the action and observing the result"), a policy gets the agent's
+:class:`~imitation_env.body.Body` from ``env.unwrapped.body(agent)``; it has its own seeded stream.
+
+Frames and units
+----------------
+Metres. The *action frame* of every agent is its own robot base frame (x forward, y left, z up, origin
+on the table under the base axis); the arms are identical, so the action frames coincide with the
+*world frame*. Each agent's camera reports points in its *camera frame*, a rigid transform of the world
+drawn from the seed at ``reset``. With ``calibrated=True`` the agent knows that transform
+(``Body.to_action_frame``); with ``calibrated=False`` (section 5) it does not.
+
+Observation space (the same object for every agent)
+---------------------------------------------------
+``Dict`` with
+
+* ``"phase"``: ``Discrete(5)``, this agent's phase now: ``0 IDLE`` (not its turn), ``1 DEMONSTRATE``,
+  ``2 IMITATE``, ``3 JUDGE``, ``4 FEEDBACK``.
+* ``"trajectory"``: ``Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, (num_samples, 3), float32)``, in the
+  agent's camera frame, metres: O1 in ``IMITATE``, O2 in ``JUDGE``, zeros otherwise. Observations are
+  clipped to the bound (never reached by a reachable point under the default cameras and noise).
+* ``"verdict"``: ``Discrete(3)``: in ``FEEDBACK`` ``1`` failure, ``2`` success; ``0`` otherwise.
+
+Action space (the same object for every agent)
+----------------------------------------------
+``Box(low, high, (7,), float32)``: ``[x0, y0, z0, x1, y1, z1, verdict]``. The first six are the
+motion: gripper start and end points in the action frame, metres, inside the arm's workspace bounding
+box (extended to contain the origin). A point inside the box but outside the reachable set is mapped
+onto it as :mod:`imitation_env.robot` documents. The last is the verdict in ``[-1, 1]``: ``> 0`` means
+success. ``DEMONSTRATE`` and ``IMITATE`` read the motion, ``JUDGE`` reads the verdict, ``FEEDBACK``
+reads nothing; every action must still lie in the space. An action of the wrong shape, a non-numeric
+dtype, NaN or infinite, or outside the box raises ``ValueError`` naming the agent, the phase and the
+problem, and changes nothing. :class:`imitation_env.wrappers.ClipAction` clips instead.
+:func:`make_action` builds an action.
+
+Rewards (``reward=``)
+---------------------
+Both players of a game get the same reward; idle agents get 0.
+
+* ``"verdict"`` (default): at the ``JUDGE`` step, ``1.0`` if the initiator says success, else ``0.0``.
+  It is the paper's signal; it is only as honest as the initiator.
+* ``"similarity"``: at the ``IMITATE`` step, minus the ground-truth DTW distance
+  (:func:`imitation_env.dtw.distance`, metres) between the executed demonstration and the executed
+  imitation in the world frame. It does not depend on any agent's judgement.
+
+Infos
+-----
+At the step that ends a game, every agent's info is ``{"game": k, "initiator": name, "imitator": name,
+"success": bool, "distance": float}`` (``k`` counts from 0; ``distance`` as in the similarity reward,
+positive); ``{}`` at every other step.
+
+Episode end
+-----------
+After ``num_games`` games every agent is truncated (a time limit: nothing in the state is terminal).
+There are no terminations.
+
+Arguments
+---------
+``num_agents`` (>= 2, default 2), ``feedback`` (default True: section 3; False: section 5.2),
+``calibrated`` (default True), ``pairing`` (``"random"``, default: the paper's random pair every game;
+``"fixed"``: with two agents only, ``agent_0`` always initiates and ``agent_1`` always imitates, for
+training one role), ``num_games`` (>= 1, default 10000, the paper's run), ``num_samples``
+(T >= 2, default 50: enough samples to resolve the curved joint-space path; DTW costs O(T^2)),
+``execution_noise`` and ``observation_noise`` (>= 0, default 0.05: the paper's "noise (e.g. 5%)"),
+``noise_mode`` (``"range"``, default, or ``"relative"``: see :mod:`imitation_env.noise`), ``reward``
+(``"verdict"`` or ``"similarity"``), ``render_mode`` (``None``, ``"rgb_array"`` or ``"human"``).
+
+Version history
+---------------
+* v0: initial release.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from numpy.typing import ArrayLike
+from pettingzoo import AECEnv, ParallelEnv
+
+from imitation_env import dtw
+from imitation_env.body import ACTION_SIZE, Body
+from imitation_env.noise import Noise
+from imitation_env.robot import Arm
+from imitation_env.vision import OBSERVATION_BOUND, Camera
+
+__all__ = [
+    "Phase",
+    "Verdict",
+    "REWARDS",
+    "PAIRINGS",
+    "env",
+    "raw_env",
+    "parallel_env",
+    "make_action",
+    "action_bounds",
+]
+
+
+class Phase(enum.IntEnum):
+    """What an agent is asked to do now (the ``"phase"`` observation)."""
+
+    IDLE = 0
+    DEMONSTRATE = 1
+    IMITATE = 2
+    JUDGE = 3
+    FEEDBACK = 4
+
+
+class Verdict(enum.IntEnum):
+    """The ``"verdict"`` observation: what the imitator is told in ``FEEDBACK``."""
+
+    NONE = 0
+    FAILURE = 1
+    SUCCESS = 2
+
+
+REWARDS = ("verdict", "similarity")
+PAIRINGS = ("random", "fixed")
+VERDICT_INDEX = ACTION_SIZE  # the verdict's place in the action vector
+_CAMERA_TRANSLATION = 0.5  # metres: how far a random camera's origin may sit from the world's
+
+
+def action_bounds(arm: Arm | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Return the action space's ``(low, high)``, float32 (7,): workspace box with the origin, verdict."""
+    arm = Arm() if arm is None else arm
+    low = np.minimum(arm.workspace_low, 0.0)
+    high = np.maximum(arm.workspace_high, 0.0)
+    return (
+        np.concatenate([low, low, [-1.0]]).astype(np.float32),
+        np.concatenate([high, high, [1.0]]).astype(np.float32),
+    )
+
+
+def make_action(motion: ArrayLike | None = None, success: bool = False) -> np.ndarray:
+    """Return an action (7,) float32: ``motion`` (6,) in metres (default: the origin), and a verdict.
+
+    The verdict component is ``1.0`` for ``success=True`` and ``-1.0`` otherwise.
+    """
+    action = np.zeros(ACTION_SIZE + 1, dtype=np.float32)
+    if motion is not None:
+        action[:ACTION_SIZE] = np.asarray(motion, dtype=np.float32).reshape(ACTION_SIZE)
+    action[VERDICT_INDEX] = 1.0 if success else -1.0
+    return action
+
+
+@dataclass
+class _GameRecord:
+    """What happened in the current game, world frame unless said otherwise."""
+
+    index: int
+    initiator: str
+    imitator: str
+    demonstration: np.ndarray | None = None  # executed by the initiator, (T, 3) world
+    imitation: np.ndarray | None = None  # executed by the imitator, (T, 3) world
+    o1: np.ndarray | None = None  # the demonstration in the imitator's camera frame
+    o2: np.ndarray | None = None  # the imitation in the initiator's camera frame
+    distance: float = float("nan")
+    success: bool | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def info(self) -> dict[str, Any]:
+        return {
+            "game": self.index,
+            "initiator": self.initiator,
+            "imitator": self.imitator,
+            "success": bool(self.success),
+            "distance": float(self.distance),
+        }
+
+
+class _Game:
+    """The protocol shared by the AEC and the parallel environment: phases, turns, what is seen."""
+
+    def __init__(
+        self,
+        num_agents: int,
+        feedback: bool,
+        calibrated: bool,
+        num_games: int,
+        num_samples: int,
+        execution_noise: float,
+        observation_noise: float,
+        noise_mode: str,
+        reward: str,
+        pairing: str,
+    ) -> None:
+        if isinstance(num_agents, bool) or not isinstance(num_agents, (int, np.integer)):
+            raise ValueError(f"num_agents must be an integer, got {num_agents!r}")
+        if num_agents < 2:
+            raise ValueError(
+                f"num_agents must be at least 2 (an initiator and an imitator), got {num_agents}"
+            )
+        if (
+            isinstance(num_games, bool)
+            or not isinstance(num_games, (int, np.integer))
+            or num_games < 1
+        ):
+            raise ValueError(f"num_games must be a positive integer, got {num_games!r}")
+        if isinstance(num_samples, bool) or not isinstance(num_samples, (int, np.integer)):
+            raise ValueError(f"num_samples must be an integer, got {num_samples!r}")
+        if num_samples < 2:
+            raise ValueError(f"num_samples (T) must be at least 2, got {num_samples}")
+        if pairing not in PAIRINGS:
+            raise ValueError(f"pairing must be one of {PAIRINGS}, got {pairing!r}")
+        if pairing == "fixed" and num_agents != 2:
+            raise ValueError(f'pairing="fixed" needs num_agents=2, got {num_agents}')
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
+        for name, level in (
+            ("execution_noise", execution_noise),
+            ("observation_noise", observation_noise),
+        ):
+            if (
+                not isinstance(level, (int, float, np.floating, np.integer))
+                or not np.isfinite(level)
+                or level < 0
+            ):
+                raise ValueError(f"{name} must be a finite number >= 0, got {level!r}")
+        self.num_agents = int(num_agents)
+        self.feedback = bool(feedback)
+        self.calibrated = bool(calibrated)
+        self.num_games = int(num_games)
+        self.num_samples = int(num_samples)
+        self.reward = reward
+        self.pairing = pairing
+        self.execution_noise = Noise(float(execution_noise), noise_mode)  # validates the mode
+        self.observation_noise = Noise(float(observation_noise), noise_mode)
+        self.agents = [f"agent_{i}" for i in range(self.num_agents)]
+        self.arm = Arm()
+        low, high = action_bounds(self.arm)
+        self.action_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation_space = spaces.Dict(
+            {
+                "phase": spaces.Discrete(len(Phase)),
+                "trajectory": spaces.Box(
+                    -OBSERVATION_BOUND, OBSERVATION_BOUND, (self.num_samples, 3), dtype=np.float32
+                ),
+                "verdict": spaces.Discrete(len(Verdict)),
+            }
+        )
+        self._zeros = np.zeros((self.num_samples, 3), dtype=np.float32)
+        self.np_random: np.random.Generator | None = None
+        self.bodies: dict[str, Body] = {}
+        self.phase = Phase.IDLE
+        self.record: _GameRecord | None = None
+        self.last_record: _GameRecord | None = None
+        self.games_played = 0
+
+    # -- episode ---------------------------------------------------------------------------------
+
+    def reset(self, seed: int | None) -> None:
+        """Draw the cameras and the bodies' streams from ``seed`` and start the first game."""
+        if seed is not None or self.np_random is None:
+            self.np_random, _ = seeding.np_random(seed)
+        rng = self.np_random
+        self.bodies = {}
+        for agent in self.agents:
+            camera = Camera.random(rng, max_translation=_CAMERA_TRANSLATION)
+            body_rng = np.random.default_rng(int(rng.integers(2**63)))
+            self.bodies[agent] = Body(
+                self.arm,
+                camera,
+                self.num_samples,
+                self.execution_noise,
+                self.observation_noise,
+                self.calibrated,
+                body_rng,
+            )
+        self.games_played = 0
+        self.record = self.last_record = None
+        self._start_game()
+
+    @property
+    def over(self) -> bool:
+        return self.games_played >= self.num_games
+
+    def _start_game(self) -> None:
+        if self.pairing == "fixed":
+            initiator, imitator = 0, 1
+        else:
+            initiator, imitator = self.np_random.choice(self.num_agents, size=2, replace=False)
+        self.record = _GameRecord(self.games_played, self.agents[initiator], self.agents[imitator])
+        self.phase = Phase.DEMONSTRATE
+
+    # -- turns -----------------------------------------------------------------------------------
+
+    @property
+    def acting_agent(self) -> str | None:
+        """The agent whose action the current phase reads (the imitator in FEEDBACK)."""
+        if self.record is None or self.over:
+            return None
+        if self.phase in (Phase.DEMONSTRATE, Phase.JUDGE):
+            return self.record.initiator
+        return self.record.imitator
+
+    def observation(self, agent: str) -> dict[str, Any]:
+        """Return what ``agent`` observes now (see the module docstring)."""
+        if agent != self.acting_agent:
+            return {"phase": int(Phase.IDLE), "trajectory": self._zeros.copy(), "verdict": 0}
+        trajectory = self._zeros
+        verdict = Verdict.NONE
+        if self.phase == Phase.IMITATE:
+            trajectory = self.record.o1
+        elif self.phase == Phase.JUDGE:
+            trajectory = self.record.o2
+        elif self.phase == Phase.FEEDBACK:
+            verdict = Verdict.SUCCESS if self.record.success else Verdict.FAILURE
+        return {"phase": int(self.phase), "trajectory": trajectory.copy(), "verdict": int(verdict)}
+
+    def check_action(self, agent: str, action: Any) -> np.ndarray:
+        """Return ``action`` as float64 (7,) or raise ValueError naming the agent, phase and problem."""
+        where = f"action of {agent} in phase {self.phase.name if agent == self.acting_agent else 'IDLE'}"
+        try:
+            array = np.asarray(action)
+        except Exception as error:  # ragged lists and the like
+            raise ValueError(f"{where}: not an array ({error})") from None
+        if array.dtype.kind not in "fiu":
+            raise ValueError(f"{where}: dtype must be numeric (float or int), got {array.dtype}")
+        if array.shape != self.action_space.shape:
+            raise ValueError(f"{where}: shape must be {self.action_space.shape}, got {array.shape}")
+        array = array.astype(np.float64)
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"{where}: contains NaN or infinity: {array.tolist()}")
+        low, high = self.action_space.low, self.action_space.high
+        outside = np.flatnonzero((array < low) | (array > high))
+        if outside.size:
+            i = int(outside[0])
+            raise ValueError(
+                f"{where}: component {i} = {array[i]!r} is outside the action space "
+                f"[{float(low[i])}, {float(high[i])}] (components 0-5: start and end points in metres, "
+                "6: verdict); wrap the env in imitation_env.wrappers.ClipAction to clip instead"
+            )
+        return array
+
+    def advance(self, action: np.ndarray) -> tuple[dict[str, float], dict[str, Any] | None]:
+        """Apply the acting agent's (checked) action; return the rewards and the finished game's info.
+
+        The info is ``None`` unless this action ended a game.
+        """
+        record = self.record
+        rewards = dict.fromkeys(self.agents, 0.0)
+        rng = self.np_random
+        finished = None
+        if self.phase == Phase.DEMONSTRATE:
+            record.demonstration = self.bodies[record.initiator].execute(action[:ACTION_SIZE], rng)
+            record.o1 = self.bodies[record.imitator].observe(record.demonstration, rng)
+            self.phase = Phase.IMITATE
+        elif self.phase == Phase.IMITATE:
+            record.imitation = self.bodies[record.imitator].execute(action[:ACTION_SIZE], rng)
+            record.o2 = self.bodies[record.initiator].observe(record.imitation, rng)
+            record.distance = dtw.distance(record.demonstration, record.imitation)
+            if self.reward == "similarity":
+                rewards[record.initiator] = rewards[record.imitator] = -record.distance
+            self.phase = Phase.JUDGE
+        elif self.phase == Phase.JUDGE:
+            record.success = bool(action[VERDICT_INDEX] > 0)
+            if self.reward == "verdict":
+                rewards[record.initiator] = rewards[record.imitator] = float(record.success)
+            if self.feedback:
+                self.phase = Phase.FEEDBACK
+            else:
+                finished = self._end_game()
+        else:  # FEEDBACK: the imitator has observed the verdict; its action is ignored
+            finished = self._end_game()
+        return rewards, finished
+
+    def _end_game(self) -> dict[str, Any]:
+        info = self.record.info()
+        self.last_record = self.record
+        self.games_played += 1
+        if self.over:
+            self.phase = Phase.IDLE
+        else:
+            self._start_game()
+        return info
+
+    # -- rendering -------------------------------------------------------------------------------
+
+    def render_frame(self) -> np.ndarray:
+        """Return an RGB picture (H, W, 3) uint8 of the arm and of the latest game's trajectories."""
+        from imitation_env.rendering import render_game
+
+        record = self.record
+        if record is None or record.demonstration is None:
+            record = self.last_record  # between games: show the one just played
+        if record is None:
+            return render_game(self.arm, None, None, None, title="no game played yet")
+        latest = record.imitation if record.imitation is not None else record.demonstration
+        verdict = (
+            "" if record.success is None else (" (success)" if record.success else " (failure)")
+        )
+        title = f"game {record.index}: {record.initiator} demonstrates, {record.imitator} imitates"
+        joints = self.arm.inverse_kinematics(latest[-1])
+        return render_game(
+            self.arm, joints, record.demonstration, record.imitation, title=title + verdict
+        )
+
+
+def _show(frame: np.ndarray, state: dict[str, Any]) -> None:
+    """Show ``frame`` in a matplotlib window (render_mode="human"); a no-op on a headless backend."""
+    import matplotlib.pyplot as plt
+
+    if "image" not in state:
+        figure = plt.figure("imitation_game_v0")
+        state["image"] = figure.add_subplot().imshow(frame)
+        figure.axes[0].set_axis_off()
+    else:
+        state["image"].set_data(frame)
+    plt.pause(0.001)
+
+
+_GAME_ARGUMENTS = (
+    "num_agents",
+    "feedback",
+    "calibrated",
+    "num_games",
+    "num_samples",
+    "execution_noise",
+    "observation_noise",
+    "noise_mode",
+    "reward",
+    "pairing",
+)
+
+
+class raw_env(AECEnv):
+    """The imitation game, AEC API: one phase of one game per step (see the module docstring)."""
+
+    metadata = {
+        "name": "imitation_game_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 2,
+    }
+
+    def __init__(
+        self,
+        num_agents: int = 2,
+        feedback: bool = True,
+        calibrated: bool = True,
+        num_games: int = 10000,
+        num_samples: int = 50,
+        execution_noise: float = 0.05,
+        observation_noise: float = 0.05,
+        noise_mode: str = "range",
+        reward: str = "verdict",
+        pairing: str = "random",
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__()
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
+            )
+        self.game = _Game(
+            num_agents, feedback, calibrated, num_games, num_samples,
+            execution_noise, observation_noise, noise_mode, reward, pairing,
+        )  # fmt: skip
+        self.render_mode = render_mode
+        self.possible_agents = list(self.game.agents)
+        self._human: dict[str, Any] = {}
+
+    def observation_space(self, agent: str) -> spaces.Dict:
+        return self.game.observation_space
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.game.action_space
+
+    def body(self, agent: str) -> Body:
+        """Return ``agent``'s body (arm, camera, noise, own stream); valid until the next reset."""
+        if agent not in self.game.bodies:
+            raise ValueError(
+                f"unknown agent {agent!r} (or the env was not reset): {self.possible_agents}"
+            )
+        return self.game.bodies[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> None:
+        self.game.reset(seed)
+        self.agents = list(self.possible_agents)
+        self.rewards = dict.fromkeys(self.agents, 0.0)
+        self._cumulative_rewards = dict.fromkeys(self.agents, 0.0)
+        self.terminations = dict.fromkeys(self.agents, False)
+        self.truncations = dict.fromkeys(self.agents, False)
+        self.infos = {agent: {} for agent in self.agents}
+        self.agent_selection = self.game.acting_agent
+
+    def observe(self, agent: str) -> dict[str, Any]:
+        return self.game.observation(agent)
+
+    def step(self, action: Any) -> None:
+        agent = self.agent_selection
+        if self.terminations[agent] or self.truncations[agent]:
+            self._was_dead_step(action)
+            return
+        checked = self.game.check_action(agent, action)
+        self._cumulative_rewards[agent] = 0.0
+        rewards, finished = self.game.advance(checked)
+        self.rewards = rewards
+        self.infos = {a: ({} if finished is None else dict(finished)) for a in self.agents}
+        if self.game.over:
+            self.truncations = dict.fromkeys(self.agents, True)
+            # dead steps visit every agent once, in order
+            self.agent_selection = self.agents[0]
+        else:
+            self.agent_selection = self.game.acting_agent
+        self._accumulate_rewards()
+        if self.render_mode == "human":
+            self.render()
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        frame = self.game.render_frame()
+        if self.render_mode == "rgb_array":
+            return frame
+        _show(frame, self._human)
+        return None
+
+    def close(self) -> None:
+        if self._human:
+            import matplotlib.pyplot as plt
+
+            plt.close("imitation_game_v0")
+            self._human.clear()
+
+
+class parallel_env(ParallelEnv):
+    """The imitation game, parallel API: every agent acts at every step; one phase per step.
+
+    Only the acting agent's action is read (all actions must still lie in the action space); every
+    agent is present at every step, with the same spaces, as SuperSuit's vector wrappers require.
+    """
+
+    metadata = {
+        "name": "imitation_game_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 2,
+    }
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        unknown = set(kwargs) - set(_GAME_ARGUMENTS)
+        if unknown:
+            raise TypeError(
+                f"unknown argument(s) {sorted(unknown)}; expected some of {list(_GAME_ARGUMENTS)}"
+            )
+        self._aec = raw_env(render_mode=render_mode, **kwargs)
+        self.game = self._aec.game
+        self.render_mode = render_mode
+        self.possible_agents = list(self.game.agents)
+        self.agents: list[str] = []
+
+    def observation_space(self, agent: str) -> spaces.Dict:
+        return self.game.observation_space
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.game.action_space
+
+    def body(self, agent: str) -> Body:
+        """Return ``agent``'s body (arm, camera, noise, own stream); valid until the next reset."""
+        return self._aec.body(agent)
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        self.game.reset(seed)
+        self.agents = list(self.possible_agents)
+        observations = {agent: self.game.observation(agent) for agent in self.agents}
+        return observations, {agent: {} for agent in self.agents}
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode: call reset() first")
+        missing = [agent for agent in self.agents if agent not in actions]
+        if missing:
+            raise ValueError(f"actions missing for {missing} (every agent acts at every step)")
+        unknown = [agent for agent in actions if agent not in self.agents]
+        if unknown:
+            raise ValueError(f"actions given for unknown agent(s) {unknown}")
+        checked = {agent: self.game.check_action(agent, actions[agent]) for agent in self.agents}
+        rewards, finished = self.game.advance(checked[self.game.acting_agent])
+        infos = {agent: ({} if finished is None else dict(finished)) for agent in self.agents}
+        done = self.game.over
+        terminations = dict.fromkeys(self.agents, False)
+        truncations = dict.fromkeys(self.agents, done)
+        observations = {agent: self.game.observation(agent) for agent in self.agents}
+        if done:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self) -> np.ndarray | None:
+        return self._aec.render()
+
+    def close(self) -> None:
+        self._aec.close()
+
+
+def env(**kwargs: Any) -> AECEnv:
+    """Return the AEC environment with PettingZoo's order-enforcing wrapper (see module docstring)."""
+    from pettingzoo.utils import wrappers
+
+    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
