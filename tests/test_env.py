@@ -358,3 +358,10 @@ def test_fixed_pairing():
         imitation_game_v0.env(num_agents=3, pairing="fixed")
     with pytest.raises(ValueError, match="pairing"):
         imitation_game_v0.env(pairing="alphabetical")
+
+
+def test_actions_as_lists_are_accepted():
+    env = imitation_game_v0.env(num_agents=2)
+    env.reset(seed=0)
+    env.step([0.2, 0.0, 0.2, 0.3, 0.1, 0.1, 0.0])
+    assert env.unwrapped.game.phase == Phase.IMITATE

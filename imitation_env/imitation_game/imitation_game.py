@@ -259,6 +259,9 @@ class _Game:
         self.arm = Arm()
         low, high = action_bounds(self.arm)
         self.action_space = spaces.Box(low, high, dtype=np.float32)
+        self._action_shape = self.action_space.shape
+        self._action_low = low.astype(np.float64)
+        self._action_high = high.astype(np.float64)
         self.observation_space = spaces.Dict(
             {
                 "phase": spaces.Discrete(len(Phase)),
@@ -339,28 +342,39 @@ class _Game:
 
     def check_action(self, agent: str, action: Any) -> np.ndarray:
         """Return ``action`` as float64 (7,) or raise ValueError naming the agent, phase and problem."""
-        where = f"action of {agent} in phase {self.phase.name if agent == self.acting_agent else 'IDLE'}"
+        array = action if isinstance(action, np.ndarray) else None
+        if array is not None and array.shape == self._action_shape and array.dtype.kind in "fiu":
+            array = array.astype(np.float64)
+            # One comparison covers the bounds, infinities and NaN (NaN compares False).
+            if np.all((array >= self._action_low) & (array <= self._action_high)):
+                return array
+        return self._check_action_slowly(agent, action)
+
+    def _check_action_slowly(self, agent: str, action: Any) -> np.ndarray:
+        """Check any array-like ``action`` step by step, to say exactly what is wrong with it."""
+        phase = self.phase.name if agent == self.acting_agent else "IDLE"
+        where = f"action of {agent} in phase {phase}"
         try:
             array = np.asarray(action)
         except Exception as error:  # ragged lists and the like
             raise ValueError(f"{where}: not an array ({error})") from None
         if array.dtype.kind not in "fiu":
             raise ValueError(f"{where}: dtype must be numeric (float or int), got {array.dtype}")
-        if array.shape != self.action_space.shape:
-            raise ValueError(f"{where}: shape must be {self.action_space.shape}, got {array.shape}")
+        if array.shape != self._action_shape:
+            raise ValueError(f"{where}: shape must be {self._action_shape}, got {array.shape}")
         array = array.astype(np.float64)
         if not np.all(np.isfinite(array)):
             raise ValueError(f"{where}: contains NaN or infinity: {array.tolist()}")
-        low, high = self.action_space.low, self.action_space.high
+        low, high = self._action_low, self._action_high
         outside = np.flatnonzero((array < low) | (array > high))
-        if outside.size:
-            i = int(outside[0])
-            raise ValueError(
-                f"{where}: component {i} = {array[i]!r} is outside the action space "
-                f"[{float(low[i])}, {float(high[i])}] (components 0-5: start and end points in metres, "
-                "6: verdict); wrap the env in imitation_env.wrappers.ClipAction to clip instead"
-            )
-        return array
+        if outside.size == 0:
+            return array  # a valid action given as a list or tuple
+        i = int(outside[0])
+        raise ValueError(
+            f"{where}: component {i} = {array[i]!r} is outside the action space "
+            f"[{low[i]}, {high[i]}] (components 0-5: start and end points in metres, "
+            "6: verdict); wrap the env in imitation_env.wrappers.ClipAction to clip instead"
+        )
 
     def advance(self, action: np.ndarray) -> tuple[dict[str, float], dict[str, Any] | None]:
         """Apply the acting agent's (checked) action; return the rewards and the finished game's info.
