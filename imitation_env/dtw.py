@@ -43,38 +43,52 @@ float64 (any real dtype); all arithmetic is float64.
 ## How ``nearest`` is fast, and why it is exact
 
 ``nearest`` is the hot path of every experiment (two searches per game, repertoires of hundreds of
-categories). It is stateless (nothing is cached between calls) and prunes with lower bounds ``LB <=
-D^2`` that hold *in floating point*, not only in exact arithmetic, so pruning never changes a result:
+categories). It is stateless (nothing is cached between calls) and prunes with lower bounds
+``LB <= D^2`` that hold *in floating point*, not only in exact arithmetic, so pruning never changes a
+result. Write ``q`` for the query (n points), ``p`` for a prototype (m points), ``c(i, j)`` for the
+cost of query point i against prototype point j.
 
-1. LB_Kim (first/last points), for all K prototypes: every path contains ``(0, 0)`` and
-   ``(T-1, U-1)``, so ``D^2 >= c(0, 0) + c(T-1, U-1)`` (only ``c(0, 0)`` when both lengths are 1).
-   The prototype with the smallest LB_Kim (lowest index among equal ones) gets a full DTW: the first
-   best-so-far ``best``.
+1. LB_Kim, for all K prototypes: every path contains ``(0, 0)`` and ``(n-1, m-1)``, so
+   ``D^2 >= c(0, 0) + c(n-1, m-1)`` (only ``c(0, 0)`` when n = m = 1). The prototype with the
+   smallest LB_Kim (lowest index among equal ones) gets a full DTW: the first best-so-far ``best``.
 2. The others whose LB_Kim can still beat or tie ``best`` are visited in increasing LB_Kim order
-   (stable, so equal bounds go by index); the visit stops at the first bound that cannot.
-3. LB_Box (an LB_Keogh envelope for an unconstrained window): the envelope of the query over the whole
-   path is its bounding box ``[lo, hi]``. Every path visits every column ``j`` (prototype point
-   ``p_j``) at least once, in distinct cells, and for any query point ``q_i`` inside the box
-   ``|q_i - p_j|^2 >= e_j = sum over axes of (distance of p_j to [lo, hi] along that axis)^2``. Hence
-   ``D^2 >= c(0, 0) + e_1 + ... + e_{T-2} + c(U-1, T-1)`` (columns 0 and T-1 are known to contain the
-   end cells, which cost at least their ``e``). This direction (prototype points against the query's
-   box) is the stateless one: the box is computed once per search, then O(T) per prototype.
-4. DTW with early abandoning: cells are computed anti-diagonal by anti-diagonal (``i + j = k``; no
+   (a binary heap); the visit stops at the first bound above ``best``.
+3. Corner layers: layer ``l`` is the set of cells with ``max(i, j) = l``. A step raises ``max(i, j)``
+   by at most 1, so every path has a cell on every layer, and likewise on the layers
+   ``max(n-1-i, m-1-j) = l`` counted from the end. The first and last ``r = min(3, n // 2, m // 2)``
+   layers are disjoint, so the sum of their minimum costs bounds ``D^2`` (tried with 2, then 3
+   layers at each end).
+4. LB_Box, an LB_Keogh envelope for an unconstrained window. With no window, the envelope of the
+   query over all the cells a prototype point can be matched with is the query's whole bounding box
+   ``[lo, hi]``. Every path visits every column ``j`` at least once, and for any query point ``q_i`` in
+   the box ``|q_i - p_j|^2 >= e_j``, the squared distance of ``p_j`` to the box. The path's cells in
+   columns ``r .. m-1-r`` are distinct from its corner-layer cells (those have ``j < r`` or
+   ``j > m-1-r``), hence ``D^2 >= front layers + e_r + ... + e_{m-1-r} + back layers``. The same
+   holds with the roles swapped (rows ``i`` of the query against the prototype's box); the first
+   direction needs only the query's box (computed once per search), the second the prototype's
+   (one extra O(m) pass), so it comes second. Both are tried: on arm trajectories each prunes
+   candidates the other lets through.
+5. DTW with early abandoning: cells are computed anti-diagonal by anti-diagonal (``i + j = k``; no
    dependency inside a diagonal, so the compiler vectorises it). A step increases ``i + j`` by 1 or 2,
    so every path has a cell on diagonal ``k`` or ``k + 1``; when no cell of two consecutive
    diagonals can beat or tie ``best``, the prototype cannot win and is abandoned.
 
 A bound prunes prototype ``k`` only when it is larger than ``best``, or equal to it and ``k`` is above
-the index of the best so far (that tie is lost anyway): equal distances are always resolved by index.
+the index of the best so far (that tie is lost anyway): equal distances are always resolved by index,
+whatever the order of the visit.
 
 Why the bounds hold in floating point: IEEE addition, subtraction and multiplication are correctly
 rounded, hence monotone (``x <= x'`` implies ``fl(x + y) <= fl(x' + y)``), and adding a non-negative
-term never decreases a sum. The computed ``acc(T-1, U-1)`` is the left-to-right sum along one path
+term never decreases a sum. The computed ``acc(n-1, m-1)`` is the left-to-right sum along one path
 (the one the computed minima pick), so inserting that path's other cells into a bound's sum, or
-replacing a term by a larger one, can only increase it. Each bound is summed in path order from
-exactly the same cell costs (same formula, same operand order), and every ``e_j`` is computed from
-``|p_j - lo|`` or ``|p_j - hi|``, which are never larger than ``|p_j - q_i|`` for ``q_i`` in the box.
-The kernels are compiled without fast-math, so nothing is reassociated or fused into FMAs.
+replacing a term by a larger one, can only increase it. Each bound is therefore summed in path order
+(front layers, then the middle columns or rows in order, then the back layers from the inside out)
+from exactly the same cell costs (same expression, same operand order), and every ``e_j`` is built
+from ``fl(lo - v)`` or ``fl(v - hi)``, never larger than ``|fl(v - x)|`` for ``x`` in the box. The
+kernels are compiled without fast-math, so nothing is reassociated or fused into FMAs.
+
+The only O(K T) pass left in a search is the NaN/inf check of the prototypes; ``check_finite=False``
+skips it (see :func:`nearest`).
 
 The set operations run in parallel over both cores (numba ``prange``): ``nearest_many`` over the
 queries, ``pairwise`` over the rows (over the pairs of the upper triangle when both arguments are the
@@ -112,7 +126,7 @@ def _all_finite(x):
     return s == 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _soa(a, out):
     # (n, 3) points -> out[0:3, 0:n], one contiguous row per axis (what the diagonal loop reads).
     for i in range(a.shape[0]):
@@ -121,7 +135,7 @@ def _soa(a, out):
         out[2, i] = np.float64(a[i, 2])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _reversed_padded(b, n, out):
     # Cell (i, j) of diagonal k = i + j reads prototype point j at out[:, n + m - 1 - k + i], which is
     # contiguous and increasing in i. Columns outside [n, n + m - 1] stay +inf: cells off the grid then
@@ -134,7 +148,7 @@ def _reversed_padded(b, n, out):
         out[2, base - j] = np.float64(b[j, 2])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _new_padded(n, m):
     return np.full((3, 2 * n + m - 1), np.inf)
 
@@ -216,88 +230,123 @@ def _dtw_sq(a, b):
     _soa(a, qs)
     rb = _new_padded(n, m)
     _reversed_padded(b, n, rb)
-    d0 = np.empty(n + 1)
-    d1 = np.empty(n + 1)
-    d2 = np.empty(n + 1)
+    diagonals = np.empty((3, n + 1))
+    d0 = diagonals[0]
+    d1 = diagonals[1]
+    d2 = diagonals[2]
     return _dtw_diag(qs, n, rb, m, np.inf, True, d0, d1, d2)
 
 
 @numba.njit(cache=True)
-def _cost(a, i, b, j):
-    dx = np.float64(a[i, 0]) - np.float64(b[j, 0])
-    dy = np.float64(a[i, 1]) - np.float64(b[j, 1])
-    dz = np.float64(a[i, 2]) - np.float64(b[j, 2])
+def _distance_checked(a, b):
+    # One dispatch for the whole of distance(): NaN signals a non-finite input.
+    if not (_all_finite(a) and _all_finite(b)):
+        return np.nan
+    return math.sqrt(_dtw_sq(a, b))
+
+
+@numba.njit(cache=True, inline="always")
+def _pcost(q, i, protos, k, j):
+    # c(i, j) between query point i and point j of prototype k; same expression as in _dtw_diag.
+    dx = np.float64(q[i, 0]) - np.float64(protos[k, j, 0])
+    dy = np.float64(q[i, 1]) - np.float64(protos[k, j, 1])
+    dz = np.float64(q[i, 2]) - np.float64(protos[k, j, 2])
     return dx * dx + dy * dy + dz * dz
 
 
-@numba.njit(cache=True)
-def _box_excess(v, lo, hi):
-    # Distance of v to [lo, hi] along one axis, as |v - lo| or |v - hi| (see the module docstring).
-    if v < lo:
-        return lo - v
-    if v > hi:
-        return v - hi
-    return 0.0
+@numba.njit(cache=True, inline="always")
+def _excess(v, lo, hi):
+    # Distance of v to [lo, hi] along one axis, computed as fl(lo - v) or fl(v - hi) (at most one is
+    # positive since lo <= hi), never above |v - x| for x in [lo, hi] (see the module docstring).
+    # Written with selects, not branches: which side a point falls on is unpredictable.
+    e = lo - v
+    f = v - hi
+    e = f if f > e else e
+    return e if e > 0.0 else 0.0
 
 
-@numba.njit(cache=True)
-def _box_term(pts, j, lo, hi):
-    # Squared distance of point j of pts to the box [lo, hi]: never above |pts_j - x|^2, x in box.
-    ex = _box_excess(np.float64(pts[j, 0]), lo[0], hi[0])
-    ey = _box_excess(np.float64(pts[j, 1]), lo[1], hi[1])
-    ez = _box_excess(np.float64(pts[j, 2]), lo[2], hi[2])
-    return ex * ex + ey * ey + ez * ez
+@numba.njit(cache=True, inline="always")
+def _box_sum(pts, k, start, stop, lo, hi, acc):
+    # acc + sum over points start..stop-1 of trajectory k of pts (N, T, 3) of their squared
+    # distance to the box [lo, hi], added one at a time in point order (the path order).
+    for j in range(start, stop):
+        ex = _excess(np.float64(pts[k, j, 0]), lo[0], hi[0])
+        ey = _excess(np.float64(pts[k, j, 1]), lo[1], hi[1])
+        ez = _excess(np.float64(pts[k, j, 2]), lo[2], hi[2])
+        acc = acc + (ex * ex + ey * ey + ez * ez)
+    return acc
 
 
-@numba.njit(cache=True)
-def _bounding_box(pts, lo, hi):
+@numba.njit(cache=True, inline="always")
+def _bounding_box(pts, k, lo, hi):
+    # Per-axis min and max of trajectory k of pts (N, T, 3).
     for d in range(3):
-        lo[d] = np.float64(pts[0, d])
+        lo[d] = np.float64(pts[k, 0, d])
         hi[d] = lo[d]
-    for i in range(1, pts.shape[0]):
+    for i in range(1, pts.shape[1]):
         for d in range(3):
-            v = np.float64(pts[i, d])
-            if v < lo[d]:
-                lo[d] = v
-            if v > hi[d]:
-                hi[d] = v
+            v = np.float64(pts[k, i, d])
+            a = lo[d]
+            b = hi[d]
+            lo[d] = v if v < a else a
+            hi[d] = v if v > b else b
 
 
-@numba.njit(cache=True)
-def _corner_layers(q, p, r, out):
-    # Minimum cost on each of the first r and last r "layers" of the cost matrix. Layer l from the
-    # start is {(i, j): max(i, j) = l}; max(i, j) grows by at most 1 per step, so every path has a
-    # cell on every layer; likewise from the end with max(n-1-i, m-1-j). With 2 r <= min(n, m) the
-    # 2 r layers are disjoint. out[0:r] front layers in path order, out[r:2r] back layers in path
-    # order (l = r-1 down to 0).
+@numba.njit(cache=True, inline="always")
+def _front_layer(q, protos, k, layer):
+    # Minimum cost on layer l = {(i, j): max(i, j) = l} of the cost matrix of q and prototype k.
+    # max(i, j) grows by at most 1 per step of a path, so every path has a cell on every layer.
+    best = _pcost(q, layer, protos, k, 0)
+    for j in range(1, layer + 1):
+        c = _pcost(q, layer, protos, k, j)
+        best = c if c < best else best
+    for i in range(layer):
+        c = _pcost(q, i, protos, k, layer)
+        best = c if c < best else best
+    return best
+
+
+@numba.njit(cache=True, inline="always")
+def _back_layer(q, protos, k, layer):
+    # The same from the end: layer l = {(i, j): max(n-1-i, m-1-j) = l}.
     n = q.shape[0]
-    m = p.shape[0]
-    for layer in range(r):
-        best = _cost(q, layer, p, 0)
-        for j in range(1, layer + 1):
-            c = _cost(q, layer, p, j)
-            best = c if c < best else best
-        for i in range(layer):
-            c = _cost(q, i, p, layer)
-            best = c if c < best else best
-        out[layer] = best
-        a = n - 1 - layer
-        b = m - 1 - layer
-        best = _cost(q, a, p, m - 1)
-        for j in range(b, m - 1):
-            c = _cost(q, a, p, j)
-            best = c if c < best else best
-        for i in range(a + 1, n):
-            c = _cost(q, i, p, b)
-            best = c if c < best else best
-        out[2 * r - 1 - layer] = best
+    m = protos.shape[1]
+    a = n - 1 - layer
+    b = m - 1 - layer
+    best = _pcost(q, a, protos, k, m - 1)
+    for j in range(b, m - 1):
+        c = _pcost(q, a, protos, k, j)
+        best = c if c < best else best
+    for i in range(a + 1, n):
+        c = _pcost(q, i, protos, k, b)
+        best = c if c < best else best
+    return best
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _cannot_win(bound, best, k, best_k):
     # A prototype whose lower bound exceeds the best so far, or equals it while the best so far has
     # a lower index (the tie would go to the best so far), cannot become the nearest.
     return bound > best or (bound == best and k > best_k)
+
+
+@numba.njit(cache=True, inline="always")
+def _sift_down(heap, keys, pos, size):
+    # Binary min-heap of indices ordered by keys[index] (np.argsort would compile for seconds).
+    item = heap[pos]
+    key = keys[item]
+    while True:
+        child = 2 * pos + 1
+        if child >= size:
+            break
+        if child + 1 < size and keys[heap[child + 1]] < keys[heap[child]]:
+            child += 1
+        if keys[heap[child]] < key:
+            heap[pos] = heap[child]
+            pos = child
+        else:
+            break
+    heap[pos] = item
 
 
 @numba.njit(cache=True)
@@ -307,81 +356,98 @@ def _nearest_sq(q, protos):
     num = protos.shape[0]
     m = protos.shape[1]
     single = n == 1 and m == 1
-    # Corner layers used by the second stage (the middle rows/columns get the box terms).
+    # Corner layers (front and back, disjoint when 2 r <= min(n, m)) used by stages 2 and 3.
     r = min(3, n // 2, m // 2)
 
+    # Few allocations (about 30 ns each): small work arrays are rows of one array.
     qs = np.empty((3, n))
     _soa(q, qs)
-    q_lo = np.empty(3)
-    q_hi = np.empty(3)
-    _bounding_box(q, q_lo, q_hi)
-    p_lo = np.empty(3)
-    p_hi = np.empty(3)
-    layers = np.empty(2 * r)
+    q3 = q.reshape((1, n, 3))
+    small = np.empty((6, 4))
+    q_lo = small[0]
+    q_hi = small[1]
+    p_lo = small[2]
+    p_hi = small[3]
+    front = small[4]
+    back = small[5]
+    _bounding_box(q3, 0, q_lo, q_hi)
 
     # Stage 1: LB_Kim for everyone; its minimum (lowest index) seeds the best so far.
     lb_kim = np.empty(num)
     first = 0
     for k in range(num):
-        lb = _cost(q, 0, protos[k], 0)
+        lb = _pcost(q, 0, protos, k, 0)
         if not single:
-            lb = lb + _cost(q, n - 1, protos[k], m - 1)
+            lb = lb + _pcost(q, n - 1, protos, k, m - 1)
         lb_kim[k] = lb
         if lb < lb_kim[first]:
             first = k
 
     rb = _new_padded(n, m)
-    d0 = np.empty(n + 1)
-    d1 = np.empty(n + 1)
-    d2 = np.empty(n + 1)
+    diagonals = np.empty((3, n + 1))
+    d0 = diagonals[0]
+    d1 = diagonals[1]
+    d2 = diagonals[2]
     _reversed_padded(protos[first], n, rb)
     best = _dtw_diag(qs, n, rb, m, np.inf, True, d0, d1, d2)
     best_k = first
 
-    # The others that might beat or tie the seed, visited in increasing LB_Kim. The sort need not be
-    # stable: the loop stops only at a bound strictly above the best, and each tie is decided by
-    # _cannot_win on the indices themselves.
-    cand = np.empty(num, dtype=np.int64)
-    count = 0
+    # The others that might beat or tie the seed, visited in increasing LB_Kim (a heap: the visit
+    # usually stops long before the last candidate). The order of equal bounds does not matter: the
+    # loop stops only at a bound strictly above the best, and ties are decided by _cannot_win.
+    heap = np.empty(num, dtype=np.int64)
+    size = 0
     for k in range(num):
         if k != first and not _cannot_win(lb_kim[k], best, k, first):
-            cand[count] = k
-            count += 1
-    if count == 0:
-        return best_k, best
-    cand = cand[:count]
-    order = np.argsort(lb_kim[cand])
+            heap[size] = k
+            size += 1
+    for pos in range(size // 2 - 1, -1, -1):
+        _sift_down(heap, lb_kim, pos, size)
 
-    for t in range(count):
-        k = cand[order[t]]
+    while size > 0:
+        k = heap[0]
+        size -= 1
+        heap[0] = heap[size]
+        _sift_down(heap, lb_kim, 0, size)
         if lb_kim[k] > best:
             break
         if _cannot_win(lb_kim[k], best, k, best_k):
             continue
-        p = protos[k]
-        # Stage 2: corner layers + LB_Box (prototype points against the query's box), in path order.
-        _corner_layers(q, p, r, layers)
-        front = 0.0
-        for layer in range(r):
-            front = front + layers[layer]
-        lb = front
-        for j in range(r, m - r):
-            lb = lb + _box_term(p, j, q_lo, q_hi)
-        for layer in range(r, 2 * r):
-            lb = lb + layers[layer]
+        # Stage 2: corner layers, one pair at a time. Each bound sums cell costs in path order:
+        # front layers 0..l, then back layers l..0.
+        if r >= 1:
+            front[0] = _pcost(q, 0, protos, k, 0)
+            back[0] = _pcost(q, n - 1, protos, k, m - 1)
+            head = front[0]
+            pruned = False
+            for layer in range(1, r):
+                front[layer] = _front_layer(q, protos, k, layer)
+                back[layer] = _back_layer(q, protos, k, layer)
+                head = head + front[layer]
+                lb = head
+                for b in range(layer, -1, -1):
+                    lb = lb + back[b]
+                if _cannot_win(lb, best, k, best_k):
+                    pruned = True
+                    break
+            if pruned:
+                continue
+        else:
+            head = 0.0
+        # Stage 3: LB_Box both ways on the middle columns / rows, corner layers at the ends.
+        lb = _box_sum(protos, k, r, m - r, q_lo, q_hi, head)
+        for b in range(r - 1, -1, -1):
+            lb = lb + back[b]
         if _cannot_win(lb, best, k, best_k):
             continue
-        # Stage 3: the same with the roles swapped (query points against the prototype's box).
-        _bounding_box(p, p_lo, p_hi)
-        lb = front
-        for i in range(r, n - r):
-            lb = lb + _box_term(q, i, p_lo, p_hi)
-        for layer in range(r, 2 * r):
-            lb = lb + layers[layer]
+        _bounding_box(protos, k, p_lo, p_hi)
+        lb = _box_sum(q3, 0, r, n - r, p_lo, p_hi, head)
+        for b in range(r - 1, -1, -1):
+            lb = lb + back[b]
         if _cannot_win(lb, best, k, best_k):
             continue
         # Stage 4: DTW, abandoned as soon as it cannot win.
-        _reversed_padded(p, n, rb)
+        _reversed_padded(protos[k], n, rb)
         d = _dtw_diag(qs, n, rb, m, best, k < best_k, d0, d1, d2)
         if d < best or (d == best and k < best_k):
             best = d
@@ -390,16 +456,16 @@ def _nearest_sq(q, protos):
 
 
 @numba.njit(cache=True)
-def _nearest_checked(q, protos):
-    if not (_all_finite(q) and _all_finite(protos)):
+def _nearest_checked(q, protos, check_protos):
+    if not (_all_finite(q) and (not check_protos or _all_finite(protos))):
         return _NOT_FINITE, np.nan
     k, d = _nearest_sq(q, protos)
     return k, math.sqrt(d)
 
 
 @numba.njit(cache=True, parallel=True)
-def _nearest_many(qs, protos, out_idx, out_dist):
-    if not (_all_finite(qs) and _all_finite(protos)):
+def _nearest_many(qs, protos, check_protos, out_idx, out_dist):
+    if not (_all_finite(qs) and (not check_protos or _all_finite(protos))):
         return False
     for i in numba.prange(qs.shape[0]):
         k, d = _nearest_sq(qs[i], protos)
@@ -414,9 +480,10 @@ def _row_distances(a, b_padded, m, out_row, start):
     n = a.shape[0]
     qs = np.empty((3, n))
     _soa(a, qs)
-    d0 = np.empty(n + 1)
-    d1 = np.empty(n + 1)
-    d2 = np.empty(n + 1)
+    diagonals = np.empty((3, n + 1))
+    d0 = diagonals[0]
+    d1 = diagonals[1]
+    d2 = diagonals[2]
     for j in range(start, b_padded.shape[0]):
         out_row[j] = math.sqrt(_dtw_diag(qs, n, b_padded[j], m, np.inf, True, d0, d1, d2))
 
@@ -518,17 +585,24 @@ def distance(a: ArrayLike, b: ArrayLike) -> float:
     """
     a_arr = _as_array(a, "a", 2, keep_float32=False)
     b_arr = _as_array(b, "b", 2, keep_float32=False)
-    if not (_all_finite(a_arr) and _all_finite(b_arr)):
+    d = _distance_checked(a_arr, b_arr)
+    if d != d:
         _raise_not_finite(a=a_arr, b=b_arr)
-    return math.sqrt(_dtw_sq(a_arr, b_arr))
+    return float(d)
 
 
-def nearest(query: ArrayLike, prototypes: ArrayLike) -> tuple[int, float]:
+def nearest(
+    query: ArrayLike, prototypes: ArrayLike, *, check_finite: bool = True
+) -> tuple[int, float]:
     """The prototype nearest to ``query`` under DTW: ``(index, distance)``.
 
     ``query`` is (U, 3), ``prototypes`` (K, T, 3) (a repertoire's observations, same frame as the
     query). Returns the index into ``prototypes`` (lowest index among equal distances) and its
     distance in the units of the input; ``(-1, inf)`` when ``K == 0``.
+
+    ``check_finite=False`` skips the NaN/inf check of ``prototypes`` (as in scipy), a pass over all
+    K T points that costs about as much as the search itself at K = 1000; use it only for
+    repertoires known to be finite (the result is unspecified otherwise). The query is always checked.
     """
     q = _as_array(query, "query", 2, keep_float32=False)
     p = _as_array(prototypes, "prototypes", 3, keep_float32=True)
@@ -536,17 +610,19 @@ def nearest(query: ArrayLike, prototypes: ArrayLike) -> tuple[int, float]:
         if not _all_finite(q):
             _raise_not_finite(query=q)
         return -1, math.inf
-    k, d = _nearest_checked(q, p)
+    k, d = _nearest_checked(q, p, bool(check_finite))
     if k == _NOT_FINITE:
         _raise_not_finite(query=q, prototypes=p)
     return int(k), float(d)
 
 
-def nearest_many(queries: ArrayLike, prototypes: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+def nearest_many(
+    queries: ArrayLike, prototypes: ArrayLike, *, check_finite: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """``nearest`` for each of ``queries`` (Q, U, 3) against ``prototypes`` (K, T, 3), in parallel.
 
     Returns ``(indices, distances)``: int64 (Q,) and float64 (Q,), each as ``nearest`` would return
-    it (-1 and inf when ``K == 0``).
+    it (-1 and inf when ``K == 0``). ``check_finite`` as in :func:`nearest`.
     """
     qs = _as_array(queries, "queries", 3, keep_float32=False)
     p = _as_array(prototypes, "prototypes", 3, keep_float32=True)
@@ -554,10 +630,10 @@ def nearest_many(queries: ArrayLike, prototypes: ArrayLike) -> tuple[np.ndarray,
     idx = np.full(num_q, -1, dtype=np.int64)
     dist = np.full(num_q, np.inf)
     if p.shape[0] == 0 or num_q == 0:
-        if not (_all_finite(qs) and _all_finite(p)):
+        if not (_all_finite(qs) and (not check_finite or _all_finite(p))):
             _raise_not_finite(queries=qs, prototypes=p)
         return idx, dist
-    if not _nearest_many(qs, p, idx, dist):
+    if not _nearest_many(qs, p, bool(check_finite), idx, dist):
         _raise_not_finite(queries=qs, prototypes=p)
     return idx, dist
 

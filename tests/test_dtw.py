@@ -1,0 +1,346 @@
+"""Tests of imitation_env.dtw against a plain reference DTW written here.
+
+The reference is the textbook recurrence on a full (T+1) x (U+1) table with an infinite border, in
+pure Python. It evaluates every cell cost with the same expression as the module, so on the same
+inputs the two agree bit for bit (the assertions still use rtol 1e-9 for distances); on the dyadic
+grid used for ties every cost and sum is exact, so equal distances are truly equal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from imitation_env import dtw
+
+SETTINGS = settings(max_examples=60, deadline=None)
+RTOL = 1e-9
+
+
+def reference_sq(a: np.ndarray, b: np.ndarray) -> float:
+    """Accumulated squared-Euclidean cost of the best warping path (steps (1,0), (0,1), (1,1))."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    n, m = len(a), len(b)
+    acc = [[math.inf] * (m + 1) for _ in range(n + 1)]
+    acc[0][0] = 0.0
+    for i in range(1, n + 1):
+        for j in range(1, m + 1):
+            dx = float(a[i - 1, 0]) - float(b[j - 1, 0])
+            dy = float(a[i - 1, 1]) - float(b[j - 1, 1])
+            dz = float(a[i - 1, 2]) - float(b[j - 1, 2])
+            cost = dx * dx + dy * dy + dz * dz
+            acc[i][j] = cost + min(acc[i - 1][j], acc[i][j - 1], acc[i - 1][j - 1])
+    return acc[n][m]
+
+
+def reference(a: np.ndarray, b: np.ndarray) -> float:
+    return math.sqrt(reference_sq(a, b))
+
+
+def brute_force_nearest(query: np.ndarray, prototypes: np.ndarray) -> tuple[int, float]:
+    """First index of the smallest reference distance: the documented tie rule."""
+    best_k, best = -1, math.inf
+    for k in range(len(prototypes)):
+        d = reference(query, prototypes[k])
+        if d < best:
+            best_k, best = k, d
+    return best_k, best
+
+
+# ----------------------------------------------------------------------------------------------------
+# Strategies
+
+coords = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False, width=64)
+# Multiples of 1/4 in [-1, 1]: every cost and partial sum is exact, so ties are exact.
+dyadic = st.sampled_from([-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0])
+dtypes = st.sampled_from([np.float64, np.float32])
+
+
+def trajectory(max_length: int = 12, elements=coords):
+    return st.integers(1, max_length).flatmap(
+        lambda t: arrays(np.float64, (t, 3), elements=elements)
+    )
+
+
+@st.composite
+def trajectory_set(draw, max_num=12, max_length=10, elements=coords, min_num=0):
+    k = draw(st.integers(min_num, max_num))
+    t = draw(st.integers(1, max_length))
+    return draw(arrays(np.float64, (k, t, 3), elements=elements))
+
+
+@st.composite
+def adversarial_set(draw):
+    """Prototypes built to stress pruning: duplicates, near-duplicates, all-equal sets, the query."""
+    t = draw(st.integers(1, 8))
+    query = draw(arrays(np.float64, (t, 3), elements=coords))
+    base = draw(arrays(np.float64, (draw(st.integers(1, 6)), t, 3), elements=coords))
+    pieces = [base]
+    kind = draw(st.sampled_from(["dup", "near", "query", "const", "mixed"]))
+    if kind in ("dup", "mixed"):
+        pieces.append(base[draw(st.permutations(range(len(base))))])
+    if kind in ("near", "mixed"):
+        eps = draw(st.sampled_from([1e-15, 1e-12, 1e-9, 1e-6]))
+        pieces.append(base + eps * draw(st.sampled_from([-1.0, 1.0])))
+    if kind in ("query", "mixed"):
+        pieces.append(np.repeat(query[None], 2, axis=0))
+    if kind == "const":
+        pieces = [np.full((draw(st.integers(1, 6)), t, 3), draw(coords))]
+    protos = np.concatenate(pieces)
+    order = draw(st.permutations(range(len(protos))))
+    return query, protos[list(order)]
+
+
+# ----------------------------------------------------------------------------------------------------
+# distance
+
+
+@SETTINGS
+@given(a=trajectory(), b=trajectory(), dtype=dtypes)
+def test_distance_equals_reference(a, b, dtype):
+    a, b = a.astype(dtype), b.astype(dtype)
+    assert dtw.distance(a, b) == pytest.approx(reference(a, b), rel=RTOL, abs=0.0)
+
+
+@SETTINGS
+@given(a=trajectory(), b=trajectory())
+def test_distance_symmetric_and_zero_on_identical(a, b):
+    assert dtw.distance(a, b) == dtw.distance(b, a)
+    assert dtw.distance(a, a) == 0.0
+    assert dtw.distance(a, a.copy()) == 0.0
+
+
+def test_distance_known_values():
+    a = np.zeros((3, 3))
+    b = np.zeros((5, 3))
+    b[:, 0] = [0.0, 0.0, 1.0, 0.0, 0.0]
+    # The cell with b_2 costs 1 on every path: D = 1.
+    assert dtw.distance(a, b) == 1.0
+    # Time-shifted copies are at distance 0: warping absorbs the repetition.
+    c = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0]])
+    d = np.array([[0.0, 0, 0], [0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 0, 0]])
+    assert dtw.distance(c, d) == 0.0
+    assert dtw.distance([[0, 0, 0]], [[3, 4, 0]]) == 5.0  # lists and ints are accepted
+
+
+def test_distance_agrees_with_dtaidistance():
+    dtw_ndim = pytest.importorskip("dtaidistance.dtw_ndim")
+    rng = np.random.default_rng(3)
+    for t, u in [(50, 50), (50, 37), (1, 9)]:
+        a, b = rng.random((t, 3)), rng.random((u, 3))
+        assert dtw.distance(a, b) == pytest.approx(dtw_ndim.distance(a, b), rel=RTOL)
+
+
+# ----------------------------------------------------------------------------------------------------
+# nearest and nearest_many
+
+
+@SETTINGS
+@given(query=trajectory(), protos=trajectory_set(), dtype=dtypes)
+def test_nearest_equals_brute_force(query, protos, dtype):
+    protos = protos.astype(dtype)
+    k, d = dtw.nearest(query, protos)
+    bk, bd = brute_force_nearest(query, protos)
+    assert k == bk
+    assert d == pytest.approx(bd, rel=RTOL, abs=0.0) if bk >= 0 else d == math.inf
+
+
+@SETTINGS
+@given(
+    query=trajectory(elements=dyadic),
+    protos=trajectory_set(max_num=16, max_length=5, elements=dyadic, min_num=1),
+)
+def test_nearest_ties_go_to_lowest_index(query, protos):
+    # Exact duplicates at random positions force ties; the grid makes many others.
+    rng = np.random.default_rng(len(protos))
+    dup = protos[rng.integers(len(protos), size=len(protos))]
+    protos = np.concatenate([protos, dup])[rng.permutation(2 * len(protos))]
+    assert dtw.nearest(query, protos) == brute_force_nearest(query, protos)
+
+
+@SETTINGS
+@given(case=adversarial_set())
+def test_pruning_never_changes_the_result(case):
+    query, protos = case
+    expected = brute_force_nearest(query, protos)
+    k, d = dtw.nearest(query, protos)
+    assert k == expected[0]
+    assert d == pytest.approx(expected[1], rel=RTOL, abs=0.0)
+    # The same search on a copy of the winner's observation: distance 0, first such index.
+    target = protos[len(protos) // 2]
+    zero = [i for i in range(len(protos)) if reference_sq(target, protos[i]) == 0.0]
+    assert dtw.nearest(target, protos) == (zero[0], 0.0)
+
+
+def test_nearest_realistic_curves_against_brute_force():
+    # Smooth curves in a 0.5 m box, the queries noisy copies of some of them (the game's case), plus
+    # unrelated queries: what the cascade prunes most and least.
+    rng = np.random.default_rng(7)
+    t = np.linspace(0.0, 1.0, 20)[:, None]
+    start, end, bend = rng.random((3, 60, 1, 3)) * 0.5
+    protos = (1 - t) ** 2 * start + 2 * t * (1 - t) * bend + t**2 * end
+    for i in range(12):
+        query = protos[i * 5] + rng.normal(0.0, 0.01, (20, 3)) if i % 2 else rng.random((20, 3))
+        expected = brute_force_nearest(query, protos)
+        k, d = dtw.nearest(query, protos)
+        assert k == expected[0]
+        assert d == pytest.approx(expected[1], rel=RTOL)
+
+
+def test_nearest_game_sizes_against_unpruned_search():
+    # T = 50, K = 400 (the sizes of the game): the pruned search against DTW on every prototype.
+    rng = np.random.default_rng(11)
+    t = np.linspace(0.0, 1.0, 50)[:, None]
+    start, end, bend = rng.random((3, 400, 1, 3)) * 0.5
+    protos = (1 - t) ** 2 * start + 2 * t * (1 - t) * bend + t**2 * end
+    protos = np.concatenate([protos, protos[::7]])  # exact duplicates at higher indices
+    for i in range(20):
+        base = protos[rng.integers(len(protos))]
+        query = base + rng.uniform(-0.02, 0.02, base.shape) if i % 4 else rng.random((50, 3)) * 0.5
+        full = np.array([dtw.distance(query, p) for p in protos])
+        expected = int(np.argmin(full))
+        assert dtw.nearest(query, protos) == (expected, full[expected])
+        assert dtw.nearest(query, protos.astype(np.float32))[0] == int(
+            np.argmin([dtw.distance(query, p) for p in protos.astype(np.float32)])
+        )
+
+
+@SETTINGS
+@given(query=trajectory(), protos=trajectory_set(min_num=1))
+def test_check_finite_false_gives_the_same_result(query, protos):
+    assert dtw.nearest(query, protos, check_finite=False) == dtw.nearest(query, protos)
+    many = dtw.nearest_many(query[None], protos, check_finite=False)
+    assert (many[0][0], many[1][0]) == dtw.nearest(query, protos)
+
+
+def test_check_finite_false_still_checks_the_query():
+    with pytest.raises(ValueError, match="^query: .*NaN"):
+        dtw.nearest(np.full((3, 3), np.nan), GOOD_SET, check_finite=False)
+    k, _ = dtw.nearest(GOOD, _with(GOOD_SET, (1, 0, 0), np.nan), check_finite=False)
+    assert k in (0, 1)  # unspecified, but no exception and a valid index
+
+
+def test_nearest_empty_and_single():
+    query = np.ones((4, 3))
+    assert dtw.nearest(query, np.empty((0, 4, 3))) == (-1, math.inf)
+    proto = np.zeros((1, 6, 3))
+    k, d = dtw.nearest(query, proto)
+    assert k == 0 and d == pytest.approx(reference(query, proto[0]), rel=RTOL)
+    assert isinstance(k, int) and isinstance(d, float)
+    assert dtw.nearest(query, np.repeat(query[None], 5, axis=0)) == (0, 0.0)
+
+
+@SETTINGS
+@given(queries=trajectory_set(max_num=5), protos=trajectory_set(), dtype=dtypes)
+def test_nearest_many_equals_nearest(queries, protos, dtype):
+    protos = protos.astype(dtype)
+    idx, dist = dtw.nearest_many(queries.astype(dtype), protos)
+    assert idx.dtype == np.int64 and dist.dtype == np.float64
+    assert idx.shape == dist.shape == (len(queries),)
+    for i, query in enumerate(queries.astype(dtype)):
+        k, d = dtw.nearest(query, protos)
+        assert idx[i] == k
+        assert dist[i] == d
+
+
+# ----------------------------------------------------------------------------------------------------
+# pairwise
+
+
+@SETTINGS
+@given(
+    a_set=trajectory_set(max_num=6),
+    b_set=trajectory_set(max_num=6),
+    dtype=dtypes,
+)
+def test_pairwise_equals_reference(a_set, b_set, dtype):
+    a_set, b_set = a_set.astype(dtype), b_set.astype(dtype)
+    out = dtw.pairwise(a_set, b_set)
+    assert out.shape == (len(a_set), len(b_set)) and out.dtype == np.float64
+    for i in range(len(a_set)):
+        for j in range(len(b_set)):
+            assert out[i, j] == pytest.approx(reference(a_set[i], b_set[j]), rel=RTOL, abs=0.0)
+
+
+@SETTINGS
+@given(a_set=trajectory_set(max_num=9))
+def test_pairwise_same_object_is_symmetric_and_exact(a_set):
+    out = dtw.pairwise(a_set, a_set)
+    assert np.array_equal(out, dtw.pairwise(a_set, a_set.copy()))
+    assert np.array_equal(out, out.T)
+    assert np.all(np.diag(out) == 0.0)
+
+
+# ----------------------------------------------------------------------------------------------------
+# validation
+
+GOOD = np.zeros((4, 3))
+GOOD_SET = np.zeros((2, 4, 3))
+
+
+def test_validation_errors_name_the_argument():
+    cases = [
+        (lambda: dtw.distance(GOOD_SET, GOOD), "a", "dimensions"),
+        (lambda: dtw.distance(GOOD, GOOD_SET), "b", "dimensions"),
+        (lambda: dtw.nearest(GOOD_SET, GOOD_SET), "query", "dimensions"),
+        (lambda: dtw.nearest(GOOD, GOOD_SET[None]), "prototypes", "dimensions"),
+        (lambda: dtw.pairwise(GOOD, GOOD_SET), "a_set", "dimensions"),
+        (lambda: dtw.distance(np.zeros((4, 2)), GOOD), "a", "last axis"),
+        (lambda: dtw.distance(GOOD, np.zeros((0, 3))), "b", "at least one point"),
+        (lambda: dtw.distance(GOOD, np.zeros(3)), "b", "dimensions"),
+        (lambda: dtw.distance(np.full((4, 3), np.nan), GOOD), "a", "NaN"),
+        (lambda: dtw.distance(GOOD, np.full((4, 3), np.inf)), "b", "NaN or infinite"),
+        (lambda: dtw.distance(GOOD.astype(complex), GOOD), "a", "real"),
+        (lambda: dtw.distance([["x", "y", "z"]], GOOD), "a", "real"),
+        (lambda: dtw.nearest(np.zeros((4, 4)), GOOD_SET), "query", "last axis"),
+        (lambda: dtw.nearest(GOOD, np.zeros((2, 4, 2))), "prototypes", "last axis"),
+        (lambda: dtw.nearest(GOOD, np.zeros((4, 3))), "prototypes", "dimensions"),
+        (lambda: dtw.nearest(GOOD, [np.zeros((4, 3)), np.zeros((5, 3))]), "prototypes", "same"),
+        (lambda: dtw.nearest([[np.nan, 0, 0]], GOOD_SET), "query", "NaN"),
+        (lambda: dtw.nearest([[np.nan, 0, 0]], np.zeros((0, 4, 3))), "query", "NaN"),
+        (lambda: dtw.nearest(GOOD, _with(GOOD_SET, (1, 3, 2), np.inf)), "prototypes", "infinite"),
+        (
+            lambda: dtw.nearest(GOOD, _with(GOOD_SET, (1, 2, 0), np.nan).astype(np.float32)),
+            "prototypes",
+            "NaN",
+        ),
+        (lambda: dtw.nearest_many(GOOD, GOOD_SET), "queries", "dimensions"),
+        (lambda: dtw.nearest_many(_with(GOOD_SET, (0, 0, 0), np.nan), GOOD_SET), "queries", "NaN"),
+        (lambda: dtw.nearest_many(GOOD_SET, _with(GOOD_SET, (1, 0, 0), -np.inf)), "prototypes", ""),
+        (lambda: dtw.pairwise(GOOD_SET, [np.zeros((4, 3)), np.zeros((2, 3))]), "b_set", "same"),
+        (lambda: dtw.pairwise(np.zeros((2, 4, 4)), GOOD_SET), "a_set", "last axis"),
+        (lambda: dtw.pairwise(GOOD_SET, _with(GOOD_SET, (0, 1, 1), np.nan)), "b_set", "NaN"),
+    ]
+    for call, name, problem in cases:
+        with pytest.raises(ValueError, match=f"^{name}: .*{problem}"):
+            call()
+
+
+def _with(arr: np.ndarray, index: tuple[int, ...], value: float) -> np.ndarray:
+    out = arr.copy()
+    out[index] = value
+    return out
+
+
+def test_accepts_views_ints_and_mixed_dtypes():
+    rng = np.random.default_rng(1)
+    protos = rng.random((6, 8, 3))
+    query = rng.random((3, 8)).T  # a transposed (non-contiguous) view
+    expected = brute_force_nearest(query, protos)
+    assert dtw.nearest(query, protos[:, ::-1][:, ::-1]) == pytest.approx(expected)
+    assert (
+        dtw.nearest(query.astype(np.float32), protos)[0]
+        == brute_force_nearest(query.astype(np.float32), protos)[0]
+    )
+    # Read-only float32 views: what baselines.repertoire passes.
+    frozen = protos.astype(np.float32)
+    frozen.flags.writeable = False
+    assert dtw.nearest(query, frozen) == dtw.nearest(query, frozen.copy())
+    ints = np.arange(12).reshape(4, 3)
+    assert dtw.distance(ints, ints[::-1]) == pytest.approx(reference(ints, ints[::-1]), rel=RTOL)
