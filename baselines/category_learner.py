@@ -1,0 +1,179 @@
+"""What both of the paper's category learners share: a repertoire, its upkeep, and the game's turns.
+
+A :class:`CategoryLearner` is a :class:`~baselines.policy.Policy` that plays every role of the
+imitation game with one :class:`~baselines.repertoire.Repertoire` (its action category memory,
+emptied at :meth:`bind`). The learning rule of a concrete learner lives in its subclass
+(:mod:`baselines.imitator_learner`: section 3; :mod:`baselines.initiator_learner`: section 5.2);
+this module holds the parts the paper describes once for both:
+
+* *Random category* (sections 3 and 5): the action is ``body.random_action()`` (two reachable
+  gripper points, action frame) and its observation is obtained "simply by executing the action and
+  observing the result": ``body.execute_and_observe(action)`` (camera frame, with the body's own
+  noise and random stream, never the game's).
+* *Empty memory* (section 3): an agent that must demonstrate or imitate with no category first adds
+  a random one.
+* *Category selection* by the initiator (``selection=``): ``"random"`` (the paper's games, uniform
+  over the repertoire), or the two strategies section 5.1 suggests and leaves open:
+  ``"least_successful"`` (lowest success ratio, so the agent can "improve its unsuccessful
+  categories very fast") and ``"most_successful"`` (highest success ratio). Ties are broken
+  uniformly at random. A never-used category has success ratio 0.
+* *End of game* for a participant, after its learning update: first remove every category with at
+  least ``removal_uses`` uses and a success ratio strictly below ``removal_success``; then, with
+  probability ``random_add_probability``, add one random category. One uniform variate is drawn at
+  every end of game whatever the outcome, so random streams do not depend on the repertoire. A
+  category created during this game has 0 uses and so is never removed in the same game.
+
+All random choices come from the body's stream (``body.rng``), so a seeded environment makes the
+learner deterministic. Actions the learner stores are clipped into the action space's motion box,
+so that every action it plays is valid (a recovered or random action can lie a little outside the
+box because of the noise).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, Literal, get_args
+
+import numpy as np
+from gymnasium import spaces
+
+from baselines.parameters import GameParameters
+from baselines.policy import Policy
+from baselines.repertoire import Repertoire
+from imitation_env.body import ACTION_SIZE, Body
+from imitation_env.imitation_game.imitation_game import Phase, make_action
+
+__all__ = ["CategoryLearner", "Selection", "select_category"]
+
+Selection = Literal["random", "least_successful", "most_successful"]
+
+
+def select_category(repertoire: Repertoire, selection: Selection, rng: np.random.Generator) -> int:
+    """Return the index of the category an initiator demonstrates (see the module docstring)."""
+    if len(repertoire) == 0:
+        raise ValueError("cannot select a category from an empty repertoire")
+    if selection == "random":
+        return int(rng.integers(len(repertoire)))
+    ratio = repertoire.success_ratio()
+    best = ratio.min() if selection == "least_successful" else ratio.max()
+    candidates = np.flatnonzero(ratio == best)
+    return int(candidates[rng.integers(candidates.size)])
+
+
+class CategoryLearner(Policy):
+    """Base of the paper's category learners: repertoire, random categories, turns, upkeep."""
+
+    def __init__(
+        self, parameters: GameParameters | None = None, selection: Selection = "random"
+    ) -> None:
+        """``parameters``: the learning rule's numbers (default :class:`GameParameters()`)."""
+        if parameters is None:
+            parameters = GameParameters()
+        if not isinstance(parameters, GameParameters):
+            raise ValueError(
+                f"parameters must be a GameParameters, got {type(parameters).__name__}"
+            )
+        if selection not in get_args(Selection):
+            raise ValueError(f"selection must be one of {get_args(Selection)}, got {selection!r}")
+        self.parameters = parameters
+        self.selection = selection
+        self.repertoire: Repertoire | None = None
+        self._low = self._high = None
+
+    def bind(self, agent: str, body: Body, action_space: spaces.Box) -> None:
+        """Seat the learner as ``agent`` with an empty repertoire (the paper's agents start empty)."""
+        super().bind(agent, body, action_space)
+        self.repertoire = Repertoire(body.num_samples)
+        self._low = np.asarray(action_space.low[:ACTION_SIZE], dtype=np.float64)
+        self._high = np.asarray(action_space.high[:ACTION_SIZE], dtype=np.float64)
+        self._reset_game()
+
+    def categories(self) -> np.ndarray:
+        """Return a copy of the repertoire's actions ``(K, 6)``, action frame, metres."""
+        self._require_bound()
+        return self.repertoire.actions.copy()
+
+    # -- the turns -----------------------------------------------------------------------------
+
+    def act(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """Play this agent's turn: a motion (DEMONSTRATE, IMITATE), a verdict (JUDGE), or nothing."""
+        self._require_bound()
+        phase = int(observation["phase"])
+        if phase == Phase.DEMONSTRATE:
+            return make_action(self.demonstrate())
+        if phase == Phase.IMITATE:
+            return make_action(self.imitate(np.asarray(observation["trajectory"])))
+        if phase == Phase.JUDGE:
+            return make_action(success=self.judge(np.asarray(observation["trajectory"])))
+        if phase == Phase.FEEDBACK:
+            self.feedback(int(observation["verdict"]))
+        return make_action()
+
+    def demonstrate(self) -> np.ndarray:
+        """Initiator: choose category a (the selection strategy) and return its action (6,), m."""
+        self._ensure_category()
+        self._demonstrated = select_category(self.repertoire, self.selection, self.body.rng)
+        return self.repertoire.actions[self._demonstrated]
+
+    def imitate(self, o1: np.ndarray) -> np.ndarray:
+        """Imitator: categorise O1 (camera frame) as a_rec and return a_rec's action (6,), m."""
+        self._ensure_category()
+        self._recognised = self.repertoire.categorise(o1)
+        self._o1 = o1
+        return self.repertoire.actions[self._recognised]
+
+    def judge(self, o2: np.ndarray) -> bool:
+        """Initiator: categorise O2 as a'_rec; learn (subclass); return the verdict a'_rec == a."""
+        raise NotImplementedError
+
+    def feedback(self, verdict: int) -> None:
+        """Imitator: learn from the verdict (``Verdict`` value), if the learner does (subclass)."""
+
+    # -- shared mechanics ------------------------------------------------------------------------
+
+    def add_random_category(self) -> int:
+        """Add a random category (random action, its executed observation); return its index."""
+        action = self.clip_action(self.body.random_action())
+        return self.repertoire.add(action, self.body.execute_and_observe(action))
+
+    def clip_action(self, action: np.ndarray) -> np.ndarray:
+        """Return ``action`` (6,) clipped into the action space's motion box, float64, m."""
+        return np.clip(np.asarray(action, dtype=np.float64), self._low, self._high)
+
+    def end_game(self) -> None:
+        """This participant's last step of a game: removal, then maybe one random category."""
+        p = self.parameters
+        rep = self.repertoire
+        uses = rep.uses
+        # successes / uses < threshold, compared as correctly rounded floats: exact at the edge
+        # (e.g. 7 / 10 and the literal 0.7 are the same float), unlike successes < 0.7 * uses.
+        eligible = uses >= p.removal_uses
+        if eligible.any():
+            ratio = np.divide(rep.successes, uses, out=np.ones(len(rep)), where=eligible)
+            rep.remove(eligible & (ratio < p.removal_success))
+        if self.body.rng.random() < p.random_add_probability:
+            self.add_random_category()
+        self._reset_game()
+
+    def _ensure_category(self) -> None:
+        if len(self.repertoire) == 0:
+            self.add_random_category()
+
+    def _pending(self, name: str) -> int:
+        index = getattr(self, name)
+        if index is None:
+            role = "demonstrated" if name == "_demonstrated" else "imitated"
+            raise ValueError(
+                f"{type(self).__name__} of {self.agent}: no category {role} in this game "
+                "(was the policy bound in the middle of a game?)"
+            )
+        return index
+
+    def _reset_game(self) -> None:
+        self._demonstrated: int | None = None
+        self._recognised: int | None = None
+        self._o1: np.ndarray | None = None
+
+    def _require_bound(self) -> None:
+        if self.repertoire is None:
+            raise ValueError(f"{type(self).__name__} is not bound: call bind(agent, body, space)")

@@ -1,0 +1,358 @@
+"""The paper's experiments, and one run of an experiment played through the PettingZoo AEC loop.
+
+Experiments (:data:`EXPERIMENTS`; all with the one :class:`~baselines.parameters.GameParameters`)
+-------------------------------------------------------------------------------------------------
+========================  ========  ========  ==========  ==================================  ======
+name                      agents    feedback  calibrated  learner                             runs
+========================  ========  ========  ==========  ==================================  ======
+``fig2``                  2         yes       yes         :class:`ImitatorLearner` (sec. 3)   10
+``fig3``                  5         yes       yes         :class:`ImitatorLearner`            10
+``fig6``                  2         no        no          :class:`InitiatorLearner` (5.2)     100
+``fig6_5agents``          5         no        no          :class:`InitiatorLearner`           10
+========================  ========  ========  ==========  ==================================  ======
+
+10000 games each. Figures 4 and 5 are the CV and ECV of the runs of ``fig2`` and ``fig3``
+(:data:`DERIVED`): they are computed from those runs, never rerun. The paper does not say how many
+runs the 5-agent variant had; 10 is used.
+
+One run (:func:`run_once`)
+--------------------------
+The environment ``imitation_game_v0.env`` is built with the experiment's population and game and
+the parameters' noise and T, reset with the run's seed, and every agent gets a fresh policy bound to
+``env.unwrapped.body(agent)`` (so the policies' random streams come from the same seed). Then the
+public loop ``for agent in env.agent_iter(): obs, reward, termination, truncation, info =
+env.last(); ...; env.step(action)`` plays all games. The info of the step that ends game k (every
+agent sees it, so it is counted once by its ``"game"`` index) gives the verdict and the ground-truth
+distance.
+
+Output: one row (a dict) per block of :data:`BLOCK_GAMES` = 100 games (the last block may be
+shorter when ``games`` is not a multiple of 100):
+
+* ``experiment``, ``run``, ``seed``: what was played;
+* ``block`` (0, 1, ...), ``games`` (games played at the block's end);
+* ``success``: imitative success, the mean verdict over the block's games;
+* ``categories``: the mean repertoire size over the agents at the block's end;
+* ``distance``: the mean ground-truth DTW distance (m, world frame) between demonstration and
+  imitation over the block;
+* ``cv``: the category variance of the agents' repertoires at the block's end
+  (:func:`baselines.metrics.category_variance`, default d: DTW of noise-free world trajectories of
+  the actions); ``ecv``: the CV of agents with as many random categories
+  (:class:`~baselines.random_policy.RandomPopulation`, resized to the agents' repertoire sizes at
+  every block end, from a Generator of the run's own, independent of the game). Agents with an
+  empty repertoire are
+  left out of both; fewer than two left (or ``category_variance_every_block=False``): both are
+  ``None``.
+
+A run is single-threaded: :func:`run_once` limits numba to one thread while it plays (and restores
+the previous count), because the parallel kernels (``dtw.nearest_many`` for the CV) whose threads
+compete for busy cores (another run, another user of the machine) are many times slower than serial
+ones; parallelism belongs across runs (:mod:`baselines.runner`).
+
+Seeds: :func:`run_seed` derives a run's seed from (base seed, experiment name, run index) with
+``numpy.random.SeedSequence``, so a run's result depends on nothing else (not on ``--jobs``, nor on
+the order or the other experiments of an invocation).
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any, Literal, get_args
+
+import numba
+import numpy as np
+
+from baselines.category_learner import Selection
+from baselines.imitator_learner import ImitatorLearner
+from baselines.initiator_learner import FailureRule, InitiatorLearner
+from baselines.metrics import TrajectoryDistance, category_variance
+from baselines.parameters import GameParameters
+from baselines.policy import Policy
+from baselines.random_policy import RandomPopulation
+from imitation_env import imitation_game_v0
+
+__all__ = [
+    "BLOCK_GAMES",
+    "DERIVED",
+    "EXPERIMENTS",
+    "PAPER",
+    "Experiment",
+    "make_policy",
+    "resolve",
+    "run_once",
+    "run_seed",
+]
+
+BLOCK_GAMES = 100  # the paper averages per 100 games and computes the CV every 100 games
+
+Learner = Literal["imitator", "initiator", "random"]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One experiment: the population, the game, the learner (and its switches), games and runs.
+
+    ``selection`` (both learners), ``failure_rule`` and ``imitator_random_add`` (initiator learner
+    only) are passed to the learner; the defaults are our reading of the paper's games (see
+    :mod:`baselines.initiator_learner`).
+    """
+
+    name: str
+    num_agents: int
+    feedback: bool
+    calibrated: bool
+    learner: Learner
+    games: int = 10000
+    runs: int = 10
+    selection: Selection = "random"
+    failure_rule: FailureRule = "high_success_shift"
+    imitator_random_add: bool = True
+
+    def __post_init__(self) -> None:
+        if self.learner not in get_args(Learner):
+            raise ValueError(
+                f"Experiment.learner must be one of {get_args(Learner)}, got {self.learner!r}"
+            )
+        if self.selection not in get_args(Selection):
+            raise ValueError(
+                f"Experiment.selection must be one of {get_args(Selection)}, got {self.selection!r}"
+            )
+        if self.failure_rule not in get_args(FailureRule):
+            raise ValueError(
+                f"Experiment.failure_rule must be one of {get_args(FailureRule)}, got {self.failure_rule!r}"
+            )
+        for name in ("feedback", "calibrated", "imitator_random_add"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"Experiment.{name} must be a bool, got {getattr(self, name)!r}")
+        for name in ("num_agents", "games", "runs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"Experiment.{name} must be a positive integer, got {value!r}")
+        if self.num_agents < 2:
+            raise ValueError(f"Experiment.num_agents must be >= 2, got {self.num_agents}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the experiment as a plain dict (for JSON and run keys)."""
+        return asdict(self)
+
+
+EXPERIMENTS: dict[str, Experiment] = {
+    "fig2": Experiment("fig2", 2, feedback=True, calibrated=True, learner="imitator"),
+    "fig3": Experiment("fig3", 5, feedback=True, calibrated=True, learner="imitator"),
+    "fig6": Experiment("fig6", 2, feedback=False, calibrated=False, learner="initiator", runs=100),
+    "fig6_5agents": Experiment(
+        "fig6_5agents", 5, feedback=False, calibrated=False, learner="initiator"
+    ),
+}
+"""The experiments that are played."""
+
+DERIVED: dict[str, str] = {"fig4": "fig2", "fig5": "fig3"}
+"""Figures computed from another experiment's runs (CV and ECV)."""
+
+PAPER: dict[str, dict[str, Any]] = {
+    "fig2": {"categories": (345.46, 2.34), "success": (0.95, 0.01)},
+    "fig3": {"success": (0.80, None)},
+    "fig4": {"cv_below_ecv": "always"},
+    "fig5": {"cv_below_ecv": "always"},
+    "fig6": {"categories": (9.04, 0.89), "success": (0.82, 0.01)},
+    "fig6_5agents": {"categories": (1.28, 0.14)},
+}
+"""The paper's reported numbers: (mean, +- or None) per measure; fig4/5: CV below ECV."""
+
+
+def resolve(names: list[str]) -> tuple[list[str], list[str]]:
+    """Return (requested names, the played experiments they need), validated, in order, no repeats."""
+    requested: list[str] = []
+    played: list[str] = []
+    for name in names:
+        if name not in EXPERIMENTS and name not in DERIVED:
+            known = sorted([*EXPERIMENTS, *DERIVED])
+            raise ValueError(f"unknown experiment {name!r}; known: {known}")
+        if name not in requested:
+            requested.append(name)
+        base = DERIVED.get(name, name)
+        if base not in played:
+            played.append(base)
+    return requested, played
+
+
+def run_seed(base_seed: int, experiment: str, run: int) -> int:
+    """Return the seed (int in [0, 2**63)) of run ``run`` of ``experiment`` for ``base_seed``."""
+    if isinstance(base_seed, bool) or not isinstance(base_seed, int | np.integer) or base_seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {base_seed!r}")
+    if isinstance(run, bool) or not isinstance(run, int | np.integer) or run < 0:
+        raise ValueError(f"run index must be an integer >= 0, got {run!r}")
+    key = zlib.crc32(experiment.encode("utf-8"))  # stable across processes, unlike hash()
+    sequence = np.random.SeedSequence(int(base_seed), spawn_key=(key, int(run)))
+    return int(sequence.generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
+def make_policy(experiment: Experiment, parameters: GameParameters) -> Policy:
+    """Return a fresh, unbound policy of ``experiment``'s learner with ``parameters``."""
+    if experiment.learner == "imitator":
+        return ImitatorLearner(parameters, selection=experiment.selection)
+    if experiment.learner == "initiator":
+        return InitiatorLearner(
+            parameters,
+            selection=experiment.selection,
+            failure_rule=experiment.failure_rule,
+            imitator_random_add=experiment.imitator_random_add,
+        )
+    from baselines.random_policy import RandomPolicy
+
+    return RandomPolicy()
+
+
+def _experiment(experiment_or_config: Experiment | str) -> Experiment:
+    if isinstance(experiment_or_config, Experiment):
+        return experiment_or_config
+    if isinstance(experiment_or_config, str):
+        if experiment_or_config in DERIVED:
+            raise ValueError(
+                f"{experiment_or_config} is computed from the runs of "
+                f"{DERIVED[experiment_or_config]}; run that experiment"
+            )
+        if experiment_or_config not in EXPERIMENTS:
+            raise ValueError(
+                f"unknown experiment {experiment_or_config!r}; known: {sorted(EXPERIMENTS)}"
+            )
+        return EXPERIMENTS[experiment_or_config]
+    raise ValueError(f"expected an Experiment or a name, got {type(experiment_or_config).__name__}")
+
+
+def run_once(
+    experiment_or_config: Experiment | str,
+    parameters: GameParameters | None = None,
+    seed: int = 0,
+    games: int | None = None,
+    *,
+    run: int = 0,
+    category_variance_every_block: bool = True,
+    policy_factory: Callable[[str], Policy] | None = None,
+) -> list[dict[str, Any]]:
+    """Play one run and return its rows, one per 100-game block (see the module docstring).
+
+    ``seed`` is this run's seed (the environment's reset seed; see :func:`run_seed` to derive it);
+    ``games`` defaults to the experiment's; ``run`` is only copied into the rows.
+    ``policy_factory(agent)`` replaces the experiment's learner (e.g. to evaluate learned policies);
+    CV and ECV use the policies' :meth:`~baselines.policy.Policy.categories`.
+    """
+    experiment = _experiment(experiment_or_config)
+    parameters = GameParameters() if parameters is None else parameters
+    if not isinstance(parameters, GameParameters):
+        raise ValueError(f"parameters must be a GameParameters, got {type(parameters).__name__}")
+    games = experiment.games if games is None else games
+    if isinstance(games, bool) or not isinstance(games, int | np.integer) or games < 1:
+        raise ValueError(f"games must be a positive integer, got {games!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return _play(
+            experiment,
+            parameters,
+            int(seed),
+            int(games),
+            run,
+            category_variance_every_block,
+            policy_factory,
+        )
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _play(
+    experiment: Experiment,
+    parameters: GameParameters,
+    seed: int,
+    games: int,
+    run: int,
+    with_cv: bool,
+    policy_factory: Callable[[str], Policy] | None,
+) -> list[dict[str, Any]]:
+    env = imitation_game_v0.env(
+        num_agents=experiment.num_agents,
+        feedback=experiment.feedback,
+        calibrated=experiment.calibrated,
+        num_games=int(games),
+        **parameters.env_kwargs(),
+    )
+    env.reset(seed=int(seed))
+    policies: dict[str, Policy] = {}
+    for agent in env.possible_agents:
+        policy = (
+            make_policy(experiment, parameters) if policy_factory is None else policy_factory(agent)
+        )
+        policy.bind(agent, env.unwrapped.body(agent), env.action_space(agent))
+        policies[agent] = policy
+    arm = env.unwrapped.body(env.possible_agents[0]).arm
+    # Repertoires (learned and random) change little between blocks: memoise their trajectories.
+    distance = TrajectoryDistance(arm, parameters.num_samples, cache_size=20_000)
+    # The random agents of the ECV get their own stream: never the game's.
+    ecv_rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(0xEC5,)))
+    random_agents = RandomPopulation(experiment.num_agents, ecv_rng, arm)
+
+    rows: list[dict[str, Any]] = []
+    verdicts: list[bool] = []
+    distances: list[float] = []
+    next_game = 0
+    for agent in env.agent_iter():
+        observation, _, termination, truncation, info = env.last()
+        if info and info["game"] == next_game:  # every agent sees a game's info: count it once
+            next_game += 1
+            verdicts.append(bool(info["success"]))
+            distances.append(float(info["distance"]))
+            if next_game % BLOCK_GAMES == 0 or next_game == games:
+                rows.append(
+                    _block_row(
+                        experiment.name, run, seed, len(rows), next_game, verdicts, distances,
+                        policies, distance, random_agents, with_cv,
+                    )
+                )  # fmt: skip
+                verdicts, distances = [], []
+        if termination or truncation:
+            env.step(None)
+        else:
+            env.step(policies[agent].act(observation))
+    env.close()
+    if next_game != games:
+        raise RuntimeError(f"the environment reported {next_game} finished games out of {games}")
+    return rows
+
+
+def _block_row(
+    name: str,
+    run: int,
+    seed: int,
+    block: int,
+    games: int,
+    verdicts: list[bool],
+    distances: list[float],
+    policies: dict[str, Policy],
+    distance: TrajectoryDistance,
+    random_agents: RandomPopulation,
+    with_cv: bool,
+) -> dict[str, Any]:
+    sets = [policy.categories() for policy in policies.values()]
+    sizes = [0 if s is None else len(s) for s in sets]
+    present = [s for s in sets if s is not None and len(s) > 0]
+    cv = ecv = None
+    if with_cv and len(present) >= 2:
+        cv = category_variance(present, distance)
+        randoms = [s for s in random_agents.resize(sizes) if len(s) > 0]
+        ecv = category_variance(randoms, distance)
+    return {
+        "experiment": name,
+        "run": int(run),
+        "seed": int(seed),
+        "block": block,
+        "games": games,
+        "success": float(np.mean(verdicts)),
+        "categories": float(np.mean(sizes)),
+        "distance": float(np.mean(distances)),
+        "cv": cv,
+        "ecv": ecv,
+    }

@@ -1,0 +1,100 @@
+"""The one parameter set of the paper's experiments: the world's noise and the learners' rule.
+
+The paper runs every experiment "using the same parameters" but names only a few of them: noise
+"(e.g. 5%)", the success-ratio thresholds 0.5 (add or shift on failure) and 0.7 (removal, "after five
+or more categorizations"), and the random-add probability "(e.g. 0.02)". :class:`GameParameters`
+holds those and the ones the paper leaves open (the shift rate, the number of samples T of an
+observed trajectory, the noise reading), with documented defaults. Everything that plays or
+measures an experiment (:mod:`baselines.experiments`) and both category learners
+(:mod:`baselines.imitator_learner`, :mod:`baselines.initiator_learner`) take this one object, so a
+sensitivity sweep changes one field with :func:`dataclasses.replace` and nothing else.
+
+Fields the environment reads: ``noise`` (execution and observation noise level, a fraction),
+``noise_mode`` (see :mod:`imitation_env.noise`), ``num_samples`` (T). Fields the learners read:
+``shift_rate``, ``high_success``, ``removal_uses``, ``removal_success``, ``random_add_probability``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+__all__ = ["GameParameters"]
+
+_NOISE_MODES = ("range", "relative")
+
+
+@dataclass(frozen=True)
+class GameParameters:
+    """Parameters shared by every experiment (defaults: the paper's where it gives one).
+
+    * ``noise = 0.05``: the paper's "noise (e.g. 5%)", used for both execution and observation.
+    * ``noise_mode = "range"``: 5% of the workspace's extent per axis (see :mod:`imitation_env.noise`).
+    * ``num_samples = 50``: T, points per observed trajectory (the environment's default).
+    * ``shift_rate = 0.2``: the fraction of the way a shifted category moves towards its target
+      (observation prototype and action alike); the paper gives no value.
+    * ``high_success = 0.5``: a category "has been successful in the past" when its success ratio
+      is strictly above this (paper: "above 0.5").
+    * ``removal_uses = 5`` and ``removal_success = 0.7``: a category is removed when it has been used
+      at least ``removal_uses`` times and its success ratio is strictly below ``removal_success``
+      (paper: "after five or more categorizations and when the success-ratio is below 0.7").
+    * ``random_add_probability = 0.02``: chance that a participant adds a random category at the end
+      of a game (paper: "with a small probability (e.g. 0.02)").
+
+    Raises ``ValueError`` naming the field when a value is out of range.
+    """
+
+    noise: float = 0.05
+    noise_mode: str = "range"
+    num_samples: int = 50
+    shift_rate: float = 0.2
+    high_success: float = 0.5
+    removal_uses: int = 5
+    removal_success: float = 0.7
+    random_add_probability: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("noise", "shift_rate", "high_success", "removal_success"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"GameParameters.{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"GameParameters.{name} must be finite, got {value!r}")
+        if self.noise < 0:
+            raise ValueError(f"GameParameters.noise must be >= 0, got {self.noise}")
+        if self.noise_mode not in _NOISE_MODES:
+            raise ValueError(
+                f"GameParameters.noise_mode must be one of {_NOISE_MODES}, got {self.noise_mode!r}"
+            )
+        for name in ("num_samples", "removal_uses"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"GameParameters.{name} must be an integer, got {value!r}")
+        if self.num_samples < 2:
+            raise ValueError(f"GameParameters.num_samples (T) must be >= 2, got {self.num_samples}")
+        if self.removal_uses < 1:
+            raise ValueError(f"GameParameters.removal_uses must be >= 1, got {self.removal_uses}")
+        if not 0.0 < self.shift_rate <= 1.0:
+            raise ValueError(f"GameParameters.shift_rate must be in (0, 1], got {self.shift_rate}")
+        for name in ("high_success", "removal_success"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(
+                    f"GameParameters.{name} must be in [0, 1], got {getattr(self, name)}"
+                )
+        p = self.random_add_probability
+        if isinstance(p, bool) or not isinstance(p, int | float) or not 0.0 <= p <= 1.0:
+            raise ValueError(f"GameParameters.random_add_probability must be in [0, 1], got {p!r}")
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """Return the environment arguments these parameters set (noise levels, mode, T)."""
+        return {
+            "num_samples": self.num_samples,
+            "execution_noise": float(self.noise),
+            "observation_noise": float(self.noise),
+            "noise_mode": self.noise_mode,
+        }
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the parameters as a plain dict (for JSON and run keys)."""
+        return asdict(self)

@@ -1,0 +1,167 @@
+"""From the tidy block rows of many runs to the paper's numbers: ``summary.json`` and the table.
+
+For each played experiment (rows of :func:`baselines.experiments.run_once`):
+
+* ``runs``, ``games`` (games per run);
+* ``categories_mean``, ``categories_std``: the number of categories at the last block, mean and
+  standard deviation across runs;
+* ``success_mean``, ``success_std``: each run's imitative success over all its games (the block
+  successes weighted by the block lengths), then mean and standard deviation across runs;
+* ``categories_sem``, ``success_sem``: the standard errors of those means (std / sqrt(runs)): the
+  paper does not say whether its "+-" is a standard deviation or a standard error.
+
+For a derived figure (``fig4`` of ``fig2``, ``fig5`` of ``fig3``): ``source``, ``runs``, ``games``,
+``cv_below_ecv_fraction`` (over every (run, block) with both values, the fraction with CV < ECV),
+``cv_below_ecv_fraction_mean_curve`` (the same on the run-averaged curves, as the paper's figure
+shows them), ``cv_last_mean`` and ``ecv_last_mean`` (last block, mean across runs).
+
+Standard deviations are sample standard deviations (ddof = 1) across runs; with a single run they
+are ``None`` (JSON null). Everything here is a pure function of the rows, so the same runs always
+give the same summary, whatever order they were played in.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from baselines.experiments import DERIVED, PAPER
+
+__all__ = ["format_table", "summarise"]
+
+
+def _std(values: np.ndarray) -> float | None:
+    return float(np.std(values, ddof=1)) if values.size > 1 else None
+
+
+def _sem(values: np.ndarray) -> float | None:
+    std = _std(values)
+    return None if std is None else std / float(np.sqrt(values.size))
+
+
+def _by_run(rows: Sequence[dict[str, Any]]) -> dict[int, list[dict[str, Any]]]:
+    runs: dict[int, list[dict[str, Any]]] = {}
+    for row in rows:
+        runs.setdefault(int(row["run"]), []).append(row)
+    for blocks in runs.values():
+        blocks.sort(key=lambda row: row["block"])
+    return dict(sorted(runs.items()))
+
+
+def _played_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    runs = _by_run(rows)
+    last_categories, success = [], []
+    for blocks in runs.values():
+        games = np.array([row["games"] for row in blocks], dtype=np.float64)
+        lengths = np.diff(games, prepend=0.0)
+        rates = np.array([row["success"] for row in blocks], dtype=np.float64)
+        success.append(float(np.sum(rates * lengths) / np.sum(lengths)))
+        last_categories.append(float(blocks[-1]["categories"]))
+    last_categories_array, success_array = np.array(last_categories), np.array(success)
+    games_per_run = sorted({int(blocks[-1]["games"]) for blocks in runs.values()})
+    return {
+        "runs": len(runs),
+        "games": games_per_run[0] if len(games_per_run) == 1 else games_per_run,
+        "categories_mean": float(np.mean(last_categories_array)),
+        "categories_std": _std(last_categories_array),
+        "success_mean": float(np.mean(success_array)),
+        "success_std": _std(success_array),
+        "categories_sem": _sem(last_categories_array),
+        "success_sem": _sem(success_array),
+    }
+
+
+def _derived_summary(source: str, rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    runs = _by_run(rows)
+    pairs = [
+        (row["cv"], row["ecv"])
+        for row in rows
+        if row["cv"] is not None
+        and row["ecv"] is not None
+        and not (math.isnan(row["cv"]) or math.isnan(row["ecv"]))
+    ]
+    out: dict[str, Any] = {"source": source, "runs": len(runs)}
+    out["games"] = _played_summary(rows)["games"] if rows else 0
+    if not pairs:
+        out.update(cv_below_ecv_fraction=None, cv_below_ecv_fraction_mean_curve=None)
+        out.update(cv_last_mean=None, ecv_last_mean=None)
+        return out
+    cv, ecv = np.array(pairs).T
+    out["cv_below_ecv_fraction"] = float(np.mean(cv < ecv))
+    curves: dict[int, list[tuple[float, float]]] = {}
+    for row in rows:
+        if row["cv"] is not None and row["ecv"] is not None:
+            curves.setdefault(int(row["block"]), []).append((row["cv"], row["ecv"]))
+    mean_curve = np.array([np.mean(values, axis=0) for _, values in sorted(curves.items())])
+    out["cv_below_ecv_fraction_mean_curve"] = float(np.mean(mean_curve[:, 0] < mean_curve[:, 1]))
+    last = [blocks[-1] for blocks in runs.values() if blocks[-1]["cv"] is not None]
+    out["cv_last_mean"] = float(np.mean([row["cv"] for row in last])) if last else None
+    out["ecv_last_mean"] = float(np.mean([row["ecv"] for row in last])) if last else None
+    return out
+
+
+def summarise(
+    rows: Sequence[dict[str, Any]], requested: Sequence[str]
+) -> dict[str, dict[str, Any]]:
+    """Return ``{experiment: summary}`` for the ``requested`` names, in order (module docstring)."""
+    summary: dict[str, dict[str, Any]] = {}
+    for name in requested:
+        source = DERIVED.get(name, name)
+        selected = [row for row in rows if row["experiment"] == source]
+        if not selected:
+            raise ValueError(f"no rows for experiment {source!r} (needed for {name!r})")
+        if name in DERIVED:
+            summary[name] = _derived_summary(source, selected)
+        else:
+            summary[name] = _played_summary(selected)
+        summary[name]["paper"] = {
+            key: (list(value) if isinstance(value, tuple) else value)
+            for key, value in PAPER.get(name, {}).items()
+        }
+    return summary
+
+
+def _pm(mean: float | None, std: float | None, digits: int) -> str:
+    if mean is None:
+        return "-"
+    if std is None:
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} +- {std:.{digits}f}"
+
+
+def _paper_text(reported: Sequence[float | None]) -> str:
+    mean, spread = reported
+    return f"{mean}" if spread is None else f"{mean} +- {spread}"
+
+
+def format_table(summary: dict[str, dict[str, Any]]) -> str:
+    """Return a plain-text table of the paper's numbers beside ours, one line per measure."""
+    lines = [f"{'experiment':<14}{'measure':<26}{'paper':<20}{'ours':<22}runs x games"]
+    for name, entry in summary.items():
+        paper = entry.get("paper", {})
+        size = f"{entry['runs']} x {entry['games']}"
+        if name in DERIVED:
+            fraction = entry["cv_below_ecv_fraction"]
+            ours = "-" if fraction is None else f"{fraction:.3f} of blocks"
+            lines.append(f"{name:<14}{'CV < ECV':<26}{'always':<20}{ours:<22}{size}")
+            cv = _pm(entry["cv_last_mean"], None, 4)
+            ecv = _pm(entry["ecv_last_mean"], None, 4)
+            lines.append(
+                f"{name:<14}{'CV / ECV at last block':<26}{'-':<20}{cv + ' / ' + ecv:<22}{size}"
+            )
+            continue
+        for key, label, digits in (
+            ("categories", "categories (last block)", 2),
+            ("success", "imitative success", 3),
+        ):
+            reported = paper.get(key)
+            paper_text = "-" if reported is None else _paper_text(reported)
+            ours = _pm(entry[f"{key}_mean"], entry[f"{key}_std"], digits)
+            lines.append(f"{name:<14}{label:<26}{paper_text:<20}{ours:<22}{size}")
+    lines.append(
+        "ours: mean +- sample standard deviation across runs (summary.json also has the SEM)"
+    )
+    return "\n".join(lines)

@@ -1,0 +1,152 @@
+"""One run through the PettingZoo loop, seeds, the parallel runner and the console script."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from baselines import runner
+from baselines.cli import main
+from baselines.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
+from baselines.parameters import GameParameters
+from baselines.random_policy import RandomPolicy
+from baselines.runner import BLOCK_COLUMNS, read_rows, reproduce, write_rows
+from baselines.summary import format_table, summarise
+
+
+def test_run_once_rows_blocks_and_determinism():
+    rows = run_once("fig2", seed=11, games=250, run=4)
+    assert [row["games"] for row in rows] == [100, 200, 250]
+    assert [row["block"] for row in rows] == [0, 1, 2]
+    assert all(tuple(row) == BLOCK_COLUMNS for row in rows)
+    assert all(
+        row["run"] == 4 and row["seed"] == 11 and row["experiment"] == "fig2" for row in rows
+    )
+    assert all(0 <= row["success"] <= 1 and row["categories"] >= 1 for row in rows)
+    assert all(row["cv"] is not None and row["cv"] < row["ecv"] for row in rows[1:])
+    assert run_once("fig2", seed=11, games=250, run=4) == rows
+    assert run_once("fig2", seed=12, games=250, run=4) != rows
+
+
+def test_run_once_variant_uncalibrated_and_five_agents():
+    rows = run_once("fig6_5agents", seed=1, games=200)
+    assert len(rows) == 2 and rows[-1]["games"] == 200
+    config = replace(EXPERIMENTS["fig6"], failure_rule="always_shift", selection="least_successful")
+    assert len(run_once(config, GameParameters(num_samples=20), seed=2, games=100)) == 1
+
+
+def test_run_once_refuses_bad_arguments():
+    with pytest.raises(ValueError, match="computed from"):
+        run_once("fig4")
+    with pytest.raises(ValueError, match="unknown experiment"):
+        run_once("fig9")
+    with pytest.raises(ValueError, match="games"):
+        run_once("fig2", games=0)
+    with pytest.raises(ValueError, match="failure_rule"):
+        Experiment("x", 2, True, True, "initiator", failure_rule="never")
+
+
+def test_run_seeds_are_stable_and_distinct():
+    seeds = {run_seed(0, name, run) for name in EXPERIMENTS for run in range(20)}
+    assert len(seeds) == 20 * len(EXPERIMENTS)
+    assert run_seed(0, "fig2", 3) == run_seed(0, "fig2", 3) != run_seed(1, "fig2", 3)
+    assert all(0 <= seed < 2**63 for seed in seeds)
+
+
+def test_resolve_adds_the_sources_of_derived_figures():
+    assert resolve(["fig4", "fig2", "fig5"]) == (["fig4", "fig2", "fig5"], ["fig2", "fig3"])
+
+
+@pytest.mark.slow
+def test_two_agents_learn_well_above_chance():
+    games = 2000
+    learned = run_once(
+        "fig2", seed=run_seed(0, "fig2", 0), games=games, category_variance_every_block=False
+    )
+    chance = run_once(
+        Experiment("random", 2, True, True, "random"),
+        seed=5,
+        games=games,
+        policy_factory=lambda agent: RandomPolicy(),
+    )
+    success = np.mean([row["success"] for row in learned])
+    chance_success = np.mean([row["success"] for row in chance])
+    assert abs(chance_success - 0.5) < 0.05
+    assert success > chance_success + 0.25
+    categories = [row["categories"] for row in learned]
+    assert categories[-1] > 3 * categories[1] and categories[-1] >= 20
+    assert all(row["categories"] == 0 and row["cv"] is None for row in chance)
+
+
+def test_rows_round_trip_through_csv(tmp_path):
+    rows = run_once("fig2", seed=3, games=200)
+    rows[0]["cv"] = None
+    write_rows(rows, tmp_path / "x.csv")
+    assert read_rows(tmp_path / "x.csv") == rows
+
+
+def test_summary_by_hand():
+    def row(run, block, games, success, categories, cv=None, ecv=None):
+        return dict(experiment="fig2", run=run, seed=0, block=block, games=games, success=success,
+                    categories=categories, distance=0.0, cv=cv, ecv=ecv)  # fmt: skip
+
+    rows = [
+        row(0, 0, 100, 1.0, 2, 0.1, 0.5), row(0, 1, 150, 0.0, 4, 0.6, 0.5),
+        row(1, 0, 100, 0.5, 2, 0.1, 0.5), row(1, 1, 150, 0.5, 6, 0.2, 0.5),
+    ]  # fmt: skip
+    summary = summarise(rows, ["fig2", "fig4"])
+    fig2 = summary["fig2"]
+    assert fig2["runs"] == 2 and fig2["games"] == 150
+    assert fig2["categories_mean"] == 5.0 and fig2["categories_std"] == pytest.approx(np.sqrt(2))
+    # run 0: (100 * 1.0 + 50 * 0.0) / 150; run 1: 0.5
+    assert fig2["success_mean"] == pytest.approx((2 / 3 + 0.5) / 2)
+    assert summary["fig4"]["cv_below_ecv_fraction"] == 0.75
+    assert summary["fig4"]["cv_below_ecv_fraction_mean_curve"] == 1.0
+    assert summary["fig2"]["paper"]["categories"] == [345.46, 2.34]
+    assert "345.46 +- 2.34" in format_table(summary)
+
+
+@pytest.mark.slow
+def test_same_seed_same_summary_with_one_and_two_jobs(tmp_path, monkeypatch):
+    kwargs = dict(runs=2, games=200, seed=7, progress=False, figures=False)
+    one = reproduce(["fig4", "fig6"], tmp_path / "one", jobs=1, **kwargs)
+    two = reproduce(["fig4", "fig6"], tmp_path / "two", jobs=2, **kwargs)
+    assert one == two
+    assert (tmp_path / "one" / "blocks.csv").read_text() == (
+        tmp_path / "two" / "blocks.csv"
+    ).read_text()
+    assert set(json.loads((tmp_path / "one" / "summary.json").read_text())["experiments"]) == {
+        "fig4",
+        "fig6",
+    }
+
+    # a restart reuses every finished run and plays nothing
+    def fail(task):
+        raise AssertionError("a finished run was played again")
+
+    monkeypatch.setattr(runner, "_play", fail)
+    assert reproduce(["fig4", "fig6"], tmp_path / "one", jobs=1, **kwargs) == one
+    # another setting is another run: its key differs
+    with pytest.raises(AssertionError, match="played again"):
+        reproduce(["fig6"], tmp_path / "one", jobs=1, **{**kwargs, "games": 300})
+
+
+def test_console_script_writes_outputs_and_prints_the_table(tmp_path, capsys):
+    out = tmp_path / "out"
+    status = main(
+        ["reproduce", "--experiments", "fig2,fig4", "--runs", "1", "--games", "200", "--out", str(out),
+         "--jobs", "1", "--no-progress", "--set", "num_samples=20"]
+    )  # fmt: skip
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert "345.46 +- 2.34" in printed and "CV < ECV" in printed
+    for name in ("blocks.csv", "summary.json", "fig2.png", "fig4.png"):
+        assert (out / name).stat().st_size > 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["parameters"]["num_samples"] == 20
+    assert summary["experiments"]["fig2"]["categories_std"] is None  # one run
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--set", "colour=red"])

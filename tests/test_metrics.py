@@ -1,0 +1,126 @@
+"""Category Distance (eq. 1), Category Variance (eq. 2), ECV and the simple measures, by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from baselines.metrics import (
+    ActionDistance,
+    TrajectoryDistance,
+    category_distance,
+    category_variance,
+    expected_category_variance,
+    imitative_success,
+    number_of_categories,
+)
+from baselines.random_policy import random_category_sets
+from imitation_env import dtw
+from imitation_env.robot import Arm
+
+EUCLID = ActionDistance()
+ARM = Arm()
+
+
+class Injected:
+    """An injected d: absolute difference of the first coordinate, counting its calls."""
+
+    def __init__(self) -> None:
+        self.prepared = 0
+
+    def prepare(self, categories):
+        self.prepared += 1
+        return np.asarray(categories, dtype=float)[:, :1]
+
+    def nearest(self, queries, prototypes):
+        return np.abs(queries - prototypes.T).min(axis=1)
+
+
+def points(*values: float) -> np.ndarray:
+    return np.array(values, dtype=float)[:, None]
+
+
+def test_category_distance_by_hand():
+    # A = {0, 1}, B = {0.5}: sum_a min_b = 0.5 + 0.5, sum_b min_a = 0.5, over |A| + |B| = 3
+    assert category_distance(points(0, 1), points(0.5), EUCLID) == pytest.approx(0.5)
+    # A = {0, 4}, B = {1, 2, 3}: (1 + 1) + (1 + 2 + 1) = 6, over 5
+    assert category_distance(points(0, 4), points(1, 2, 3), EUCLID) == pytest.approx(1.2)
+    assert category_distance(points(1, 2), points(2, 1), EUCLID) == 0.0
+
+
+def test_category_distance_is_symmetric_and_uses_the_injected_distance():
+    d = Injected()
+    a = np.array([[0.0, 9.0], [3.0, -9.0]])  # the injected d ignores the second column
+    b = np.array([[1.0, 0.0]])
+    assert category_distance(a, b, d) == pytest.approx((1 + 2 + 1) / 3)
+    assert category_distance(b, a, d) == category_distance(a, b, d)
+
+
+def test_category_variance_by_hand_and_prepares_each_set_once():
+    population = [points(0), points(1), points(3)]
+    # CD({0},{1}) = 1, CD({0},{3}) = 3, CD({1},{3}) = 2: mean over 3 pairs = 2
+    assert category_variance(population, EUCLID) == pytest.approx(2.0)
+    d = Injected()
+    five = [points(k) for k in range(5)]
+    # pairs (i, j) have CD |i - j|: sum over pairs 20, over 10 pairs
+    assert category_variance(five, d) == pytest.approx(2.0)
+    assert d.prepared == 5
+    assert category_variance([points(0, 1), points(0.5)], EUCLID) == pytest.approx(0.5)
+
+
+def test_empty_sets_and_small_populations_are_refused():
+    with pytest.raises(ValueError, match="non-empty"):
+        category_distance(points(), points(1), EUCLID)
+    with pytest.raises(ValueError, match="at least 2 agents"):
+        category_variance([points(1)], EUCLID)
+    with pytest.raises(ValueError, match="prepare"):
+        category_distance(points(1), points(1), distance=lambda a, b: 0)
+    with pytest.raises(ValueError, match=r"\(K, 6\)"):
+        category_distance(np.zeros((2, 5)), np.zeros((2, 5)))
+
+
+def test_trajectory_distance_is_dtw_of_noise_free_world_trajectories():
+    a, b = random_category_sets([3, 4], np.random.default_rng(0), ARM)
+    d = TrajectoryDistance(ARM, 20)
+    ta, tb = d.prepare(a), d.prepare(b)
+    np.testing.assert_allclose(ta[1], ARM.trajectory(a[1, :3], a[1, 3:], 20))
+    by_hand = np.array([[dtw.distance(x, y) for y in tb] for x in ta])
+    expected = (by_hand.min(axis=1).sum() + by_hand.min(axis=0).sum()) / 7
+    assert category_distance(a, b, d) == pytest.approx(expected, rel=1e-12)
+    assert category_distance(a, a, d) == 0.0
+
+
+def test_ecv_is_the_cv_of_random_sets_of_the_same_sizes():
+    sizes = [4, 6, 5]
+    d = TrajectoryDistance(ARM, 15)
+    ecv = expected_category_variance(sizes, np.random.default_rng(3), ARM, d)
+    again = category_variance(random_category_sets(sizes, np.random.default_rng(3), ARM), d)
+    assert ecv == again > 0
+
+
+def test_cv_of_shared_categories_is_far_below_ecv():
+    # two agents holding nearly the same categories vs random sets of the same sizes
+    rng = np.random.default_rng(7)
+    (shared,) = random_category_sets([30], rng, ARM)
+    other = shared + rng.uniform(-0.005, 0.005, shared.shape)
+    d = TrajectoryDistance(ARM, 20)
+    assert category_variance([shared, other], d) < 0.1 * expected_category_variance(
+        [30, 30], rng, ARM, d
+    )
+
+
+def test_success_and_number_of_categories():
+    assert imitative_success([True, False, True, True]) == 0.75
+    assert number_of_categories([np.zeros((3, 6)), np.zeros((0, 6)), None]) == 1.0
+    with pytest.raises(ValueError):
+        imitative_success([])
+
+
+def test_trajectory_cache_changes_nothing():
+    a, b = random_category_sets([6, 5], np.random.default_rng(4), ARM)
+    plain = TrajectoryDistance(ARM, 15)
+    cached = TrajectoryDistance(ARM, 15, cache_size=8)
+    for _ in range(3):  # fills, hits, and overflows (11 actions > 8) the cache
+        np.testing.assert_array_equal(cached.prepare(a), plain.prepare(a))
+        assert category_distance(a, b, cached) == category_distance(a, b, plain)
+    assert len(cached._cache) <= 8
