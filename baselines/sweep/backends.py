@@ -1,0 +1,331 @@
+"""Where a sweep's runs are played (local processes, Ray tasks, or in-process) and the sweep's driver.
+
+:func:`run_sweep` is the driver: it takes the directory's lock, cleans what a killed sweep left,
+skips the runs that are already stored, hands the others to a backend, and stores each finished
+run at once (:class:`~baselines.sweep.store.RunStore`, one atomic file per run), showing a progress
+bar (tqdm, on stderr) with the runs done, running and left. Workers only compute: they return the
+rows to the driver, which alone writes, so a Ray cluster needs no shared filesystem.
+
+Backends (:data:`BACKENDS`)
+---------------------------
+* ``"local"`` (default): a :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn``
+  start method (fresh interpreters: no state inherited from the driver) and ``jobs`` workers
+  (default: every core this process may use). Workers exit when the driver dies, so a ``kill -9``
+  of the driver leaves no orphans computing.
+* ``"ray"``: one Ray task per run (``num_cpus=1``), on the cluster at ``address`` (``None``: the
+  already initialised Ray, else a local one with every core; ``"auto"``: the running cluster).
+  ``ray`` is imported only here (the ``ray`` extra). The cluster's workers must have this package
+  installed. Ray's own retries are off: a run that fails is recorded, not silently replayed.
+* ``"serial"``: in the driver's process, one run after another (debugging, tests).
+
+At most ``jobs`` runs are in flight at once (so a killed sweep loses at most ``jobs`` runs of work),
+and results never depend on the backend or on ``jobs``: a run's seed is derived from its key
+(:mod:`baselines.sweep.spec`) and the run function gets nothing else.
+
+A run that raises is recorded in ``failed/`` with its traceback and the sweep goes on; run the sweep
+again to retry the failures. A worker process that dies (e.g. killed for memory) fails the runs it
+was playing, and the pool is restarted for the others.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from baselines.sweep.spec import Run, SweepSpec
+from baselines.sweep.store import RunStore, package_version
+
+__all__ = ["BACKENDS", "Outcome", "RunFunction", "SweepSummary", "default_jobs", "run_sweep"]
+
+RunFunction = Callable[[Mapping[str, Any], int], list[dict[str, Any]]]
+BACKENDS = ("local", "ray", "serial")
+# one thread per worker: the runs are the parallelism (BLAS or numba threads would oversubscribe)
+_THREAD_VARIABLES = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "NUMBA_NUM_THREADS",
+)
+
+
+def default_jobs() -> int:
+    """Return the number of cores this process may run on (at least 1)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a worker returns for one run: the rows, or the error."""
+
+    key: str
+    rows: list[dict[str, Any]] | None
+    elapsed: float
+    host: str
+    error: str | None = None
+
+
+def execute(function: RunFunction, key: str, parameters: Mapping[str, Any], seed: int) -> Outcome:
+    """Play one run in this process; return its Outcome (errors are caught and returned)."""
+    start = time.perf_counter()
+    host = socket.gethostname()
+    try:
+        rows = function(dict(parameters), int(seed))
+        if not isinstance(rows, list) or not all(isinstance(row, Mapping) for row in rows):
+            raise TypeError(
+                f"a run function must return a list of dicts, got {type(rows).__name__}"
+            )
+        rows = [dict(row) for row in rows]
+    except Exception:
+        return Outcome(key, None, time.perf_counter() - start, host, traceback.format_exc())
+    return Outcome(key, rows, time.perf_counter() - start, host)
+
+
+def _exit_with_parent(parent: int) -> None:
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent:
+            os._exit(1)  # the driver is gone (killed): nobody would store this worker's result
+
+
+def _init_worker(parent: int) -> None:
+    for name in _THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+# -- backends: each yields ("started", run) and ("finished", run, outcome) events --------------
+
+
+def _serial(runs: Sequence[Run], function: RunFunction, jobs: int, address: str | None):
+    for run in runs:
+        yield ("started", run)
+        yield ("finished", run, execute(function, run.key, run.parameters, run.run_seed))
+
+
+def _local(runs: Sequence[Run], function: RunFunction, jobs: int, address: str | None):
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    context = multiprocessing.get_context("spawn")
+    queue = list(reversed(runs))
+    while queue:
+        pool = ProcessPoolExecutor(
+            max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),)
+        )
+        in_flight: dict[Any, Run] = {}
+        broken = False
+        try:
+            while queue or in_flight:
+                while queue and len(in_flight) < jobs and not broken:
+                    run = queue[-1]
+                    try:
+                        future = pool.submit(
+                            execute, function, run.key, run.parameters, run.run_seed
+                        )
+                    except BrokenProcessPool:  # a worker died since the last wait: new pool
+                        broken = True
+                        break
+                    queue.pop()
+                    in_flight[future] = run
+                    yield ("started", run)
+                if not in_flight:
+                    break
+                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for future in done:
+                    run = in_flight.pop(future)
+                    try:
+                        outcome = future.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        outcome = Outcome(run.key, None, 0.0, socket.gethostname(),
+                                          "a worker process died while playing this run "
+                                          "(killed? out of memory?)")  # fmt: skip
+                    yield ("finished", run, outcome)
+        finally:
+            pool.shutdown(wait=not broken, cancel_futures=True)
+        if not broken:
+            break
+
+
+def _ray(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("the ray backend needs Ray: pip install 'imitation-env[ray]'") from None
+    started_here = False
+    if not ray.is_initialized():
+        ray.init(address=address, log_to_driver=False)
+        started_here = True
+    try:
+        if jobs is None:
+            jobs = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        remote = ray.remote(num_cpus=1, max_retries=0)(execute)
+        function_ref = ray.put(function)
+        queue = list(reversed(runs))
+        in_flight: dict[Any, Run] = {}
+        while queue or in_flight:
+            while queue and len(in_flight) < jobs:
+                run = queue.pop()
+                in_flight[remote.remote(function_ref, run.key, run.parameters, run.run_seed)] = run
+                yield ("started", run)
+            done, _ = ray.wait(list(in_flight), num_returns=1)
+            for ref in done:
+                run = in_flight.pop(ref)
+                try:
+                    outcome = ray.get(ref)
+                except Exception as error:  # the task's worker died
+                    outcome = Outcome(run.key, None, 0.0, "ray", f"Ray task failed: {error}")
+                yield ("finished", run, outcome)
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+_BACKENDS = {"local": _local, "ray": _ray, "serial": _serial}
+
+
+# -- the driver ---------------------------------------------------------------------------------
+
+
+@dataclass
+class SweepSummary:
+    """What a sweep did: runs in the spec, already stored, stored now, failed (key -> error)."""
+
+    total: int
+    skipped: int
+    finished: int = 0
+    failed: dict[str, str] = field(default_factory=dict)
+    cleaned: tuple[int, int] = (0, 0)  # temporary files, corrupt records deleted
+
+    @property
+    def complete(self) -> bool:
+        """True when every run of the spec is stored."""
+        return self.skipped + self.finished == self.total
+
+
+def _function_name(function: Callable[..., Any]) -> str:
+    return f"{getattr(function, '__module__', '?')}:{getattr(function, '__qualname__', repr(function))}"
+
+
+def run_sweep(
+    spec: SweepSpec,
+    directory: str | Path,
+    function: RunFunction | None = None,
+    backend: str = "local",
+    jobs: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+) -> SweepSummary:
+    """Play every run of ``spec`` not yet stored in ``directory``; return what was done.
+
+    ``function`` defaults to :func:`baselines.sweep.runs.run_experiment`; it must be picklable (a
+    module-level function) for the ``local`` and ``ray`` backends. ``jobs``: runs at once (default:
+    every local core; for Ray, every CPU of the cluster). Raises ValueError for an unknown backend
+    or a bad ``jobs``, :class:`~baselines.sweep.store.SweepLocked` if another sweep writes there.
+    """
+    if backend not in _BACKENDS:
+        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
+    if address is not None and backend != "ray":
+        raise ValueError(f"address is for the ray backend, not {backend!r}")
+    if function is None:
+        from baselines.sweep.runs import run_experiment
+
+        function = run_experiment
+    if backend == "local" and jobs is None:
+        jobs = default_jobs()
+    if backend == "serial":
+        jobs = 1
+    runs = list({run.key: run for run in spec.runs()}.values())  # a spec cannot hold a run twice
+    store = RunStore(directory)
+    version = package_version()
+    with store.lock():
+        cleaned = store.clean()
+        store.write_spec(
+            {**spec.to_dict(), "runs": len(runs), "version": version,
+             "function": _function_name(function)}
+        )  # fmt: skip
+        stored = store.finished()
+        todo = [run for run in runs if run.key not in stored]
+        summary = SweepSummary(len(runs), len(runs) - len(todo), cleaned=cleaned)
+        bar = _progress(spec.name, summary, len(todo), enabled=progress)
+        running = 0
+        try:
+            for event in _BACKENDS[backend](todo, function, jobs, address):
+                if event[0] == "started":
+                    running += 1
+                else:
+                    _, run, outcome = event
+                    running -= 1
+                    if outcome.error is None:
+                        store.write(_record(run, outcome, version, function))
+                        summary.finished += 1
+                    else:
+                        store.write_failure(
+                            run.key,
+                            {"parameters": run.parameters, "seed": run.seed,
+                             "run_seed": run.run_seed, "error": outcome.error, "version": version},
+                        )  # fmt: skip
+                        summary.failed[run.key] = outcome.error
+                    bar.update(1)
+                left = len(todo) - summary.finished - len(summary.failed) - running
+                bar.set_postfix_str(
+                    f"running={running} left={left} failed={len(summary.failed)}", refresh=False
+                )
+        finally:
+            bar.close()
+    return summary
+
+
+def _record(run: Run, outcome: Outcome, version: str, function: RunFunction) -> dict[str, Any]:
+    return {
+        "key": run.key,
+        "seed": run.seed,
+        "run_seed": run.run_seed,
+        "parameters": dict(run.parameters),
+        "point": dict(run.point),
+        "resolved": run.resolved,
+        "function": _function_name(function),
+        "version": version,
+        "elapsed": round(outcome.elapsed, 4),
+        "host": outcome.host,
+        "rows": outcome.rows,
+    }
+
+
+class _NoBar:
+    def update(self, n: int) -> None:
+        pass
+
+    def set_postfix_str(self, text: str, refresh: bool = True) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(name: str, summary: SweepSummary, todo: int, enabled: bool) -> Any:
+    if not enabled:
+        return _NoBar()
+    from tqdm import tqdm
+
+    print(
+        f"{name}: {summary.total} runs, {summary.skipped} already stored, {todo} to play",
+        file=sys.stderr,
+    )
+    return tqdm(
+        total=summary.total, initial=summary.skipped, unit="run", desc=name, file=sys.stderr,
+        dynamic_ncols=True, smoothing=0.1,
+    )  # fmt: skip

@@ -1,0 +1,409 @@
+"""``imitation-game sweep-report DIR``: a sweep's runs as a table (mean and std per grid point) and plots.
+
+Per run, from its rows (one per 100-game block), for every measure ``m`` of the rows (``success``,
+``categories``, ``distance``, ``cv``, ``ecv``: every numeric column but ``run``, ``seed``,
+``block``, ``games``):
+
+* ``m_final``: its value in the run's last block (for ``categories``: the repertoire size at the end,
+  the paper's "reaches 345.46 after 10000 games"; for ``success``: the last 100 games);
+* ``m_overall``: its mean over all the run's games, blocks weighted by their number of games (the
+  paper's "averaged over the 10000 games, the imitation success is 0.80").
+
+Blocks where a measure is missing (``cv`` with fewer than two non-empty repertoires) are left out;
+a run where it is always missing has no value. Per *grid point* (the runs with the same values of
+the parameters that vary across the directory's runs; the values each run used, defaults included,
+as stored in its record) the table gives the number of runs and, per run measure, the mean and the
+sample standard deviation (ddof 1; empty for a single run).
+
+Outputs, in ``DIR/report/`` (or ``--out``): ``summary.csv`` (every run measure), ``summary.md``
+(the markdown table printed on stdout: the main measures as mean +- std), and figures (matplotlib,
+Agg backend, PNG):
+
+* ``<metric>_vs_<x>[_by_<hue>].png``: the metric (mean over runs, std as error bars) against the
+  parameter ``x``, one line per value of ``hue``; one panel per combination of the other varying
+  parameters;
+* ``curves_<measure>.png``: the measure per block against games played (mean over runs, std
+  shaded): convergence, or not.
+
+The varying parameters are taken in the order of the sweep's grid (``sweep.json``), then by name;
+one that the others determine (``feedback`` when ``experiment`` varies) is left out. Defaults:
+``x`` is the first varying parameter with numeric values (else the first), ``hue`` the first other
+one (none if there is no other), metrics ``success_final`` and ``categories_final``. The curves
+have one panel per combination of the varying parameters but ``x``, one line per value of ``x``.
+Unknown names give a ValueError listing the choices.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.sweep.store import RunStore
+
+__all__ = ["GridPoint", "Report", "build_report", "main_measures", "write_report"]
+
+_NOT_MEASURES = ("run", "seed", "block", "games")
+_MAIN = ("success_overall", "success_final", "categories_final", "cv_final", "ecv_final")
+DEFAULT_METRICS = ("success_final", "categories_final")
+
+
+@dataclass
+class GridPoint:
+    """The runs of one grid point: the varying parameters' values and each run's measures."""
+
+    values: tuple[Any, ...]
+    runs: list[dict[str, float]]  # per run: measure name -> value (NaN when missing)
+    curves: dict[str, np.ndarray]  # measure -> (runs, blocks) per-block values (NaN when missing)
+    games: np.ndarray  # (blocks,) games played at each block's end (of the longest run)
+
+    def mean_std(self, measure: str) -> tuple[float, float]:
+        """Return the mean and sample std (NaN for fewer than 2 values) of a run measure."""
+        values = np.array([run.get(measure, math.nan) for run in self.runs], dtype=float)
+        values = values[np.isfinite(values)]
+        if values.size == 0:
+            return math.nan, math.nan
+        std = float(np.std(values, ddof=1)) if values.size > 1 else math.nan
+        return float(np.mean(values)), std
+
+
+@dataclass
+class Report:
+    """A sweep directory's runs, grouped by grid point."""
+
+    parameters: list[str]  # the varying parameters, in grid order
+    points: list[GridPoint]
+    measures: list[str]  # the rows' measures (success, categories, ...)
+    versions: list[str]  # package versions the runs were played with
+
+    @property
+    def metrics(self) -> list[str]:
+        """Return the run measures: ``m_final`` and ``m_overall`` for every row measure ``m``."""
+        return [f"{m}_{kind}" for m in self.measures for kind in ("final", "overall")]
+
+    def metric(self, name: str) -> str:
+        """Return the run measure ``name`` stands for (a row measure means its ``_final``)."""
+        if name in self.measures:
+            name = f"{name}_final"
+        if name not in self.metrics:
+            raise ValueError(f"unknown metric {name!r}; choose one of {self.metrics}")
+        return name
+
+    def parameter(self, name: str, what: str) -> str:
+        """Return ``name`` if it is a varying parameter, else ValueError naming ``what``."""
+        if name not in self.parameters:
+            raise ValueError(
+                f"{what} {name!r} is not a parameter that varies in this sweep; "
+                f"varying: {self.parameters or 'none'}"
+            )
+        return name
+
+    def default_x(self) -> str | None:
+        """Return the first varying parameter with numeric values (else the first one, or None)."""
+        for i, name in enumerate(self.parameters):
+            if all(
+                isinstance(p.values[i], int | float) and not isinstance(p.values[i], bool)
+                for p in self.points
+            ):
+                return name
+        return self.parameters[0] if self.parameters else None
+
+    def table(self, metrics: Sequence[str] | None = None) -> tuple[list[str], list[list[Any]]]:
+        """Return (header, rows): parameters, runs, and per metric its mean and std."""
+        metrics = self.metrics if metrics is None else list(metrics)
+        header = [*self.parameters, "runs"]
+        for metric in metrics:
+            header += [f"{metric}_mean", f"{metric}_std"]
+        rows = []
+        for point in self.points:
+            row: list[Any] = [*point.values, len(point.runs)]
+            for metric in metrics:
+                row += list(point.mean_std(metric))
+            rows.append(row)
+        return header, rows
+
+    def markdown(self, metrics: Sequence[str] | None = None) -> str:
+        """Return the table as markdown, each metric as ``mean ± std``."""
+        if metrics is None:
+            metrics = [m for m in _MAIN if m in self.metrics]
+        header = [*self.parameters, "runs", *metrics]
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        for point in self.points:
+            cells = [_text(value) for value in point.values] + [str(len(point.runs))]
+            for metric in metrics:
+                mean, std = point.mean_std(metric)
+                cells.append(_number(mean) + ("" if math.isnan(std) else f" ± {_number(std)}"))
+            lines.append("| " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+
+
+def _text(value: Any) -> str:
+    return _number(value) if isinstance(value, float) else str(value)
+
+
+def _number(value: float) -> str:
+    if math.isnan(value):
+        return ""
+    return f"{value:.4g}" if abs(value) < 1000 else f"{value:.1f}"
+
+
+def _sort_key(value: Any) -> tuple[int, Any]:
+    if isinstance(value, bool):
+        return (0, int(value))
+    if isinstance(value, int | float):
+        return (1, value)
+    return (2, str(value))
+
+
+def _run_measures(rows: Sequence[Mapping[str, Any]], measures: Sequence[str]) -> dict[str, float]:
+    result: dict[str, float] = {}
+    games = np.array([row.get("games", i + 1) for i, row in enumerate(rows)], dtype=float)
+    weights = np.diff(np.concatenate([[0.0], games]))
+    for measure in measures:
+        values = np.array([_float(row.get(measure)) for row in rows], dtype=float)
+        present = np.isfinite(values)
+        result[f"{measure}_final"] = float(values[-1]) if rows else math.nan
+        result[f"{measure}_overall"] = (
+            float(np.average(values[present], weights=weights[present]))
+            if present.any() and weights[present].sum() > 0
+            else math.nan
+        )
+    return result
+
+
+def _float(value: Any) -> float:
+    if value is None or isinstance(value, bool | str):
+        return math.nan
+    return float(value)
+
+
+def build_report(directory: str | Path) -> Report:
+    """Return the :class:`Report` of a sweep directory; ValueError if it holds no finished run."""
+    store = RunStore(directory)
+    records = store.records()
+    if not records:
+        raise ValueError(f"{directory}: no finished runs (is it a sweep directory?)")
+    values = [record.get("resolved") or record["parameters"] for record in records]
+    names: list[str] = []
+    spec = store.read_spec() or {}
+    for name in [*spec.get("grid", {}), *sorted({n for v in values for n in v})]:
+        if name not in names:
+            names.append(name)
+    varying: list[str] = []
+    for name in names:
+        # a parameter that the ones kept so far determine (e.g. feedback, by experiment) adds
+        # no grid dimension: leave it out
+        seen: dict[tuple[str, ...], str] = {}
+        for used in values:
+            seen.setdefault(tuple(repr(used.get(n)) for n in varying), repr(used.get(name)))
+        if any(repr(used.get(name)) != seen[tuple(repr(used.get(n)) for n in varying)]
+               for used in values):  # fmt: skip
+            varying.append(name)
+    measures: list[str] = []
+    for record in records:
+        for row in record["rows"]:
+            for name, value in row.items():
+                numeric = isinstance(value, int | float) and not isinstance(value, bool)
+                if name not in _NOT_MEASURES and name not in measures and numeric:
+                    measures.append(name)
+    groups: dict[tuple[str, ...], tuple[tuple[Any, ...], list[dict[str, Any]]]] = {}
+    for record, used in zip(records, values, strict=True):
+        point = tuple(used.get(name) for name in varying)
+        groups.setdefault(tuple(repr(v) for v in point), (point, []))[1].append(record)
+    points = []
+    for point, members in sorted(groups.values(), key=lambda g: [_sort_key(v) for v in g[0]]):
+        members.sort(key=lambda record: record["seed"])
+        runs = [_run_measures(record["rows"], measures) for record in members]
+        blocks = max(len(record["rows"]) for record in members)
+        curves = {}
+        for measure in measures:
+            curve = np.full((len(members), blocks), np.nan)
+            for i, record in enumerate(members):
+                curve[i, : len(record["rows"])] = [_float(r.get(measure)) for r in record["rows"]]
+            curves[measure] = curve
+        longest = max(members, key=lambda record: len(record["rows"]))
+        games = np.array([row.get("games", i + 1) for i, row in enumerate(longest["rows"])])
+        points.append(GridPoint(point, runs, curves, games))
+    versions = sorted({str(record.get("version")) for record in records})
+    return Report(varying, points, measures, versions)
+
+
+def main_measures(report: Report) -> list[str]:
+    """Return the run measures the printed table shows."""
+    return [m for m in _MAIN if m in report.metrics]
+
+
+def _label(names: Sequence[str], values: Sequence[Any]) -> str:
+    return ", ".join(f"{n}={_text(v)}" for n, v in zip(names, values, strict=True)) or "all runs"
+
+
+def _plot_metric(report: Report, metric: str, x: str, hue: str | None, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ix = report.parameters.index(x)
+    ih = None if hue is None else report.parameters.index(hue)
+    others = [i for i in range(len(report.parameters)) if i not in (ix, ih)]
+    panels: dict[tuple[str, ...], list[GridPoint]] = {}
+    for point in report.points:
+        panels.setdefault(tuple(repr(point.values[i]) for i in others), []).append(point)
+    xs_all = sorted({p.values[ix] for p in report.points}, key=_sort_key)
+    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in xs_all)
+    position = {repr(v): (v if numeric else i) for i, v in enumerate(xs_all)}
+    count = len(panels)
+    columns = min(count, 3)
+    rows = math.ceil(count / columns)
+    figure, axes = plt.subplots(
+        rows, columns, figsize=(5 * columns, 3.6 * rows), squeeze=False, sharey=True
+    )
+    for axis, points in zip(axes.flat, panels.values(), strict=False):
+        lines: dict[str, list[GridPoint]] = {}
+        for point in points:
+            lines.setdefault("" if ih is None else repr(point.values[ih]), []).append(point)
+        for members in sorted(
+            lines.values(), key=lambda m: _sort_key(m[0].values[ih] if ih is not None else 0)
+        ):
+            members.sort(key=lambda p: _sort_key(p.values[ix]))
+            stats = np.array([p.mean_std(metric) for p in members])
+            axis.errorbar(
+                [position[repr(p.values[ix])] for p in members], stats[:, 0],
+                yerr=np.nan_to_num(stats[:, 1]), marker="o", capsize=3,
+                label=None if ih is None else f"{hue}={_text(members[0].values[ih])}",
+            )  # fmt: skip
+        axis.set_title(
+            _label([report.parameters[i] for i in others], [points[0].values[i] for i in others]),
+            fontsize=9,
+        )
+        axis.set_xlabel(x)
+        if not numeric:
+            axis.set_xticks(range(len(xs_all)), [_text(v) for v in xs_all])
+        axis.grid(alpha=0.3)
+        if ih is not None:
+            axis.legend(fontsize=8)
+    for axis in axes.flat[count:]:
+        axis.set_visible(False)
+    for axis in axes[:, 0]:
+        axis.set_ylabel(metric)
+    figure.suptitle(f"{metric} (mean ± std over runs)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def _column_stats(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per column of (runs, blocks): mean and sample std of the finite values (std 0 if < 2)."""
+    mean = np.full(values.shape[1], np.nan)
+    std = np.zeros(values.shape[1])
+    for j, column in enumerate(values.T):
+        present = column[np.isfinite(column)]
+        if present.size:
+            mean[j] = present.mean()
+        if present.size > 1:
+            std[j] = present.std(ddof=1)
+    return mean, std
+
+
+def _plot_curves(report: Report, measure: str, x: str | None, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ix = None if x is None else report.parameters.index(x)
+    others = [i for i in range(len(report.parameters)) if i != ix]
+    panels: dict[tuple[str, ...], list[GridPoint]] = {}
+    for point in report.points:
+        panels.setdefault(tuple(repr(point.values[i]) for i in others), []).append(point)
+    count = len(panels)
+    columns = min(count, 3)
+    rows = math.ceil(count / columns)
+    figure, axes = plt.subplots(
+        rows, columns, figsize=(5 * columns, 3.6 * rows), squeeze=False, sharey=True
+    )
+    for axis, points in zip(axes.flat, panels.values(), strict=False):
+        for point in points:
+            mean, std = _column_stats(point.curves[measure])
+            games = point.games[: mean.size]
+            label = "all runs" if ix is None else f"{x}={_text(point.values[ix])}"
+            (line,) = axis.plot(games, mean, label=label)
+            axis.fill_between(games, mean - std, mean + std, color=line.get_color(), alpha=0.15)
+        axis.set_title(
+            _label([report.parameters[i] for i in others], [points[0].values[i] for i in others]),
+            fontsize=9,
+        )
+        axis.set_xlabel("games")
+        if measure in ("cv", "ecv"):
+            axis.set_yscale("log")
+        axis.grid(alpha=0.3)
+        axis.legend(fontsize=7)
+    for axis in axes.flat[count:]:
+        axis.set_visible(False)
+    for axis in axes[:, 0]:
+        axis.set_ylabel(f"{measure} (per 100-game block)")
+    figure.suptitle(f"{measure} per block (mean ± std over runs)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def write_report(
+    directory: str | Path,
+    out: str | Path | None = None,
+    x: str | None = None,
+    hue: str | None = None,
+    metric: str | None = None,
+) -> tuple[Report, list[Path]]:
+    """Write the summary table and the figures of a sweep directory; return the report and files.
+
+    ``out`` defaults to ``DIR/report``. Raises ValueError for names that are not varying parameters
+    or metrics (before writing anything).
+    """
+    report = build_report(directory)
+    metrics = list(DEFAULT_METRICS) if metric is None else [report.metric(metric)]
+    metrics = [m for m in metrics if m in report.metrics]
+    if x is not None:
+        report.parameter(x, "--x")
+    if hue is not None:
+        report.parameter(hue, "--hue")
+        if hue == x:
+            raise ValueError(f"--hue {hue!r} is also --x; choose two different parameters")
+        if x is None:
+            raise ValueError("--hue needs --x")
+    if x is None and report.parameters:
+        x = report.default_x()
+        hue = next((name for name in report.parameters if name != x), None)
+    out = Path(directory) / "report" if out is None else Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    header, rows = report.table()
+    path = out / "summary.csv"
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        for row in rows:
+            writer.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in row])
+    written.append(path)
+    shown = main_measures(report) + [m for m in metrics if m not in main_measures(report)]
+    table = report.markdown(shown)
+    path = out / "summary.md"
+    path.write_text(table + "\n")
+    written.append(path)
+    if x is not None:
+        for name in metrics:
+            suffix = f"_by_{hue}" if hue is not None else ""
+            path = out / f"{name}_vs_{x}{suffix}.png"
+            _plot_metric(report, name, x, hue, path)
+            written.append(path)
+    for name in metrics:
+        measure = name.rsplit("_", 1)[0]
+        path = out / f"curves_{measure}.png"
+        _plot_curves(report, measure, x, path)
+        written.append(path)
+    return report, written

@@ -1,0 +1,164 @@
+"""The default run function of a sweep: one run of :func:`baselines.experiments.run_once`.
+
+A run function is any picklable callable ``(parameters: dict, seed: int) -> list[dict]`` returning
+tidy rows; the sweep machinery (:mod:`baselines.sweep.backends`) only ever calls it. The default,
+:func:`run_experiment`, plays one run of a paper experiment with the parameters a spec sets, and
+:func:`default_schema` says which parameters those are, introspected, never listed by hand:
+
+* ``experiment`` (required): a name of :data:`baselines.experiments.EXPERIMENTS`;
+* the :class:`~baselines.experiments.Experiment` fields but its ``name`` and ``runs``
+  (``num_agents``, ``feedback``, ``calibrated``, ``learner``, ``games``, ``selection``: the section
+  5.1 category selection strategies, ``failure_rule``: the initiator learner's): they override the
+  named experiment's (so ``experiment = "fig6"`` with ``num_agents = 5`` is the game without
+  feedback in a population of 5);
+* the :class:`~baselines.parameters.GameParameters` fields (``noise``, ``shift_rate``, ...);
+* :func:`~baselines.experiments.run_once`'s own plain keywords (``category_variance_every_block``).
+
+Every environment argument must be one of them or be explained in :data:`ENV_NOT_SWEPT` (e.g.
+``execution_noise``: run_once sets both noise levels from ``GameParameters.noise``); a spec that names
+such an argument gets that explanation.
+
+The run's ``seed`` is run_once's seed (the environment's reset seed); ``run`` in the rows is 0
+(the sweep's files record the spec seed and the derived seed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from baselines.sweep.spec import (
+    Parameter,
+    Schema,
+    parameters_from_callable,
+    parameters_from_dataclass,
+)
+
+__all__ = ["ENV_NOT_SWEPT", "check", "default_schema", "resolve", "run_experiment", "split"]
+
+ENV_NOT_SWEPT = {
+    "num_games": "run_once plays the experiment's games: set games",
+    "execution_noise": "run_once sets both noise levels from GameParameters.noise: set noise",
+    "observation_noise": "run_once sets both noise levels from GameParameters.noise: set noise",
+    "reward": "the category learners read the verdict, whatever the reward",
+    "pairing": "the paper's games draw a random pair every game (run_once keeps the default)",
+}
+"""Environment arguments a sweep of run_once cannot set, and why."""
+
+_EXPERIMENT_EXCLUDED = ("name", "runs")
+_RUN_ONCE_EXCLUDED = (
+    "experiment_or_config",
+    "parameters",
+    "seed",
+    "games",
+    "run",
+    "policy_factory",
+)
+
+
+def _groups() -> dict[str, dict[str, Parameter]]:
+    from baselines.experiments import EXPERIMENTS, Experiment, run_once
+    from baselines.parameters import GameParameters
+
+    experiment = {
+        "experiment": Parameter(
+            "experiment", str, choices=tuple(EXPERIMENTS), source="EXPERIMENTS", required=True
+        )
+    }
+    fields = parameters_from_dataclass(Experiment, "Experiment")
+    for name in _EXPERIMENT_EXCLUDED:
+        fields.pop(name, None)
+    return {
+        "experiment": experiment,
+        "Experiment": fields,
+        "GameParameters": parameters_from_dataclass(GameParameters, "GameParameters"),
+        "run_once": parameters_from_callable(run_once, "run_once", exclude=_RUN_ONCE_EXCLUDED),
+    }
+
+
+def split(parameters: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Return a run's parameters sorted by destination (the groups of :func:`default_schema`)."""
+    groups = _groups()
+    result: dict[str, dict[str, Any]] = {group: {} for group in groups}
+    for name, value in parameters.items():
+        for group, members in groups.items():
+            if name in members:
+                result[group][name] = value
+                break
+        else:
+            raise ValueError(f"unknown parameter {name!r}")
+    return result
+
+
+def _build(parameters: Mapping[str, Any]) -> tuple[Any, Any, dict[str, Any]]:
+    """Return (Experiment, GameParameters, run_once keywords) of a run's parameters."""
+    from baselines.experiments import EXPERIMENTS
+    from baselines.parameters import GameParameters
+
+    parts = split(parameters)
+    experiment = dataclasses.replace(
+        EXPERIMENTS[parts["experiment"]["experiment"]], **parts["Experiment"]
+    )
+    return experiment, GameParameters(**parts["GameParameters"]), parts["run_once"]
+
+
+def check(parameters: Mapping[str, Any]) -> None:
+    """Raise ValueError if the experiment, GameParameters or the environment refuse ``parameters``."""
+    from imitation_env import imitation_game_v0
+
+    experiment, game, _ = _build(parameters)
+    imitation_game_v0.raw_env(
+        num_agents=experiment.num_agents,
+        feedback=experiment.feedback,
+        calibrated=experiment.calibrated,
+        num_games=experiment.games,
+        **game.env_kwargs(),
+    )
+
+
+def resolve(parameters: Mapping[str, Any]) -> dict[str, Any]:
+    """Return every value a run of ``parameters`` uses: experiment, its fields, GameParameters, ..."""
+    experiment, game, run_kwargs = _build(parameters)
+    result: dict[str, Any] = {"experiment": parameters["experiment"]}
+    result.update(
+        {k: v for k, v in dataclasses.asdict(experiment).items() if k not in _EXPERIMENT_EXCLUDED}
+    )
+    result.update(game.as_dict())
+    for name, parameter in _groups()["run_once"].items():
+        result[name] = run_kwargs.get(name, parameter.default)
+    return result
+
+
+def default_schema() -> Schema:
+    """Return the parameters a spec may set for :func:`run_experiment`, with its check and hints.
+
+    Raises RuntimeError if an environment argument is neither a parameter nor in
+    :data:`ENV_NOT_SWEPT` (a new argument must be wired or explained before sweeps use it).
+    """
+    from imitation_env.imitation_game.imitation_game import raw_env
+
+    parameters: dict[str, Parameter] = {}
+    for members in _groups().values():
+        for name, parameter in members.items():
+            parameters.setdefault(name, parameter)
+    environment = parameters_from_callable(
+        raw_env.__init__, "environment", exclude=("render_mode",)
+    )
+    stray = [name for name in environment if name not in parameters and name not in ENV_NOT_SWEPT]
+    if stray:
+        raise RuntimeError(
+            f"environment argument(s) {stray} are neither sweep parameters nor in ENV_NOT_SWEPT"
+        )
+    return Schema(parameters, check=check, hints=dict(ENV_NOT_SWEPT), resolve=resolve)
+
+
+def run_experiment(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
+    """Play one run of ``parameters["experiment"]`` with the other parameters; return its rows.
+
+    The rows are run_once's: one per 100-game block (success, categories, distance, cv, ecv).
+    """
+    from baselines.experiments import run_once
+
+    experiment, game, run_kwargs = _build(parameters)
+    return run_once(experiment, game, seed=int(seed), games=experiment.games, **run_kwargs)

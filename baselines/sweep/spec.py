@@ -1,0 +1,527 @@
+"""A sweep spec: which runs to play (a grid of parameter values times seeds), checked before any runs.
+
+A sweep plays *runs* (one run = one experiment of :mod:`baselines.experiments` played once, with one
+parameter set and one seed) over every combination of the grid's values, with every seed. The spec is
+a TOML file::
+
+    [sweep]
+    name = "noise"                 # optional: a label for the report
+    seeds = 10                     # 10 = seeds 0..9; or a list [0, 3, 7]; or {start = 100, count = 10}
+
+    [fixed]                        # one value in every run
+    experiment = "fig2"
+    games = 3000
+
+    [grid]                         # every combination of these values, with every seed
+    noise = [0.0, 0.05, 0.1, 0.2, 0.3]
+    shift_rate = [0.1, 0.2]
+
+or the same from command-line flags (:func:`spec_from_flags`: ``--seeds``, ``--set NAME=VALUE``,
+``--grid NAME=V1,V2``), which also override a file's entries.
+
+Known parameters
+----------------
+The names a spec may set are not listed here: they are introspected (:func:`parameters_from_callable`,
+:func:`parameters_from_dataclass`), with their types and defaults, from what the run function takes
+(for the default one, :mod:`baselines.sweep.runs`: the experiment's fields,
+:class:`~baselines.parameters.GameParameters`' fields and ``run_once``'s keywords, checked against
+the environment's arguments). That is the :class:`Schema`. Types: ``int`` (not a bool), ``float``
+(an int is accepted and stored as a float, so ``0`` and ``0.0`` name the same run), ``bool``,
+``str``, or a fixed set of choices (a ``Literal`` annotation). A *required* parameter
+(``experiment``) must be set in ``[fixed]`` or ``[grid]``.
+
+Validation
+----------
+:func:`load_spec` and :func:`spec_from_flags` raise :class:`SpecError` (a ``ValueError``) naming the
+field, before anything runs, for: an unknown table or key, an unknown parameter (with the closest
+known names), a value of the wrong type or outside its choices, a grid entry that is not a non-empty
+list of distinct values, a parameter both fixed and in the grid, a required parameter missing, an
+environment argument the run function does not expose (with the reason), bad seeds (not non-negative integers
+below 2**63, duplicates, none at all), and, through the schema's ``check`` callable, a grid point the
+run function itself refuses (e.g. ``GameParameters.shift_rate`` outside (0, 1]).
+
+Runs and their keys
+-------------------
+:meth:`SweepSpec.runs` expands the grid (in the order the grid's names are given, last name fastest)
+times the seeds. A run's *key* is a stable hash (SHA-256 of canonical JSON) of its parameters and
+seed; parameters set to their schema default are left out of the key, so spelling out a default does
+not make a new run. The seed the run function receives (``run_seed``) is derived from the key, never
+from a position in a queue, so results depend neither on the backend nor on the number of workers.
+The key holds neither the package version nor the defaults: a run stored by an older version of the
+code is reused (its record says which version played it); sweep into a new directory to replay.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import hashlib
+import inspect
+import itertools
+import json
+import math
+import types
+import typing
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser, from PyPI
+    import tomli as tomllib  # type: ignore[no-redef]
+
+__all__ = [
+    "MAX_SEED",
+    "Parameter",
+    "Run",
+    "Schema",
+    "SpecError",
+    "SweepSpec",
+    "build_spec",
+    "flag_overrides",
+    "load_spec",
+    "parameters_from_callable",
+    "parameters_from_dataclass",
+    "parse_value",
+    "run_key",
+    "run_seed",
+    "spec_from_flags",
+]
+
+MAX_SEED = 2**63  # spec seeds are below this (numpy and gymnasium take any such integer)
+RUN_SEED_BOUND = (
+    2**32
+)  # derived seeds are below this: every seeding API takes them, even RandomState
+_SWEEP_KEYS = ("name", "seeds", "description")
+_TABLES = ("sweep", "fixed", "grid")
+
+
+class SpecError(ValueError):
+    """A sweep spec that cannot run; the message names the field (e.g. ``grid.noise``)."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One parameter a spec may set: its type, its default (``inspect.Parameter.empty`` if none)."""
+
+    name: str
+    kind: type  # int, float, bool or str
+    default: Any = inspect.Parameter.empty
+    choices: tuple[Any, ...] | None = None
+    source: str = ""  # where it was introspected from, for messages
+    required: bool = False  # a spec must set it (in [fixed] or [grid])
+
+    def coerce(self, value: Any, where: str) -> Any:
+        """Return ``value`` checked and normalised to this parameter's type; SpecError naming ``where``."""
+        if self.kind is bool:
+            ok = isinstance(value, bool)
+        elif self.kind is int:
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        elif self.kind is float:
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            if ok and not math.isfinite(value):
+                raise SpecError(f"{where}: must be a finite number, got {value!r}")
+            value = float(value) if ok else value
+        else:
+            ok = isinstance(value, self.kind)
+        if not ok:
+            raise SpecError(
+                f"{where}: {self.name} must be of type {self.kind.__name__}, "
+                f"got {type(value).__name__} {value!r}"
+            )
+        if self.choices is not None and value not in self.choices:
+            raise SpecError(
+                f"{where}: {self.name} must be one of {list(self.choices)}, got {value!r}"
+            )
+        return value
+
+
+Checker = Callable[[Mapping[str, Any]], None]
+Resolver = Callable[[Mapping[str, Any]], dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class Schema:
+    """What a spec may set: the parameters, a per-point check, and hints for names it may not.
+
+    ``check(parameters)`` raises ValueError for a grid point the run function would refuse;
+    ``hints`` maps a name that is not a parameter (e.g. an environment argument the run function
+    sets from another parameter) to the explanation an unknown-parameter error gives;
+    ``resolve(parameters)`` returns every value a run uses, defaults included (stored with the run,
+    so that a report compares runs whatever their specs spelt out).
+    """
+
+    parameters: Mapping[str, Parameter]
+    check: Checker | None = None
+    hints: Mapping[str, str] = field(default_factory=dict)
+    resolve: Resolver | None = None  # a run's parameters -> every value the run uses
+
+    def defaults(self) -> dict[str, Any]:
+        """Return the parameters' defaults, normalised to their types (those that have one)."""
+        result = {}
+        for name, parameter in self.parameters.items():
+            if parameter.default is not inspect.Parameter.empty:
+                try:
+                    result[name] = parameter.coerce(parameter.default, name)
+                except SpecError:  # a default outside the spec types (None): no value equals it
+                    pass
+        return result
+
+
+def _kind_of(annotation: Any, default: Any) -> tuple[type | None, tuple[Any, ...] | None]:
+    """Return (type, choices) for an annotation; None when it is not a plain spec type."""
+    if typing.get_origin(annotation) is Literal:
+        choices = typing.get_args(annotation)
+        kinds = {type(choice) for choice in choices}
+        return (kinds.pop() if len(kinds) == 1 else None), choices
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        # "X | None": TOML has no null, so a spec can only give the X
+        options = [arg for arg in typing.get_args(annotation) if arg is not type(None)]
+        if len(options) == 1:
+            return _kind_of(options[0], default)
+        return None, None
+    if annotation in (int, float, bool, str):
+        return annotation, None
+    if default is not inspect.Parameter.empty and type(default) in (int, float, bool, str):
+        return type(default), None
+    return None, None
+
+
+def parameters_from_callable(
+    function: Callable[..., Any], source: str, exclude: Iterable[str] = ()
+) -> dict[str, Parameter]:
+    """Return the spec parameters a callable's keyword arguments define (types from its hints).
+
+    Arguments in ``exclude``, ``*args``/``**kwargs`` and arguments whose type is not a plain spec
+    type (int, float, bool, str, a Literal of those, or one of those or None) are left out.
+    """
+    signature = inspect.signature(function)
+    try:
+        hints = typing.get_type_hints(function)
+    except Exception:  # unresolvable hints: fall back to the defaults' types
+        hints = {}
+    excluded = set(exclude)
+    result: dict[str, Parameter] = {}
+    for name, parameter in signature.parameters.items():
+        if name in excluded or name == "self":
+            continue
+        if parameter.kind in (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD):
+            continue
+        kind, choices = _kind_of(hints.get(name, parameter.annotation), parameter.default)
+        if kind is not None:
+            result[name] = Parameter(name, kind, parameter.default, choices, source)
+    return result
+
+
+def parameters_from_dataclass(cls: type, source: str) -> dict[str, Parameter]:
+    """Return the spec parameters a dataclass's fields define (types from its hints, defaults)."""
+    hints = typing.get_type_hints(cls)
+    result: dict[str, Parameter] = {}
+    for item in dataclasses.fields(cls):
+        default = item.default
+        if default is dataclasses.MISSING:
+            default = inspect.Parameter.empty
+        kind, choices = _kind_of(hints.get(item.name), default)
+        if kind is not None:
+            result[item.name] = Parameter(item.name, kind, default, choices, source)
+    return result
+
+
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def run_key(parameters: Mapping[str, Any], seed: int) -> str:
+    """Return a run's key: 24 hex digits of SHA-256 over its canonical parameters and seed."""
+    text = _canonical({"parameters": dict(parameters), "seed": int(seed)})
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def run_seed(key: str) -> int:
+    """Return the seed a run's function receives, derived from its key (below 2**32)."""
+    digest = hashlib.sha256(f"run-seed:{key}".encode()).digest()
+    return int.from_bytes(digest[:8], "big") % RUN_SEED_BOUND
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep: its parameters (explicit, normalised), spec seed, key and derived seed."""
+
+    parameters: dict[str, Any]
+    seed: int
+    key: str
+    run_seed: int
+    point: tuple[tuple[str, Any], ...]  # the grid point, in grid order (for progress and reports)
+    resolved: dict[str, Any] | None = None  # every value the run uses (Schema.resolve), if known
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep: fixed parameters, a grid (name -> distinct values), seeds."""
+
+    fixed: dict[str, Any]
+    grid: dict[str, list[Any]]
+    seeds: list[int]
+    name: str = "sweep"
+    description: str = ""
+    defaults: dict[str, Any] = field(default_factory=dict)  # schema defaults, for the keys
+    resolve: Resolver | None = field(default=None, compare=False, repr=False)
+
+    def points(self) -> list[dict[str, Any]]:
+        """Return every grid point (name -> value), last grid name varying fastest."""
+        names = list(self.grid)
+        return [
+            dict(zip(names, values, strict=True))
+            for values in itertools.product(*self.grid.values())
+        ]
+
+    def runs(self) -> list[Run]:
+        """Return every run: each grid point with each seed (point-major order)."""
+        result = []
+        for point in self.points():
+            merged = {**self.fixed, **point}
+            explicit = {
+                name: value
+                for name, value in sorted(merged.items())
+                if not (name in self.defaults and _same(self.defaults[name], value))
+            }
+            resolved = None if self.resolve is None else self.resolve(merged)
+            for seed in self.seeds:
+                key = run_key(explicit, seed)
+                result.append(Run(merged, seed, key, run_seed(key), tuple(point.items()), resolved))
+        return result
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the spec as plain data (what a sweep directory's ``sweep.json`` holds)."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "seeds": list(self.seeds),
+            "fixed": dict(self.fixed),
+            "grid": {name: list(values) for name, values in self.grid.items()},
+        }
+
+
+def _same(a: Any, b: Any) -> bool:
+    return type(a) is type(b) and a == b  # True == 1, but a bool is no int here
+
+
+def _unknown(name: str, schema: Schema, where: str) -> SpecError:
+    known = schema.parameters
+    if name in schema.hints:
+        return SpecError(f"{where}: {name!r} cannot be set by a sweep: {schema.hints[name]}")
+    close = difflib.get_close_matches(name, list(known), n=3)
+    hint = f" (did you mean {', '.join(close)}?)" if close else ""
+    return SpecError(
+        f"{where}: unknown parameter {name!r}{hint}; known parameters: {', '.join(sorted(known))}"
+    )
+
+
+def _seeds(value: Any, where: str = "sweep.seeds") -> list[int]:
+    def one(seed: Any, at: str) -> int:
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise SpecError(f"{at}: a seed must be an integer, got {type(seed).__name__} {seed!r}")
+        if not 0 <= seed < MAX_SEED:
+            raise SpecError(f"{at}: a seed must be in [0, 2**63), got {seed}")
+        return seed
+
+    if isinstance(value, Mapping):
+        unknown = set(value) - {"start", "count"}
+        if unknown or "count" not in value:
+            raise SpecError(
+                f"{where}: a seed range is {{start = S, count = N}}, got keys {sorted(value)}"
+            )
+        start = one(value.get("start", 0), f"{where}.start")
+        count = value["count"]
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise SpecError(f"{where}.count: must be a positive integer, got {count!r}")
+        seeds = list(range(start, start + count))
+        one(seeds[-1], f"{where}.count")
+        return seeds
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value < 1:
+            raise SpecError(f"{where}: a number of seeds must be at least 1, got {value}")
+        return list(range(value))
+    if isinstance(value, list):
+        if not value:
+            raise SpecError(f"{where}: the list of seeds is empty")
+        seeds = [one(seed, f"{where}[{i}]") for i, seed in enumerate(value)]
+        duplicates = sorted({seed for seed in seeds if seeds.count(seed) > 1})
+        if duplicates:
+            raise SpecError(f"{where}: duplicate seeds {duplicates}")
+        return seeds
+    raise SpecError(
+        f"{where}: seeds are a count (10), a list ([0, 1, 2]) or a range ({{start = 0, count = 10}}), "
+        f"got {type(value).__name__} {value!r}"
+    )
+
+
+def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") -> SweepSpec:
+    """Return the validated :class:`SweepSpec` of parsed TOML-like data; SpecError naming the field.
+
+    The schema's ``check``, called once per grid point with its merged parameters, raises
+    ValueError for values the run function refuses; its message is prefixed with the grid point.
+    """
+    known = schema.parameters
+    if not isinstance(data, Mapping):
+        raise SpecError(f"{origin}: a spec is a table, got {type(data).__name__}")
+    for table in data:
+        if table not in _TABLES:
+            raise SpecError(
+                f"{origin}: unknown table [{table}]; a spec has [sweep], [fixed], [grid]"
+            )
+    sweep = data.get("sweep", {})
+    fixed_in = data.get("fixed", {})
+    grid_in = data.get("grid", {})
+    for table, value in (("sweep", sweep), ("fixed", fixed_in), ("grid", grid_in)):
+        if not isinstance(value, Mapping):
+            raise SpecError(f"{table}: must be a table, got {type(value).__name__}")
+    for key in sweep:
+        if key not in _SWEEP_KEYS:
+            raise SpecError(f"sweep.{key}: unknown key; [sweep] has {', '.join(_SWEEP_KEYS)}")
+    if "seeds" not in sweep:
+        raise SpecError("sweep.seeds: missing (a count, a list or {start = S, count = N})")
+    seeds = _seeds(sweep["seeds"])
+    name = sweep.get("name", "sweep")
+    description = sweep.get("description", "")
+    for key, value in (("name", name), ("description", description)):
+        if not isinstance(value, str):
+            raise SpecError(f"sweep.{key}: must be a string, got {type(value).__name__}")
+
+    fixed: dict[str, Any] = {}
+    for key, value in fixed_in.items():
+        if key not in known:
+            raise _unknown(key, schema, f"fixed.{key}")
+        fixed[key] = known[key].coerce(value, f"fixed.{key}")
+    grid: dict[str, list[Any]] = {}
+    for key, values in grid_in.items():
+        where = f"grid.{key}"
+        if key not in known:
+            raise _unknown(key, schema, where)
+        if key in fixed:
+            raise SpecError(f"{where}: {key} is both fixed and in the grid; keep one")
+        if not isinstance(values, list):
+            raise SpecError(f"{where}: must be a list of values, got {type(values).__name__}")
+        if not values:
+            raise SpecError(f"{where}: the list of values is empty (the grid would have no runs)")
+        coerced = [known[key].coerce(value, f"{where}[{i}]") for i, value in enumerate(values)]
+        for i, value in enumerate(coerced):
+            if value in coerced[:i]:
+                raise SpecError(f"{where}[{i}]: duplicate value {value!r}")
+        grid[key] = coerced
+
+    for key, parameter in known.items():
+        if parameter.required and key not in fixed and key not in grid:
+            raise SpecError(f"fixed.{key}: required parameter missing ({parameter.source})")
+    spec = SweepSpec(fixed, grid, seeds, name, description, schema.defaults(), schema.resolve)
+    if schema.check is not None:
+        for point in spec.points():
+            merged = {**fixed, **point}
+            try:
+                schema.check(merged)
+            except ValueError as error:
+                label = ", ".join(f"{k}={v!r}" for k, v in point.items()) or "the fixed parameters"
+                where = "grid point " + label if point else label
+                raise SpecError(f"{where}: {error}") from None
+    return spec
+
+
+def load_spec(
+    path: str | Path, schema: Schema, overrides: Mapping[str, Any] | None = None
+) -> SweepSpec:
+    """Return the validated spec of a TOML file, with ``overrides`` (same tables) applied on top.
+
+    An override's ``sweep`` keys replace the file's; a parameter given in the override's ``fixed``
+    or ``grid`` replaces the file's entry of that name in either table.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as error:
+        raise SpecError(f"{path}: cannot read the spec: {error.strerror or error}") from None
+    except tomllib.TOMLDecodeError as error:
+        raise SpecError(f"{path}: not valid TOML: {error}") from None
+    return build_spec(merge(data, overrides or {}), schema, origin=str(path))
+
+
+def merge(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Return spec data with ``overrides`` applied (see :func:`load_spec`)."""
+    result = {table: dict(value) for table, value in data.items() if isinstance(value, Mapping)}
+    result.update({t: v for t, v in data.items() if not isinstance(v, Mapping)})
+    for table in ("fixed", "grid"):
+        for name, value in overrides.get(table, {}).items():
+            for other in ("fixed", "grid"):
+                result.get(other, {}).pop(name, None)
+            result.setdefault(table, {})[name] = value
+    if overrides.get("sweep"):
+        result.setdefault("sweep", {}).update(overrides["sweep"])
+    return result
+
+
+def parse_value(text: str) -> Any:
+    """Return a command-line value as TOML reads it (``0.1``, ``true``, ``3``), else the string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _assignment(text: str, flag: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise SpecError(f"{flag} {text!r}: expected NAME=VALUE")
+    return name.strip(), value.strip()
+
+
+def flag_overrides(
+    seeds: str | None = None,
+    sets: Sequence[str] = (),
+    grids: Sequence[str] = (),
+    name: str | None = None,
+) -> dict[str, Any]:
+    """Return the spec tables that command-line flags stand for.
+
+    ``seeds``: ``"10"`` (seeds 0..9), ``"3,5,8"`` or ``"100-109"`` (inclusive); ``sets``:
+    ``NAME=VALUE``; ``grids``: ``NAME=V1,V2,...``. Values are read as TOML values.
+    """
+    data: dict[str, Any] = {"sweep": {}, "fixed": {}, "grid": {}}
+    if name is not None:
+        data["sweep"]["name"] = name
+    if seeds is not None:
+        text = seeds.strip()
+        try:
+            if "," in text:
+                data["sweep"]["seeds"] = [int(part) for part in text.split(",")]
+            elif "-" in text.lstrip("-"):
+                low, high = (int(part) for part in text.split("-", 1))
+                if high < low:
+                    raise SpecError(f"--seeds {seeds!r}: empty range")
+                data["sweep"]["seeds"] = {"start": low, "count": high - low + 1}
+            else:
+                data["sweep"]["seeds"] = int(text)
+        except ValueError as error:
+            if isinstance(error, SpecError):
+                raise
+            raise SpecError(
+                f"--seeds {seeds!r}: expected a count (10), a list (1,2,3) or a range (0-9)"
+            ) from None
+    for text in sets:
+        key, value = _assignment(text, "--set")
+        data["fixed"][key] = parse_value(value)
+    for text in grids:
+        key, value = _assignment(text, "--grid")
+        data["grid"][key] = [parse_value(part.strip()) for part in value.split(",")]
+    return data
+
+
+def spec_from_flags(
+    schema: Schema,
+    seeds: str | None = None,
+    sets: Sequence[str] = (),
+    grids: Sequence[str] = (),
+    name: str | None = None,
+) -> SweepSpec:
+    """Return the validated spec given by command-line flags alone (see :func:`flag_overrides`)."""
+    return build_spec(flag_overrides(seeds, sets, grids, name), schema, origin="flags")

@@ -1,0 +1,332 @@
+"""Sweeps: spec validation, identical results on every backend, kill -9 and resume, the report."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from baselines.sweep import backends, report, runs, spec, store
+from baselines.sweep.cli import main as sweep_main
+from baselines.sweep.spec import SpecError, build_spec, load_spec, spec_from_flags
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = runs.default_schema()
+
+# The small real sweep every backend plays: 2 x 2 grid points x 2 seeds, 200 games a run.
+SMALL = {
+    "sweep": {"name": "small", "seeds": 2},
+    "fixed": {"experiment": "fig2", "games": 200},
+    "grid": {"noise": [0.0, 0.1], "num_agents": [2, 3]},
+}
+
+
+def small_spec() -> spec.SweepSpec:
+    return build_spec(SMALL, SCHEMA)
+
+
+def rows_by_key(directory: Path) -> dict[str, list[dict]]:
+    return {record["key"]: record["rows"] for record in store.RunStore(directory).records()}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """The small sweep played serially in this process (also warms numba's cache for workers)."""
+    directory = tmp_path_factory.mktemp("reference")
+    summary = backends.run_sweep(small_spec(), directory, backend="serial", progress=False)
+    assert summary.complete and summary.finished == 8
+    return directory
+
+
+# -- the spec --------------------------------------------------------------------------------
+
+
+def with_(table: str, **entries) -> dict:
+    data = {name: dict(value) for name, value in SMALL.items()}
+    data[table].update(entries)
+    return data
+
+
+BAD_SPECS = [
+    pytest.param(with_("fixed", noize=0.1), "fixed.noize", id="unknown-parameter"),
+    pytest.param(with_("grid", num_agents=[2, "three"]), "grid.num_agents[1]", id="wrong-type"),
+    pytest.param(with_("fixed", num_agents=True), "fixed.num_agents", id="bool-for-int"),
+    pytest.param(with_("fixed", shift_rate="fast"), "fixed.shift_rate", id="str-for-float"),
+    pytest.param(with_("grid", noise=[]), "grid.noise", id="empty-grid"),
+    pytest.param(with_("grid", noise=0.1), "grid.noise", id="grid-not-a-list"),
+    pytest.param(with_("grid", noise=[0.1, 0.1]), "grid.noise[1]", id="duplicate-value"),
+    pytest.param(with_("fixed", selection="best"), "fixed.selection", id="not-a-choice"),
+    pytest.param(with_("fixed", experiment="fig9"), "fixed.experiment", id="unknown-experiment"),
+    pytest.param(with_("fixed", noise=0.2), "grid.noise", id="fixed-and-grid"),
+    pytest.param(with_("sweep", seeds=-1), "sweep.seeds", id="negative-count"),
+    pytest.param(with_("sweep", seeds=[]), "sweep.seeds", id="no-seeds"),
+    pytest.param(with_("sweep", seeds=[3, 3]), "sweep.seeds", id="duplicate-seeds"),
+    pytest.param(with_("sweep", seeds=[0, 1.5]), "sweep.seeds[1]", id="float-seed"),
+    pytest.param(with_("sweep", seeds=[2**63]), "sweep.seeds[0]", id="huge-seed"),
+    pytest.param(with_("sweep", seeds=True), "sweep.seeds", id="bool-seeds"),
+    pytest.param(with_("sweep", seeds={"start": 4}), "sweep.seeds", id="range-without-count"),
+    pytest.param(with_("sweep", seed=3), "sweep.seed", id="unknown-sweep-key"),
+    pytest.param({**SMALL, "grids": {}}, "[grids]", id="unknown-table"),
+    pytest.param({"fixed": {"experiment": "fig2"}}, "sweep.seeds", id="seeds-missing"),
+    pytest.param({"sweep": {"seeds": 1}}, "fixed.experiment", id="experiment-missing"),
+    pytest.param(with_("fixed", execution_noise=0.1), "set noise", id="env-argument-not-swept"),
+    pytest.param(with_("grid", shift_rate=[0.2, 0.0]), "shift_rate", id="refused-by-parameters"),
+    pytest.param(with_("fixed", failure_rule="sometimes"), "fixed.failure_rule", id="bad-rule"),
+    pytest.param(with_("fixed", num_agents=1), "num_agents", id="refused-by-experiment"),
+]
+
+
+@pytest.mark.parametrize(("data", "field"), BAD_SPECS)
+def test_bad_specs_are_refused_naming_the_field(data, field):
+    with pytest.raises(SpecError) as caught:
+        build_spec(data, SCHEMA)
+    assert field in str(caught.value)
+
+
+def test_unknown_parameter_suggests_known_names():
+    with pytest.raises(SpecError, match=r"did you mean noise"):
+        build_spec(with_("fixed", noize=0.1), SCHEMA)
+
+
+def test_refused_grid_point_is_named():
+    with pytest.raises(SpecError, match=r"grid point noise=0\.0, num_agents=2, shift_rate=0\.0"):
+        build_spec(with_("grid", shift_rate=[0.0]), SCHEMA)
+
+
+def test_schema_is_introspected_from_the_environment_and_parameters():
+    import dataclasses
+    import inspect
+
+    from baselines.parameters import GameParameters
+    from imitation_env.imitation_game.imitation_game import raw_env
+
+    known = SCHEMA.parameters
+    assert {f.name for f in dataclasses.fields(GameParameters)} <= set(known)
+    for name in inspect.signature(raw_env.__init__).parameters:
+        if name not in ("self", "render_mode"):
+            assert name in known or name in runs.ENV_NOT_SWEPT, name
+    assert known["noise"].kind is float and known["num_agents"].kind is int
+    assert known["feedback"].kind is bool
+    assert set(known["selection"].choices) == {"random", "least_successful", "most_successful"}
+
+
+def test_toml_file_flags_and_keys(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(
+        '[sweep]\nseeds = {start = 5, count = 2}\n[fixed]\nexperiment = "fig6"\ngames = 200\n'
+        "[grid]\nnoise = [0, 0.1]\n"
+    )
+    loaded = load_spec(path, SCHEMA)
+    assert loaded.seeds == [5, 6] and loaded.grid == {"noise": [0.0, 0.1]}
+    flags = spec_from_flags(
+        SCHEMA, seeds="5-6", sets=["experiment=fig6", "games=200"], grids=["noise=0.0,0.1"]
+    )
+    assert [r.key for r in flags.runs()] == [r.key for r in loaded.runs()]
+    # flags override the file; spelling out a default does not make a new run
+    overridden = load_spec(path, SCHEMA, spec.flag_overrides(sets=["noise=0.05"]))
+    plain = build_spec(
+        {"sweep": {"seeds": [5]}, "fixed": {"experiment": "fig6", "games": 200}}, SCHEMA
+    )
+    assert overridden.runs()[0].key == plain.runs()[0].key
+    # keys are stable across versions of this code (changing them orphans stored sweeps)
+    assert spec.run_key({"experiment": "fig2", "noise": 0.1}, 3) == spec.run_key(
+        {"noise": 0.1, "experiment": "fig2"}, 3
+    )
+    assert spec.run_key({"experiment": "fig2"}, 0) == "e2877fc97dc318a3d5349a51"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[sweep\nseeds = 1\n")
+    with pytest.raises(SpecError, match="bad.toml"):
+        load_spec(bad, SCHEMA)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "sweeps").glob("*.toml")), ids=lambda p: p.stem)
+def test_shipped_sweep_specs_are_valid(path):
+    loaded = load_spec(path, SCHEMA)
+    assert len(loaded.runs()) >= 20
+
+
+# -- backends ---------------------------------------------------------------------------------
+
+
+def test_local_processes_give_the_serial_results(reference, tmp_path):
+    summary = backends.run_sweep(small_spec(), tmp_path, backend="local", jobs=2, progress=False)
+    assert summary.complete and summary.finished == 8
+    assert rows_by_key(tmp_path) == rows_by_key(reference)
+
+
+def test_ray_gives_the_same_results(reference, tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join([str(ROOT), *sys.path])}},
+    )
+    try:
+        summary = backends.run_sweep(small_spec(), tmp_path, backend="ray", progress=False)
+    finally:
+        ray.shutdown()
+    assert summary.complete and summary.finished == 8
+    assert rows_by_key(tmp_path) == rows_by_key(reference)
+
+
+def flaky(parameters, seed):
+    """A fake run function that fails for noise 0.1 unless told otherwise."""
+    if parameters["noise"] == 0.1 and not os.environ.get("SWEEP_TEST_HEALED"):
+        raise RuntimeError("boom")
+    return [{"block": 0, "games": 100, "success": parameters["noise"], "seed": seed}]
+
+
+def test_failed_runs_are_recorded_and_retried(tmp_path, monkeypatch):
+    first = backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)
+    assert first.finished == 4 and len(first.failed) == 4 and not first.complete
+    failures = store.RunStore(tmp_path).failures()
+    assert len(failures) == 4 and all("boom" in f["error"] for f in failures)
+    monkeypatch.setenv("SWEEP_TEST_HEALED", "1")
+    second = backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)
+    assert second.skipped == 4 and second.finished == 4 and second.complete
+    assert store.RunStore(tmp_path).failures() == []
+
+
+def dying(parameters, seed):
+    """A fake run function whose worker dies at one grid point (as if killed for memory)."""
+    if parameters["noise"] == 0.1 and parameters["num_agents"] == 3:
+        if not os.environ.get("SWEEP_TEST_HEALED"):
+            os._exit(3)
+    return [{"block": 0, "games": 100, "success": parameters["noise"], "seed": seed}]
+
+
+def test_a_dead_worker_fails_its_runs_only(tmp_path, monkeypatch):
+    first = backends.run_sweep(
+        small_spec(), tmp_path, dying, backend="local", jobs=2, progress=False
+    )
+    # the two runs of that point fail, and perhaps the run in flight beside one of them
+    assert 2 <= len(first.failed) <= 4 and first.finished + len(first.failed) == 8
+    assert any("worker process died" in error for error in first.failed.values())
+    monkeypatch.setenv("SWEEP_TEST_HEALED", "1")
+    second = backends.run_sweep(
+        small_spec(), tmp_path, dying, backend="local", jobs=2, progress=False
+    )
+    assert second.complete and second.finished == len(first.failed)
+
+
+def test_one_sweep_per_directory(tmp_path):
+    with store.RunStore(tmp_path).lock():
+        with pytest.raises(store.SweepLocked):
+            backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)
+
+
+def records(directory: Path) -> list[Path]:
+    """Return the run records in a sweep directory (not the temporary files)."""
+    return [p for p in (directory / "runs").glob("*.json") if not p.name.startswith(".tmp-")]
+
+
+def live_members(group: int) -> list[int]:
+    """Return the live (not zombie) processes of a process group (Linux /proc; [] elsewhere)."""
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            members.append(int(stat.parent.name))
+    return members
+
+
+def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    command = [
+        sys.executable, "-m", "baselines.sweep.cli", "sweep", "--out", str(out), "--jobs", "2",
+        "--no-progress", "--seeds", "2", "--set", "experiment=fig2", "--set", "games=200",
+        "--grid", "noise=0.0,0.1", "--grid", "num_agents=2,3", "--name", "small",
+    ]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *sys.path])}
+    process = subprocess.Popen(
+        command, cwd=ROOT, env=env, start_new_session=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while len(records(out)) < 2:
+            assert process.poll() is None, process.stderr.read().decode()
+            assert time.monotonic() < deadline, "no run finished in 60 s"
+            time.sleep(0.01)
+        process.kill()  # SIGKILL, the driver only: its workers must notice and exit
+        process.wait()
+        for _ in range(100):  # the workers poll for their parent twice a second
+            if not live_members(process.pid):
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail(f"worker processes {live_members(process.pid)} outlived the killed sweep")
+    finally:
+        try:
+            os.killpg(process.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        process.stderr.close()
+    stored = records(out)
+    assert 2 <= len(stored) < 8, "the sweep was killed before it finished"
+    # what a kill between write and rename, or a damaged file, leaves behind
+    (out / "runs" / ".tmp-halfway.json").write_text('{"key": "trunc')
+    (out / "runs" / "0123456789abcdef01234567.json").write_text("not json")
+
+    # restart: the same command line, in this process and serially (spawning is slow on 2 cores)
+    assert sweep_main([*command[3:], "--backend", "serial"]) == 0
+    printed = capsys.readouterr().out
+    assert f"({8 - len(stored)} now, {len(stored)} already)" in printed
+    assert "cleaned" in printed and "1 unreadable record(s)" in printed
+    files = sorted(p.name for p in (out / "runs").iterdir())
+    assert len(files) == 8 and all(not name.startswith(".tmp-") for name in files)
+    assert rows_by_key(out) == rows_by_key(reference)
+
+
+# -- the report ------------------------------------------------------------------------------
+
+
+def test_report_table_and_plots(reference, tmp_path, capsys):
+    built, written = report.write_report(reference, out=tmp_path)
+    assert built.parameters == ["noise", "num_agents"]
+    with (tmp_path / "summary.csv").open() as handle:
+        table = list(csv.DictReader(handle))
+    assert len(table) == 4 and all(row["runs"] == "2" for row in table)
+    records = store.RunStore(reference).records()
+    for row in table:
+        point = [
+            r for r in records
+            if r["resolved"]["noise"] == float(row["noise"])
+            and r["resolved"]["num_agents"] == int(row["num_agents"])
+        ]  # fmt: skip
+        finals = [r["rows"][-1]["categories"] for r in point]
+        overall = [np.mean([b["success"] for b in r["rows"]]) for r in point]
+        assert float(row["categories_final_mean"]) == pytest.approx(np.mean(finals))
+        assert float(row["categories_final_std"]) == pytest.approx(np.std(finals, ddof=1))
+        assert float(row["success_overall_mean"]) == pytest.approx(np.mean(overall))
+    names = {path.name for path in written}
+    assert {
+        "summary.md", "success_final_vs_noise_by_num_agents.png", "curves_categories.png"
+    } <= names  # fmt: skip
+    assert all(path.stat().st_size > 0 for path in written)
+    with pytest.raises(ValueError, match="--x 'shift_rate'"):
+        report.write_report(reference, out=tmp_path, x="shift_rate")
+    with pytest.raises(ValueError, match="unknown metric"):
+        report.write_report(reference, out=tmp_path, metric="happiness")
+
+    status = sweep_main(
+        ["sweep-report", str(reference), "--out", str(tmp_path / "cli"), "--x", "num_agents",
+         "--hue", "noise", "--metric", "cv"]
+    )  # fmt: skip
+    printed = capsys.readouterr().out
+    assert status == 0
+    assert "| noise | num_agents | runs |" in printed and "cv_final" in printed
+    assert (tmp_path / "cli" / "cv_final_vs_num_agents_by_noise.png").exists()
+    assert json.loads((reference / "sweep.json").read_text())["runs"] == 8
