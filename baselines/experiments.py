@@ -70,6 +70,7 @@ from baselines.metrics import TrajectoryDistance, category_variance
 from baselines.parameters import GameParameters
 from baselines.policy import Policy
 from baselines.random_policy import RandomPopulation
+from baselines.rollout import play
 from imitation_env import imitation_game_v0
 
 __all__ = [
@@ -280,15 +281,13 @@ def _play(
         num_games=int(games),
         **parameters.env_kwargs(),
     )
-    env.reset(seed=int(seed))
-    policies: dict[str, Policy] = {}
-    for agent in env.possible_agents:
-        policy = (
-            make_policy(experiment, parameters) if policy_factory is None else policy_factory(agent)
-        )
-        policy.bind(agent, env.unwrapped.body(agent), env.action_space(agent))
-        policies[agent] = policy
-    arm = env.unwrapped.body(env.possible_agents[0]).arm
+    policies = {
+        agent: make_policy(experiment, parameters)
+        if policy_factory is None
+        else policy_factory(agent)
+        for agent in env.possible_agents
+    }
+    arm = env.unwrapped.arm
     # Repertoires (learned and random) change little between blocks: memoise their trajectories.
     distance = TrajectoryDistance(arm, parameters.num_samples, cache_size=20_000)
     # The random agents of the ECV get their own stream: never the game's.
@@ -298,26 +297,22 @@ def _play(
     rows: list[dict[str, Any]] = []
     verdicts: list[bool] = []
     distances: list[float] = []
-    next_game = 0
-    for agent in env.agent_iter():
-        observation, _, termination, truncation, info = env.last()
-        if info and info["game"] == next_game:  # every agent sees a game's info: count it once
-            next_game += 1
-            verdicts.append(bool(info["success"]))
-            distances.append(float(info["distance"]))
-            if next_game % BLOCK_GAMES == 0 or next_game == games:
-                rows.append(
-                    _block_row(
-                        experiment.name, run, seed, len(rows), next_game, verdicts, distances,
-                        policies, distance, random_agents, with_cv,
-                    )
-                )  # fmt: skip
-                verdicts, distances = [], []
-        if termination or truncation:
-            env.step(None)
-        else:
-            env.step(policies[agent].act(observation))
-    env.close()
+
+    def record(info: dict[str, Any]) -> None:
+        verdicts.append(bool(info["success"]))
+        distances.append(float(info["distance"]))
+        finished = info["game"] + 1
+        if finished % BLOCK_GAMES == 0 or finished == games:
+            rows.append(
+                _block_row(
+                    experiment.name, run, seed, len(rows), finished, verdicts, distances,
+                    policies, distance, random_agents, with_cv,
+                )
+            )  # fmt: skip
+            verdicts.clear()
+            distances.clear()
+
+    next_game = play(env, policies, seed, record)
     if next_game != games:
         raise RuntimeError(f"the environment reported {next_game} finished games out of {games}")
     return rows

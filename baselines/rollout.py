@@ -27,11 +27,42 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from pettingzoo import AECEnv
 
 from baselines.policy import Policy
 from imitation_env import imitation_game_v0
 
-__all__ = ["evaluate", "rollout"]
+__all__ = ["evaluate", "play", "rollout"]
+
+
+def play(
+    env: AECEnv,
+    policies: Mapping[str, Policy],
+    seed: int,
+    on_game: Callable[[dict[str, Any]], None],
+) -> int:
+    """Reset ``env`` with ``seed``, seat ``policies`` and play the episode; return the games played.
+
+    The one game loop of the project: the public AEC loop. ``on_game(info)`` is called once per
+    finished game, in order, with that game's info (see the environment's docstring), before the
+    next agent acts, so a caller can measure the policies at the end of any game.
+    """
+    env.reset(seed=int(seed))
+    for agent in env.possible_agents:
+        policies[agent].bind(agent, env.unwrapped.body(agent), env.action_space(agent))
+    games = 0
+    for agent in env.agent_iter():
+        observation, _, termination, truncation, info = env.last()
+        # every agent sees a finished game's info: count each game once, by its index
+        if info and info["game"] == games:
+            games += 1
+            on_game(info)
+        if termination or truncation:
+            env.step(None)
+        else:
+            env.step(policies[agent].act(observation))
+    env.close()
+    return games
 
 
 def rollout(
@@ -56,25 +87,16 @@ def rollout(
         raise ValueError(
             f"policies must be given for exactly the agents {agents}, got {sorted(policies)}"
         )
-    env.reset(seed=int(seed))
-    for agent in agents:
-        policies[agent].bind(agent, env.unwrapped.body(agent), env.action_space(agent))
-
     success: list[bool] = []
     distance: list[float] = []
     imitator: list[str] = []
-    for agent in env.agent_iter():
-        observation, _, termination, truncation, info = env.last()
-        # every agent sees a finished game's info: count each game once, by its index
-        if info and info["game"] == len(success):
-            success.append(bool(info["success"]))
-            distance.append(float(info["distance"]))
-            imitator.append(str(info["imitator"]))
-        if termination or truncation:
-            env.step(None)
-        else:
-            env.step(policies[agent].act(observation))
-    env.close()
+
+    def record(info: dict[str, Any]) -> None:
+        success.append(bool(info["success"]))
+        distance.append(float(info["distance"]))
+        imitator.append(str(info["imitator"]))
+
+    play(env, policies, seed, record)
 
     categories = {}
     for agent in agents:

@@ -509,6 +509,11 @@ class raw_env(AECEnv):
     def action_space(self, agent: str) -> spaces.Box:
         return self.game.action_space
 
+    @property
+    def arm(self) -> Arm:
+        """The arm every agent has (the bodies differ in their cameras and streams, not their arms)."""
+        return self.game.arm
+
     def body(self, agent: str) -> Body:
         """Return ``agent``'s body (arm, camera, noise, own stream); valid until the next reset."""
         if agent not in self.game.bodies:
