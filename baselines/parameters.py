@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, get_args
+
+from imitation_env.noise import NoiseMode
 
 __all__ = ["GameParameters"]
 
-_NOISE_MODES = ("range", "relative")
+_NOISE_MODES = get_args(NoiseMode)
 
 
 @dataclass(frozen=True)
@@ -30,7 +32,9 @@ class GameParameters:
     """Parameters shared by every experiment (defaults: the paper's where it gives one).
 
     * ``noise = 0.05``: the paper's "noise (e.g. 5%)", used for both execution and observation.
-    * ``noise_mode = "range"``: 5% of the workspace's extent per axis (see :mod:`imitation_env.noise`).
+    * ``noise_mode = "relative"``: 5% of each coordinate's value (see :mod:`imitation_env.noise`),
+      chosen over ``"range"`` by the sensitivity sweep ``sweeps/parameters.toml``
+      (``docs/REPRODUCTION.md``).
     * ``num_samples = 50``: T, points per observed trajectory (the environment's default).
     * ``shift_rate = 0.2``: the fraction of the way a shifted category moves towards its target
       (observation prototype and action alike); the paper gives no value.
@@ -46,7 +50,7 @@ class GameParameters:
     """
 
     noise: float = 0.05
-    noise_mode: str = "range"
+    noise_mode: str = "relative"
     num_samples: int = 50
     shift_rate: float = 0.2
     high_success: float = 0.5

@@ -8,17 +8,22 @@ say 5% *of what*. :class:`Noise` implements the two natural readings, selected b
 
 | mode           | perturbed coordinate ``i``, ``u ~ U(-1, 1)`` | "5%" means                      |
 |----------------|----------------------------------------------|---------------------------------|
+| ``"relative"`` | ``p_i * (1 + u * level)``                    | 5% of the value itself (default)|
 | ``"range"``    | ``p_i + u * level * extent_i``               | 5% of the workspace's size      |
-|                |                                              | along that axis (default)       |
-| ``"relative"`` | ``p_i * (1 + u * level)``                    | 5% of the value itself          |
+|                |                                              | along that axis                 |
 
-* ``"range"`` (default) is the reading that makes the noise independent of where the frame's origin
-  is: with the default arm's workspace extent (0.82, 0.88, 0.46) m, 5% is a displacement of up to
-  (4.1, 4.4, 2.3) cm. ``extent`` is the per-axis size of the workspace (``arm.workspace_high -
-  arm.workspace_low``, metres).
-* ``"relative"`` is de Boer's reading in the vowel-system imitation games that this paper follows
-  (noise proportional to each formant value). Applied to Cartesian coordinates it depends on the
-  frame: a coordinate near 0 gets almost no noise. ``extent`` is validated but unused.
+* ``"relative"`` (default) is de Boer's reading in the vowel-system imitation games that this paper
+  follows (noise proportional to each formant value). In Cartesian coordinates the error grows with
+  the distance from the frame's origin, which is what a real arm and a real stereo head do: joint
+  angle errors move the gripper in proportion to its reach from the base, and stereo triangulation
+  errors grow with the distance from the camera. A coordinate near 0 gets almost no noise.
+  ``extent`` is validated but unused. It is also the reading under which the paper's numbers are
+  reproduced at the paper's 5% (``docs/REPRODUCTION.md``, the parameter sweep).
+* ``"range"`` makes the noise independent of where the frame's origin is: with the default arm's
+  workspace extent (0.82, 0.88, 0.46) m, 5% is a displacement of up to (4.1, 4.4, 2.3) cm.
+  ``extent`` is the per-axis size of the workspace (``arm.workspace_high - arm.workspace_low``,
+  metres). At 5% it is much harsher than the paper's world: the imitator's success with feedback
+  falls to about 0.88 (paper: 0.95).
 
 Each coordinate gets its own independent variate ``u``. The number of variates drawn is always
 ``points.size``, whatever the level (even 0) and mode, so that a random stream shared with other
@@ -53,7 +58,7 @@ class Noise:
     """
 
     level: float = 0.05
-    mode: NoiseMode = "range"
+    mode: NoiseMode = "relative"
 
     def __post_init__(self) -> None:
         if isinstance(self.level, bool) or not isinstance(self.level, int | float | np.floating):

@@ -153,8 +153,9 @@ def test_rewards_verdict_and_similarity():
     env = imitation_game_v0.env(num_agents=2, reward="similarity", num_games=5)
     env.reset(seed=2)
     record = env.unwrapped.game.record
-    env.step(make_action())
-    env.step(make_action())
+    motion = [0.3, 0.1, 0.2, 0.2, -0.2, 0.1]
+    env.step(make_action(motion))
+    env.step(make_action(motion))
     assert env.rewards[record.initiator] == pytest.approx(-record.distance)
     assert record.distance > 0  # two noisy executions never coincide
 
@@ -329,6 +330,7 @@ def test_docstring_documents_the_real_spaces():
     assert "default 10000" in doc and imitation_game_v0.raw_env().game.num_games == 10000
     assert "default 50" in doc and imitation_game_v0.raw_env().game.num_samples == 50
     assert game.execution_noise.level == 0.05 and "default 0.05" in doc
+    assert game.observation_noise.mode == "relative" and '``"relative"``, default' in doc
 
 
 def test_supersuit_vector_env_steps():

@@ -81,7 +81,7 @@ def test_input_is_not_modified() -> None:
 
 
 def test_defaults_are_the_papers_five_percent_of_the_range() -> None:
-    assert Noise() == Noise(0.05, "range")
+    assert Noise() == Noise(0.05, "relative")
 
 
 @pytest.mark.parametrize(
