@@ -16,12 +16,12 @@ floor) play the same seeds against the same initiator. Writes to ``--out``: the 
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
+from baselines.evaluation import HeldOut, Panel, add_arguments, plot_curve
 from baselines.policy import Policy
 from imitation_env.imitation_game_v0 import Phase, make_action
 
@@ -32,39 +32,34 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="training seed (PPO and the games)")
     parser.add_argument("--games-per-episode", type=int, default=20)
     parser.add_argument("--reward", choices=("similarity", "verdict"), default="similarity")
-    parser.add_argument("--eval-seeds", type=int, nargs="+", default=[1000, 1001, 1002, 1003, 1004])
-    parser.add_argument("--eval-games", type=int, default=500, help="games per held-out seed")
-    parser.add_argument("--eval-every", type=int, default=5_000, help="timesteps between evals")
-    parser.add_argument("--curve-games", type=int, default=100, help="games per seed for the curve")
-    parser.add_argument("--out", type=Path, default=Path("results/ppo_imitator"))
+    add_arguments(
+        parser,
+        eval_every=5_000,
+        eval_every_help="timesteps between evals",
+        out="results/ppo_imitator",
+    )
     args = parser.parse_args()
 
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.monitor import Monitor
 
+    from baselines.evaluation import eval_callback, print_tables, write_results
     from baselines.learned import SB3Policy
-    from baselines.random_policy import RandomPolicy
-    from baselines.role_env import RoleEnv, paper_agent
-    from baselines.rollout import evaluate
+    from baselines.role_env import RoleEnv
 
     torch.set_num_threads(
         1
     )  # the machines are small and shared; a tiny MLP gains nothing from more
     args.out.mkdir(parents=True, exist_ok=True)
-
-    def against_paper_initiator(imitator):
-        return lambda: {"agent_0": paper_agent(feedback=True), "agent_1": imitator()}
-
-    def measure(imitator, games):
-        return evaluate(against_paper_initiator(imitator), args.eval_seeds, games, pairing="fixed")
+    held_out = HeldOut(args.eval_seeds)
 
     env = Monitor(RoleEnv(num_games=args.games_per_episode, reward=args.reward))
     # gamma = 0: each game is one decision of the imitator, and its reward (the similarity of
     # this imitation) does not depend on later ones. A good imitation is precise (the noise floor
-    # is a few tenths of a metre of DTW distance): a smaller initial exploration (log std -1) and
-    # a learning rate decaying to 0 halved the final distance in our runs (docs/LEARNED.md).
+    # is below a tenth of a metre of DTW distance): a smaller initial exploration (log std -1) and
+    # a learning rate decaying to 0 cut the final distance from 0.61 m to 0.16 m in our runs
+    # (docs/LEARNED.md).
     model = PPO(
         "MlpPolicy",
         env,
@@ -80,70 +75,52 @@ def main() -> None:
 
     curve: list[dict] = []
 
-    class Curve(BaseCallback):
-        """Held-out evaluation every ``--eval-every`` steps (its time is not training time)."""
+    def curve_point(model, steps: int) -> None:
+        result = held_out.as_imitator(lambda: SB3Policy(model), args.curve_games)
+        curve.append({"timesteps": steps, **result})
+        print(
+            f"{steps:7d} steps: distance {result['mean_distance']:.3f} m, "
+            f"success {result['success_ratio']:.3f}",
+            flush=True,
+        )
 
-        def __init__(self) -> None:
-            super().__init__()
-            self.next_eval = 0
-            self.eval_seconds = 0.0
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps >= self.next_eval:
-                start = time.perf_counter()
-                result = measure(lambda: SB3Policy(self.model), args.curve_games)
-                self.eval_seconds += time.perf_counter() - start
-                curve.append({"timesteps": self.num_timesteps, **result})
-                print(
-                    f"{self.num_timesteps:7d} steps: distance {result['mean_distance']:.3f} m, "
-                    f"success {result['success_ratio']:.3f}",
-                    flush=True,
-                )
-                self.next_eval += args.eval_every
-            return True
-
-    callback = Curve()
+    callback = eval_callback(args.eval_every, curve_point)
     start = time.perf_counter()
     model.learn(args.timesteps, callback=callback)
     wall = time.perf_counter() - start
     train_seconds = wall - callback.eval_seconds
     model.save(args.out / "model")
     curve.append(
-        {"timesteps": model.num_timesteps, **measure(lambda: SB3Policy(model), args.curve_games)}
+        {
+            "timesteps": model.num_timesteps,
+            **held_out.as_imitator(lambda: SB3Policy(model), args.curve_games),
+        }
     )
 
     start = time.perf_counter()
-    final = {
-        "learned (PPO)": measure(lambda: SB3Policy.load(args.out / "model.zip"), args.eval_games),
-        "paper's imitator": measure(lambda: paper_agent(feedback=True), args.eval_games),
-        "random": measure(RandomPolicy, args.eval_games),
-        "copy O1's end points": measure(CopyEndPoints, args.eval_games),
-    }
+    final = held_out.imitator_table(
+        "learned (PPO)",
+        lambda: SB3Policy.load(args.out / "model.zip"),
+        args.eval_games,
+        more={"copy O1's end points": CopyEndPoints},
+    )
     eval_seconds = time.perf_counter() - start
-    curve_baselines = {
-        name: measure(make, args.curve_games)
-        for name, make in (
-            ("paper's imitator", lambda: paper_agent(True)),
-            ("random", RandomPolicy),
-        )
-    }
     results = {
         "command": vars(args) | {"out": str(args.out)},
         "train_seconds": train_seconds,
         "final_eval_seconds": eval_seconds,
         "final": final,
         "curve": curve,
-        "curve_baselines": curve_baselines,
+        "curve_baselines": held_out.imitator_baselines(args.curve_games),
         "episode_rewards": [float(r) for r in env.get_episode_rewards()],
     }
-    (args.out / "results.json").write_text(json.dumps(results, indent=2))
+    write_results(args.out / "results.json", results)
     print(f"trained {model.num_timesteps} steps in {train_seconds:.0f} s (without the evaluations)")
-    for name, result in final.items():
-        print(
-            f"{name:22s} distance {result['mean_distance']:.3f} m  "
-            f"success {result['success_ratio']:.3f}  ({len(args.eval_seeds)} seeds x "
-            f"{args.eval_games} games)"
-        )
+    print_tables(
+        {"as the imitator against the paper's initiator": final},
+        args.eval_seeds,
+        args.eval_games,
+    )
     plot(results, args.out / "learning_curve.png")
 
 
@@ -170,31 +147,31 @@ def linear_decay(remaining: float) -> float:
 
 def plot(results: dict, path: Path) -> None:
     """Draw held-out distance and success against timesteps, with the baselines as lines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    curve = results["curve"]
-    steps = np.array([point["timesteps"] for point in curve])
-    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
-    for axis, key, label in (
-        (left, "mean_distance", "mean DTW distance (m), held-out seeds"),
-        (right, "success_ratio", "imitative success, held-out seeds"),
-    ):
-        axis.plot(steps, [point[key] for point in curve], "o-", label="PPO imitator")
-        for (name, result), style in zip(
-            results["curve_baselines"].items(), ("--", ":"), strict=True
-        ):
-            axis.axhline(result[key], linestyle=style, color="grey", label=name)
-        axis.set_xlabel("training steps (games)")
-        axis.set_ylabel(label)
-    left.set_yscale("log")
-    right.legend(loc="lower right")
-    figure.suptitle("PPO as the imitator against the paper's initiator (pairing fixed)")
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    print(f"wrote {path}")
+    curve, baselines = results["curve"], results["curve_baselines"]
+    plot_curve(
+        path,
+        [point["timesteps"] for point in curve],
+        [
+            Panel.of(
+                curve,
+                baselines,
+                "mean_distance",
+                ylabel="mean DTW distance (m), held-out seeds",
+                legend=None,
+            ),
+            Panel.of(
+                curve,
+                baselines,
+                "success_ratio",
+                ylabel="imitative success, held-out seeds",
+                log=False,
+                legend="lower right",
+            ),
+        ],
+        label="PPO imitator",
+        xlabel="training steps (games)",
+        title="PPO as the imitator against the paper's initiator (pairing fixed)",
+    )
 
 
 if __name__ == "__main__":

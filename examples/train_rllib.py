@@ -34,12 +34,28 @@ over the cluster::
 from __future__ import annotations
 
 import argparse
-import json
+import os
+import sys
 import time
 from pathlib import Path
 
+from baselines.evaluation import HeldOut, add_arguments, plot_curve, seat_panels
+
+
+def _pin_hash_seed() -> None:
+    """Restart this script with PYTHONHASHSEED=0 unless it is already pinned.
+
+    RLlib's results depend on Python's string hashing (measured: the same --seed under hash seeds 0
+    and 1 gave different models), so the same --seed gives the same results only with a fixed hash
+    seed; Ray's worker processes inherit it from the environment.
+    """
+    if os.environ.get("PYTHONHASHSEED") != "0":
+        os.environ["PYTHONHASHSEED"] = "0"
+        os.execv(sys.executable, [sys.executable, *sys.argv])
+
 
 def main() -> None:
+    _pin_hash_seed()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--address", default=None, help="an existing Ray cluster (default: local)")
     parser.add_argument("--num-cpus", type=int, default=2, help="CPUs of the local Ray instance")
@@ -50,11 +66,9 @@ def main() -> None:
     parser.add_argument("--agents", type=int, default=2)
     parser.add_argument("--games-per-episode", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--eval-seeds", type=int, nargs="+", default=[1000, 1001, 1002, 1003, 1004])
-    parser.add_argument("--eval-games", type=int, default=500, help="games per held-out seed")
-    parser.add_argument("--eval-every", type=int, default=2, help="iterations between evals")
-    parser.add_argument("--curve-games", type=int, default=100, help="games per seed for the curve")
-    parser.add_argument("--out", type=Path, default=Path("results/rllib"))
+    add_arguments(
+        parser, eval_every=2, eval_every_help="iterations between evals", out="results/rllib"
+    )
     args = parser.parse_args()
 
     import ray
@@ -65,10 +79,9 @@ def main() -> None:
 
     import baselines
     import imitation_env
+    from baselines.evaluation import describe_point, print_tables, write_results
     from baselines.learned import RLlibPolicy
-    from baselines.random_policy import RandomPolicy
-    from baselines.role_env import FlatSeats, paper_agent
-    from baselines.rollout import evaluate
+    from baselines.role_env import FlatSeats
     from imitation_env import imitation_game_v0
 
     torch.set_num_threads(1)
@@ -76,6 +89,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     agents = [f"agent_{i}" for i in range(args.agents)]
     game = dict(num_agents=args.agents, reward="similarity")
+    held_out = HeldOut(args.eval_seeds, agents, **game)
 
     def make_env(config: dict) -> PettingZooEnv:
         aec = imitation_game_v0.env(num_games=config["games_per_episode"], **config["game"])
@@ -88,9 +102,10 @@ def main() -> None:
         ray.init(address=args.address, runtime_env={"py_modules": [imitation_env, baselines]})
 
     if args.policies == "shared":
-        modules, mapping = {"shared"}, (lambda agent, *_, **__: "shared")
+        modules, mapping = ["shared"], (lambda agent, *_, **__: "shared")
     else:
-        modules, mapping = set(agents), (lambda agent, *_, **__: agent)
+        # a list, not a set: module order must not depend on PYTHONHASHSEED
+        modules, mapping = list(agents), (lambda agent, *_, **__: agent)
     config = (
         PPOConfig()
         .environment(
@@ -115,19 +130,6 @@ def main() -> None:
     def module_of(agent: str) -> str:
         return "shared" if args.policies == "shared" else agent
 
-    def self_play(policy_for, games):
-        return evaluate(
-            lambda: {agent: policy_for(agent) for agent in agents}, args.eval_seeds, games, **game
-        )
-
-    def as_imitator(make, games):
-        return evaluate(
-            lambda: {"agent_0": paper_agent(feedback=True), "agent_1": make()},
-            args.eval_seeds,
-            games,
-            pairing="fixed",
-        )
-
     curve: list[dict] = []
     train_seconds = 0.0
     steps = 0
@@ -137,23 +139,18 @@ def main() -> None:
         train_seconds += time.perf_counter() - start
         steps = int(result["env_runners"]["num_env_steps_sampled_lifetime"])
         if iteration % args.eval_every == 0 or iteration == args.iterations:
+
+            def current(agent: str) -> RLlibPolicy:
+                return RLlibPolicy(algorithm.get_module(module_of(agent)))
+
             point = {
                 "iteration": iteration,
                 "env_steps": steps,
-                "self_play": self_play(
-                    lambda agent: RLlibPolicy(algorithm.get_module(module_of(agent))),
-                    args.curve_games,
-                ),
-                "as_imitator": as_imitator(
-                    lambda: RLlibPolicy(algorithm.get_module(module_of("agent_1"))),
-                    args.curve_games,
-                ),
+                **held_out.point(current, lambda: current("agent_1"), args.curve_games),
             }
             curve.append(point)
             print(
-                f"iteration {iteration:3d} ({steps} env steps): self-play distance "
-                f"{point['self_play']['mean_distance']:.3f} m, as imitator "
-                f"{point['as_imitator']['mean_distance']:.3f} m",
+                f"iteration {iteration:3d} ({steps} env steps): {describe_point(point)}",
                 flush=True,
             )
     checkpoint = algorithm.save(str(args.out / "checkpoint")).checkpoint.path
@@ -164,16 +161,10 @@ def main() -> None:
         return RLlibPolicy.from_checkpoint(checkpoint, module_id=module_of(agent))
 
     start = time.perf_counter()
-    final_self_play = {
-        "learned (RLlib PPO)": self_play(restored, args.eval_games),
-        "paper's agents": self_play(lambda agent: paper_agent(feedback=True), args.eval_games),
-        "random": self_play(lambda agent: RandomPolicy(), args.eval_games),
-    }
-    final_imitator = {
-        "learned (RLlib PPO)": as_imitator(lambda: restored("agent_1"), args.eval_games),
-        "paper's imitator": as_imitator(lambda: paper_agent(feedback=True), args.eval_games),
-        "random": as_imitator(RandomPolicy, args.eval_games),
-    }
+    final_self_play = held_out.self_play_table("learned (RLlib PPO)", restored, args.eval_games)
+    final_imitator = held_out.imitator_table(
+        "learned (RLlib PPO)", lambda: restored("agent_1"), args.eval_games
+    )
     eval_seconds = time.perf_counter() - start
     results = {
         "command": vars(args) | {"out": str(args.out)},
@@ -184,60 +175,32 @@ def main() -> None:
         "final_self_play": final_self_play,
         "final_as_imitator": final_imitator,
         "curve": curve,
-        "curve_baselines": {
-            "self_play": {
-                "paper's agents": self_play(lambda agent: paper_agent(True), args.curve_games),
-                "random": self_play(lambda agent: RandomPolicy(), args.curve_games),
-            },
-            "as_imitator": {
-                "paper's imitator": as_imitator(lambda: paper_agent(True), args.curve_games),
-                "random": as_imitator(RandomPolicy, args.curve_games),
-            },
-        },
+        "curve_baselines": held_out.baselines(args.curve_games),
     }
-    (args.out / "results.json").write_text(json.dumps(results, indent=2))
+    write_results(args.out / "results.json", results)
     print(f"trained {steps} env steps in {train_seconds:.0f} s (without the evaluations)")
-    games = f"({len(args.eval_seeds)} seeds x {args.eval_games} games)"
-    for title, table in (
-        (f"self-play, {args.agents} agents, random pairing", final_self_play),
-        ("as the imitator against the paper's initiator", final_imitator),
-    ):
-        print(title, games)
-        for name, measured in table.items():
-            print(
-                f"  {name:22s} distance {measured['mean_distance']:.3f} m  "
-                f"success {measured['success_ratio']:.3f}"
-            )
+    print_tables(
+        {
+            f"self-play, {args.agents} agents, random pairing": final_self_play,
+            "as the imitator against the paper's initiator": final_imitator,
+        },
+        args.eval_seeds,
+        args.eval_games,
+    )
     plot(results, args.out / "learning_curve.png")
 
 
 def plot(results: dict, path: Path) -> None:
     """Draw the held-out mean distances against environment steps, with the baselines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    curve = results["curve"]
-    steps = [point["env_steps"] for point in curve]
-    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
-    for axis, key, title in (
-        (axes[0], "self_play", "self-play (every seat RLlib PPO)"),
-        (axes[1], "as_imitator", "as the imitator vs the paper's initiator"),
-    ):
-        axis.plot(steps, [point[key]["mean_distance"] for point in curve], "o-", label="RLlib PPO")
-        baselines = results["curve_baselines"][key].items()
-        for (name, result), style in zip(baselines, ("--", ":"), strict=True):
-            axis.axhline(result["mean_distance"], linestyle=style, color="grey", label=name)
-        axis.set_yscale("log")
-        axis.set_xlabel("environment steps (turns)")
-        axis.set_title(title)
-        axis.legend()
-    axes[0].set_ylabel("mean DTW distance (m), held-out seeds")
-    figure.suptitle("Multi-agent PPO with RLlib (new API stack)")
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    print(f"wrote {path}")
+    plot_curve(
+        path,
+        [point["env_steps"] for point in results["curve"]],
+        seat_panels(results, "RLlib PPO"),
+        label="RLlib PPO",
+        xlabel="environment steps (turns)",
+        title="Multi-agent PPO with RLlib (new API stack)",
+        sharey=True,
+    )
 
 
 if __name__ == "__main__":

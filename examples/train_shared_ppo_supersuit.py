@@ -21,11 +21,12 @@ section-3 agents and a random population, on the same seeds.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+
+from baselines.evaluation import HeldOut, add_arguments, plot_curve, seat_panels
 
 
 def main() -> None:
@@ -35,23 +36,22 @@ def main() -> None:
     parser.add_argument("--copies", type=int, default=4, help="games played side by side")
     parser.add_argument("--games-per-episode", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--eval-seeds", type=int, nargs="+", default=[1000, 1001, 1002, 1003, 1004])
-    parser.add_argument("--eval-games", type=int, default=500, help="games per held-out seed")
-    parser.add_argument("--eval-every", type=int, default=10_000, help="timesteps between evals")
-    parser.add_argument("--curve-games", type=int, default=100, help="games per seed for the curve")
-    parser.add_argument("--out", type=Path, default=Path("results/shared_ppo"))
+    add_arguments(
+        parser,
+        eval_every=10_000,
+        eval_every_help="timesteps between evals",
+        out="results/shared_ppo",
+    )
     args = parser.parse_args()
 
     import supersuit as ss
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
 
+    from baselines.evaluation import describe_point, eval_callback, print_tables, write_results
     from baselines.learned import SB3Policy
-    from baselines.random_policy import RandomPolicy
-    from baselines.role_env import FlatSeatsParallel, paper_agent
-    from baselines.rollout import evaluate
+    from baselines.role_env import FlatSeatsParallel
     from imitation_env import imitation_game_v0
     from imitation_env.imitation_game_v0 import Phase
 
@@ -59,6 +59,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     agents = [f"agent_{i}" for i in range(args.agents)]
     game = dict(num_agents=args.agents, reward="similarity")
+    held_out = HeldOut(args.eval_seeds, agents, **game)
 
     parallel = FlatSeatsParallel(
         imitation_game_v0.parallel_env(num_games=args.games_per_episode, **game)
@@ -114,57 +115,21 @@ def main() -> None:
                 Recording.demonstrations.append(action[:6].copy())
             return action
 
-    def population(make):
-        return lambda: {agent: make() for agent in agents}
-
-    def self_play(make, games):
-        """Every seat of the population played by ``make()``."""
-        return evaluate(population(make), args.eval_seeds, games, **game)
-
-    def as_imitator(make, games):
-        """``make()`` as the imitator against the paper's initiator (two agents, fixed pairing)."""
-        return evaluate(
-            lambda: {"agent_0": paper_agent(feedback=True), "agent_1": make()},
-            args.eval_seeds,
-            games,
-            pairing="fixed",
-        )
-
     def shared(model):
-        return lambda: SB3Policy(model, role="any")
+        """The shared policy, for any seat (one model plays them all: ``agent`` is not read)."""
+        return lambda agent=None: SB3Policy(model, role="any")
 
     curve: list[dict] = []
 
-    def curve_point(model, steps):
+    def curve_point(model, steps: int) -> None:
         point = {
             "timesteps": steps,
-            "self_play": self_play(shared(model), args.curve_games),
-            "as_imitator": as_imitator(shared(model), args.curve_games),
+            **held_out.point(shared(model), shared(model), args.curve_games),
         }
         curve.append(point)
-        print(
-            f"{steps:7d} steps: self-play distance {point['self_play']['mean_distance']:.3f} m, "
-            f"as imitator {point['as_imitator']['mean_distance']:.3f} m",
-            flush=True,
-        )
+        print(f"{steps:7d} steps: {describe_point(point)}", flush=True)
 
-    class Curve(BaseCallback):
-        """Held-out evaluation every ``--eval-every`` steps (its time is not training time)."""
-
-        def __init__(self) -> None:
-            super().__init__()
-            self.next_eval = 0
-            self.eval_seconds = 0.0
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps >= self.next_eval:
-                start = time.perf_counter()
-                curve_point(self.model, self.num_timesteps)
-                self.eval_seconds += time.perf_counter() - start
-                self.next_eval += args.eval_every
-            return True
-
-    callback = Curve()
+    callback = eval_callback(args.eval_every, curve_point)
     start = time.perf_counter()
     model.learn(args.timesteps, callback=callback)
     train_seconds = time.perf_counter() - start - callback.eval_seconds
@@ -175,28 +140,14 @@ def main() -> None:
     start = time.perf_counter()
     Recording.demonstrations.clear()
     loaded = PPO.load(args.out / "model.zip", device="cpu")
-    final_self_play = {
-        "learned (shared PPO)": self_play(lambda: Recording(loaded, role="any"), args.eval_games),
-        "paper's agents": self_play(lambda: paper_agent(feedback=True), args.eval_games),
-        "random": self_play(RandomPolicy, args.eval_games),
-    }
+    final_self_play = held_out.self_play_table(
+        "learned (shared PPO)", lambda agent: Recording(loaded, role="any"), args.eval_games
+    )
     spread = float(np.std(np.stack(Recording.demonstrations), axis=0).mean())
-    final_imitator = {
-        "learned (shared PPO)": as_imitator(shared(loaded), args.eval_games),
-        "paper's imitator": as_imitator(lambda: paper_agent(feedback=True), args.eval_games),
-        "random": as_imitator(RandomPolicy, args.eval_games),
-    }
+    final_imitator = held_out.imitator_table(
+        "learned (shared PPO)", shared(loaded), args.eval_games
+    )
     eval_seconds = time.perf_counter() - start
-    baselines = {
-        "self_play": {
-            "paper's agents": self_play(lambda: paper_agent(True), args.curve_games),
-            "random": self_play(RandomPolicy, args.curve_games),
-        },
-        "as_imitator": {
-            "paper's imitator": as_imitator(lambda: paper_agent(True), args.curve_games),
-            "random": as_imitator(RandomPolicy, args.curve_games),
-        },
-    }
     results = {
         "command": vars(args) | {"out": str(args.out)},
         "train_seconds": train_seconds,
@@ -205,53 +156,33 @@ def main() -> None:
         "final_as_imitator": final_imitator,
         "learned_demonstration_spread_m": spread,
         "curve": curve,
-        "curve_baselines": baselines,
+        "curve_baselines": held_out.baselines(args.curve_games),
     }
-    (args.out / "results.json").write_text(json.dumps(results, indent=2))
+    write_results(args.out / "results.json", results)
     print(f"trained {model.num_timesteps} steps in {train_seconds:.0f} s (without the evaluations)")
-    games = f"({len(args.eval_seeds)} seeds x {args.eval_games} games)"
-    for title, table in (
-        (f"self-play, {args.agents} agents, random pairing", final_self_play),
-        ("as the imitator against the paper's initiator", final_imitator),
-    ):
-        print(title, games)
-        for name, result in table.items():
-            print(
-                f"  {name:22s} distance {result['mean_distance']:.3f} m  "
-                f"success {result['success_ratio']:.3f}"
-            )
+    print_tables(
+        {
+            f"self-play, {args.agents} agents, random pairing": final_self_play,
+            "as the imitator against the paper's initiator": final_imitator,
+        },
+        args.eval_seeds,
+        args.eval_games,
+    )
     print(f"learned demonstrations (self-play): mean per-coordinate std {spread:.3f} m")
     plot(results, args.out / "learning_curve.png")
 
 
 def plot(results: dict, path: Path) -> None:
     """Draw the held-out mean distances against timesteps, with the baselines as lines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    curve = results["curve"]
-    steps = [point["timesteps"] for point in curve]
-    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
-    for axis, key, title in (
-        (axes[0], "self_play", "self-play (every seat shared PPO)"),
-        (axes[1], "as_imitator", "as the imitator vs the paper's initiator"),
-    ):
-        distances = [point[key]["mean_distance"] for point in curve]
-        axis.plot(steps, distances, "o-", label="shared PPO")
-        baselines = results["curve_baselines"][key].items()
-        for (name, result), style in zip(baselines, ("--", ":"), strict=True):
-            axis.axhline(result["mean_distance"], linestyle=style, color="grey", label=name)
-        axis.set_yscale("log")
-        axis.set_xlabel("training steps (all vector-env slots)")
-        axis.set_title(title)
-        axis.legend()
-    axes[0].set_ylabel("mean DTW distance (m), held-out seeds")
-    figure.suptitle("Parameter-shared PPO through SuperSuit")
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    print(f"wrote {path}")
+    plot_curve(
+        path,
+        [point["timesteps"] for point in results["curve"]],
+        seat_panels(results, "shared PPO"),
+        label="shared PPO",
+        xlabel="training steps (all vector-env slots)",
+        title="Parameter-shared PPO through SuperSuit",
+        sharey=True,
+    )
 
 
 if __name__ == "__main__":

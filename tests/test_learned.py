@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from baselines import evaluation
 from baselines.imitator_learner import ImitatorLearner
 from baselines.learned import RLlibPolicy, SB3Policy
 from baselines.random_policy import RandomPolicy
 from baselines.role_env import FlatSeats, RoleEnv, paper_agent
-from baselines.rollout import rollout
+from baselines.rollout import evaluate, rollout
 from imitation_env import imitation_game_v0
 
 HELD_OUT_SEEDS = (1000, 1001, 1002)  # never used in training (training seeds come from seed 0)
@@ -45,8 +46,9 @@ def one_torch_thread():
 @pytest.mark.slow
 def test_short_ppo_imitator_beats_random_on_held_out_seeds(one_torch_thread):
     """6144 steps of PPO (about 10 s of one CPU core) as the imitator against the paper's
-    initiator, similarity reward, fixed pairing. Measured by hand with training seeds 0 to 5:
-    learned 0.86-0.96 m mean DTW distance, random 2.85 m, success ratio 0.99-1.0 vs 0.89."""
+    initiator, similarity reward, fixed pairing. Measured by hand with training seeds 0 to 5
+    (relative noise, the default): learned 0.88-1.05 m mean DTW distance, random 2.83 m, success
+    ratio 0.99-1.0 vs 0.87."""
     pytest.importorskip("stable_baselines3")
     model = _ppo(RoleEnv(num_games=20, reward="similarity"), seed=0)
     model.learn(6144)
@@ -134,3 +136,89 @@ def test_rllib_trains_saves_and_plays(tmp_path, one_torch_thread):
     assert result["games"] == 10 and np.isfinite(result["mean_distance"])
     with pytest.raises(ValueError, match="no RLModule"):
         RLlibPolicy.from_checkpoint(checkpoint, module_id="nobody")
+
+
+def test_held_out_tables_are_the_comparisons_on_the_same_seeds():
+    """HeldOut's rows are evaluate() on its seeds: the learned row first, then the baselines."""
+    seeds, games = (7, 8), 6
+    agents = ["agent_0", "agent_1"]
+    held_out = evaluation.HeldOut(seeds, agents, reward="similarity")
+    table = held_out.imitator_table(
+        "learned", RandomPolicy, games, more={"another": lambda: ImitatorLearner()}
+    )
+    assert list(table) == ["learned", "paper's imitator", "random", "another"]
+    direct = evaluate(
+        lambda: {"agent_0": paper_agent(feedback=True), "agent_1": ImitatorLearner()},
+        seeds,
+        games,
+        pairing="fixed",
+    )
+    assert table["paper's imitator"] == direct == table["another"]
+    assert table["learned"] == table["random"]  # the random policy is seeded by its body
+    population = held_out.self_play_table("learned", lambda agent: ImitatorLearner(), games)
+    assert list(population) == ["learned", "paper's agents", "random"]
+    assert population["learned"] == population["paper's agents"]
+    assert population["random"] == evaluate(
+        lambda: {agent: RandomPolicy() for agent in agents}, seeds, games, reward="similarity"
+    )
+    assert held_out.baselines(games) == {
+        "self_play": held_out.self_play_baselines(games),
+        "as_imitator": held_out.imitator_baselines(games),
+    }
+    point = held_out.point(lambda agent: RandomPolicy(), RandomPolicy, games)
+    assert point == {"self_play": population["random"], "as_imitator": table["random"]}
+    assert evaluation.describe_point(point).startswith("self-play distance ")
+    with pytest.raises(ValueError, match="agents"):
+        evaluation.HeldOut(seeds).self_play(lambda agent: RandomPolicy(), games)
+
+
+def test_evaluation_arguments_results_and_curve(tmp_path, capsys):
+    import argparse
+    import json
+
+    parser = argparse.ArgumentParser()
+    evaluation.add_arguments(parser, eval_every=7, eval_every_help="steps", out="results/x")
+    args = parser.parse_args([])
+    assert args.eval_seeds == [1000, 1001, 1002, 1003, 1004] and args.eval_every == 7
+    assert (args.eval_games, args.curve_games, str(args.out)) == (500, 100, "results/x")
+
+    row = {"mean_distance": 0.5, "success_ratio": 0.75}
+    evaluation.print_tables({"title": {"learned": row}}, [1, 2], 10)
+    assert capsys.readouterr().out.splitlines() == [
+        "title (2 seeds x 10 games)",
+        "  learned                distance 0.500 m  success 0.750",
+    ]
+    written = evaluation.write_results(tmp_path / "results.json", {"final": row})
+    assert json.loads(written.read_text()) == {"final": row}
+
+    curve = [{"self_play": row, "as_imitator": row}] * 2
+    baselines = {"paper's agents": row, "random": row}
+    results = {
+        "curve": curve,
+        "curve_baselines": {"self_play": baselines, "as_imitator": baselines},
+    }
+    panels = evaluation.seat_panels(results, "learned")
+    assert panels[0].values == [0.5, 0.5] and panels[1].baselines == {
+        "paper's agents": 0.5,
+        "random": 0.5,
+    }
+    success = evaluation.Panel.of([row, row], baselines, "success_ratio", log=False, legend=None)
+    assert success.values == [0.75, 0.75]
+    path = evaluation.plot_curve(
+        tmp_path / "curve.png", [1, 2], [*panels, success], label="l", xlabel="x", title="t"
+    )
+    assert path.read_bytes().startswith(b"\x89PNG")
+    too_many = evaluation.Panel([1.0, 1.0], {str(i): 1.0 for i in range(4)})
+    with pytest.raises(ValueError, match="baselines"):
+        evaluation.plot_curve(
+            tmp_path / "no.png", [1, 2], [too_many], label="", xlabel="", title=""
+        )
+
+
+def test_eval_callback_measures_every_n_steps(one_torch_thread):
+    pytest.importorskip("stable_baselines3")
+    model = _ppo(RoleEnv(num_games=4), seed=0, n_steps=64, batch_size=32, n_epochs=1)
+    measured = []
+    callback = evaluation.eval_callback(64, lambda model, steps: measured.append(steps))
+    model.learn(128, callback=callback)
+    assert measured == [1, 64, 128] and callback.eval_seconds >= 0.0
