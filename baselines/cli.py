@@ -14,7 +14,10 @@ fig6 fig6_5agents), ``--runs`` and ``--games`` (override every experiment's), ``
 default 0), ``--out`` (default ``results/``), ``--jobs`` (default: all cores), ``--quick`` (a preset
 of :data:`QUICK_RUNS` runs of :data:`QUICK_GAMES` games, unless ``--runs``/``--games`` are given),
 ``--set NAME=VALUE`` (override a :class:`~baselines.parameters.GameParameters` field), ``--no-progress``,
-``--no-figures``. Finished runs in ``--out`` are reused (see :mod:`baselines.runner`).
+``--no-figures``, ``--backend local|ray|serial`` and ``--address ADDR`` (where the runs are played:
+:mod:`baselines.sweep.backends`). Finished runs in ``--out`` are reused (see :mod:`baselines.runner`).
+Exit status: 0, 1 when runs failed (run again to retry them) or another process writes into
+``--out``, 2 for bad options.
 
 ``imitation-game sweep`` and ``sweep-report`` are registered from :mod:`baselines.sweep.cli`.
 """
@@ -83,6 +86,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    rep.add_argument(
+        "--backend",
+        choices=("local", "ray", "serial"),
+        default="local",
+        help="local processes (default), Ray tasks, or serial in this process",
+    )
+    rep.add_argument("--address", metavar="ADDR", help="Ray cluster address (--backend ray)")
     _register_sweep_commands(commands)
     return parser
 
@@ -121,9 +131,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             parameters=parameters,
             progress=not args.no_progress,
             figures=not args.no_figures,
+            backend=args.backend,
+            address=args.address,
         )
     except ValueError as error:
         parser.error(str(error))
+    except RuntimeError as error:  # failed runs, another process writing into --out, no Ray
+        print(f"imitation-game reproduce: error: {error}", file=sys.stderr)
+        return 1
     elapsed = time.perf_counter() - start
     print(format_table(summary["experiments"]))
     print(f"\nwrote {args.out}/blocks.csv, summary.json and figures; wall time {elapsed:.1f} s")

@@ -13,8 +13,9 @@ from baselines.cli import main
 from baselines.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
 from baselines.parameters import GameParameters
 from baselines.random_policy import RandomPolicy
-from baselines.runner import BLOCK_COLUMNS, read_rows, reproduce, write_rows
+from baselines.runner import BLOCK_COLUMNS, play_run, read_rows, reproduce, write_rows
 from baselines.summary import format_table, summarise
+from baselines.sweep.store import RunStore, SweepLocked
 
 
 def test_run_once_rows_blocks_and_determinism():
@@ -123,15 +124,47 @@ def test_same_seed_same_summary_with_one_and_two_jobs(tmp_path, monkeypatch):
         "fig6",
     }
 
+    # each run is run_once with its run_seed(seed, experiment, run), whatever the jobs
+    rows = read_rows(tmp_path / "two" / "blocks.csv")
+    assert [row for row in rows if row["experiment"] == "fig6" and row["run"] == 1] == run_once(
+        "fig6", seed=run_seed(7, "fig6", 1), games=200, run=1
+    )
+
     # a restart reuses every finished run and plays nothing
-    def fail(task):
+    def fail(parameters, seed):
         raise AssertionError("a finished run was played again")
 
-    monkeypatch.setattr(runner, "_play", fail)
+    monkeypatch.setattr(runner, "play_run", fail)
     assert reproduce(["fig4", "fig6"], tmp_path / "one", jobs=1, **kwargs) == one
-    # another setting is another run: its key differs
-    with pytest.raises(AssertionError, match="played again"):
+    # another setting is another run: its key differs (the failure is recorded, nothing written)
+    with pytest.raises(RuntimeError, match="played again"):
         reproduce(["fig6"], tmp_path / "one", jobs=1, **{**kwargs, "games": 300})
+    assert len(RunStore(tmp_path / "one").failures()) == 2
+    assert set(json.loads((tmp_path / "one" / "summary.json").read_text())["experiments"]) == {
+        "fig4",
+        "fig6",
+    }
+
+    # an interrupted reproduction resumes: only the missing run is played
+    played = []
+
+    def count(parameters, seed):
+        played.append((parameters["experiment"]["name"], parameters["run"]))
+        return play_run(parameters, seed)
+
+    monkeypatch.setattr(runner, "play_run", count)
+    store = RunStore(tmp_path / "two")
+    (victim,) = [r for r in store.records() if r["point"] == {"experiment": "fig2", "run": 1}]
+    store.path(victim["key"]).unlink()
+    assert reproduce(["fig4", "fig6"], tmp_path / "two", jobs=2, **kwargs) == one
+    assert played == [("fig2", 1)]
+    assert (tmp_path / "two" / "blocks.csv").read_text() == (
+        tmp_path / "one" / "blocks.csv"
+    ).read_text()
+
+    # one process writes into an output directory at a time
+    with store.lock(), pytest.raises(SweepLocked):
+        reproduce(["fig6"], tmp_path / "two", jobs=1, **kwargs)
 
 
 def test_console_script_writes_outputs_and_prints_the_table(tmp_path, capsys):
@@ -150,3 +183,18 @@ def test_console_script_writes_outputs_and_prints_the_table(tmp_path, capsys):
     assert summary["experiments"]["fig2"]["categories_std"] is None  # one run
     with pytest.raises(SystemExit):
         main(["reproduce", "--set", "colour=red"])
+
+
+def test_console_script_reports_failed_runs(tmp_path, capsys, monkeypatch):
+    def fail(parameters, seed):
+        raise ValueError("no such luck")
+
+    monkeypatch.setattr(runner, "play_run", fail)
+    out = tmp_path / "out"
+    status = main(
+        ["reproduce", "--experiments", "fig6", "--runs", "1", "--games", "100", "--out", str(out),
+         "--no-progress", "--no-figures"]
+    )  # fmt: skip
+    assert status == 1
+    assert "1 of 1 runs failed" in capsys.readouterr().err
+    assert len(RunStore(out).failures()) == 1 and not (out / "blocks.csv").exists()

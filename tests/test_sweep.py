@@ -150,7 +150,9 @@ def test_toml_file_flags_and_keys(tmp_path):
 @pytest.mark.parametrize("path", sorted((ROOT / "sweeps").glob("*.toml")), ids=lambda p: p.stem)
 def test_shipped_sweep_specs_are_valid(path):
     loaded = load_spec(path, SCHEMA)
-    assert len(loaded.runs()) >= 20
+    runs = loaded.runs()
+    assert runs, f"{path} expands to no run"
+    assert len({run.key for run in runs}) == len(runs), f"{path} repeats a run"
 
 
 # -- backends ---------------------------------------------------------------------------------
@@ -216,6 +218,22 @@ def test_a_dead_worker_fails_its_runs_only(tmp_path, monkeypatch):
         small_spec(), tmp_path, dying, backend="local", jobs=2, progress=False
     )
     assert second.complete and second.finished == len(first.failed)
+
+
+def test_runs_with_their_own_seeds(tmp_path):
+    """play_runs plays any runs (reproduce's too): each gets its own seed; no spec is stored."""
+    made = [spec.Run({"noise": 0.0, "n": i}, 5, f"k{i}", 1000 + i, (("n", i),)) for i in range(3)]
+    summary = backends.play_runs(
+        made, tmp_path, flaky, backend="serial", name="own", size=lambda run: 10, unit="game"
+    )
+    assert summary.complete and summary.finished == 3
+    stored = store.RunStore(tmp_path).records()
+    assert [(r["key"], r["run_seed"], r["rows"][0]["seed"]) for r in stored] == [
+        (f"k{i}", 1000 + i, 1000 + i) for i in range(3)
+    ]
+    assert not (tmp_path / "sweep.json").exists()
+    again = backends.play_runs(made, tmp_path, flaky, backend="serial", progress=False)
+    assert again.skipped == 3 and again.finished == 0
 
 
 def test_one_sweep_per_directory(tmp_path):

@@ -1,10 +1,12 @@
 """Where a sweep's runs are played (local processes, Ray tasks, or in-process) and the sweep's driver.
 
-:func:`run_sweep` is the driver: it takes the directory's lock, cleans what a killed sweep left,
+:func:`play_runs` is the driver: it takes the directory's lock, cleans what a killed sweep left,
 skips the runs that are already stored, hands the others to a backend, and stores each finished
 run at once (:class:`~baselines.sweep.store.RunStore`, one atomic file per run), showing a progress
 bar (tqdm, on stderr) with the runs done, running and left. Workers only compute: they return the
 rows to the driver, which alone writes, so a Ray cluster needs no shared filesystem.
+:func:`run_sweep` plays a spec's runs (and stores the spec); ``imitation-game reproduce``
+(:mod:`baselines.runner`) hands :func:`play_runs` its own runs, with its own seeds.
 
 Backends (:data:`BACKENDS`)
 ---------------------------
@@ -19,8 +21,9 @@ Backends (:data:`BACKENDS`)
 * ``"serial"``: in the driver's process, one run after another (debugging, tests).
 
 At most ``jobs`` runs are in flight at once (so a killed sweep loses at most ``jobs`` runs of work),
-and results never depend on the backend or on ``jobs``: a run's seed is derived from its key
-(:mod:`baselines.sweep.spec`) and the run function gets nothing else.
+and results never depend on the backend or on ``jobs``: the run function gets the run's parameters
+and seed (:class:`~baselines.sweep.spec.Run`; in a sweep the seed is derived from the key,
+:mod:`baselines.sweep.spec`) and nothing else.
 
 A run that raises is recorded in ``failed/`` with its traceback and the sweep goes on; run the sweep
 again to retry the failures. A worker process that dies (e.g. killed for memory) fails the runs it
@@ -43,7 +46,15 @@ from typing import Any
 from baselines.sweep.spec import Run, SweepSpec
 from baselines.sweep.store import RunStore, package_version
 
-__all__ = ["BACKENDS", "Outcome", "RunFunction", "SweepSummary", "default_jobs", "run_sweep"]
+__all__ = [
+    "BACKENDS",
+    "Outcome",
+    "RunFunction",
+    "SweepSummary",
+    "default_jobs",
+    "play_runs",
+    "run_sweep",
+]
 
 RunFunction = Callable[[Mapping[str, Any], int], list[dict[str, Any]]]
 BACKENDS = ("local", "ray", "serial")
@@ -99,7 +110,11 @@ def _exit_with_parent(parent: int) -> None:
 
 def _init_worker(parent: int) -> None:
     for name in _THREAD_VARIABLES:
-        os.environ.setdefault(name, "1")
+        # numba may be imported already (spawn re-imports the driver's main module, e.g.
+        # baselines.cli): it has read NUMBA_NUM_THREADS, and a changed value would make its next
+        # compilation raise. Its runs limit themselves to one thread (run_once) all the same.
+        if name != "NUMBA_NUM_THREADS" or "numba" not in sys.modules:
+            os.environ.setdefault(name, "1")
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
@@ -229,10 +244,39 @@ def run_sweep(
 ) -> SweepSummary:
     """Play every run of ``spec`` not yet stored in ``directory``; return what was done.
 
-    ``function`` defaults to :func:`baselines.sweep.runs.run_experiment`; it must be picklable (a
-    module-level function) for the ``local`` and ``ray`` backends. ``jobs``: runs at once (default:
-    every local core; for Ray, every CPU of the cluster). Raises ValueError for an unknown backend
-    or a bad ``jobs``, :class:`~baselines.sweep.store.SweepLocked` if another sweep writes there.
+    :func:`play_runs` of ``spec.runs()``, storing the spec as ``sweep.json``; the arguments are
+    :func:`play_runs`'.
+    """
+    return play_runs(
+        spec.runs(), directory, function, backend, jobs, address, progress,
+        name=spec.name, spec=spec.to_dict(),
+    )  # fmt: skip
+
+
+def play_runs(
+    runs: Sequence[Run],
+    directory: str | Path,
+    function: RunFunction | None = None,
+    backend: str = "local",
+    jobs: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    *,
+    name: str = "runs",
+    spec: Mapping[str, Any] | None = None,
+    size: Callable[[Run], int] | None = None,
+    unit: str = "run",
+) -> SweepSummary:
+    """Play every run of ``runs`` not yet stored in ``directory``, in their order; return what was done.
+
+    Each run is ``function(run.parameters, run.run_seed)``, stored under ``run.key`` (a key given
+    twice is one run). ``function`` defaults to :func:`baselines.sweep.runs.run_experiment`; it
+    must be picklable (a module-level function) for the ``local`` and ``ray`` backends. ``jobs``:
+    runs at once (default: every local core; for Ray, every CPU of the cluster). ``spec`` (plain
+    data), if given, is stored as ``sweep.json`` with the number of runs, the version and the
+    function. The progress bar is labelled ``name`` and counts ``size(run)`` ``unit`` per run
+    (default: 1 run). Raises ValueError for an unknown backend or a bad ``jobs``,
+    :class:`~baselines.sweep.store.SweepLocked` if another sweep writes there.
     """
     if backend not in _BACKENDS:
         raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
@@ -248,19 +292,24 @@ def run_sweep(
         jobs = default_jobs()
     if backend == "serial":
         jobs = 1
-    runs = list({run.key: run for run in spec.runs()}.values())  # a spec cannot hold a run twice
+    runs = list({run.key: run for run in runs}.values())  # a key names one run
     store = RunStore(directory)
     version = package_version()
     with store.lock():
         cleaned = store.clean()
-        store.write_spec(
-            {**spec.to_dict(), "runs": len(runs), "version": version,
-             "function": _function_name(function)}
-        )  # fmt: skip
+        if spec is not None:
+            store.write_spec(
+                {**spec, "runs": len(runs), "version": version,
+                 "function": _function_name(function)}
+            )  # fmt: skip
         stored = store.finished()
         todo = [run for run in runs if run.key not in stored]
         summary = SweepSummary(len(runs), len(runs) - len(todo), cleaned=cleaned)
-        bar = _progress(spec.name, summary, len(todo), enabled=progress)
+        weigh = size or (lambda run: 1)
+        bar = _progress(
+            name, summary, len(todo), progress, unit, scale=size is not None,
+            total=sum(map(weigh, runs)), initial=sum(weigh(run) for run in runs if run.key in stored),
+        )  # fmt: skip
         running = 0
         try:
             for event in _BACKENDS[backend](todo, function, jobs, address):
@@ -279,7 +328,7 @@ def run_sweep(
                              "run_seed": run.run_seed, "error": outcome.error, "version": version},
                         )  # fmt: skip
                         summary.failed[run.key] = outcome.error
-                    bar.update(1)
+                    bar.update(weigh(run))
                 left = len(todo) - summary.finished - len(summary.failed) - running
                 bar.set_postfix_str(
                     f"running={running} left={left} failed={len(summary.failed)}", refresh=False
@@ -316,7 +365,10 @@ class _NoBar:
         pass
 
 
-def _progress(name: str, summary: SweepSummary, todo: int, enabled: bool) -> Any:
+def _progress(
+    name: str, summary: SweepSummary, todo: int, enabled: bool, unit: str, scale: bool,
+    total: int, initial: int,
+) -> Any:  # fmt: skip
     if not enabled:
         return _NoBar()
     from tqdm import tqdm
@@ -326,6 +378,6 @@ def _progress(name: str, summary: SweepSummary, todo: int, enabled: bool) -> Any
         file=sys.stderr,
     )
     return tqdm(
-        total=summary.total, initial=summary.skipped, unit="run", desc=name, file=sys.stderr,
+        total=total, initial=initial, unit=unit, unit_scale=scale, desc=name, file=sys.stderr,
         dynamic_ncols=True, smoothing=0.1,
     )  # fmt: skip

@@ -8,11 +8,16 @@ Layout of a sweep directory ``DIR``::
     DIR/.lock               held (``flock``) by the one sweep writing into DIR
     DIR/report/             what ``imitation-game sweep-report DIR`` writes
 
-A run record is a JSON object: ``format`` (1), ``key``, ``seed`` (the spec's seed), ``run_seed``
-(the seed the run function received, derived from the key), ``parameters`` (the run's parameters
-as the spec set them), ``point`` (its grid point), ``function`` (``module:name`` of the run
-function), ``version`` (of the installed ``imitation-env``), ``elapsed`` (seconds the run took),
-``finished`` (UTC, ISO 8601) and ``rows`` (the run function's rows, as it returned them).
+``imitation-game reproduce`` (:mod:`baselines.runner`) keeps its runs in the same layout in its
+output directory (without ``sweep.json``).
+
+A run record is a JSON object: ``format`` (1), ``key``, ``seed`` (the spec's seed; a
+reproduction's base seed), ``run_seed`` (the seed the run function received: derived from the key
+in a sweep, from the base seed, the experiment and the run index in a reproduction), ``parameters``
+(the run's parameters as the spec set them), ``point`` (its grid point), ``function``
+(``module:name`` of the run function), ``version`` (of the installed ``imitation-env``),
+``elapsed`` (seconds the run took), ``finished`` (UTC, ISO 8601) and ``rows`` (the run function's
+rows, as it returned them).
 
 Atomicity: a record is written to a temporary file ``.tmp-*`` in the same directory, flushed and
 ``fsync``-ed, then ``os.replace``-d onto its name and the directory ``fsync``-ed: a reader (or a
@@ -35,7 +40,14 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-__all__ = ["FORMAT", "RunStore", "SweepLocked", "atomic_write_json", "package_version"]
+__all__ = [
+    "FORMAT",
+    "RunStore",
+    "SweepLocked",
+    "atomic_write_json",
+    "atomic_write_text",
+    "package_version",
+]
 
 FORMAT = 1
 _TEMP_PREFIX = ".tmp-"
@@ -76,12 +88,23 @@ def _fsync_directory(directory: Path) -> None:
             os.close(fd)
 
 
-def atomic_write_json(path: Path, data: Mapping[str, Any]) -> None:
-    """Write ``data`` as JSON to ``path`` atomically (temp file in the same dir, fsync, replace)."""
-    text = json.dumps(data, default=_plain, indent=1, sort_keys=True)
-    fd, temp = tempfile.mkstemp(dir=path.parent, prefix=_TEMP_PREFIX, suffix=".json")
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_MODE = 0o666 & ~_umask()  # what open() would give; mkstemp's files are private (0o600)
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically: temp file, fsync, replace."""
+    path = Path(path)
+    fd, temp = tempfile.mkstemp(dir=path.parent, prefix=_TEMP_PREFIX, suffix=path.suffix)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+        with contextlib.suppress(AttributeError, OSError):  # no fchmod on Windows
+            os.fchmod(fd, _MODE)
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
             handle.write(text)
             handle.flush()
             os.fsync(handle.fileno())
@@ -91,6 +114,11 @@ def atomic_write_json(path: Path, data: Mapping[str, Any]) -> None:
             os.unlink(temp)
         raise
     _fsync_directory(path.parent)
+
+
+def atomic_write_json(path: Path, data: Mapping[str, Any]) -> None:
+    """Write ``data`` as JSON to ``path`` atomically (see :func:`atomic_write_text`)."""
+    atomic_write_text(path, json.dumps(data, default=_plain, indent=1, sort_keys=True))
 
 
 def _parse(path: Path) -> dict[str, Any] | None:
