@@ -1,76 +1,172 @@
 """The environment alone: AEC steps per second with random actions, against PettingZoo's rps_v2.
 
-Both environments are stepped by the same loop (``env.last()``, a random action, ``env.step``) in
-the same process, alternately, and the ratio of their median rates is printed. The random actions
-are drawn from each action space before the clock starts (a pool of 1024 per agent), so that the
-rate is the environment's, not that of gymnasium's samplers (sampling a 7-D Box costs more than a
-whole rps_v2 step). Run by hand:
+Every environment is stepped by the same loop (``env.last()``, a random action, ``env.step``) in the
+same process. The random actions are drawn from each action space before the clock starts (a pool
+of 1024 per agent), so that the rate is the environment's, not that of gymnasium's samplers
+(sampling a 7-D Box costs more than a whole rps_v2 step). Run by hand::
 
-    python benchmarks/bench_env.py            # about 20 s
+    python benchmarks/bench_env.py            # about 10 s
     python benchmarks/bench_env.py --quick    # a few seconds
 
-rps_v2 needs pygame at import (``pip install pygame``). Target (issue 4): ours >= 0.5 x rps_v2.
+Measured, in rounds: each round steps every environment for the same number of steps, in an order
+that rotates from round to round, and times each run with two clocks: wall time
+(``time.perf_counter``) and the thread's CPU time (``time.thread_time``: the time this process
+actually ran, which other processes on a shared machine do not inflate). The ratio to rps_v2 is
+taken within each round (the two runs a few milliseconds apart) and the median over the rounds is
+reported; the rates are the medians of the rounds' rates.
+
+Rows: ``imitation_game_v0.env()`` (2 agents with feedback, the paper's section-3 game, and 5 agents
+without feedback), the same 2-agent game as ``raw_env()`` (no PettingZoo order-enforcing wrapper),
+``rps_v2.env()`` and ``rps_v2.raw_env()``. The two raw rows give each ``env()``'s wrapper share:
+the fraction of its step time spent in the wrappers (ours: ``OrderEnforcingWrapper``; rps_v2's:
+``OrderEnforcingWrapper`` around ``AssertOutOfBoundsWrapper``).
+
+rps_v2 needs pygame at import (``pip install pygame``). Target (issue 4): ours (2 agents, ``env()``)
+>= 0.5 x rps_v2 (``env()``).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 import statistics
 import time
+from pathlib import Path
 
 from imitation_env import imitation_game_v0
 
 POOL = 1024
+TARGET = 0.5
+OURS = "imitation_game_v0.env() (2 agents, feedback)"
+OURS_RAW = "imitation_game_v0.raw_env() (2 agents, feedback)"
+OURS_5 = "imitation_game_v0.env() (5 agents, no feedback)"
+RPS = "rps_v2.env()"
+RPS_RAW = "rps_v2.raw_env()"
 
 
-def steps_per_second(env, steps: int) -> float:
-    """Return AEC steps per second over ``steps`` steps of random actions (after a reset)."""
-    env.reset(seed=0)
+def action_pool(env) -> dict:
+    """Return ``POOL`` random actions per agent, drawn from the action spaces (seeded)."""
     pool = {}
     for i, agent in enumerate(env.possible_agents):
         space = env.action_space(agent)
         space.seed(i)
         pool[agent] = [space.sample() for _ in range(POOL)]
-    start = time.perf_counter()
+    return pool
+
+
+def timed_steps(env, steps: int, pool: dict) -> tuple[float, float]:
+    """Step ``env`` (just reset) ``steps`` times with actions from ``pool``; (wall s, CPU s)."""
+    env.reset(seed=0)
     done = 0
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
     for agent in env.agent_iter(steps):
         _, _, termination, truncation, _ = env.last()
         env.step(None if termination or truncation else pool[agent][done % POOL])
         done += 1
-    return done / (time.perf_counter() - start)
+    cpu, wall = time.thread_time() - cpu0, time.perf_counter() - wall0
+    if done != steps:
+        raise RuntimeError(f"{env} stopped after {done} of {steps} steps")
+    return wall, cpu
+
+
+def machine() -> None:
+    model = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import gymnasium
+    import numpy
+    import pettingzoo
+
+    print("## machine\n")
+    print(f"- CPU: {model}, {os.cpu_count()} logical CPUs")
+    print(
+        f"- Python {platform.python_version()}, numpy {numpy.__version__}, "
+        f"pettingzoo {pettingzoo.__version__}, gymnasium {gymnasium.__version__}"
+    )
+    print(
+        f"- load average at start: {os.getloadavg()[0]:.2f} (above ~0.5 the wall-clock rates "
+        "include other people's work; the CPU-time rates much less so)\n"
+    )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer steps and repeats")
+    parser.add_argument("--quick", action="store_true", help="fewer steps and rounds")
     args = parser.parse_args()
-    steps, repeats = (4_000, 3) if args.quick else (20_000, 5)
+    steps, rounds = (2_000, 5) if args.quick else (4_000, 25)
     try:
         from pettingzoo.classic import rps_v2
     except ImportError as error:
         raise SystemExit(f"rps_v2 is not importable ({error}); pip install pygame") from None
 
     envs = {
-        "imitation_game_v0 (2 agents, feedback)": imitation_game_v0.env(num_games=10**6),
-        "imitation_game_v0 (5 agents, no feedback)": imitation_game_v0.env(
-            num_agents=5, feedback=False, num_games=10**6
-        ),
-        "rps_v2": rps_v2.env(max_cycles=10**9),
+        OURS: imitation_game_v0.env(num_games=10**6),
+        OURS_RAW: imitation_game_v0.raw_env(num_games=10**6),
+        OURS_5: imitation_game_v0.env(num_agents=5, feedback=False, num_games=10**6),
+        RPS: rps_v2.env(max_cycles=10**9),
+        RPS_RAW: rps_v2.raw_env(max_cycles=10**9),
     }
-    for env in envs.values():
-        steps_per_second(env, 500)  # warm-up: numba kernels, caches
-    rates: dict[str, list[float]] = {name: [] for name in envs}
-    for _ in range(repeats):
-        for name, env in envs.items():
-            rates[name].append(steps_per_second(env, steps))
-    baseline = statistics.median(rates["rps_v2"])
-    print(f"{'environment':45s} {'steps/s (median)':>17s} {'ratio to rps_v2':>16s}")
-    for name, values in rates.items():
-        rate = statistics.median(values)
-        print(f"{name:45s} {rate:17,.0f} {rate / baseline:16.2f}")
-    ours = statistics.median(rates["imitation_game_v0 (2 agents, feedback)"]) / baseline
-    verdict = "met" if ours >= 0.5 else f"missed: {ours:.2f} x, {0.5 / ours:.2f} x short"
-    print(f"target ours >= 0.5 x rps_v2 (2 agents): {verdict}")
+    pools = {}
+    for name, env in envs.items():
+        env.reset(seed=0)
+        pools[name] = action_pool(env)
+        timed_steps(env, 500, pools[name])  # warm-up: numba kernels (from the cache), caches
+
+    machine()
+    names = list(envs)
+    wall: dict[str, list[float]] = {name: [] for name in names}
+    cpu: dict[str, list[float]] = {name: [] for name in names}
+    for r in range(rounds):
+        order = names[r % len(names) :] + names[: r % len(names)]
+        for name in order:
+            w, c = timed_steps(envs[name], steps, pools[name])
+            wall[name].append(steps / w)
+            cpu[name].append(steps / c)
+
+    def ratio(rates: dict[str, list[float]], name: str, base: str = RPS) -> float:
+        return statistics.median(a / b for a, b in zip(rates[name], rates[base], strict=True))
+
+    print(f"## AEC steps per second, random actions ({rounds} rounds of {steps:,} steps)\n")
+    print(
+        "| environment | steps/s, CPU time | steps/s, wall | us/step, CPU | "
+        "ratio to rps_v2.env(), CPU | ratio, wall |"
+    )
+    print("|---|---|---|---|---|---|")
+    for name in names:
+        c, w = statistics.median(cpu[name]), statistics.median(wall[name])
+        print(
+            f"| {name} | {c:,.0f} | {w:,.0f} | {1e6 / c:.1f} | {ratio(cpu, name):.2f} "
+            f"| {ratio(wall, name):.2f} |"
+        )
+
+    print("\n## wrapper share of env()'s step time (CPU time, medians over the rounds)\n")
+    for wrapped, raw, label in (
+        (OURS, OURS_RAW, "ours: OrderEnforcingWrapper"),
+        (RPS, RPS_RAW, "rps_v2: OrderEnforcingWrapper(AssertOutOfBoundsWrapper)"),
+    ):
+        t_wrapped = statistics.median(1e6 / x for x in cpu[wrapped])
+        t_raw = statistics.median(1e6 / x for x in cpu[raw])
+        print(
+            f"- {label}: {t_wrapped - t_raw:.1f} us of {t_wrapped:.1f} us per step "
+            f"({(t_wrapped - t_raw) / t_wrapped:.0%})"
+        )
+
+    print("\n## target (issue 4): ours (2 agents, env()) >= 0.5 x rps_v2.env()\n")
+    for label, rates in (("CPU time", cpu), ("wall clock", wall)):
+        value = ratio(rates, OURS)
+        spread = sorted(a / b for a, b in zip(rates[OURS], rates[RPS], strict=True))
+        verdict = "met" if value >= TARGET else f"MISSED by {TARGET / value:.2f}x"
+        print(
+            f"- {label}: {value:.2f} x (rounds: min {spread[0]:.2f}, max {spread[-1]:.2f}): "
+            f"{verdict}"
+        )
+    print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -22,16 +22,41 @@ rehearses its categories never changes what happens in the game.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
 from imitation_env.noise import Noise
 from imitation_env.robot import Arm
-from imitation_env.vision import OBSERVATION_BOUND, Camera
+from imitation_env.vision import OBSERVATION_BOUND, Camera, _as_points
 
 __all__ = ["Body", "CalibrationError", "ACTION_SIZE"]
 
 ACTION_SIZE = 6  # gripper start (x, y, z) then end (x, y, z), action frame, metres
+
+
+@numba.njit(cache=True)
+def _seen(rotated, translation, draws, level, relative, extent, bound, out):
+    # What observe() computes after the camera's rotation, fused into one pass over the points
+    # (N, 3): the camera's translation (Camera.to_camera: (p @ R^T) + t), the observation noise
+    # (Noise.perturb: u = rng.uniform(-1, 1), which is -1 + 2 * rng.random() as numpy computes it,
+    # then "relative": x * (1 + level u), "range": x + u (level extent)), the clip to
+    # [-bound, bound] (numpy's clip: min(max(x, -b), b) for finite x) and the float64 -> float32
+    # rounding of astype. Every value goes through the same IEEE operations in the same order as
+    # the numpy version (compiled without fast-math: no reassociation, no FMA contraction); the
+    # tests compare both bit for bit.
+    low = -bound
+    for i in range(rotated.shape[0]):
+        for j in range(3):
+            x = rotated[i, j] + translation[j]
+            u = -1.0 + 2.0 * draws[i, j]
+            if relative:
+                x = x * (1.0 + level * u)
+            else:
+                x = x + u * (level * extent[j])
+            x = x if x > low else low
+            x = x if x < bound else bound
+            out[i, j] = x
 
 
 class CalibrationError(RuntimeError):
@@ -59,6 +84,7 @@ class Body:
         self._camera = camera
         self._rng = rng
         self._extent = arm.workspace_high - arm.workspace_low
+        self._extent_values = tuple(self._extent.tolist())
 
     @property
     def rng(self) -> np.random.Generator:
@@ -71,24 +97,58 @@ class Body:
         ``rng`` defaults to the body's own stream; the environment passes the game's stream.
         """
         rng = self._rng if rng is None else rng
-        action = np.asarray(action, dtype=np.float64)
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        try:
+            action = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError("action must be a numeric array of shape (6,)") from error
         if action.shape != (ACTION_SIZE,):
             raise ValueError(
                 f"action must have shape (6,) (start xyz, end xyz), got {action.shape}"
             )
-        targets = self.execution_noise.perturb(action.reshape(2, 3), self._extent, rng)
-        return self.arm.trajectory(targets[0], targets[1], self.num_samples)
+        if not np.isfinite(action).all():
+            raise ValueError(f"action must be finite (no NaN or inf), got {action}")
+        return self._execute_unchecked(action, rng)
+
+    def _execute_unchecked(self, action: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """:meth:`execute` of a finite float64 ``(6,)`` action with a Generator, without re-checks.
+
+        Internal fast path: the environment calls it with actions its own ``check_action`` has
+        already validated (the noise and the arm would only repeat those checks).
+        """
+        targets = self.execution_noise._perturb_values(action.tolist(), self._extent_values, rng)
+        return self.arm._trajectory_unchecked(*targets, self.num_samples)
 
     def observe(self, trajectory: ArrayLike, rng: np.random.Generator | None = None) -> np.ndarray:
         """Return ``trajectory`` (world frame) as this agent's camera sees it: ``(T, 3)`` float32, m."""
         rng = self._rng if rng is None else rng
-        seen = self._camera.to_camera(np.asarray(trajectory, dtype=np.float64))
-        seen = self.observation_noise.perturb(seen, self._extent, rng)
-        return np.clip(seen, -OBSERVATION_BOUND, OBSERVATION_BOUND).astype(np.float32)
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        points = _as_points(trajectory, "trajectory")  # the camera's own check: (..., 3), finite
+        return self._observe_unchecked(points, rng)
+
+    def _observe_unchecked(self, trajectory: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """:meth:`observe` of a finite float64 ``(..., 3)`` world-frame array, without re-checks.
+
+        Internal fast path for trajectories the arm has just computed (finite by construction).
+        """
+        # Same steps as to_camera, perturb, np.clip and astype(np.float32): the rotation (the same
+        # numpy call) and the random draws by numpy, the rest fused in _seen.
+        camera = self._camera
+        rotated = camera._rotate(trajectory)
+        noise = self.observation_noise
+        draws = rng.random(rotated.shape)
+        out = np.empty(rotated.shape, dtype=np.float32)
+        _seen(
+            rotated.reshape(-1, 3), camera.translation, draws.reshape(-1, 3), float(noise.level),
+            noise.mode == "relative", self._extent, OBSERVATION_BOUND, out.reshape(-1, 3),
+        )  # fmt: skip
+        return out
 
     def execute_and_observe(self, action: ArrayLike) -> np.ndarray:
         """Execute ``action`` and observe it with the body's own stream: ``(T, 3)`` float32, camera frame."""
-        return self.observe(self.execute(action))
+        return self._observe_unchecked(self.execute(action), self._rng)
 
     def to_action_frame(self, points: ArrayLike) -> np.ndarray:
         """Map camera-frame points ``(..., 3)`` to the action frame (float64, m); calibrated agents only."""

@@ -6,7 +6,8 @@ Section 3 of the paper: "The category of an observation O is defined as the acti
 agent's memory with an observation closest to the observation O. We use Dynamic Time Warping (DTW)
 as distance metric on observations of actions." This module is that metric and that search, and the
 only DTW in the project: the game's categorisation (``nearest``), the ground-truth distance between a
-demonstration and its imitation (``distance``), and the category distance / category variance between
+demonstration and its imitation (``distance``; the environment calls the same kernel without the
+input checks, on its own finite trajectories), and the category distance / category variance between
 repertoires (``pairwise``, ``nearest_many``) all call it.
 
 ## Definition
@@ -589,6 +590,16 @@ def distance(a: ArrayLike, b: ArrayLike) -> float:
     if d != d:
         _raise_not_finite(a=a_arr, b=b_arr)
     return float(d)
+
+
+def _distance_unchecked(a: np.ndarray, b: np.ndarray) -> float:
+    """:func:`distance` of two C-contiguous float64 ``(T, 3)`` arrays known to be finite.
+
+    Internal fast path for the environment's ground truth (its trajectories are fresh outputs of
+    the arm, finite by construction), skipping the validation and the NaN/inf pass; the same
+    kernel, and ``sqrt`` is correctly rounded in both, so the result is the same float.
+    """
+    return math.sqrt(_dtw_sq(a, b))
 
 
 def nearest(

@@ -95,3 +95,23 @@ class Noise:
         if self.mode == "range":
             return points + u * (self.level * extent)
         return points * (1.0 + self.level * u)
+
+    def _perturb_values(
+        self, values: list[float], extent: tuple[float, float, float], rng: np.random.Generator
+    ) -> list[float]:
+        """:meth:`perturb` of a few points given flat as Python floats (``3 k`` values), unchecked.
+
+        Internal fast path for the six values of an executed action (``Body``), which for so few
+        values costs less than numpy's per-call overheads. Same variates, same IEEE double
+        operations: ``rng.uniform(-1, 1)`` is ``-1 + 2 * rng.random()`` (numpy's documented
+        ``low + (high - low) * random()``, computed so in its C code; the tests check both give the
+        same bits and leave the stream in the same state), and the noise is applied as in the array
+        version. ``extent`` holds the workspace size per axis as floats; the caller guarantees
+        finite values.
+        """
+        draws = rng.random(len(values)).tolist()
+        level = float(self.level)  # the float64 value numpy would broadcast
+        if self.mode == "range":
+            scaled = [level * e for e in extent] * (len(values) // 3)  # level * extent
+            return [v + (-1.0 + 2.0 * d) * s for v, d, s in zip(values, draws, scaled, strict=True)]
+        return [v * (1.0 + level * (-1.0 + 2.0 * d)) for v, d in zip(values, draws, strict=True)]

@@ -110,6 +110,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -132,6 +133,17 @@ _GRID_SIZE = 20001
 # so that the grid can only make them larger than the true set, never smaller.
 _BOX_PAD = 1e-6
 _ANGLE_PAD = 1e-6
+
+
+@numba.njit(cache=True)
+def _gripper_points(radius, height_sum, cos, sin, base_height, out):
+    # The last, elementwise step of Arm.trajectory, fused: x = radius cos(base), y = radius
+    # sin(base), z = sum + base_height. Each value is one IEEE multiplication or addition of the
+    # same operands numpy would use (compiled without fast-math: no reassociation, no FMA).
+    for t in range(out.shape[0]):
+        out[t, 0] = radius[t] * cos[t, 0]
+        out[t, 1] = radius[t] * sin[t, 0]
+        out[t, 2] = height_sum[t] + base_height
 
 
 def _deg(value: float) -> float:
@@ -296,9 +308,14 @@ class Arm:
         self._d_min = _reach(g, self._elbow_lo)
         self._d_max = _reach(g, self._elbow_hi)
         a, b = g.upper_arm, g.forearm
+        lo, hi = g.joint_low, g.joint_high
+        # Everything _solve needs, as Python floats. The wrist-pitch terms are the left-hand parts of
+        # ``HAND_PITCH - limit - lift - elbow`` (evaluated left to right), so precomputing them
+        # leaves the arithmetic unchanged.
         self._constants = (
-            g.joint_low,
-            g.joint_high,
+            lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], lo[3], hi[3],
+            HAND_PITCH - hi[3],
+            HAND_PITCH - lo[3],
             a,
             b,
             a * a + b * b,
@@ -307,8 +324,11 @@ class Arm:
             g.min_height + g.hand - g.base_height,
             self._d_min,
             self._d_max,
-            min(max(0.0, g.joint_low[4]), g.joint_high[4]),  # roll: 0, or the nearer limit
-        )
+            min(max(0.0, lo[4]), hi[4]),  # roll: 0, or the nearer limit
+        )  # fmt: skip
+        self._base_height = g.base_height
+        # Interpolation weights of trajectory(), per number of samples: constants, computed once.
+        self._weights: dict[int, np.ndarray] = {}
 
         distances = np.linspace(self._d_min, self._d_max, _GRID_SIZE)
         low, high = _elevation_bounds(g, distances)
@@ -375,37 +395,66 @@ class Arm:
         return np.array(self._solve(*_as_point(point, "point")))
 
     def _solve(self, x: float, y: float, z: float) -> tuple[float, float, float, float, float]:
-        """Scalar analytic IK with projection (Python floats: far cheaper than numpy at size 1)."""
-        lo, hi, a, b, sum_sq, twice_ab, hand_drop, floor_rise, d_min, d_max, roll = self._constants
+        """Scalar analytic IK with projection (Python floats: far cheaper than numpy at size 1).
+
+        The clamps are written out as conditional expressions that are exactly the builtins
+        ``max(u, v) = v if v > u else u`` and ``min(u, v) = v if v < u else u`` (what CPython's
+        ``max``/``min`` return, first argument kept on ties), without their call overhead.
+        """
+        (
+            lo0, hi0, lo1, hi1, lo2, hi2, lo3, hi3, pitch_hi, pitch_lo,
+            a, b, sum_sq, twice_ab, hand_drop, floor_rise, d_min, d_max, roll,
+        ) = self._constants  # fmt: skip
         base = math.atan2(y, x)
-        if base < lo[0] or base > hi[0]:
+        if base < lo0 or base > hi0:
             # Turn to the nearer base limit, measuring angles around the circle.
-            past_high = (base - hi[0]) % _TWO_PI
-            before_low = (lo[0] - base) % _TWO_PI
-            base = hi[0] if past_high <= before_low else lo[0]
+            past_high = (base - hi0) % _TWO_PI
+            before_low = (lo0 - base) % _TWO_PI
+            base = hi0 if past_high <= before_low else lo0
         # Wrist-pitch axis in the arm's vertical plane, relative to the shoulder axis: the rule puts
         # it `hand` straight above the gripper point.
         radius = math.hypot(x, y)
         rise = z + hand_drop
-        distance = min(max(math.hypot(radius, rise), d_min), d_max)
+        distance = math.hypot(radius, rise)
+        distance = d_min if d_min > distance else distance  # max(distance, d_min)
+        distance = d_max if d_max < distance else distance  # min(., d_max)
         elevation = math.atan2(rise, radius)
-        cos_elbow = min(max((distance * distance - sum_sq) / twice_ab, -1.0), 1.0)
+        cos_elbow = (distance * distance - sum_sq) / twice_ab
+        cos_elbow = -1.0 if -1.0 > cos_elbow else cos_elbow
+        cos_elbow = 1.0 if 1.0 < cos_elbow else cos_elbow
         elbow = -math.acos(cos_elbow)
         lift = math.atan2(b * math.sin(-elbow), a + b * cos_elbow)
-        floor = math.asin(min(max(floor_rise / distance, -1.0), 1.0))
-        e_low = max(-_HALF_PI, lo[1] - lift, HAND_PITCH - hi[3] - lift - elbow, floor)
-        e_high = min(_HALF_PI, hi[1] - lift, HAND_PITCH - lo[3] - lift - elbow)
-        elevation = min(max(elevation, e_low), e_high)
+        ratio = floor_rise / distance
+        ratio = -1.0 if -1.0 > ratio else ratio
+        ratio = 1.0 if 1.0 < ratio else ratio
+        floor = math.asin(ratio)
+        # e_low = max(-pi/2, lo1 - lift, pitch_hi - lift - elbow, floor)
+        e_low = -_HALF_PI
+        v = lo1 - lift
+        e_low = v if v > e_low else e_low
+        v = pitch_hi - lift - elbow
+        e_low = v if v > e_low else e_low
+        e_low = floor if floor > e_low else e_low
+        # e_high = min(pi/2, hi1 - lift, pitch_lo - lift - elbow)
+        e_high = _HALF_PI
+        v = hi1 - lift
+        e_high = v if v < e_high else e_high
+        v = pitch_lo - lift - elbow
+        e_high = v if v < e_high else e_high
+        elevation = e_low if e_low > elevation else elevation
+        elevation = e_high if e_high < elevation else elevation
         shoulder = elevation + lift
         wrist_pitch = HAND_PITCH - shoulder - elbow
         # The clamps above already keep every joint inside its limits; these only absorb rounding.
-        return (
-            min(max(base, lo[0]), hi[0]),
-            min(max(shoulder, lo[1]), hi[1]),
-            min(max(elbow, lo[2]), hi[2]),
-            min(max(wrist_pitch, lo[3]), hi[3]),
-            roll,
-        )
+        base = lo0 if lo0 > base else base
+        base = hi0 if hi0 < base else base
+        shoulder = lo1 if lo1 > shoulder else shoulder
+        shoulder = hi1 if hi1 < shoulder else shoulder
+        elbow = lo2 if lo2 > elbow else elbow
+        elbow = hi2 if hi2 < elbow else elbow
+        wrist_pitch = lo3 if lo3 > wrist_pitch else wrist_pitch
+        wrist_pitch = hi3 if hi3 < wrist_pitch else wrist_pitch
+        return base, shoulder, elbow, wrist_pitch, roll
 
     def reachable_point(self, point: ArrayLike) -> np.ndarray:
         """Return FK(IK(point)) (3,), world frame, m: where the gripper goes when sent there."""
@@ -443,27 +492,43 @@ class Arm:
         Curved in Cartesian space (the joints, not the gripper, move linearly). Same arguments as
         :meth:`joint_path`.
         """
-        q0 = self._solve(*_as_point(start, "start"))
-        q1 = self._solve(*_as_point(end, "end"))
-        n = _as_num_samples(num_samples)
+        return self._trajectory_unchecked(
+            *_as_point(start, "start"), *_as_point(end, "end"), _as_num_samples(num_samples)
+        )
+
+    def _trajectory_unchecked(
+        self, x0: float, y0: float, z0: float, x1: float, y1: float, z1: float, n: int
+    ) -> np.ndarray:
+        """:meth:`trajectory` from six finite Python floats (start, end) and an int ``n >= 2``.
+
+        Internal fast path for callers that have already validated their points (``Body``'s
+        executions, whose targets come out of the checked action and the noise); same arithmetic.
+        """
+        q0 = self._solve(x0, y0, z0)
+        q1 = self._solve(x1, y1, z1)
         # Interpolating the base angle and the absolute link elevations is the same as interpolating
         # the joints (elevations are sums of joints), and needs only one cos and one sin call.
+        # (2, 4), C order, built from a flat tuple (cheaper than nested sequences).
         ends = np.array(
-            [
-                (q0[0], q0[1], q0[1] + q0[2], q0[1] + q0[2] + q0[3]),
-                (q1[0], q1[1], q1[1] + q1[2], q1[1] + q1[2] + q1[3]),
-            ]
-        )
-        weights = np.empty((n, 2))
-        weights[:, 1] = np.arange(n) / (n - 1)
-        np.subtract(1.0, weights[:, 1], out=weights[:, 0])
+            (
+                q0[0], q0[1], q0[1] + q0[2], q0[1] + q0[2] + q0[3],
+                q1[0], q1[1], q1[1] + q1[2], q1[1] + q1[2] + q1[3],
+            )
+        ).reshape(2, 4)  # fmt: skip
+        weights = self._weights.get(n)
+        if weights is None:
+            weights = np.empty((n, 2))
+            weights[:, 1] = np.arange(n) / (n - 1)
+            np.subtract(1.0, weights[:, 1], out=weights[:, 0])
+            weights.flags.writeable = False
+            if len(self._weights) < 64:  # a handful of sample counts in practice; stay bounded
+                self._weights[n] = weights
         angles = weights @ ends
         cos, sin = np.cos(angles), np.sin(angles)
-        radius = cos[:, 1:] @ self._links
         out = np.empty((n, 3))
-        np.multiply(radius, cos[:, 0], out=out[:, 0])
-        np.multiply(radius, sin[:, 0], out=out[:, 1])
-        np.add(sin[:, 1:] @ self._links, self.geometry.base_height, out=out[:, 2])
+        _gripper_points(
+            cos[:, 1:] @ self._links, sin[:, 1:] @ self._links, cos, sin, self._base_height, out
+        )
         return out
 
     # --- sampling ----------------------------------------------------------------------------

@@ -106,10 +106,20 @@ class Camera:
         translation.flags.writeable = False
         object.__setattr__(self, "rotation", rotation)
         object.__setattr__(self, "translation", translation)
+        # The transposed view that to_camera multiplies by, made once (same array, same strides).
+        object.__setattr__(self, "_rotation_t", rotation.T)
 
     def to_camera(self, points_world: ArrayLike) -> np.ndarray:
         """Return ``points_world`` (..., 3), world frame, in this camera's frame: float64, m."""
-        return _as_points(points_world, "points_world") @ self.rotation.T + self.translation
+        return self._rotate(_as_points(points_world, "points_world")) + self.translation
+
+    def _rotate(self, points_world: np.ndarray) -> np.ndarray:
+        """``points_world @ rotation.T``: :meth:`to_camera` without the translation or the checks.
+
+        Internal fast path for ``Body``, whose observation adds the translation itself (fused with
+        the noise) to trajectories the arm has just computed (finite float64 by construction).
+        """
+        return points_world @ self._rotation_t
 
     def to_world(self, points_camera: ArrayLike) -> np.ndarray:
         """Return ``points_camera`` (..., 3), camera frame, in the world frame: float64, m."""

@@ -144,6 +144,16 @@ class Verdict(enum.IntEnum):
     SUCCESS = 2
 
 
+# Module-level aliases of the phases the step path compares against (enum attribute lookups cost
+# more than the comparisons themselves); the members are singletons, so ``is`` is exact.
+_IDLE, _DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK = (
+    Phase.IDLE,
+    Phase.DEMONSTRATE,
+    Phase.IMITATE,
+    Phase.JUDGE,
+    Phase.FEEDBACK,
+)
+
 REWARDS = ("verdict", "similarity")
 PAIRINGS = ("random", "fixed")
 VERDICT_INDEX = ACTION_SIZE  # the verdict's place in the action vector
@@ -262,6 +272,10 @@ class _Game:
         self._action_shape = self.action_space.shape
         self._action_low = low.astype(np.float64)
         self._action_high = high.astype(np.float64)
+        # The same bounds as Python floats (exact), for check_action's one pass over 7 values.
+        self._action_bounds = tuple(
+            zip(self._action_low.tolist(), self._action_high.tolist(), strict=True)
+        )
         self.observation_space = spaces.Dict(
             {
                 "phase": spaces.Discrete(len(Phase)),
@@ -320,33 +334,44 @@ class _Game:
     @property
     def acting_agent(self) -> str | None:
         """The agent whose action the current phase reads (the imitator in FEEDBACK)."""
-        if self.record is None or self.over:
+        record = self.record
+        if record is None or self.games_played >= self.num_games:
             return None
-        if self.phase in (Phase.DEMONSTRATE, Phase.JUDGE):
-            return self.record.initiator
-        return self.record.imitator
+        phase = self.phase
+        if phase is _DEMONSTRATE or phase is _JUDGE:
+            return record.initiator
+        return record.imitator
 
     def observation(self, agent: str) -> dict[str, Any]:
         """Return what ``agent`` observes now (see the module docstring)."""
         if agent != self.acting_agent:
-            return {"phase": int(Phase.IDLE), "trajectory": self._zeros.copy(), "verdict": 0}
+            return {"phase": 0, "trajectory": self._zeros.copy(), "verdict": 0}  # IDLE
+        phase = self.phase
         trajectory = self._zeros
-        verdict = Verdict.NONE
-        if self.phase == Phase.IMITATE:
+        verdict = 0  # Verdict.NONE
+        if phase is _IMITATE:
             trajectory = self.record.o1
-        elif self.phase == Phase.JUDGE:
+        elif phase is _JUDGE:
             trajectory = self.record.o2
-        elif self.phase == Phase.FEEDBACK:
-            verdict = Verdict.SUCCESS if self.record.success else Verdict.FAILURE
-        return {"phase": int(self.phase), "trajectory": trajectory.copy(), "verdict": int(verdict)}
+        elif phase is _FEEDBACK:
+            verdict = 2 if self.record.success else 1  # Verdict.SUCCESS, Verdict.FAILURE
+        return {"phase": int(phase), "trajectory": trajectory.copy(), "verdict": verdict}
 
     def check_action(self, agent: str, action: Any) -> np.ndarray:
         """Return ``action`` as float64 (7,) or raise ValueError naming the agent, phase and problem."""
-        array = action if isinstance(action, np.ndarray) else None
-        if array is not None and array.shape == self._action_shape and array.dtype.kind in "fiu":
-            array = array.astype(np.float64)
-            # One comparison covers the bounds, infinities and NaN (NaN compares False).
-            if np.all((array >= self._action_low) & (array <= self._action_high)):
+        if (
+            isinstance(action, np.ndarray)
+            and action.shape == self._action_shape
+            and action.dtype.kind in "fiu"
+        ):
+            array = action.astype(np.float64)
+            # One comparison per component covers the bounds, infinities and NaN (NaN compares
+            # False); Python floats compare exactly as the float64 values they hold, and for 7
+            # values one Python pass is cheaper than numpy's comparisons and reduction.
+            for value, (low, high) in zip(array.tolist(), self._action_bounds, strict=True):
+                if not (low <= value <= high):
+                    break
+            else:
                 return array
         return self._check_action_slowly(agent, action)
 
@@ -381,27 +406,36 @@ class _Game:
 
         The info is ``None`` unless this action ended a game.
         """
+        # The bodies' and dtw's unchecked paths are safe here: the action passed check_action
+        # (float64 (7,), finite, in the box) and the trajectories are the arm's own fresh,
+        # finite, C-contiguous float64 outputs; the public methods would only re-check that.
         record = self.record
         rewards = dict.fromkeys(self.agents, 0.0)
-        rng = self.np_random
+        phase = self.phase
         finished = None
-        if self.phase == Phase.DEMONSTRATE:
-            record.demonstration = self.bodies[record.initiator].execute(action[:ACTION_SIZE], rng)
-            record.o1 = self.bodies[record.imitator].observe(record.demonstration, rng)
-            self.phase = Phase.IMITATE
-        elif self.phase == Phase.IMITATE:
-            record.imitation = self.bodies[record.imitator].execute(action[:ACTION_SIZE], rng)
-            record.o2 = self.bodies[record.initiator].observe(record.imitation, rng)
-            record.distance = dtw.distance(record.demonstration, record.imitation)
+        if phase is _DEMONSTRATE:
+            rng = self.np_random
+            demonstration = self.bodies[record.initiator]._execute_unchecked(
+                action[:ACTION_SIZE], rng
+            )
+            record.demonstration = demonstration
+            record.o1 = self.bodies[record.imitator]._observe_unchecked(demonstration, rng)
+            self.phase = _IMITATE
+        elif phase is _IMITATE:
+            rng = self.np_random
+            imitation = self.bodies[record.imitator]._execute_unchecked(action[:ACTION_SIZE], rng)
+            record.imitation = imitation
+            record.o2 = self.bodies[record.initiator]._observe_unchecked(imitation, rng)
+            record.distance = dtw._distance_unchecked(record.demonstration, imitation)
             if self.reward == "similarity":
                 rewards[record.initiator] = rewards[record.imitator] = -record.distance
-            self.phase = Phase.JUDGE
-        elif self.phase == Phase.JUDGE:
+            self.phase = _JUDGE
+        elif phase is _JUDGE:
             record.success = bool(action[VERDICT_INDEX] > 0)
             if self.reward == "verdict":
                 rewards[record.initiator] = rewards[record.imitator] = float(record.success)
             if self.feedback:
-                self.phase = Phase.FEEDBACK
+                self.phase = _FEEDBACK
             else:
                 finished = self._end_game()
         else:  # FEEDBACK: the imitator has observed the verdict; its action is ignored
@@ -413,7 +447,7 @@ class _Game:
         self.last_record = self.record
         self.games_played += 1
         if self.over:
-            self.phase = Phase.IDLE
+            self.phase = _IDLE
         else:
             self._start_game()
         return info
@@ -540,18 +574,24 @@ class raw_env(AECEnv):
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
             return
-        checked = self.game.check_action(agent, action)
-        self._cumulative_rewards[agent] = 0.0
-        rewards, finished = self.game.advance(checked)
+        game = self.game
+        checked = game.check_action(agent, action)
+        cumulative = self._cumulative_rewards
+        cumulative[agent] = 0.0
+        rewards, finished = game.advance(checked)
         self.rewards = rewards
-        self.infos = {a: ({} if finished is None else dict(finished)) for a in self.agents}
-        if self.game.over:
+        if finished is None:
+            self.infos = {a: {} for a in self.agents}
+        else:
+            self.infos = {a: dict(finished) for a in self.agents}
+        if game.games_played >= game.num_games:  # game.over
             self.truncations = dict.fromkeys(self.agents, True)
             # dead steps visit every agent once, in order
             self.agent_selection = self.agents[0]
         else:
-            self.agent_selection = self.game.acting_agent
-        self._accumulate_rewards()
+            self.agent_selection = game.acting_agent
+        for a, reward in rewards.items():  # AECEnv._accumulate_rewards, inlined
+            cumulative[a] += reward
         if self.render_mode == "human":
             self.render()
 

@@ -1,0 +1,201 @@
+"""The environment's internal fast paths give, bit for bit, what the public validating calls give.
+
+The AEC step skips re-validating data that was already validated, and fuses a few elementwise steps
+(issue 4, ``docs/PERFORMANCE.md``). These tests hold every fast path to the public functions, and to
+numpy's own random calls, exactly: same values, same random stream state afterwards.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from imitation_env import dtw
+from imitation_env.body import Body
+from imitation_env.noise import Noise
+from imitation_env.robot import HAND_PITCH, Arm
+from imitation_env.vision import OBSERVATION_BOUND, Camera
+
+ARM = Arm()
+EXTENT = ARM.workspace_high - ARM.workspace_low
+T = 50
+NOISES = [
+    Noise(level, mode)
+    for mode in ("relative", "range")
+    for level in (0.0, 0.05, 0.4, 2.0, np.float32(0.05))
+]
+
+
+def same_state(a: np.random.Generator, b: np.random.Generator) -> bool:
+    return a.bit_generator.state == b.bit_generator.state
+
+
+def twins(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    return np.random.default_rng(seed), np.random.default_rng(seed)
+
+
+def body(noise: Noise, seed: int) -> Body:
+    camera = Camera.random(np.random.default_rng(seed))
+    return Body(ARM, camera, T, noise, noise, True, np.random.default_rng(seed + 1))
+
+
+def points(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Reachable points, plus a few far outside the box (the arm projects them)."""
+    inside = ARM.sample_reachable(rng, n)
+    inside[: max(1, n // 4)] *= rng.uniform(1.0, 4.0)
+    return inside
+
+
+@pytest.mark.parametrize("shape", [(6,), (2, 3), (50, 3), (1,)])
+def test_uniform_is_minus_one_plus_two_random(shape):
+    """What the fast paths assume of rng.uniform(-1, 1): numpy's low + (high - low) * random()."""
+    for seed in range(200):
+        r1, r2 = twins(seed)
+        np.testing.assert_array_equal(
+            r1.uniform(-1.0, 1.0, size=shape), -1.0 + 2.0 * r2.random(shape), strict=True
+        )
+        assert same_state(r1, r2)
+
+
+@pytest.mark.parametrize("noise", NOISES, ids=repr)
+def test_perturb_values_equals_perturb(noise):
+    for seed in range(100):
+        r1, r2 = twins(seed)
+        targets = points(np.random.default_rng(seed + 7), 2)
+        expected = noise.perturb(targets, EXTENT, r1).ravel().tolist()
+        assert noise._perturb_values(targets.ravel().tolist(), tuple(EXTENT.tolist()), r2) == (
+            expected
+        )
+        assert same_state(r1, r2)
+
+
+def reference_trajectory(arm: Arm, start: np.ndarray, end: np.ndarray, n: int) -> np.ndarray:
+    """Arm.trajectory as first written: fresh weights, one numpy call per step."""
+    q0 = arm.inverse_kinematics(start)
+    q1 = arm.inverse_kinematics(end)
+    ends = np.array(
+        [
+            (q0[0], q0[1], q0[1] + q0[2], q0[1] + q0[2] + q0[3]),
+            (q1[0], q1[1], q1[1] + q1[2], q1[1] + q1[2] + q1[3]),
+        ]
+    )
+    weights = np.empty((n, 2))
+    weights[:, 1] = np.arange(n) / (n - 1)
+    np.subtract(1.0, weights[:, 1], out=weights[:, 0])
+    angles = weights @ ends
+    cos, sin = np.cos(angles), np.sin(angles)
+    links = np.array([arm.geometry.upper_arm, arm.geometry.forearm, arm.geometry.hand])
+    radius = cos[:, 1:] @ links
+    out = np.empty((n, 3))
+    np.multiply(radius, cos[:, 0], out=out[:, 0])
+    np.multiply(radius, sin[:, 0], out=out[:, 1])
+    np.add(sin[:, 1:] @ links, arm.geometry.base_height, out=out[:, 2])
+    return out
+
+
+def reference_solve(arm: Arm, x: float, y: float, z: float) -> tuple[float, ...]:
+    """Arm._solve as first written, with the builtins min and max."""
+    g = arm.geometry
+    lo, hi, a, b = g.joint_low, g.joint_high, g.upper_arm, g.forearm
+    base = math.atan2(y, x)
+    if base < lo[0] or base > hi[0]:
+        past_high = (base - hi[0]) % (2 * math.pi)
+        before_low = (lo[0] - base) % (2 * math.pi)
+        base = hi[0] if past_high <= before_low else lo[0]
+    radius = math.hypot(x, y)
+    rise = z + (g.hand - g.base_height)
+    distance = min(max(math.hypot(radius, rise), arm._d_min), arm._d_max)
+    elevation = math.atan2(rise, radius)
+    cos_elbow = min(max((distance * distance - (a * a + b * b)) / (2 * a * b), -1.0), 1.0)
+    elbow = -math.acos(cos_elbow)
+    lift = math.atan2(b * math.sin(-elbow), a + b * cos_elbow)
+    floor_rise = g.min_height + g.hand - g.base_height
+    floor = math.asin(min(max(floor_rise / distance, -1.0), 1.0))
+    e_low = max(-math.pi / 2, lo[1] - lift, HAND_PITCH - hi[3] - lift - elbow, floor)
+    e_high = min(math.pi / 2, hi[1] - lift, HAND_PITCH - lo[3] - lift - elbow)
+    elevation = min(max(elevation, e_low), e_high)
+    shoulder = elevation + lift
+    wrist_pitch = HAND_PITCH - shoulder - elbow
+    return (
+        min(max(base, lo[0]), hi[0]),
+        min(max(shoulder, lo[1]), hi[1]),
+        min(max(elbow, lo[2]), hi[2]),
+        min(max(wrist_pitch, lo[3]), hi[3]),
+        min(max(0.0, lo[4]), hi[4]),
+    )
+
+
+def test_solve_equals_the_builtin_min_max_version():
+    rng = np.random.default_rng(3)
+    cloud = np.concatenate(
+        [
+            rng.uniform(-0.6, 0.6, (4000, 3)),
+            rng.normal(0.0, 5.0, (500, 3)),
+            rng.uniform(-1e-9, 1e-9, (200, 3)),
+            [[0.0, 0.0, 0.0], [-0.3, 0.0, 0.2], [-0.3, -0.0, 0.2], [-0.3, 1e-17, 0.2]],
+        ]
+    )
+    for x, y, z in cloud.tolist():
+        assert ARM._solve(x, y, z) == reference_solve(ARM, x, y, z)
+
+
+@pytest.mark.parametrize("n", [2, 3, 50, 100])
+def test_trajectory_equals_the_reference(n):
+    cloud = points(np.random.default_rng(n), 400)
+    for start, end in zip(cloud[::2], cloud[1::2], strict=True):
+        np.testing.assert_array_equal(
+            ARM.trajectory(start, end, n), reference_trajectory(ARM, start, end, n), strict=True
+        )
+
+
+@pytest.mark.parametrize("noise", NOISES, ids=repr)
+def test_execute_equals_noise_then_trajectory(noise):
+    b = body(noise, 11)
+    for seed in range(40):
+        r1, r2 = twins(seed)
+        action = points(np.random.default_rng(seed + 5), 2).ravel()
+        targets = noise.perturb(action.reshape(2, 3), EXTENT, r2)
+        np.testing.assert_array_equal(
+            b.execute(action, r1), ARM.trajectory(targets[0], targets[1], T), strict=True
+        )
+        assert same_state(r1, r2)
+
+
+@pytest.mark.parametrize("noise", NOISES, ids=repr)
+@pytest.mark.parametrize("shape", [(T, 3), (3,), (2, T, 3)])
+def test_observe_equals_camera_noise_clip_cast(noise, shape):
+    b = body(noise, 13)
+    for seed in range(20):
+        r1, r2 = twins(seed)
+        world = points(np.random.default_rng(seed + 9), math.prod(shape) // 3).reshape(shape)
+        seen = noise.perturb(b._camera.to_camera(world), EXTENT, r2)
+        expected = np.clip(seen, -OBSERVATION_BOUND, OBSERVATION_BOUND).astype(np.float32)
+        np.testing.assert_array_equal(b.observe(world, r1), expected, strict=True)
+        assert same_state(r1, r2)
+
+
+def test_distance_unchecked_equals_distance():
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        a, c = rng.uniform(-1.0, 1.0, (2, T, 3))
+        assert dtw._distance_unchecked(a, c) == dtw.distance(a, c)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda b: b.execute(np.zeros(5)), "shape"),
+        (lambda b: b.execute([0.0, 0.1, 0.2, 0.0, 0.1, np.nan]), "finite"),
+        (lambda b: b.execute(["a"] * 6), "numeric"),
+        (lambda b: b.execute(np.zeros(6), rng=object()), "Generator"),
+        (lambda b: b.observe(np.zeros((T, 2))), r"\(\.\.\., 3\)"),
+        (lambda b: b.observe(np.full((T, 3), np.inf)), "finite"),
+        (lambda b: b.observe(np.zeros((T, 3)), rng=1), "Generator"),
+        (lambda b: b.execute_and_observe(np.zeros(7)), "shape"),
+    ],
+)
+def test_body_refuses_bad_input(call, message):
+    with pytest.raises(ValueError, match=message):
+        call(body(Noise(), 0))
