@@ -57,8 +57,9 @@ from imitation_env import imitation_game_v0  # noqa: E402
 
 GAMES = 10_000
 WINDOW = 1_000
-# The lead's measurement on this machine (2 cores), before the environment was made faster.
-LEAD_REPRODUCTION_S = 292.0
+# Measured on this machine (2 cores) with `/usr/bin/time`, after the environment's speed-ups
+# (292 s before them); see docs/PERFORMANCE.md.
+LEAD_REPRODUCTION_S = 181.0
 LEAD_REPRODUCTION_CMD = "imitation-game reproduce --out results/paper"
 
 
