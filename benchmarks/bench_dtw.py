@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -45,6 +44,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from _machine import print_machine  # benchmarks/_machine.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -375,27 +375,15 @@ def machine() -> None:
     import numba
     import tslearn
 
-    model = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    print("## machine\n")
-    print(
-        f"- CPU: {model}, {os.cpu_count()} logical CPUs (nproc), numba threads "
-        f"{numba.config.NUMBA_NUM_THREADS}, threading layer {numba.config.THREADING_LAYER}"
-    )
-    print(
-        f"- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-        f"dtaidistance {dtaidistance.__version__}, tslearn {tslearn.__version__}"
-    )
-    print(
-        f"- load average at start: {os.getloadavg()[0]:.2f} (the machine is shared: a value "
-        "above ~0.5 means the timings include other people's work)"
-    )
+    print_machine(
+        np, numba, dtaidistance, tslearn,
+        notes=(
+            f"numba threads {numba.config.NUMBA_NUM_THREADS}, "
+            f"threading layer {numba.config.THREADING_LAYER}",
+            f"load average at start: {os.getloadavg()[0]:.2f} (the machine is shared: a value "
+            "above ~0.5 means the timings include other people's work)",
+        ),
+    )  # fmt: skip
 
 
 def main() -> None:

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -44,6 +43,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from _machine import print_machine  # benchmarks/_machine.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -64,24 +64,14 @@ LEAD_REPRODUCTION_CMD = "imitation-game reproduce --out results/paper"
 
 
 def machine() -> None:
-    model = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    print("## machine\n")
-    print(f"- CPU: {model}, {os.cpu_count()} logical CPUs")
-    print(
-        f"- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}"
-    )
-    print(f"- imitation_env imported from {Path(imitation_env.__file__).parent}")
-    print(
-        f"- load average at start: {os.getloadavg()[0]:.2f} (above ~0.5 the wall-clock times "
-        "include other people's work; the CPU times much less so)"
-    )
+    print_machine(
+        np, numba,
+        notes=(
+            f"imitation_env imported from {Path(imitation_env.__file__).parent}",
+            f"load average at start: {os.getloadavg()[0]:.2f} (above ~0.5 the wall-clock times "
+            "include other people's work; the CPU times much less so)",
+        ),
+    )  # fmt: skip
 
 
 def games_per_second(games: int, seed: int) -> None:

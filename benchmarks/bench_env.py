@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import time
-from pathlib import Path
+
+import numpy as np
+from _machine import print_machine  # benchmarks/_machine.py, beside this script
 
 from imitation_env import imitation_game_v0
 
@@ -71,28 +72,16 @@ def timed_steps(env, steps: int, pool: dict) -> tuple[float, float]:
 
 
 def machine() -> None:
-    model = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     import gymnasium
-    import numpy
     import pettingzoo
 
-    print("## machine\n")
-    print(f"- CPU: {model}, {os.cpu_count()} logical CPUs")
-    print(
-        f"- Python {platform.python_version()}, numpy {numpy.__version__}, "
-        f"pettingzoo {pettingzoo.__version__}, gymnasium {gymnasium.__version__}"
-    )
-    print(
-        f"- load average at start: {os.getloadavg()[0]:.2f} (above ~0.5 the wall-clock rates "
-        "include other people's work; the CPU-time rates much less so)\n"
-    )
+    print_machine(
+        np, pettingzoo, gymnasium,
+        notes=(
+            f"load average at start: {os.getloadavg()[0]:.2f} (above ~0.5 the wall-clock rates "
+            "include other people's work; the CPU-time rates much less so)",
+        ),
+    )  # fmt: skip
 
 
 def main() -> None:
