@@ -21,8 +21,8 @@ without feedback), the same 2-agent game as ``raw_env()`` (no PettingZoo order-e
 the fraction of its step time spent in the wrappers (ours: ``OrderEnforcingWrapper``; rps_v2's:
 ``OrderEnforcingWrapper`` around ``AssertOutOfBoundsWrapper``).
 
-rps_v2 needs pygame at import (``pip install pygame``). Target (issue 4): ours (2 agents, ``env()``)
->= 0.5 x rps_v2 (``env()``).
+rps_v2 needs pygame at import (in the ``bench`` extra: ``pip install -e .[bench]``).
+Target (issue 4): ours (2 agents, ``env()``) >= 0.5 x rps_v2 (``env()``).
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def main() -> None:
     try:
         from pettingzoo.classic import rps_v2
     except ImportError as error:
-        raise SystemExit(f"rps_v2 is not importable ({error}); pip install pygame") from None
+        raise SystemExit(f"rps_v2 is not importable ({error}); pip install -e '.[bench]'") from None
 
     envs = {
         OURS: imitation_game_v0.env(num_games=10**6),
