@@ -132,6 +132,17 @@ class Experiment:
                 raise ValueError(f"Experiment.{name} must be a positive integer, got {value!r}")
         if self.num_agents < 2:
             raise ValueError(f"Experiment.num_agents must be >= 2, got {self.num_agents}")
+        # A switch the learner does not read would make a sweep dimension that changes nothing.
+        if self.learner != "initiator":
+            for name, default in (
+                ("failure_rule", "high_success_shift"),
+                ("imitator_random_add", True),
+            ):
+                if getattr(self, name) != default:
+                    raise ValueError(
+                        f"Experiment.{name} applies to the initiator learner (section 5.2) only; "
+                        f"learner is {self.learner!r}"
+                    )
 
     def as_dict(self) -> dict[str, Any]:
         """Return the experiment as a plain dict (for JSON and run keys)."""

@@ -198,3 +198,12 @@ def test_console_script_reports_failed_runs(tmp_path, capsys, monkeypatch):
     assert status == 1
     assert "1 of 1 runs failed" in capsys.readouterr().err
     assert len(RunStore(out).failures()) == 1 and not (out / "blocks.csv").exists()
+
+
+@pytest.mark.parametrize(
+    "switch", [{"failure_rule": "always_shift"}, {"imitator_random_add": False}]
+)
+def test_initiator_only_switches_are_refused_for_the_imitator_learner(switch):
+    with pytest.raises(ValueError, match="initiator learner"):
+        replace(EXPERIMENTS["fig2"], **switch)
+    replace(EXPERIMENTS["fig6"], **switch)  # where they apply
