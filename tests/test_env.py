@@ -53,8 +53,14 @@ def test_pettingzoo_seed(kwargs):
     )
 
 
+@pytest.mark.parametrize("kwargs", VARIANTS)
+def test_pettingzoo_render(kwargs):
+    render_test(
+        lambda render_mode: imitation_game_v0.env(num_games=20, render_mode=render_mode, **kwargs)
+    )
+
+
 def test_render():
-    render_test(lambda render_mode: imitation_game_v0.env(num_games=20, render_mode=render_mode))
     env = imitation_game_v0.env(num_games=5, render_mode="rgb_array")
     env.reset(seed=1)
     for _ in range(2):
