@@ -242,27 +242,37 @@ def _label(names: Sequence[str], values: Sequence[Any]) -> str:
     return ", ".join(f"{n}={_text(v)}" for n, v in zip(names, values, strict=True)) or "all runs"
 
 
-def _plot_metric(report: Report, metric: str, x: str, hue: str | None, path: Path) -> None:
+def _panel_figure(report: Report, others: Sequence[int]) -> tuple[Any, Any, Any, dict]:
+    """Group the grid points into one panel per value of the ``others`` parameters (indices).
+
+    Returns ``(plt, figure, axes, panels)``: pyplot on the Agg backend, a figure of up to three
+    panels a row sharing the y axis, its axes ``(rows, columns)``, and panel key -> grid points.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ix = report.parameters.index(x)
-    ih = None if hue is None else report.parameters.index(hue)
-    others = [i for i in range(len(report.parameters)) if i not in (ix, ih)]
     panels: dict[tuple[str, ...], list[GridPoint]] = {}
     for point in report.points:
         panels.setdefault(tuple(repr(point.values[i]) for i in others), []).append(point)
-    xs_all = sorted({p.values[ix] for p in report.points}, key=_sort_key)
-    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in xs_all)
-    position = {repr(v): (v if numeric else i) for i, v in enumerate(xs_all)}
-    count = len(panels)
-    columns = min(count, 3)
-    rows = math.ceil(count / columns)
+    columns = min(len(panels), 3)
+    rows = math.ceil(len(panels) / columns)
     figure, axes = plt.subplots(
         rows, columns, figsize=(5 * columns, 3.6 * rows), squeeze=False, sharey=True
     )
+    return plt, figure, axes, panels
+
+
+def _plot_metric(report: Report, metric: str, x: str, hue: str | None, path: Path) -> None:
+    ix = report.parameters.index(x)
+    ih = None if hue is None else report.parameters.index(hue)
+    others = [i for i in range(len(report.parameters)) if i not in (ix, ih)]
+    plt, figure, axes, panels = _panel_figure(report, others)
+    count = len(panels)
+    xs_all = sorted({p.values[ix] for p in report.points}, key=_sort_key)
+    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in xs_all)
+    position = {repr(v): (v if numeric else i) for i, v in enumerate(xs_all)}
     for axis, points in zip(axes.flat, panels.values(), strict=False):
         lines: dict[str, list[GridPoint]] = {}
         for point in points:
@@ -311,22 +321,10 @@ def _column_stats(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _plot_curves(report: Report, measure: str, x: str | None, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     ix = None if x is None else report.parameters.index(x)
     others = [i for i in range(len(report.parameters)) if i != ix]
-    panels: dict[tuple[str, ...], list[GridPoint]] = {}
-    for point in report.points:
-        panels.setdefault(tuple(repr(point.values[i]) for i in others), []).append(point)
+    plt, figure, axes, panels = _panel_figure(report, others)
     count = len(panels)
-    columns = min(count, 3)
-    rows = math.ceil(count / columns)
-    figure, axes = plt.subplots(
-        rows, columns, figsize=(5 * columns, 3.6 * rows), squeeze=False, sharey=True
-    )
     for axis, points in zip(axes.flat, panels.values(), strict=False):
         for point in points:
             mean, std = _column_stats(point.curves[measure])
