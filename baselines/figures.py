@@ -50,6 +50,12 @@ def _figure():
     return plt
 
 
+def _band(axis: Any, games: np.ndarray, curves: dict, key: str, color: str, alpha: float) -> None:
+    """Shade mean +- 1 sd across runs of ``curves[key]`` on ``axis``."""
+    low, high = curves[key] - curves[key + "_std"], curves[key] + curves[key + "_std"]
+    axis.fill_between(games, low, high, color=color, alpha=alpha, linewidth=0)
+
+
 def plot_categories_and_success(rows: Sequence[dict[str, Any]], title: str, path: Path) -> Path:
     """Write the figure-2/3/6 layout (categories and success against games) to ``path``."""
     plt = _figure()
@@ -59,23 +65,9 @@ def plot_categories_and_success(rows: Sequence[dict[str, Any]], title: str, path
     right = left.twinx()
     games = curves["games"]
     left.plot(games, curves["categories"], color="tab:blue", label="number of categories")
-    left.fill_between(
-        games,
-        curves["categories"] - curves["categories_std"],
-        curves["categories"] + curves["categories_std"],
-        color="tab:blue",
-        alpha=0.2,
-        linewidth=0,
-    )
+    _band(left, games, curves, "categories", "tab:blue", 0.2)
     right.plot(games, curves["success"], color="tab:red", label="imitative success")
-    right.fill_between(
-        games,
-        curves["success"] - curves["success_std"],
-        curves["success"] + curves["success_std"],
-        color="tab:red",
-        alpha=0.15,
-        linewidth=0,
-    )
+    _band(right, games, curves, "success", "tab:red", 0.15)
     left.set_xlabel("number of games")
     left.set_ylabel("number of categories", color="tab:blue")
     right.set_ylabel("imitative success (per 100 games)", color="tab:red")

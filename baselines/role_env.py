@@ -428,6 +428,14 @@ class RoleEnv(gymnasium.Env):
             games.extend(self._finished_game())
 
 
+def _seat_codecs(raw: Any, frame: str) -> dict[str, RoleCodec]:
+    """Return one ``role="any"`` :class:`RoleCodec` per agent of the unwrapped env ``raw``."""
+    return {
+        agent: RoleCodec("any", raw.game.num_samples, raw.action_space(agent), frame)
+        for agent in raw.possible_agents
+    }
+
+
 class FlatSeats(BaseWrapper):
     """AEC wrapper: every seat sees :class:`RoleCodec` ``role="any"`` observations and acts in it.
 
@@ -440,11 +448,7 @@ class FlatSeats(BaseWrapper):
 
     def __init__(self, env: AECEnv, frame: str = "action") -> None:
         super().__init__(env)
-        raw = env.unwrapped
-        self.codecs = {
-            agent: RoleCodec("any", raw.game.num_samples, raw.action_space(agent), frame)
-            for agent in raw.possible_agents
-        }
+        self.codecs = _seat_codecs(env.unwrapped, frame)
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self.codecs[agent].observation_space
@@ -477,11 +481,7 @@ class FlatSeatsParallel(BaseParallelWrapper):
 
     def __init__(self, env: ParallelEnv, frame: str = "action") -> None:
         super().__init__(env)
-        raw = env.unwrapped
-        self.codecs = {
-            agent: RoleCodec("any", raw.game.num_samples, raw.action_space(agent), frame)
-            for agent in raw.possible_agents
-        }
+        self.codecs = _seat_codecs(env.unwrapped, frame)
         self._phases: dict[str, int] = {}
 
     def observation_space(self, agent: str) -> spaces.Box:
