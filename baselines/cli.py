@@ -1,7 +1,7 @@
 """The ``imitation-game`` console script.
 
-``imitation-game reproduce`` plays the paper's experiments (:mod:`baselines.experiments`) through
-the environment's PettingZoo loop, in parallel (:mod:`baselines.runner`), writes ``blocks.csv``,
+``imitation-game reproduce`` plays the paper's experiments (:mod:`baselines.reproduction.experiments`) through
+the environment's PettingZoo loop, in parallel (:mod:`baselines.reproduction.runner`), writes ``blocks.csv``,
 ``summary.json`` and the figures into ``--out`` and prints the paper's numbers beside ours::
 
     imitation-game reproduce --quick                 # a minute or two on 2 cores
@@ -13,13 +13,28 @@ Options: ``--experiments`` (names, space- or comma-separated; default all: fig2 
 fig6 fig6_5agents), ``--runs`` and ``--games`` (override every experiment's), ``--seed`` (base seed,
 default 0), ``--out`` (default ``results/``), ``--jobs`` (default: all cores), ``--quick`` (a preset
 of :data:`QUICK_RUNS` runs of :data:`QUICK_GAMES` games, unless ``--runs``/``--games`` are given),
-``--set NAME=VALUE`` (override a :class:`~baselines.parameters.GameParameters` field), ``--no-progress``,
-``--no-figures``, ``--backend local|ray|serial`` and ``--address ADDR`` (where the runs are played:
-:mod:`baselines.sweep.backends`). Finished runs in ``--out`` are reused (see :mod:`baselines.runner`).
+``--set NAME=VALUE`` (override a :class:`~baselines.agents.parameters.GameParameters` field),
+``--no-progress``, ``--no-figures``, ``--backend local|ray|serial`` and ``--address ADDR``
+(where the runs are played: :mod:`baselines.sweep.backends`). Finished runs in ``--out`` are reused (see
+:mod:`baselines.reproduction.runner`).
 Exit status: 0, 1 when runs failed (run again to retry them) or another process writes into
 ``--out``, 2 for bad options.
 
-``imitation-game sweep`` and ``sweep-report`` are registered from :mod:`baselines.sweep.cli`.
+``imitation-game sweep`` and ``sweep-report``::
+
+    imitation-game sweep SPEC.toml --out DIR [--backend local|ray] [--jobs N] [--address ADDR]
+    imitation-game sweep --set experiment=fig2 --set games=3000 --grid noise=0,0.1,0.2 --seeds 10 --out DIR
+    imitation-game sweep SPEC.toml --out DIR --dry-run        # validate, count the runs, play nothing
+    imitation-game sweep-report DIR [--x PARAM --hue PARAM --metric METRIC] [--out REPORT_DIR]
+
+``sweep`` validates the spec (:mod:`baselines.sweep.spec`; flags ``--seeds``, ``--set``, ``--grid``
+and ``--name`` add to or override the file), then plays every run not yet stored in ``DIR``
+(:mod:`baselines.sweep.backends`; kill it at any time and start it again to finish). Exit status:
+0 when every run of the spec is stored, 1 when some runs failed (see ``DIR/failed/``; run again to
+retry them) or another sweep holds ``DIR``, 2 for a bad spec or bad options.
+
+``sweep-report`` writes ``summary.csv``, ``summary.md`` and figures (:mod:`baselines.sweep.report`)
+and prints the markdown table.
 """
 
 from __future__ import annotations
@@ -29,9 +44,17 @@ import dataclasses
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
-from baselines.experiments import DERIVED, EXPERIMENTS
-from baselines.parameters import GameParameters
+from baselines.agents.parameters import GameParameters
+from baselines.reproduction.experiments import DERIVED, EXPERIMENTS
+from baselines.reproduction.runner import reproduce
+from baselines.reproduction.runs import default_schema, run_experiment
+from baselines.reproduction.summary import format_table
+from baselines.sweep.backends import run_sweep
+from baselines.sweep.report import write_report
+from baselines.sweep.spec import flag_overrides, load_spec, spec_from_flags
+from baselines.sweep.store import RunStore, SweepLocked
 
 __all__ = ["QUICK_GAMES", "QUICK_RUNS", "main"]
 
@@ -97,21 +120,130 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _register_sweep_commands(commands: argparse._SubParsersAction) -> None:
-    """Add ``sweep`` and ``sweep-report`` (:mod:`baselines.sweep.cli`); they set ``args.handler``."""
-    from baselines.sweep.cli import register
+def _register_sweep_commands(subparsers: Any) -> None:
+    """Add the ``sweep`` and ``sweep-report`` subcommands; each sets ``handler(args) -> status``."""
+    sweep = subparsers.add_parser(
+        "sweep",
+        help="run a grid of parameters x seeds (local cores or Ray), resumable",
+        description="Run every run of a sweep spec not yet stored in --out. Spec format: see "
+        "baselines/sweep/spec.py or the files in sweeps/.",
+    )
+    sweep.add_argument("spec", nargs="?", metavar="SPEC.toml", help="the sweep spec (TOML)")
+    sweep.add_argument("--out", required=True, metavar="DIR", help="the sweep directory")
+    sweep.add_argument(
+        "--backend",
+        choices=("local", "ray", "serial"),
+        default="local",
+        help="local processes (default), Ray tasks, or serial in this process (debugging)",
+    )
+    sweep.add_argument("--jobs", type=int, metavar="N", help="runs at once (default: all cores)")
+    sweep.add_argument("--address", metavar="ADDR", help="Ray cluster address (ray backend)")
+    sweep.add_argument("--seeds", metavar="SEEDS", help="10 (0..9), 1,2,3 or 0-9; overrides")
+    sweep.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="a fixed parameter"
+    )
+    sweep.add_argument(
+        "--grid", action="append", default=[], metavar="NAME=V1,V2", help="a grid parameter"
+    )
+    sweep.add_argument("--name", help="the sweep's name (overrides the spec's)")
+    sweep.add_argument("--dry-run", action="store_true", help="validate and count; play nothing")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(handler=sweep_command)
 
-    register(commands)
+    report = subparsers.add_parser(
+        "sweep-report",
+        help="tables (mean/std per grid point) and plots of a sweep directory",
+        description="Aggregate a sweep directory into summary.csv, summary.md and figures.",
+    )
+    report.add_argument("directory", metavar="DIR", help="the sweep directory")
+    report.add_argument("--x", metavar="PARAM", help="parameter on the x axis")
+    report.add_argument("--hue", metavar="PARAM", help="one line per value of this parameter")
+    report.add_argument(
+        "--metric", metavar="METRIC", help="e.g. success_final, categories_final, cv_overall"
+    )
+    report.add_argument("--out", metavar="DIR", help="where to write (default DIR/report)")
+    report.set_defaults(handler=report_command)
+
+
+def _error(command: str, message: str, status: int = 2) -> int:
+    print(f"imitation-game {command}: error: {message}", file=sys.stderr)
+    return status
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    """Run ``imitation-game sweep``; return the exit status."""
+    try:
+        schema = default_schema()
+        if args.spec is not None:
+            overrides = flag_overrides(args.seeds, args.set, args.grid, args.name)
+            spec = load_spec(args.spec, schema, overrides)
+        else:
+            spec = spec_from_flags(schema, args.seeds, args.set, args.grid, args.name)
+        if args.jobs is not None and args.jobs < 1:
+            raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
+        if args.address is not None and args.backend != "ray":
+            raise ValueError("--address is for --backend ray")
+    except ValueError as error:
+        return _error("sweep", str(error))
+    runs = spec.runs()
+    if args.dry_run:
+        stored = RunStore(args.out).finished()
+        keys = {run.key for run in runs}
+        grid = ", ".join(f"{name} ({len(values)})" for name, values in spec.grid.items())
+        print(
+            f"{spec.name}: {len(spec.points())} grid points [{grid or 'no grid'}] x "
+            f"{len(spec.seeds)} seeds = {len(keys)} runs; {len(keys & stored)} already in {args.out}"
+        )
+        return 0
+    try:
+        summary = run_sweep(
+            spec, args.out, run_experiment, backend=args.backend, jobs=args.jobs, address=args.address,
+            progress=not args.no_progress,
+        )  # fmt: skip
+    except SweepLocked as error:
+        return _error("sweep", str(error), status=1)
+    except (ValueError, RuntimeError) as error:
+        return _error("sweep", str(error))
+    temporary, corrupt = summary.cleaned
+    if temporary or corrupt:
+        print(f"cleaned {temporary} temporary file(s) and {corrupt} unreadable record(s)")
+    print(
+        f"{spec.name}: {summary.skipped + summary.finished}/{summary.total} runs stored in "
+        f"{args.out} ({summary.finished} now, {summary.skipped} already)"
+    )
+    if summary.failed:
+        key, error = next(iter(summary.failed.items()))
+        last = error.strip().splitlines()[-1] if error.strip() else error
+        print(
+            f"{len(summary.failed)} run(s) failed (details in {args.out}/failed/; run again to "
+            f"retry); e.g. {key}: {last}",
+            file=sys.stderr,
+        )
+        return 1
+    print(f"next: imitation-game sweep-report {args.out}")
+    return 0
+
+
+def report_command(args: argparse.Namespace) -> int:
+    """Run ``imitation-game sweep-report``; return the exit status."""
+    try:
+        report, written = write_report(
+            args.directory, out=args.out, x=args.x, hue=args.hue, metric=args.metric
+        )
+    except ValueError as error:
+        return _error("sweep-report", str(error))
+    print(written[1].read_text().rstrip())  # summary.md
+    if len(report.versions) > 1:
+        print(f"\nnote: the runs were played with different versions: {report.versions}")
+    print("\nwrote " + ", ".join(str(path) for path in written))
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the console script; return the exit status."""
-    from baselines.runner import reproduce
-    from baselines.summary import format_table
-
     parser = _parser()
     args = parser.parse_args(argv)
-    if getattr(args, "handler", None) is not None:  # sweep, sweep-report: baselines.sweep.cli
+    if getattr(args, "handler", None) is not None:  # sweep, sweep-report
         return args.handler(args)
     try:
         parameters = _parameters(args.set)

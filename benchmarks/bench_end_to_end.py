@@ -10,7 +10,8 @@ Sections:
 
 1. **Games per second at about 350 categories.** The 2-agent game with feedback (``fig2``: the
    paper's section-3 imitator learners, the one ``GameParameters``) played for 10000 games through
-   ``baselines.rollout.play``, the loop ``baselines.experiments.run_once`` uses, without the
+   ``baselines.agents.rollout.play``, the loop ``baselines.reproduction.experiments.run_once``
+   uses, without the
    category-variance rows that ``run_once`` adds every 100 games (section 2 includes them). Every
    game is timed; the table gives the rate per window of 1000 games with the repertoire size (mean
    over the two agents) at the window's end, which reaches about 350 at the end as in the paper
@@ -50,9 +51,9 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import imitation_env  # noqa: E402
-from baselines.experiments import EXPERIMENTS, make_policy, run_once, run_seed  # noqa: E402
-from baselines.parameters import GameParameters  # noqa: E402
-from baselines.rollout import play  # noqa: E402
+from baselines.agents.parameters import GameParameters  # noqa: E402
+from baselines.agents.rollout import play  # noqa: E402
+from baselines.reproduction.experiments import EXPERIMENTS, make_policy, run_once, run_seed  # noqa: E402
 from imitation_env import imitation_game_v0  # noqa: E402
 
 GAMES = 10_000

@@ -2,10 +2,10 @@
 
 The learned seat is ``agent_1`` of a two-agent game with ``pairing="fixed"`` (``agent_0`` always
 demonstrates and judges, with the paper's section-3 learner), seen through
-:class:`baselines.role_env.RoleEnv`: O1 in normalised action-frame units in, a normalised motion
+:class:`baselines.rl.role_env.RoleEnv`: O1 in normalised action-frame units in, a normalised motion
 out, the similarity reward (minus the ground-truth DTW distance, metres) by default. Every
 ``--eval-every`` timesteps, and at the end, the deterministic policy plays ``--eval-games`` games on
-each held-out seed in the AEC game (:func:`baselines.rollout.evaluate`); the paper's imitator, the
+each held-out seed in the AEC game (:func:`baselines.agents.rollout.evaluate`); the paper's imitator, the
 random policy and a category-free reference (O1's end points through the calibration: the noise
 floor) play the same seeds against the same initiator. Writes to ``--out``: the model
 (``model.zip``), the measurements (``results.json``) and the learning curve (``learning_curve.png``).
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.evaluation import HeldOut, Panel, add_arguments, plot_curve
-from baselines.policy import Policy
+from baselines.agents.policy import Policy
+from baselines.rl.evaluation import HeldOut, Panel, add_arguments, plot_curve
 from imitation_env.imitation_game_v0 import Phase, make_action
 
 
@@ -44,9 +44,9 @@ def main() -> None:
     from stable_baselines3 import PPO
     from stable_baselines3.common.monitor import Monitor
 
-    from baselines.evaluation import eval_callback, print_tables, write_results
-    from baselines.learned import SB3Policy
-    from baselines.role_env import RoleEnv
+    from baselines.rl.evaluation import eval_callback, print_tables, write_results
+    from baselines.rl.learned import SB3Policy
+    from baselines.rl.role_env import RoleEnv
 
     torch.set_num_threads(
         1

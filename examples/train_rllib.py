@@ -7,9 +7,9 @@ default of Ray 2.61) is used. It cannot build a model for the game's Dict observ
 ("No default encoder config for obs space=Dict"); its ``FlattenObservations`` connector makes it
 work but flattens the camera-frame trajectory as it is. The old API stack fails on the Dict
 observation in Ray 2.61 (a flattened-size mismatch between its preprocessor and its model). So the
-game is wrapped in :class:`baselines.role_env.FlatSeats` first: flat Box observations with the
+game is wrapped in :class:`baselines.rl.role_env.FlatSeats` first: flat Box observations with the
 trajectory in normalised action-frame units and [-1, 1] actions, the same encoding
-:class:`baselines.learned.RLlibPolicy` applies when the trained modules play the AEC game.
+:class:`baselines.rl.learned.RLlibPolicy` applies when the trained modules play the AEC game.
 
 ``--policies per-agent`` (default) trains one module per agent (``agent_0``, ``agent_1``, ...);
 ``--policies shared`` one module ``shared`` for all (parameter sharing). The similarity reward is
@@ -39,7 +39,7 @@ import sys
 import time
 from pathlib import Path
 
-from baselines.evaluation import HeldOut, add_arguments, plot_curve, seat_panels
+from baselines.rl.evaluation import HeldOut, add_arguments, plot_curve, seat_panels
 
 
 def _pin_hash_seed() -> None:
@@ -79,9 +79,9 @@ def main() -> None:
 
     import baselines
     import imitation_env
-    from baselines.evaluation import describe_point, print_tables, write_results
-    from baselines.learned import RLlibPolicy
-    from baselines.role_env import FlatSeats
+    from baselines.rl.evaluation import describe_point, print_tables, write_results
+    from baselines.rl.learned import RLlibPolicy
+    from baselines.rl.role_env import FlatSeats
     from imitation_env import imitation_game_v0
 
     torch.set_num_threads(1)

@@ -1,7 +1,7 @@
 """Train every agent of the population with one shared PPO policy, through SuperSuit.
 
 The parallel game (every agent acts at every step, idle agents' actions are ignored) is wrapped in
-:class:`baselines.role_env.FlatSeatsParallel`: SuperSuit's vector wrappers and Stable-Baselines3's
+:class:`baselines.rl.role_env.FlatSeatsParallel`: SuperSuit's vector wrappers and Stable-Baselines3's
 ``MlpPolicy`` need flat Box spaces, and the game's Dict observation (phase, trajectory, verdict) is
 flattened there, into [phase one-hot, verdict one-hot, the seat's own demonstration when it judges,
 the trajectory in normalised action-frame units]; actions are normalised motions and a verdict. Then
@@ -12,7 +12,7 @@ from all of them. The phase in the observation tells the shared policy its role.
 The reward is the similarity reward (both players get minus the ground-truth DTW distance of the
 imitation, metres): the verdict reward would teach the judging initiator to always say success.
 After training, the shared policy plays every seat of the AEC game on held-out seeds
-(:class:`baselines.learned.SB3Policy`, ``role="any"``) next to a population of the paper's
+(:class:`baselines.rl.learned.SB3Policy`, ``role="any"``) next to a population of the paper's
 section-3 agents and a random population, on the same seeds.
 
     python examples/train_shared_ppo_supersuit.py --timesteps 100000 --out results/shared_ppo
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.evaluation import HeldOut, add_arguments, plot_curve, seat_panels
+from baselines.rl.evaluation import HeldOut, add_arguments, plot_curve, seat_panels
 
 
 def main() -> None:
@@ -49,9 +49,9 @@ def main() -> None:
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
 
-    from baselines.evaluation import describe_point, eval_callback, print_tables, write_results
-    from baselines.learned import SB3Policy
-    from baselines.role_env import FlatSeatsParallel
+    from baselines.rl.evaluation import describe_point, eval_callback, print_tables, write_results
+    from baselines.rl.learned import SB3Policy
+    from baselines.rl.role_env import FlatSeatsParallel
     from imitation_env import imitation_game_v0
     from imitation_env.imitation_game_v0 import Phase
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.category_learner import select_category
-from baselines.imitator_learner import ImitatorLearner
-from baselines.initiator_learner import InitiatorLearner
-from baselines.parameters import GameParameters
-from baselines.random_policy import RandomPolicy, RandomPopulation, random_category_sets
-from baselines.repertoire import Repertoire
+from baselines.agents.category_learner import select_category
+from baselines.agents.imitator_learner import ImitatorLearner
+from baselines.agents.initiator_learner import InitiatorLearner
+from baselines.agents.parameters import GameParameters
+from baselines.agents.random_policy import RandomPolicy, RandomPopulation, random_category_sets
+from baselines.agents.repertoire import Repertoire
 from imitation_env import imitation_game_v0
 from imitation_env.body import Body, CalibrationError
 from imitation_env.imitation_game_v0 import Phase, Verdict, action_bounds

@@ -338,7 +338,7 @@ def test_accepts_views_ints_and_mixed_dtypes():
         dtw.nearest(query.astype(np.float32), protos)[0]
         == brute_force_nearest(query.astype(np.float32), protos)[0]
     )
-    # Read-only float32 views: what baselines.repertoire passes.
+    # Read-only float32 views: what baselines.agents.repertoire passes.
     frozen = protos.astype(np.float32)
     frozen.flags.writeable = False
     assert dtw.nearest(query, frozen) == dtw.nearest(query, frozen.copy())

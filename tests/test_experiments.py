@@ -8,13 +8,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from baselines import runner
+from baselines.agents.parameters import GameParameters
+from baselines.agents.random_policy import RandomPolicy
 from baselines.cli import main
-from baselines.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
-from baselines.parameters import GameParameters
-from baselines.random_policy import RandomPolicy
-from baselines.runner import BLOCK_COLUMNS, play_run, read_rows, reproduce, write_rows
-from baselines.summary import format_table, summarise
+from baselines.reproduction import runner
+from baselines.reproduction.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
+from baselines.reproduction.runner import BLOCK_COLUMNS, play_run, read_rows, reproduce, write_rows
+from baselines.reproduction.summary import format_table, summarise
 from baselines.sweep.store import RunStore, SweepLocked
 
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines import evaluation
-from baselines.imitator_learner import ImitatorLearner
-from baselines.learned import RLlibPolicy, SB3Policy
-from baselines.random_policy import RandomPolicy
-from baselines.role_env import FlatSeats, RoleEnv, paper_agent
-from baselines.rollout import evaluate, rollout
+from baselines.agents.imitator_learner import ImitatorLearner
+from baselines.agents.random_policy import RandomPolicy
+from baselines.agents.rollout import evaluate, rollout
+from baselines.rl import evaluation
+from baselines.rl.learned import RLlibPolicy, SB3Policy
+from baselines.rl.role_env import FlatSeats, RoleEnv, paper_agent
 from imitation_env import imitation_game_v0
 
 HELD_OUT_SEEDS = (1000, 1001, 1002)  # never used in training (training seeds come from seed 0)

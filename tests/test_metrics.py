@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.metrics import (
+from baselines.agents.random_policy import random_category_sets
+from baselines.reproduction.metrics import (
     ActionDistance,
     TrajectoryDistance,
     category_distance,
@@ -14,7 +15,6 @@ from baselines.metrics import (
     imitative_success,
     number_of_categories,
 )
-from baselines.random_policy import random_category_sets
 from imitation_env import dtw
 from imitation_env.robot import Arm
 

@@ -10,16 +10,16 @@ from gymnasium import spaces
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import api_test, parallel_api_test
 
-from baselines.imitator_learner import ImitatorLearner
-from baselines.random_policy import RandomPolicy
-from baselines.role_env import (
+from baselines.agents.imitator_learner import ImitatorLearner
+from baselines.agents.random_policy import RandomPolicy
+from baselines.agents.rollout import rollout
+from baselines.rl.role_env import (
     OBSERVATION_LIMIT,
     FlatSeats,
     FlatSeatsParallel,
     RoleCodec,
     RoleEnv,
 )
-from baselines.rollout import rollout
 from imitation_env import imitation_game_v0
 from imitation_env.imitation_game_v0 import Phase, action_bounds
 

@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from baselines.sweep import backends, report, runs, spec, store
-from baselines.sweep.cli import main as sweep_main
+from baselines.cli import main as sweep_main
+from baselines.reproduction import runs
+from baselines.sweep import backends, report, spec, store
 from baselines.sweep.spec import SpecError, build_spec, load_spec, spec_from_flags
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,7 +42,9 @@ def rows_by_key(directory: Path) -> dict[str, list[dict]]:
 def reference(tmp_path_factory) -> Path:
     """The small sweep played serially in this process (also warms numba's cache for workers)."""
     directory = tmp_path_factory.mktemp("reference")
-    summary = backends.run_sweep(small_spec(), directory, backend="serial", progress=False)
+    summary = backends.run_sweep(
+        small_spec(), directory, runs.run_experiment, backend="serial", progress=False
+    )
     assert summary.complete and summary.finished == 8
     return directory
 
@@ -105,7 +108,7 @@ def test_schema_is_introspected_from_the_environment_and_parameters():
     import dataclasses
     import inspect
 
-    from baselines.parameters import GameParameters
+    from baselines.agents.parameters import GameParameters
     from imitation_env.imitation_game.imitation_game import raw_env
 
     known = SCHEMA.parameters
@@ -159,7 +162,9 @@ def test_shipped_sweep_specs_are_valid(path):
 
 
 def test_local_processes_give_the_serial_results(reference, tmp_path):
-    summary = backends.run_sweep(small_spec(), tmp_path, backend="local", jobs=2, progress=False)
+    summary = backends.run_sweep(
+        small_spec(), tmp_path, runs.run_experiment, backend="local", jobs=2, progress=False
+    )
     assert summary.complete and summary.finished == 8
     assert rows_by_key(tmp_path) == rows_by_key(reference)
 
@@ -173,7 +178,9 @@ def test_ray_gives_the_same_results(reference, tmp_path):
         runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join([str(ROOT), *sys.path])}},
     )
     try:
-        summary = backends.run_sweep(small_spec(), tmp_path, backend="ray", progress=False)
+        summary = backends.run_sweep(
+            small_spec(), tmp_path, runs.run_experiment, backend="ray", progress=False
+        )
     finally:
         ray.shutdown()
     assert summary.complete and summary.finished == 8
@@ -263,7 +270,7 @@ def live_members(group: int) -> list[int]:
 def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
     out = tmp_path / "sweep"
     command = [
-        sys.executable, "-m", "baselines.sweep.cli", "sweep", "--out", str(out), "--jobs", "2",
+        sys.executable, "-m", "baselines.cli", "sweep", "--out", str(out), "--jobs", "2",
         "--no-progress", "--seeds", "2", "--set", "experiment=fig2", "--set", "games=200",
         "--grid", "noise=0.0,0.1", "--grid", "num_agents=2,3", "--name", "small",
     ]  # fmt: skip

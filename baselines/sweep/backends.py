@@ -6,7 +6,7 @@ run at once (:class:`~baselines.sweep.store.RunStore`, one atomic file per run),
 bar (tqdm, on stderr) with the runs done, running and left. Workers only compute: they return the
 rows to the driver, which alone writes, so a Ray cluster needs no shared filesystem.
 :func:`run_sweep` plays a spec's runs (and stores the spec); ``imitation-game reproduce``
-(:mod:`baselines.runner`) hands :func:`play_runs` its own runs, with its own seeds.
+(:mod:`baselines.reproduction.runner`) hands :func:`play_runs` its own runs, with its own seeds.
 
 Backends (:data:`BACKENDS`)
 ---------------------------
@@ -236,7 +236,7 @@ def _function_name(function: Callable[..., Any]) -> str:
 def run_sweep(
     spec: SweepSpec,
     directory: str | Path,
-    function: RunFunction | None = None,
+    function: RunFunction,
     backend: str = "local",
     jobs: int | None = None,
     address: str | None = None,
@@ -256,7 +256,7 @@ def run_sweep(
 def play_runs(
     runs: Sequence[Run],
     directory: str | Path,
-    function: RunFunction | None = None,
+    function: RunFunction,
     backend: str = "local",
     jobs: int | None = None,
     address: str | None = None,
@@ -270,7 +270,7 @@ def play_runs(
     """Play every run of ``runs`` not yet stored in ``directory``, in their order; return what was done.
 
     Each run is ``function(run.parameters, run.run_seed)``, stored under ``run.key`` (a key given
-    twice is one run). ``function`` defaults to :func:`baselines.sweep.runs.run_experiment`; it
+    twice is one run). ``function`` (e.g. :func:`baselines.reproduction.runs.run_experiment`)
     must be picklable (a module-level function) for the ``local`` and ``ray`` backends. ``jobs``:
     runs at once (default: every local core; for Ray, every CPU of the cluster). ``spec`` (plain
     data), if given, is stored as ``sweep.json`` with the number of runs, the version and the
@@ -284,10 +284,6 @@ def play_runs(
         raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
     if address is not None and backend != "ray":
         raise ValueError(f"address is for the ray backend, not {backend!r}")
-    if function is None:
-        from baselines.sweep.runs import run_experiment
-
-        function = run_experiment
     if backend == "local" and jobs is None:
         jobs = default_jobs()
     if backend == "serial":

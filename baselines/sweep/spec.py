@@ -1,8 +1,8 @@
 """A sweep spec: which runs to play (a grid of parameter values times seeds), checked before any runs.
 
-A sweep plays *runs* (one run = one experiment of :mod:`baselines.experiments` played once, with one
-parameter set and one seed) over every combination of the grid's values, with every seed. The spec is
-a TOML file::
+A sweep plays *runs* (one run = one experiment of :mod:`baselines.reproduction.experiments` played
+once, with one parameter set and one seed) over every combination of the grid's values, with
+every seed. The spec is a TOML file::
 
     [sweep]
     name = "noise"                 # optional: a label for the report
@@ -23,8 +23,8 @@ Known parameters
 ----------------
 The names a spec may set are not listed here: they are introspected (:func:`parameters_from_callable`,
 :func:`parameters_from_dataclass`), with their types and defaults, from what the run function takes
-(for the default one, :mod:`baselines.sweep.runs`: the experiment's fields,
-:class:`~baselines.parameters.GameParameters`' fields and ``run_once``'s keywords, checked against
+(for the default one, :mod:`baselines.reproduction.runs`: the experiment's fields,
+:class:`~baselines.agents.parameters.GameParameters`' fields and ``run_once``'s keywords, checked against
 the environment's arguments). That is the :class:`Schema`. Types: ``int`` (not a bool), ``float``
 (an int is accepted and stored as a float, so ``0`` and ``0.0`` name the same run), ``bool``,
 ``str``, or a fixed set of choices (a ``Literal`` annotation). A *required* parameter

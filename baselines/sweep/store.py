@@ -8,7 +8,7 @@ Layout of a sweep directory ``DIR``::
     DIR/.lock               held (``flock``) by the one sweep writing into DIR
     DIR/report/             what ``imitation-game sweep-report DIR`` writes
 
-``imitation-game reproduce`` (:mod:`baselines.runner`) keeps its runs in the same layout in its
+``imitation-game reproduce`` (:mod:`baselines.reproduction.runner`) keeps its runs in the same layout in its
 output directory (without ``sweep.json``).
 
 A run record is a JSON object: ``format`` (1), ``key``, ``seed`` (the spec's seed; a

@@ -5,9 +5,9 @@ The paper runs every experiment "using the same parameters" but names only a few
 or more categorizations"), and the random-add probability "(e.g. 0.02)". :class:`GameParameters`
 holds those and the ones the paper leaves open (the shift rate, the number of samples T of an
 observed trajectory, the noise reading), with documented defaults. Everything that plays or
-measures an experiment (:mod:`baselines.experiments`) and both category learners
-(:mod:`baselines.imitator_learner`, :mod:`baselines.initiator_learner`) take this one object, so a
-sensitivity sweep changes one field with :func:`dataclasses.replace` and nothing else.
+measures an experiment (:mod:`baselines.reproduction.experiments`) and both category learners
+(:mod:`baselines.agents.imitator_learner`, :mod:`baselines.agents.initiator_learner`) take
+this one object, so a sensitivity sweep changes one field with :func:`dataclasses.replace` and nothing else.
 
 Fields the environment reads: ``noise`` (execution and observation noise level, a fraction),
 ``noise_mode`` (see :mod:`imitation_env.noise`), ``num_samples`` (T). Fields the learners read:

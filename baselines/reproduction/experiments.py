@@ -1,6 +1,6 @@
 """The paper's experiments, and one run of an experiment played through the PettingZoo AEC loop.
 
-Experiments (:data:`EXPERIMENTS`; all with the one :class:`~baselines.parameters.GameParameters`)
+Experiments (:data:`EXPERIMENTS`; all with the one :class:`~baselines.agents.parameters.GameParameters`)
 -------------------------------------------------------------------------------------------------
 ========================  ========  ========  ==========  ==================================  ======
 name                      agents    feedback  calibrated  learner                             runs
@@ -35,9 +35,9 @@ shorter when ``games`` is not a multiple of 100):
 * ``distance``: the mean ground-truth DTW distance (m, world frame) between demonstration and
   imitation over the block;
 * ``cv``: the category variance of the agents' repertoires at the block's end
-  (:func:`baselines.metrics.category_variance`, default d: DTW of noise-free world trajectories of
-  the actions); ``ecv``: the CV of agents with as many random categories
-  (:class:`~baselines.random_policy.RandomPopulation`, resized to the agents' repertoire sizes at
+  (:func:`baselines.reproduction.metrics.category_variance`, default d: DTW of noise-free world
+  trajectories of the actions); ``ecv``: the CV of agents with as many random categories
+  (:class:`~baselines.agents.random_policy.RandomPopulation`, resized to the agents' repertoire sizes at
   every block end, from a Generator of the run's own, independent of the game). Agents with an
   empty repertoire are
   left out of both; fewer than two left (or ``category_variance_every_block=False``): both are
@@ -46,7 +46,7 @@ shorter when ``games`` is not a multiple of 100):
 A run is single-threaded: :func:`run_once` limits numba to one thread while it plays (and restores
 the previous count), because the parallel kernels (``dtw.nearest_many`` for the CV) whose threads
 compete for busy cores (another run, another user of the machine) are many times slower than serial
-ones; parallelism belongs across runs (:mod:`baselines.runner`).
+ones; parallelism belongs across runs (:mod:`baselines.reproduction.runner`).
 
 Seeds: :func:`run_seed` derives a run's seed from (base seed, experiment name, run index) with
 ``numpy.random.SeedSequence``, so a run's result depends on nothing else (not on ``--jobs``, nor on
@@ -63,14 +63,14 @@ from typing import Any, Literal, get_args
 import numba
 import numpy as np
 
-from baselines.category_learner import Selection
-from baselines.imitator_learner import ImitatorLearner
-from baselines.initiator_learner import FailureRule, InitiatorLearner
-from baselines.metrics import TrajectoryDistance, category_variance
-from baselines.parameters import GameParameters
-from baselines.policy import Policy
-from baselines.random_policy import RandomPopulation
-from baselines.rollout import play
+from baselines.agents.category_learner import Selection
+from baselines.agents.imitator_learner import ImitatorLearner
+from baselines.agents.initiator_learner import FailureRule, InitiatorLearner
+from baselines.agents.parameters import GameParameters
+from baselines.agents.policy import Policy
+from baselines.agents.random_policy import RandomPolicy, RandomPopulation
+from baselines.agents.rollout import play
+from baselines.reproduction.metrics import TrajectoryDistance, category_variance
 from imitation_env import imitation_game_v0
 
 __all__ = [
@@ -96,7 +96,7 @@ class Experiment:
 
     ``selection`` (both learners), ``failure_rule`` and ``imitator_random_add`` (initiator learner
     only) are passed to the learner; the defaults are our reading of the paper's games (see
-    :mod:`baselines.initiator_learner`).
+    :mod:`baselines.agents.initiator_learner`).
     """
 
     name: str
@@ -211,8 +211,6 @@ def make_policy(experiment: Experiment, parameters: GameParameters) -> Policy:
             failure_rule=experiment.failure_rule,
             imitator_random_add=experiment.imitator_random_add,
         )
-    from baselines.random_policy import RandomPolicy
-
     return RandomPolicy()
 
 
@@ -248,7 +246,7 @@ def run_once(
     ``seed`` is this run's seed (the environment's reset seed; see :func:`run_seed` to derive it);
     ``games`` defaults to the experiment's; ``run`` is only copied into the rows.
     ``policy_factory(agent)`` replaces the experiment's learner (e.g. to evaluate learned policies);
-    CV and ECV use the policies' :meth:`~baselines.policy.Policy.categories`.
+    CV and ECV use the policies' :meth:`~baselines.agents.policy.Policy.categories`.
     """
     experiment = _experiment(experiment_or_config)
     parameters = GameParameters() if parameters is None else parameters

@@ -9,7 +9,7 @@
   equally fast growing number of random categories". Given the repertoire sizes of a population at
   some moment, it draws for each agent that many random categories (actions of two reachable gripper
   points, the same distribution as a learner's random category, :meth:`Body.random_action`), from its
-  own Generator. The CV of such a population is the ECV (:mod:`baselines.metrics`).
+  own Generator. The CV of such a population is the ECV (:mod:`baselines.reproduction.metrics`).
 * :class:`RandomPopulation` is the same baseline followed over time, as the paper words it: agents
   "with an equally fast growing number of random categories". At every measurement each random
   agent is resized to its learning counterpart's repertoire size: it keeps its categories, draws
@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from baselines.policy import Policy
+from baselines.agents.policy import Policy
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game.imitation_game import VERDICT_INDEX, Phase
 from imitation_env.robot import Arm

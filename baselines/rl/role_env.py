@@ -2,7 +2,7 @@
 
 :class:`RoleEnv` turns the AEC imitation game into a ``gymnasium.Env`` for single-agent learners
 (Stable-Baselines3's PPO, for instance). One agent, the *learned seat*, plays one *role*; every other
-seat is played by a given :class:`~baselines.policy.Policy` (default: the paper's agents). A
+seat is played by a given :class:`~baselines.agents.policy.Policy` (default: the paper's agents). A
 ``step`` hands the learned seat's action to the game, then plays the other seats' turns until the
 learned seat must act in its role again, or the episode ends.
 
@@ -26,7 +26,7 @@ the imitator or the initiator also gets turns of the other role; those are playe
 ``policies[learned_agent]`` (default: the paper's agent), and games in which it is idle are played
 through.
 
-Observations and actions (:class:`RoleCodec`, shared with :mod:`baselines.learned`)
+Observations and actions (:class:`RoleCodec`, shared with :mod:`baselines.rl.learned`)
 ----------------------------------------------------------------------------------
 Both are flat float32 boxes scaled for PPO's unit-variance Gaussian head.
 
@@ -92,10 +92,10 @@ from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper, BaseWrapper
 
-from baselines.imitator_learner import ImitatorLearner
-from baselines.initiator_learner import InitiatorLearner
-from baselines.parameters import GameParameters
-from baselines.policy import Policy
+from baselines.agents.imitator_learner import ImitatorLearner
+from baselines.agents.initiator_learner import InitiatorLearner
+from baselines.agents.parameters import GameParameters
+from baselines.agents.policy import Policy
 from imitation_env import imitation_game_v0
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game.imitation_game import VERDICT_INDEX, Phase, Verdict, make_action

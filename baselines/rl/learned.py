@@ -1,10 +1,11 @@
-"""Learned policies as :class:`~baselines.policy.Policy` objects: Stable-Baselines3 and RLlib.
+"""Learned policies as :class:`~baselines.agents.policy.Policy` objects: Stable-Baselines3 and RLlib.
 
-A model trained on a role environment (:class:`~baselines.role_env.RoleEnv`) or on the flat-seat
-multi-agent wrappers (:class:`~baselines.role_env.FlatSeats`, :class:`~baselines.role_env.FlatSeatsParallel`,
-``role="any"``) sees the game through a :class:`~baselines.role_env.RoleCodec`. The adapters here
-apply the same codec, so the model plays any seat of the AEC game (:func:`baselines.rollout.rollout`,
-:func:`baselines.experiments.run_once`) next to the paper's agents and the random policy:
+A model trained on a role environment (:class:`~baselines.rl.role_env.RoleEnv`) or on the flat-seat
+multi-agent wrappers (:class:`~baselines.rl.role_env.FlatSeats`,
+:class:`~baselines.rl.role_env.FlatSeatsParallel`,
+``role="any"``) sees the game through a :class:`~baselines.rl.role_env.RoleCodec`. The adapters here
+apply the same codec, so the model plays any seat of the AEC game (:func:`baselines.agents.rollout.rollout`,
+:func:`baselines.reproduction.experiments.run_once`) next to the paper's agents and the random policy:
 
 * at a turn of its role (``codec.phases``) the model gets the encoded observation and its action is
   decoded into the game's (7,) action (clipped into the box, so it is always valid);
@@ -30,8 +31,8 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from baselines.policy import Policy
-from baselines.role_env import RoleCodec
+from baselines.agents.policy import Policy
+from baselines.rl.role_env import RoleCodec
 from imitation_env.body import Body
 from imitation_env.imitation_game.imitation_game import Phase, make_action
 

@@ -1,6 +1,6 @@
 """From the tidy block rows of many runs to the paper's numbers: ``summary.json`` and the table.
 
-For each played experiment (rows of :func:`baselines.experiments.run_once`):
+For each played experiment (rows of :func:`baselines.reproduction.experiments.run_once`):
 
 * ``runs``, ``games`` (games per run);
 * ``categories_mean``, ``categories_std``: the number of categories at the last block, mean and
@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.experiments import DERIVED, PAPER
+from baselines.reproduction.experiments import DERIVED, PAPER
 
 __all__ = ["format_table", "summarise"]
 

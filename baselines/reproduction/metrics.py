@@ -10,7 +10,7 @@
 * *Category Variance* of a population A_1..A_N (equation 2): the mean CD over the N (N - 1) / 2
   unordered pairs of agents.
 * *ECV*: the CV of a population of agents with random categories, in the same numbers as the real
-  agents' (:func:`baselines.random_policy.random_category_sets`): the chance level the CV must beat.
+  agents' (:func:`baselines.agents.random_policy.random_category_sets`): the chance level the CV must beat.
 
 The category distance d(a, b)
 -----------------------------
@@ -41,7 +41,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from baselines.random_policy import random_category_sets
+from baselines.agents.random_policy import random_category_sets
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE
 from imitation_env.robot import Arm

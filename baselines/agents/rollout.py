@@ -1,10 +1,10 @@
-"""Play any mix of :class:`~baselines.policy.Policy` objects in the AEC game and measure it.
+"""Play any mix of :class:`~baselines.agents.policy.Policy` objects in the AEC game and measure it.
 
 :func:`rollout` builds ``imitation_game_v0.env(num_games=..., **env_kwargs)``, resets it with
 ``seed``, binds every policy to its agent's body (so seeded policies are deterministic), and plays
 the public AEC loop (``for agent in env.agent_iter(): ... env.last() ... env.step(...)``) to the end
 of the episode. The paper's reference agents, the random policy and learned policies
-(:mod:`baselines.learned`) all plug in, so they are compared on the same games.
+(:mod:`baselines.rl.learned`) all plug in, so they are compared on the same games.
 
 Returned metrics (a dict):
 
@@ -15,7 +15,7 @@ Returned metrics (a dict):
 * ``"success"`` ``(games,)`` bool and ``"distance"`` ``(games,)`` float64: per game, in order;
 * ``"imitator"``: ``(games,)`` the imitator's name per game (for per-seat metrics);
 * ``"categories"``: agent -> number of action categories at the end, for every policy whose
-  :meth:`~baselines.policy.Policy.categories` is not ``None``.
+  :meth:`~baselines.agents.policy.Policy.categories` is not ``None``.
 
 :func:`evaluate` averages rollouts over several seeds, with fresh policies for each, so that
 different policies are compared on the same games (the same seeds).
@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from pettingzoo import AECEnv
 
-from baselines.policy import Policy
+from baselines.agents.policy import Policy
 from imitation_env import imitation_game_v0
 
 __all__ = ["evaluate", "play", "rollout"]

@@ -1,18 +1,19 @@
-"""The default run function of a sweep: one run of :func:`baselines.experiments.run_once`.
+"""The default run function of a sweep: one run of :func:`baselines.reproduction.experiments.run_once`.
 
 A run function is any picklable callable ``(parameters: dict, seed: int) -> list[dict]`` returning
 tidy rows; the sweep machinery (:mod:`baselines.sweep.backends`) only ever calls it. The default,
 :func:`run_experiment`, plays one run of a paper experiment with the parameters a spec sets, and
 :func:`default_schema` says which parameters those are, introspected, never listed by hand:
 
-* ``experiment`` (required): a name of :data:`baselines.experiments.EXPERIMENTS`;
-* the :class:`~baselines.experiments.Experiment` fields but its ``name`` and ``runs``
+* ``experiment`` (required): a name of :data:`baselines.reproduction.experiments.EXPERIMENTS`;
+* the :class:`~baselines.reproduction.experiments.Experiment` fields but its ``name`` and ``runs``
   (``num_agents``, ``feedback``, ``calibrated``, ``learner``, ``games``, ``selection``: the section
   5.1 category selection strategies, ``failure_rule``: the initiator learner's): they override the
   named experiment's (so ``experiment = "fig6"`` with ``num_agents = 5`` is the game without
   feedback in a population of 5);
-* the :class:`~baselines.parameters.GameParameters` fields (``noise``, ``shift_rate``, ...);
-* :func:`~baselines.experiments.run_once`'s own plain keywords (``category_variance_every_block``).
+* the :class:`~baselines.agents.parameters.GameParameters` fields (``noise``, ``shift_rate``, ...);
+* :func:`~baselines.reproduction.experiments.run_once`'s own plain keywords
+  (``category_variance_every_block``).
 
 Every environment argument must be one of them or be explained in :data:`ENV_NOT_SWEPT` (e.g.
 ``execution_noise``: run_once sets both noise levels from ``GameParameters.noise``); a spec that names
@@ -28,12 +29,15 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
+from baselines.agents.parameters import GameParameters
+from baselines.reproduction.experiments import EXPERIMENTS, Experiment, run_once
 from baselines.sweep.spec import (
     Parameter,
     Schema,
     parameters_from_callable,
     parameters_from_dataclass,
 )
+from imitation_env import imitation_game_v0
 
 __all__ = ["ENV_NOT_SWEPT", "check", "default_schema", "resolve", "run_experiment", "split"]
 
@@ -58,8 +62,6 @@ _RUN_ONCE_EXCLUDED = (
 
 
 def _groups() -> dict[str, dict[str, Parameter]]:
-    from baselines.experiments import EXPERIMENTS, Experiment, run_once
-    from baselines.parameters import GameParameters
 
     experiment = {
         "experiment": Parameter(
@@ -93,8 +95,6 @@ def split(parameters: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 
 def _build(parameters: Mapping[str, Any]) -> tuple[Any, Any, dict[str, Any]]:
     """Return (Experiment, GameParameters, run_once keywords) of a run's parameters."""
-    from baselines.experiments import EXPERIMENTS
-    from baselines.parameters import GameParameters
 
     parts = split(parameters)
     experiment = dataclasses.replace(
@@ -105,7 +105,6 @@ def _build(parameters: Mapping[str, Any]) -> tuple[Any, Any, dict[str, Any]]:
 
 def check(parameters: Mapping[str, Any]) -> None:
     """Raise ValueError if the experiment, GameParameters or the environment refuse ``parameters``."""
-    from imitation_env import imitation_game_v0
 
     experiment, game, _ = _build(parameters)
     imitation_game_v0.raw_env(
@@ -136,14 +135,12 @@ def default_schema() -> Schema:
     Raises RuntimeError if an environment argument is neither a parameter nor in
     :data:`ENV_NOT_SWEPT` (a new argument must be wired or explained before sweeps use it).
     """
-    from imitation_env.imitation_game.imitation_game import raw_env
-
     parameters: dict[str, Parameter] = {}
     for members in _groups().values():
         for name, parameter in members.items():
             parameters.setdefault(name, parameter)
     environment = parameters_from_callable(
-        raw_env.__init__, "environment", exclude=("render_mode",)
+        imitation_game_v0.raw_env.__init__, "environment", exclude=("render_mode",)
     )
     stray = [name for name in environment if name not in parameters and name not in ENV_NOT_SWEPT]
     if stray:
@@ -158,7 +155,5 @@ def run_experiment(parameters: Mapping[str, Any], seed: int) -> list[dict[str, A
 
     The rows are run_once's: one per 100-game block (success, categories, distance, cv, ecv).
     """
-    from baselines.experiments import run_once
-
     experiment, game, run_kwargs = _build(parameters)
     return run_once(experiment, game, seed=int(seed), games=experiment.games, **run_kwargs)

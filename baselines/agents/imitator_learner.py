@@ -1,13 +1,13 @@
 """The learner of section 3: the imitator learns, with feedback (the game of figures 2 to 5).
 
 Every agent runs this policy and plays both roles. With ``r = shift_rate`` and the thresholds of
-:class:`~baselines.parameters.GameParameters`:
+:class:`~baselines.agents.parameters.GameParameters`:
 
 Initiator
     *demonstrate*: (if the memory is empty, add a random category) select a category ``a`` (uniformly
     by default) and execute its action. *judge*: categorise O2 (the imitation, in its camera frame)
     as ``a'_rec``; the verdict is success iff ``a'_rec == a``. Count one use of ``a`` (and a success
-    if so), then end the game (removal, random add: :mod:`baselines.category_learner`).
+    if so), then end the game (removal, random add: :mod:`baselines.agents.category_learner`).
 
 Imitator
     *imitate*: (if empty, add a random category) categorise O1 as ``a_rec`` by the nearest
@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.category_learner import CategoryLearner
+from baselines.agents.category_learner import CategoryLearner
 from imitation_env.imitation_game.imitation_game import Verdict
 
 __all__ = ["ImitatorLearner"]

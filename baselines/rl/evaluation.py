@@ -6,7 +6,7 @@ the way ``docs/LEARNED.md`` reports it:
 * :func:`add_arguments`: the evaluation options (``--eval-seeds``, ``--eval-games``,
   ``--eval-every``, ``--curve-games``, ``--out``); the held-out seeds default to
   :data:`HELD_OUT_SEEDS`, never used in training.
-* :class:`HeldOut`: the comparisons, each a :func:`baselines.rollout.evaluate` on the same seeds, so
+* :class:`HeldOut`: the comparisons, each a :func:`baselines.agents.rollout.evaluate` on the same seeds, so
   every policy plays the same games. ``as_imitator(make, games)``: ``make()`` is the imitator of a
   two-agent game, ``pairing="fixed"``, against the paper's section-3 initiator. ``self_play(policy_for,
   games)``: ``policy_for(agent)`` plays every seat of the population. ``imitator_table`` and
@@ -33,10 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from baselines.policy import Policy
-from baselines.random_policy import RandomPolicy
-from baselines.role_env import paper_agent
-from baselines.rollout import evaluate
+from baselines.agents.policy import Policy
+from baselines.agents.random_policy import RandomPolicy
+from baselines.agents.rollout import evaluate
+from baselines.rl.role_env import paper_agent
 
 __all__ = [
     "HELD_OUT_SEEDS",

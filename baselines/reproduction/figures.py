@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.experiments import DERIVED, EXPERIMENTS
+from baselines.reproduction.experiments import DERIVED, EXPERIMENTS
 
 __all__ = ["plot_categories_and_success", "plot_category_variance", "write_figures"]
 

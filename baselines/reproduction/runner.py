@@ -5,8 +5,8 @@
 1. Resolve the requested experiments (``fig4``/``fig5`` need the runs of ``fig2``/``fig3``; they
    are never played themselves) and make one :class:`~baselines.sweep.spec.Run` per (experiment,
    run index) (:func:`make_runs`). Its parameters are the experiment (every field), the
-   :class:`~baselines.parameters.GameParameters`, the run index and the number of games; its seed
-   is :func:`baselines.experiments.run_seed` of (base seed, experiment, run index), not a sweep's
+   :class:`~baselines.agents.parameters.GameParameters`, the run index and the number of games; its seed
+   is :func:`baselines.reproduction.experiments.run_seed` of (base seed, experiment, run index), not a sweep's
    key-derived seed, so results depend neither on ``jobs``, the backend, nor the order in which runs
    finish; its key hashes the parameters and that seed (:func:`baselines.sweep.spec.run_key`), so
    a changed setting never reuses a stale run.
@@ -22,11 +22,11 @@
    dies, is recorded in ``OUT/failed/`` while the others go on; then :func:`reproduce` raises
    RuntimeError and writes no outputs (run it again to retry the failed runs).
 3. Write ``OUT/blocks.csv`` (the tidy rows of every run of this invocation, sorted by experiment,
-   run, block), ``OUT/summary.json`` (:mod:`baselines.summary`) and the figures
-   (:mod:`baselines.figures`).
+   run, block), ``OUT/summary.json`` (:mod:`baselines.reproduction.summary`) and the figures
+   (:mod:`baselines.reproduction.figures`).
 
-Runs are single-threaded (:func:`~baselines.experiments.run_once` limits numba to one thread): the
-parallelism is across runs, ``jobs`` worker processes (or Ray tasks).
+Runs are single-threaded (:func:`~baselines.reproduction.experiments.run_once` limits numba to
+one thread): the parallelism is across runs, ``jobs`` worker processes (or Ray tasks).
 """
 
 from __future__ import annotations
@@ -38,8 +38,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from baselines.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
-from baselines.parameters import GameParameters
+from baselines.agents.parameters import GameParameters
+from baselines.reproduction.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
+from baselines.reproduction.figures import write_figures
+from baselines.reproduction.summary import summarise
 from baselines.sweep.backends import default_jobs, play_runs
 from baselines.sweep.spec import Run, run_key
 from baselines.sweep.store import RunStore, atomic_write_text
@@ -145,9 +147,6 @@ def reproduce(
     holds. Raises ValueError for bad arguments, RuntimeError when runs failed (see the module
     docstring), :class:`~baselines.sweep.store.SweepLocked` if another process writes into ``out``.
     """
-    from baselines.figures import write_figures
-    from baselines.summary import summarise
-
     for name, value in (("runs", runs), ("games", games), ("jobs", jobs)):
         if value is not None and (
             isinstance(value, bool) or not isinstance(value, int) or value < 1

@@ -1,9 +1,9 @@
 """What both of the paper's category learners share: a repertoire, its upkeep, and the game's turns.
 
-A :class:`CategoryLearner` is a :class:`~baselines.policy.Policy` that plays every role of the
-imitation game with one :class:`~baselines.repertoire.Repertoire` (its action category memory,
+A :class:`CategoryLearner` is a :class:`~baselines.agents.policy.Policy` that plays every role of the
+imitation game with one :class:`~baselines.agents.repertoire.Repertoire` (its action category memory,
 emptied at :meth:`bind`). The learning rule of a concrete learner lives in its subclass
-(:mod:`baselines.imitator_learner`: section 3; :mod:`baselines.initiator_learner`: section 5.2);
+(:mod:`baselines.agents.imitator_learner`: section 3; :mod:`baselines.agents.initiator_learner`: section 5.2);
 this module holds the parts the paper describes once for both:
 
 * *Random category* (sections 3 and 5): the action is ``body.random_action()`` (two reachable
@@ -37,9 +37,9 @@ from typing import Any, Literal, get_args
 import numpy as np
 from gymnasium import spaces
 
-from baselines.parameters import GameParameters
-from baselines.policy import Policy
-from baselines.repertoire import Repertoire
+from baselines.agents.parameters import GameParameters
+from baselines.agents.policy import Policy
+from baselines.agents.repertoire import Repertoire
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game.imitation_game import Phase, make_action
 

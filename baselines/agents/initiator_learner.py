@@ -19,7 +19,7 @@ Initiator
       no category is ever added on a failure.
 
     Then count one use of ``a`` (a success if so) and end the game (removal, then random add with
-    probability ``random_add_probability``: :mod:`baselines.category_learner`).
+    probability ``random_add_probability``: :mod:`baselines.agents.category_learner`).
 
 Imitator
     *imitate*: (if empty, add a random category) categorise O1 and execute the category's action.
@@ -58,8 +58,8 @@ from typing import Literal, get_args
 
 import numpy as np
 
-from baselines.category_learner import CategoryLearner, Selection
-from baselines.parameters import GameParameters
+from baselines.agents.category_learner import CategoryLearner, Selection
+from baselines.agents.parameters import GameParameters
 
 __all__ = ["FailureRule", "InitiatorLearner"]
 
