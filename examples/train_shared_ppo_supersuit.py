@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import time
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -107,7 +108,7 @@ def main() -> None:
     class Recording(SB3Policy):
         """The shared policy, remembering the motions it demonstrates (metres, action frame)."""
 
-        demonstrations: list[np.ndarray] = []
+        demonstrations: ClassVar[list[np.ndarray]] = []
 
         def act(self, observation):
             action = super().act(observation)

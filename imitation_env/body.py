@@ -30,7 +30,7 @@ from imitation_env.noise import Noise
 from imitation_env.robot import Arm
 from imitation_env.vision import OBSERVATION_BOUND, Camera, _as_points
 
-__all__ = ["Body", "CalibrationError", "ACTION_SIZE"]
+__all__ = ["ACTION_SIZE", "Body", "CalibrationError"]
 
 ACTION_SIZE = 6  # gripper start (x, y, z) then end (x, y, z), action frame, metres
 
@@ -50,10 +50,7 @@ def _seen(rotated, translation, draws, level, relative, extent, bound, out):
         for j in range(3):
             x = rotated[i, j] + translation[j]
             u = -1.0 + 2.0 * draws[i, j]
-            if relative:
-                x = x * (1.0 + level * u)
-            else:
-                x = x + u * (level * extent[j])
+            x = x * (1.0 + level * u) if relative else x + u * (level * extent[j])
             x = x if x > low else low
             x = x if x < bound else bound
             out[i, j] = x

@@ -32,7 +32,7 @@ from matplotlib.ticker import MultipleLocator
 
 from imitation_env.robot import Arm
 
-__all__ = ["render_game", "DEMONSTRATION_COLOUR", "IMITATION_COLOUR"]
+__all__ = ["DEMONSTRATION_COLOUR", "IMITATION_COLOUR", "render_game"]
 
 DEMONSTRATION_COLOUR = "#1f77b4"
 IMITATION_COLOUR = "#ff7f0e"

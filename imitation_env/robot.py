@@ -114,7 +114,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["HAND_PITCH", "JOINT_NAMES", "ArmGeometry", "Arm", "DEFAULT_GEOMETRY"]
+__all__ = ["DEFAULT_GEOMETRY", "HAND_PITCH", "JOINT_NAMES", "Arm", "ArmGeometry"]
 
 JOINT_NAMES = ("base", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
 
@@ -420,13 +420,13 @@ class Arm:
         distance = d_max if d_max < distance else distance  # min(., d_max)
         elevation = math.atan2(rise, radius)
         cos_elbow = (distance * distance - sum_sq) / twice_ab
-        cos_elbow = -1.0 if -1.0 > cos_elbow else cos_elbow
-        cos_elbow = 1.0 if 1.0 < cos_elbow else cos_elbow
+        cos_elbow = -1.0 if cos_elbow < -1.0 else cos_elbow
+        cos_elbow = 1.0 if cos_elbow > 1.0 else cos_elbow
         elbow = -math.acos(cos_elbow)
         lift = math.atan2(b * math.sin(-elbow), a + b * cos_elbow)
         ratio = floor_rise / distance
-        ratio = -1.0 if -1.0 > ratio else ratio
-        ratio = 1.0 if 1.0 < ratio else ratio
+        ratio = -1.0 if ratio < -1.0 else ratio
+        ratio = 1.0 if ratio > 1.0 else ratio
         floor = math.asin(ratio)
         # e_low = max(-pi/2, lo1 - lift, pitch_hi - lift - elbow, floor)
         e_low = -_HALF_PI

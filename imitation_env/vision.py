@@ -55,7 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["Camera", "OBSERVATION_BOUND"]
+__all__ = ["OBSERVATION_BOUND", "Camera"]
 
 OBSERVATION_BOUND: float = 1.5
 """Bound (m) on |coordinate| of any camera-frame observation; derivation in the module docstring."""

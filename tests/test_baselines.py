@@ -69,14 +69,18 @@ def test_repertoire_grows_amortised_and_views_are_contiguous_and_read_only():
     for k in range(9):
         rep.add(np.full(6, k, float), np.full((T, 3), k, np.float32))
         buffers.append(rep._observations)
-    assert len(rep) == 9 and rep.capacity == 16
+    assert len(rep) == 9
+    assert rep.capacity == 16
     assert (
         len({id(b) for b in buffers}) == 4
     )  # capacities 2, 4, 8, 16: reallocated only on doubling
-    assert rep.observations.flags.c_contiguous and rep.observations.dtype == np.float32
-    assert rep.actions.dtype == np.float64 and rep.actions.shape == (9, 6)
-    assert rep.observations[5, 0, 0] == 5 and rep.actions[8, 0] == 8
-    with pytest.raises(ValueError):
+    assert rep.observations.flags.c_contiguous
+    assert rep.observations.dtype == np.float32
+    assert rep.actions.dtype == np.float64
+    assert rep.actions.shape == (9, 6)
+    assert rep.observations[5, 0, 0] == 5
+    assert rep.actions[8, 0] == 8
+    with pytest.raises(ValueError, match="read-only"):
         rep.actions[0, 0] = 1.0
 
 
@@ -178,12 +182,13 @@ def test_imitator_adds_a_category_for_o1_on_failure_above_one_half():
     np.testing.assert_array_equal(rep.actions[0], action)
     np.testing.assert_allclose(rep.observations[1], o1)
     np.testing.assert_allclose(rep.actions[1], other_action, atol=1e-6)  # recovered by calibration
-    assert rep.uses.tolist() == [4, 0] and rep.successes.tolist() == [2, 0]
+    assert rep.uses.tolist() == [4, 0]
+    assert rep.successes.tolist() == [2, 0]
 
 
-@pytest.mark.parametrize("uses,successes", [(2, 1), (0, 0), (3, 1)])
+@pytest.mark.parametrize(("uses", "successes"), [(2, 1), (0, 0), (3, 1)])
 def test_imitator_shifts_on_failure_at_or_below_one_half(uses, successes):
-    learner, action, observation, other_action, o1 = imitator_case(uses, successes, shift_rate=0.5)
+    learner, action, _observation, other_action, o1 = imitator_case(uses, successes, shift_rate=0.5)
     learner.act(obs(Phase.IMITATE, o1))
     learner.act(obs(Phase.FEEDBACK, verdict=Verdict.FAILURE))
     rep = learner.repertoire
@@ -208,15 +213,15 @@ def test_initiator_of_section_3_judges_and_counts():
     learner.act(obs(Phase.DEMONSTRATE))
     a = learner._demonstrated
     verdict = learner.act(obs(Phase.JUDGE, learner.repertoire.observations[a]))[6]
-    assert verdict > 0 and learner.repertoire.uses[a] == 1 and learner.repertoire.successes[a] == 1
+    assert verdict > 0
+    assert learner.repertoire.uses[a] == 1
+    assert learner.repertoire.successes[a] == 1
     learner.act(obs(Phase.DEMONSTRATE))
     a = learner._demonstrated
     verdict = learner.act(obs(Phase.JUDGE, learner.repertoire.observations[1 - a]))[6]
-    assert (
-        verdict < 0
-        and learner.repertoire.uses.sum() == 2
-        and learner.repertoire.successes.sum() == 1
-    )
+    assert verdict < 0
+    assert learner.repertoire.uses.sum() == 2
+    assert learner.repertoire.successes.sum() == 1
     assert len(learner.repertoire) == 2  # the initiator never adds on failure
 
 
@@ -228,14 +233,15 @@ def test_empty_memory_first_adds_a_random_category():
     np.testing.assert_allclose(action[:6], learner.repertoire.actions[0].astype(np.float32))
     other = bound(ImitatorLearner(no_random_add()))
     other.act(obs(Phase.IMITATE, np.zeros((T, 3))))
-    assert len(other.repertoire) == 1 and other._recognised == 0
+    assert len(other.repertoire) == 1
+    assert other._recognised == 0
 
 
 # -- removal and random add (both learners) ----------------------------------------------------------
 
 
 @pytest.mark.parametrize(
-    "uses,successes,removed",
+    ("uses", "successes", "removed"),
     [
         (5, 3, True),  # 0.6 < 0.7 at five uses
         (4, 0, False),  # four uses: too few to judge
@@ -306,7 +312,8 @@ def test_initiator_success_changes_nothing():
     assert verdict > 0
     np.testing.assert_array_equal(learner.repertoire.actions, actions)
     np.testing.assert_array_equal(learner.repertoire.observations, observations)
-    assert learner.repertoire.uses[0] == 3 and learner.repertoire.successes[0] == 3
+    assert learner.repertoire.uses[0] == 3
+    assert learner.repertoire.successes[0] == 3
 
 
 def test_initiator_failure_with_high_success_shifts_in_action_space_and_reobserves():
@@ -320,16 +327,19 @@ def test_initiator_failure_with_high_success_shifts_in_action_space_and_reobserv
     # re-observed by executing the shifted action on its (noise-free) body
     seen = learner.body.observe(ARM.trajectory(expected[:3], expected[3:], T))
     np.testing.assert_allclose(rep.observations[0], seen, atol=1e-6)
-    assert len(rep) == 2 and rep.uses[0] == 4 and rep.successes[0] == 2
+    assert len(rep) == 2
+    assert rep.uses[0] == 4
+    assert rep.successes[0] == 2
 
 
-@pytest.mark.parametrize("uses,successes", [(2, 1), (0, 0)])
+@pytest.mark.parametrize(("uses", "successes"), [(2, 1), (0, 0)])
 def test_initiator_failure_with_low_success_changes_nothing_but_counts(uses, successes):
     learner, actions, observations = initiator_case(uses, successes)
     learner.act(obs(Phase.JUDGE, observations[1]))
     np.testing.assert_array_equal(learner.repertoire.actions, actions)
     np.testing.assert_array_equal(learner.repertoire.observations, observations)
-    assert len(learner.repertoire) == 2 and learner.repertoire.uses[0] == uses + 1
+    assert len(learner.repertoire) == 2
+    assert learner.repertoire.uses[0] == uses + 1
 
 
 def test_initiator_always_shift_alternative():

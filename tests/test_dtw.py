@@ -220,7 +220,7 @@ def test_check_finite_false_gives_the_same_result(query, protos):
 
 
 def test_check_finite_false_still_checks_the_query():
-    with pytest.raises(ValueError, match="^query: .*NaN"):
+    with pytest.raises(ValueError, match=r"^query: .*NaN"):
         dtw.nearest(np.full((3, 3), np.nan), GOOD_SET, check_finite=False)
     k, _ = dtw.nearest(GOOD, _with(GOOD_SET, (1, 0, 0), np.nan), check_finite=False)
     assert k in (0, 1)  # unspecified, but no exception and a valid index
@@ -231,8 +231,10 @@ def test_nearest_empty_and_single():
     assert dtw.nearest(query, np.empty((0, 4, 3))) == (-1, math.inf)
     proto = np.zeros((1, 6, 3))
     k, d = dtw.nearest(query, proto)
-    assert k == 0 and d == pytest.approx(reference(query, proto[0]), rel=RTOL)
-    assert isinstance(k, int) and isinstance(d, float)
+    assert k == 0
+    assert d == pytest.approx(reference(query, proto[0]), rel=RTOL)
+    assert isinstance(k, int)
+    assert isinstance(d, float)
     assert dtw.nearest(query, np.repeat(query[None], 5, axis=0)) == (0, 0.0)
 
 
@@ -241,7 +243,8 @@ def test_nearest_empty_and_single():
 def test_nearest_many_equals_nearest(queries, protos, dtype):
     protos = protos.astype(dtype)
     idx, dist = dtw.nearest_many(queries.astype(dtype), protos)
-    assert idx.dtype == np.int64 and dist.dtype == np.float64
+    assert idx.dtype == np.int64
+    assert dist.dtype == np.float64
     assert idx.shape == dist.shape == (len(queries),)
     for i, query in enumerate(queries.astype(dtype)):
         k, d = dtw.nearest(query, protos)
@@ -262,7 +265,8 @@ def test_nearest_many_equals_nearest(queries, protos, dtype):
 def test_pairwise_equals_reference(a_set, b_set, dtype):
     a_set, b_set = a_set.astype(dtype), b_set.astype(dtype)
     out = dtw.pairwise(a_set, b_set)
-    assert out.shape == (len(a_set), len(b_set)) and out.dtype == np.float64
+    assert out.shape == (len(a_set), len(b_set))
+    assert out.dtype == np.float64
     for i in range(len(a_set)):
         for j in range(len(b_set)):
             assert out[i, j] == pytest.approx(reference(a_set[i], b_set[j]), rel=RTOL, abs=0.0)

@@ -66,7 +66,9 @@ def test_render():
     for _ in range(2):
         env.step(env.action_space(env.agent_selection).sample())
     frame = env.render()
-    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.dtype == np.uint8
+    assert frame.ndim == 3
+    assert frame.shape[2] == 3
     # a drawing, not a blank canvas
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 10
 
@@ -108,9 +110,12 @@ def test_protocol_phases_and_infos(feedback):
     ] + ([(record.imitator, Phase.FEEDBACK)] if feedback else [])
     assert phases == expected
     assert record.initiator != record.imitator
-    assert info["game"] == 0 and info["initiator"] == record.initiator
-    assert info["imitator"] == record.imitator and info["success"] is True
-    assert info["distance"] >= 0 and np.isfinite(info["distance"])
+    assert info["game"] == 0
+    assert info["initiator"] == record.initiator
+    assert info["imitator"] == record.imitator
+    assert info["success"] is True
+    assert info["distance"] >= 0
+    assert np.isfinite(info["distance"])
     # every agent hears about the finished game
     assert all(env.infos[a] == info for a in env.agents)
 
@@ -135,7 +140,8 @@ def test_observations_carry_o1_o2_and_verdict():
     assert env.observe(record.initiator)["phase"] == Phase.JUDGE
     env.step(make_action(success=False))
     obs = env.observe(record.imitator)
-    assert obs["phase"] == Phase.FEEDBACK and obs["verdict"] == Verdict.FAILURE
+    assert obs["phase"] == Phase.FEEDBACK
+    assert obs["verdict"] == Verdict.FAILURE
 
 
 def test_uncalibrated_agents_have_no_calibration():
@@ -175,7 +181,8 @@ def test_episode_ends_after_num_games_with_truncation():
         _, _, terms, truncs, infos = env.step(actions)
         steps += 1
     assert steps == 4 * 3  # three phases per game without feedback
-    assert all(truncs.values()) and not any(terms.values())
+    assert all(truncs.values())
+    assert not any(terms.values())
     assert infos["agent_0"]["game"] == 3
 
 
@@ -188,7 +195,7 @@ def test_same_seed_same_games_and_different_seed_differs():
         out = []
         while env.agents:
             actions = {a: env.action_space(a).sample() for a in env.agents}
-            obs, rewards, _, _, infos = env.step(actions)
+            obs, _rewards, _, _, infos = env.step(actions)
             out.append(
                 (obs["agent_0"]["trajectory"].copy(), tuple(sorted(infos["agent_0"].items())))
             )
@@ -219,7 +226,7 @@ def test_body_is_deterministic_and_separate_from_the_game():
 
 
 @pytest.mark.parametrize(
-    "bad, message",
+    ("bad", "message"),
     [
         (np.zeros(6, dtype=np.float32), "shape"),
         (np.zeros((7, 1), dtype=np.float32), "shape"),
@@ -237,8 +244,10 @@ def test_bad_actions_are_refused_and_change_nothing(bad, message):
     before = env.unwrapped.game.phase
     with pytest.raises(ValueError, match=message) as error:
         env.step(bad)
-    assert agent in str(error.value) and "DEMONSTRATE" in str(error.value)
-    assert env.agent_selection == agent and env.unwrapped.game.phase == before
+    assert agent in str(error.value)
+    assert "DEMONSTRATE" in str(error.value)
+    assert env.agent_selection == agent
+    assert env.unwrapped.game.phase == before
 
 
 def test_parallel_bad_input():
@@ -254,7 +263,7 @@ def test_parallel_bad_input():
 
 
 @pytest.mark.parametrize(
-    "kwargs, message",
+    ("kwargs", "message"),
     [
         (dict(num_agents=1), "num_agents"),
         (dict(num_agents=2.5), "num_agents"),
@@ -320,23 +329,31 @@ def test_docstring_documents_the_real_spaces():
     documented = set(re.findall(r'``"(\w+)"``: ``(\w+)\(', doc))
     real = {(key, type(space).__name__) for key, space in obs_space.spaces.items()}
     assert documented == real
-    assert f"Discrete({len(Phase)})" in doc and f"Discrete({len(Verdict)})" in doc
+    assert f"Discrete({len(Phase)})" in doc
+    assert f"Discrete({len(Verdict)})" in doc
     for phase in Phase:
         assert f"``{phase.value} {phase.name}``" in doc
-    assert obs_space["trajectory"].shape == (37, 3) and obs_space["trajectory"].dtype == np.float32
+    assert obs_space["trajectory"].shape == (37, 3)
+    assert obs_space["trajectory"].dtype == np.float32
     assert np.all(obs_space["trajectory"].high == np.float32(OBSERVATION_BOUND))
     assert f"``Box(low, high, {act_space.shape}, {act_space.dtype})``" in doc
     low, high = imitation_game_v0.action_bounds()
     np.testing.assert_array_equal(act_space.low, low)
     np.testing.assert_array_equal(act_space.high, high)
-    assert act_space.low[6] == -1 and act_space.high[6] == 1
-    assert np.all(act_space.low <= 0) and np.all(act_space.high >= 0)
+    assert act_space.low[6] == -1
+    assert act_space.high[6] == 1
+    assert np.all(act_space.low <= 0)
+    assert np.all(act_space.high >= 0)
     # the documented defaults are the real ones
     game = env.unwrapped.game
-    assert "default 10000" in doc and imitation_game_v0.raw_env().game.num_games == 10000
-    assert "default 50" in doc and imitation_game_v0.raw_env().game.num_samples == 50
-    assert game.execution_noise.level == 0.05 and "default 0.05" in doc
-    assert game.observation_noise.mode == "relative" and '``"relative"``, default' in doc
+    assert "default 10000" in doc
+    assert imitation_game_v0.raw_env().game.num_games == 10000
+    assert "default 50" in doc
+    assert imitation_game_v0.raw_env().game.num_samples == 50
+    assert game.execution_noise.level == 0.05
+    assert "default 0.05" in doc
+    assert game.observation_noise.mode == "relative"
+    assert '``"relative"``, default' in doc
 
 
 def test_supersuit_vector_env_steps():
@@ -348,7 +365,7 @@ def test_supersuit_vector_env_steps():
     assert obs["trajectory"].shape == (4, 50, 3)
     for _ in range(30):
         actions = np.stack([vec.action_space.sample() for _ in range(4)])
-        obs, rewards, terms, truncs, infos = vec.step(actions)
+        obs, rewards, _terms, _truncs, _infos = vec.step(actions)
     assert rewards.shape == (4,)
 
 

@@ -34,7 +34,8 @@ def test_run_once_rows_blocks_and_determinism():
 
 def test_run_once_variant_uncalibrated_and_five_agents():
     rows = run_once("fig6_5agents", seed=1, games=200)
-    assert len(rows) == 2 and rows[-1]["games"] == 200
+    assert len(rows) == 2
+    assert rows[-1]["games"] == 200
     config = replace(EXPERIMENTS["fig6"], failure_rule="always_shift", selection="least_successful")
     assert len(run_once(config, GameParameters(num_samples=20), seed=2, games=100)) == 1
 
@@ -78,7 +79,8 @@ def test_two_agents_learn_well_above_chance():
     assert abs(chance_success - 0.5) < 0.05
     assert success > chance_success + 0.25
     categories = [row["categories"] for row in learned]
-    assert categories[-1] > 3 * categories[1] and categories[-1] >= 20
+    assert categories[-1] > 3 * categories[1]
+    assert categories[-1] >= 20
     assert all(row["categories"] == 0 and row["cv"] is None for row in chance)
 
 
@@ -100,8 +102,10 @@ def test_summary_by_hand():
     ]  # fmt: skip
     summary = summarise(rows, ["fig2", "fig4"])
     fig2 = summary["fig2"]
-    assert fig2["runs"] == 2 and fig2["games"] == 150
-    assert fig2["categories_mean"] == 5.0 and fig2["categories_std"] == pytest.approx(np.sqrt(2))
+    assert fig2["runs"] == 2
+    assert fig2["games"] == 150
+    assert fig2["categories_mean"] == 5.0
+    assert fig2["categories_std"] == pytest.approx(np.sqrt(2))
     # run 0: (100 * 1.0 + 50 * 0.0) / 150; run 1: 0.5
     assert fig2["success_mean"] == pytest.approx((2 / 3 + 0.5) / 2)
     assert summary["fig4"]["cv_below_ecv_fraction"] == 0.75
@@ -175,7 +179,8 @@ def test_console_script_writes_outputs_and_prints_the_table(tmp_path, capsys):
     )  # fmt: skip
     assert status == 0
     printed = capsys.readouterr().out
-    assert "345.46 +- 2.34" in printed and "CV < ECV" in printed
+    assert "345.46 +- 2.34" in printed
+    assert "CV < ECV" in printed
     for name in ("blocks.csv", "summary.json", "fig2.png", "fig4.png"):
         assert (out / name).stat().st_size > 0
     summary = json.loads((out / "summary.json").read_text())
@@ -197,7 +202,8 @@ def test_console_script_reports_failed_runs(tmp_path, capsys, monkeypatch):
     )  # fmt: skip
     assert status == 1
     assert "1 of 1 runs failed" in capsys.readouterr().err
-    assert len(RunStore(out).failures()) == 1 and not (out / "blocks.csv").exists()
+    assert len(RunStore(out).failures()) == 1
+    assert not (out / "blocks.csv").exists()
 
 
 @pytest.mark.parametrize(

@@ -184,7 +184,7 @@ def test_distance_unchecked_equals_distance():
 
 
 @pytest.mark.parametrize(
-    "call, message",
+    ("call", "message"),
     [
         (lambda b: b.execute(np.zeros(5)), "shape"),
         (lambda b: b.execute([0.0, 0.1, 0.2, 0.0, 0.1, np.nan]), "finite"),

@@ -69,7 +69,8 @@ def test_saved_model_loads_and_plays_in_the_aec_loop(tmp_path, one_torch_thread)
     played = rollout(policies, seed=5, num_games=12, pairing="fixed")
     policies["agent_1"] = fresh
     again = rollout(policies, seed=5, num_games=12, pairing="fixed")
-    assert played["games"] == 12 and "agent_1" not in played["categories"]
+    assert played["games"] == 12
+    assert "agent_1" not in played["categories"]
     # the loaded model is the saved one: the same games, the same imitations
     np.testing.assert_array_equal(played["distance"], again["distance"])
 
@@ -85,7 +86,8 @@ def test_learned_policy_in_a_random_pairing_population(one_torch_thread):
         "agent_2": ImitatorLearner(),
     }
     result = rollout(policies, seed=3, num_games=30)
-    assert result["games"] == 30 and "agent_0" in result["imitator"]
+    assert result["games"] == 30
+    assert "agent_0" in result["imitator"]
     assert set(result["categories"]) == {"agent_1", "agent_2"}
 
 
@@ -133,7 +135,8 @@ def test_rllib_trains_saves_and_plays(tmp_path, one_torch_thread):
         ray.shutdown()
     policy = RLlibPolicy.from_checkpoint(checkpoint, module_id="shared")
     result = rollout({"agent_0": policy, "agent_1": RLlibPolicy(policy.module)}, 0, 10)
-    assert result["games"] == 10 and np.isfinite(result["mean_distance"])
+    assert result["games"] == 10
+    assert np.isfinite(result["mean_distance"])
     with pytest.raises(ValueError, match="no RLModule"):
         RLlibPolicy.from_checkpoint(checkpoint, module_id="nobody")
 
@@ -179,7 +182,8 @@ def test_evaluation_arguments_results_and_curve(tmp_path, capsys):
     parser = argparse.ArgumentParser()
     evaluation.add_arguments(parser, eval_every=7, eval_every_help="steps", out="results/x")
     args = parser.parse_args([])
-    assert args.eval_seeds == [1000, 1001, 1002, 1003, 1004] and args.eval_every == 7
+    assert args.eval_seeds == [1000, 1001, 1002, 1003, 1004]
+    assert args.eval_every == 7
     assert (args.eval_games, args.curve_games, str(args.out)) == (500, 100, "results/x")
 
     row = {"mean_distance": 0.5, "success_ratio": 0.75}
@@ -198,7 +202,8 @@ def test_evaluation_arguments_results_and_curve(tmp_path, capsys):
         "curve_baselines": {"self_play": baselines, "as_imitator": baselines},
     }
     panels = evaluation.seat_panels(results, "learned")
-    assert panels[0].values == [0.5, 0.5] and panels[1].baselines == {
+    assert panels[0].values == [0.5, 0.5]
+    assert panels[1].baselines == {
         "paper's agents": 0.5,
         "random": 0.5,
     }
@@ -221,4 +226,5 @@ def test_eval_callback_measures_every_n_steps(one_torch_thread):
     measured = []
     callback = evaluation.eval_callback(64, lambda model, steps: measured.append(steps))
     model.learn(128, callback=callback)
-    assert measured == [1, 64, 128] and callback.eval_seconds >= 0.0
+    assert measured == [1, 64, 128]
+    assert callback.eval_seconds >= 0.0

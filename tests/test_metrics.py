@@ -112,7 +112,7 @@ def test_cv_of_shared_categories_is_far_below_ecv():
 def test_success_and_number_of_categories():
     assert imitative_success([True, False, True, True]) == 0.75
     assert number_of_categories([np.zeros((3, 6)), np.zeros((0, 6)), None]) == 1.0
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="non-empty"):
         imitative_success([])
 
 

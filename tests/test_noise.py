@@ -22,7 +22,8 @@ seeds = st.integers(0, 2**32 - 1)
 @given(levels, seeds)
 def test_range_noise_stays_within_level_times_extent(level: float, seed: int) -> None:
     out = Noise(level, "range").perturb(POINTS, EXTENT, np.random.default_rng(seed))
-    assert out.shape == POINTS.shape and out.dtype == np.float64
+    assert out.shape == POINTS.shape
+    assert out.dtype == np.float64
     assert (np.abs(out - POINTS) <= level * EXTENT + 1e-15).all()
 
 
@@ -30,7 +31,8 @@ def test_range_noise_stays_within_level_times_extent(level: float, seed: int) ->
 @given(levels, seeds)
 def test_relative_noise_stays_within_level_times_value(level: float, seed: int) -> None:
     out = Noise(level, "relative").perturb(POINTS, EXTENT, np.random.default_rng(seed))
-    assert out.shape == POINTS.shape and out.dtype == np.float64
+    assert out.shape == POINTS.shape
+    assert out.dtype == np.float64
     assert (np.abs(out - POINTS) <= level * np.abs(POINTS) + 1e-15).all()
 
 
@@ -38,7 +40,8 @@ def test_noise_is_uniform_over_the_whole_band() -> None:
     points = np.zeros((20_000, 3))
     out = Noise(0.05, "range").perturb(points, EXTENT, np.random.default_rng(1))
     scaled = out / (0.05 * EXTENT)  # U(-1, 1) per coordinate
-    assert scaled.min() < -0.99 and scaled.max() > 0.99
+    assert scaled.min() < -0.99
+    assert scaled.max() > 0.99
     np.testing.assert_allclose(scaled.mean(axis=0), 0.0, atol=0.03)
     np.testing.assert_allclose(scaled.std(axis=0), 1 / np.sqrt(3), atol=0.01)
     # Coordinates are perturbed independently.
@@ -58,7 +61,8 @@ def test_the_number_of_draws_does_not_depend_on_the_level(mode: str) -> None:
 def test_level_zero_returns_an_exact_copy(mode: str) -> None:
     out = Noise(0.0, mode).perturb(POINTS, EXTENT, np.random.default_rng(0))
     np.testing.assert_array_equal(out, POINTS)
-    assert out is not POINTS and not np.shares_memory(out, POINTS)
+    assert out is not POINTS
+    assert not np.shares_memory(out, POINTS)
 
 
 @pytest.mark.parametrize("mode", ["range", "relative"])
@@ -85,7 +89,7 @@ def test_defaults_are_the_papers_five_percent_of_the_range() -> None:
 
 
 @pytest.mark.parametrize(
-    "level, mode",
+    ("level", "mode"),
     [(-0.01, "range"), (float("nan"), "range"), (float("inf"), "relative"), ("0.05", "range"),
      (True, "range"), (0.05, "gaussian"), (0.05, "Range")],
 )  # fmt: skip

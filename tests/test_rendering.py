@@ -42,7 +42,8 @@ def test_render_draws_both_trajectories_in_their_colours() -> None:
 def test_axes_are_fixed_so_frames_are_comparable() -> None:
     # Without anything drawn, the picture does not depend on what would be drawn: same axes.
     empty = render_game(ARM, None, None, None)
-    assert empty.shape == (480, 640, 3) and empty.std() > 5  # axes, table and labels
+    assert empty.shape == (480, 640, 3)
+    assert empty.std() > 5
     a = render_game(ARM, None, DEMONSTRATION, None)
     b = render_game(ARM, None, 0.5 * DEMONSTRATION + 0.05, None)
     unchanged = (a == b).all(axis=-1).mean()
@@ -63,7 +64,7 @@ def test_render_does_not_use_pyplot_global_state() -> None:
 
 
 @pytest.mark.parametrize(
-    "kwargs, match",
+    ("kwargs", "match"),
     [
         ({"demonstration": np.zeros((5, 2))}, "demonstration"),
         ({"imitation": np.full((5, 3), np.nan)}, "imitation"),

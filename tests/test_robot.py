@@ -71,9 +71,11 @@ def test_ik_recovers_the_rule_configuration(q: np.ndarray) -> None:
 @given(st.one_of(any_points, points_near))
 def test_joint_limits_hold_for_any_target(point: np.ndarray) -> None:
     q = ARM.inverse_kinematics(point)
-    assert q.shape == (5,) and q.dtype == np.float64
+    assert q.shape == (5,)
+    assert q.dtype == np.float64
     assert np.isfinite(q).all()
-    assert (q >= LOW).all() and (q <= HIGH).all()
+    assert (q >= LOW).all()
+    assert (q <= HIGH).all()
     assert q[1] + q[2] + q[3] == pytest.approx(HAND_PITCH, abs=1e-12)
     assert ARM.forward_kinematics(q)[2] >= G.min_height - 1e-12
 
@@ -85,7 +87,8 @@ def test_projection_is_idempotent_and_lands_in_the_workspace(point: np.ndarray) 
     assert np.isfinite(projected).all()
     np.testing.assert_allclose(ARM.reachable_point(projected), projected, rtol=0, atol=1e-9)
     assert ARM.is_reachable(projected)
-    assert (projected >= ARM.workspace_low).all() and (projected <= ARM.workspace_high).all()
+    assert (projected >= ARM.workspace_low).all()
+    assert (projected <= ARM.workspace_high).all()
 
 
 def test_projection_examples() -> None:
@@ -112,7 +115,8 @@ def test_forward_kinematics_is_vectorised_over_leading_axes() -> None:
     rng = np.random.default_rng(3)
     q = rng.uniform(LOW, HIGH, size=(4, 6, 5))
     points = ARM.forward_kinematics(q)
-    assert points.shape == (4, 6, 3) and points.dtype == np.float64
+    assert points.shape == (4, 6, 3)
+    assert points.dtype == np.float64
     for index in np.ndindex(4, 6):
         np.testing.assert_allclose(points[index], ARM.forward_kinematics(q[index]), atol=1e-15)
 
@@ -141,27 +145,32 @@ def test_link_points_draw_the_links() -> None:
 def test_workspace_box_matches_the_documented_numbers() -> None:
     np.testing.assert_allclose(ARM.workspace_low, [-0.3811, -0.4400, 0.0200], atol=5e-5)
     np.testing.assert_allclose(ARM.workspace_high, [0.4400, 0.4400, 0.4756], atol=5e-5)
-    assert ARM.workspace_low.shape == (3,) and ARM.workspace_low.dtype == np.float64
+    assert ARM.workspace_low.shape == (3,)
+    assert ARM.workspace_low.dtype == np.float64
     assert not ARM.workspace_low.flags.writeable
 
 
 @settings(max_examples=200, deadline=None)
 @given(reachable_points)
 def test_workspace_box_contains_the_reachable_set(point: np.ndarray) -> None:
-    assert (point >= ARM.workspace_low).all() and (point <= ARM.workspace_high).all()
+    assert (point >= ARM.workspace_low).all()
+    assert (point <= ARM.workspace_high).all()
 
 
 def test_sample_reachable_covers_the_workspace_uniformly() -> None:
     points = ARM.sample_reachable(np.random.default_rng(0), 50_000)
-    assert points.shape == (50_000, 3) and points.dtype == np.float64
-    assert (points >= ARM.workspace_low).all() and (points <= ARM.workspace_high).all()
+    assert points.shape == (50_000, 3)
+    assert points.dtype == np.float64
+    assert (points >= ARM.workspace_low).all()
+    assert (points <= ARM.workspace_high).all()
     # Fills the box: every face is approached to within 2 cm.
     assert (points.min(axis=0) - ARM.workspace_low < 0.02).all()
     assert (ARM.workspace_high - points.max(axis=0) < 0.02).all()
     # Uniform in volume: for a solid of revolution the azimuth is uniform over the base range.
     azimuth = np.arctan2(points[:, 1], points[:, 0])
     counts, _ = np.histogram(azimuth, bins=10, range=(G.joint_low[0], G.joint_high[0]))
-    assert counts.min() > 0.9 * counts.mean() and counts.max() < 1.1 * counts.mean()
+    assert counts.min() > 0.9 * counts.mean()
+    assert counts.max() < 1.1 * counts.mean()
 
 
 def test_workspace_boundary_agrees_with_the_inverse_kinematics() -> None:
@@ -213,14 +222,16 @@ def test_trajectory_runs_between_the_projected_ends(
     start: np.ndarray, end: np.ndarray, num_samples: int
 ) -> None:
     path = ARM.trajectory(start, end, num_samples)
-    assert path.shape == (num_samples, 3) and path.dtype == np.float64
+    assert path.shape == (num_samples, 3)
+    assert path.dtype == np.float64
     np.testing.assert_allclose(path[0], ARM.reachable_point(start), rtol=0, atol=1e-12)
     np.testing.assert_allclose(path[-1], ARM.reachable_point(end), rtol=0, atol=1e-12)
     joints = ARM.joint_path(start, end, num_samples)
     assert joints.shape == (num_samples, 5)
     np.testing.assert_array_equal(joints[0], ARM.inverse_kinematics(start))
     np.testing.assert_array_equal(joints[-1], ARM.inverse_kinematics(end))
-    assert (joints >= LOW).all() and (joints <= HIGH).all()
+    assert (joints >= LOW).all()
+    assert (joints <= HIGH).all()
     np.testing.assert_allclose(path, ARM.forward_kinematics(joints), rtol=0, atol=1e-12)
     # The hand stays vertical along the whole motion.
     np.testing.assert_allclose(joints[:, 1:4].sum(axis=1), HAND_PITCH, rtol=0, atol=1e-12)
@@ -288,7 +299,7 @@ def test_other_bad_arguments_raise_value_error() -> None:
     with pytest.raises(ValueError, match="joints"):
         ARM.link_points(np.zeros((2, 5)))
     with pytest.raises(ValueError, match="rng"):
-        ARM.sample_reachable(np.random.RandomState(0), 3)  # noqa: NPY002 (legacy API)
+        ARM.sample_reachable(np.random.RandomState(0), 3)
     with pytest.raises(ValueError, match="size"):
         ARM.sample_reachable(np.random.default_rng(0), -1)
     with pytest.raises(ValueError, match="tol"):

@@ -44,7 +44,8 @@ def _play(env, seed, policy=None):
         action = env.action_space.sample() if policy is None else policy(observation)
         observation, reward, terminated, truncated, info = env.step(action)
         assert env.observation_space.contains(observation)
-        assert isinstance(reward, float) and not terminated
+        assert isinstance(reward, float)
+        assert not terminated
         observations.append(observation)
         rewards.append(reward)
         games.extend(info["games"])
@@ -71,7 +72,8 @@ def test_role_env_is_deterministic_given_the_seed():
     b = _play(RoleEnv(num_games=6), seed=7)
     c = _play(RoleEnv(num_games=6), seed=8)
     np.testing.assert_array_equal(np.stack(a[0]), np.stack(b[0]))
-    assert a[1] == b[1] and a[1] != c[1]
+    assert a[1] == b[1]
+    assert a[1] != c[1]
 
 
 def test_imitator_rewards_are_the_games_distance_and_verdict():
@@ -98,7 +100,8 @@ def test_action_frame_observation_lets_copying_the_endpoints_imitate():
 def test_initiator_sees_what_it_demonstrated_when_it_judges():
     env = RoleEnv(role="initiator", num_games=4)
     observation, _ = env.reset(seed=0)
-    assert observation[:2].tolist() == [1.0, 0.0] and not observation[2:].any()
+    assert observation[:2].tolist() == [1.0, 0.0]
+    assert not observation[2:].any()
     motion = np.array([0.5, -0.5, 0.25, -0.25, 0.1, 0.9, 1.0], dtype=np.float32)
     observation, *_ = env.step(motion)
     assert observation[:2].tolist() == [0.0, 1.0]
@@ -129,7 +132,7 @@ def test_codec_maps_the_unit_box_onto_the_action_box():
 
 
 @pytest.mark.parametrize(
-    "kwargs, match",
+    ("kwargs", "match"),
     [
         (dict(role="judge"), "role"),
         (dict(frame="world"), "frame"),
@@ -158,7 +161,8 @@ def test_other_seats_are_the_given_policies():
     policy = RandomPolicy()
     env = RoleEnv(num_games=5, policies={"agent_0": policy})
     env.reset(seed=0)
-    assert env.policies["agent_0"] is policy and policy.agent == "agent_0"
+    assert env.policies["agent_0"] is policy
+    assert policy.agent == "agent_0"
     assert isinstance(RoleEnv().policies["agent_0"], ImitatorLearner)  # the paper's agent
 
 
@@ -177,11 +181,12 @@ def test_supersuit_vector_env_constructs_and_steps():
     vec = ss.concat_vec_envs_v1(vec, 2, num_cpus=0, base_class="stable_baselines3")
     assert vec.num_envs == 4  # 2 copies x 2 agents, one shared policy
     observations = vec.reset()
-    assert observations.shape == (4, 164) and observations.dtype == np.float32
+    assert observations.shape == (4, 164)
+    assert observations.dtype == np.float32
     total = 0.0
     for _ in range(25):  # past the end of an episode: the vector env resets by itself
         actions = np.stack([vec.action_space.sample() for _ in range(vec.num_envs)])
-        observations, rewards, dones, _ = vec.step(actions)
+        observations, rewards, _dones, _ = vec.step(actions)
         total += rewards.sum()
     assert total < 0  # similarity rewards reached the learners
     vec.close()
@@ -202,15 +207,19 @@ def test_rllib_pettingzoo_wrapper_constructs_and_steps():
         steps += 1
         if truncated["__all__"]:
             break
-    assert steps == 3 * 4 and returns < 0  # 3 games of 4 phases; rewards arrive
+    assert steps == 3 * 4
+    assert returns < 0
 
 
 def test_rollout_counts_games_and_reports_categories():
     policies = {"agent_0": ImitatorLearner(), "agent_1": RandomPolicy()}
     result = rollout(policies, seed=0, num_games=40, pairing="fixed")
-    assert result["games"] == 40 and result["success"].shape == (40,)
-    assert 0.0 <= result["success_ratio"] <= 1.0 and result["mean_distance"] > 0
-    assert set(result["categories"]) == {"agent_0"} and result["categories"]["agent_0"] >= 1
+    assert result["games"] == 40
+    assert result["success"].shape == (40,)
+    assert 0.0 <= result["success_ratio"] <= 1.0
+    assert result["mean_distance"] > 0
+    assert set(result["categories"]) == {"agent_0"}
+    assert result["categories"]["agent_0"] >= 1
     assert (result["imitator"] == "agent_1").all()
     again = rollout(policies, seed=0, num_games=40, pairing="fixed")
     np.testing.assert_array_equal(result["distance"], again["distance"])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -45,7 +46,8 @@ def reference(tmp_path_factory) -> Path:
     summary = backends.run_sweep(
         small_spec(), directory, runs.run_experiment, backend="serial", progress=False
     )
-    assert summary.complete and summary.finished == 8
+    assert summary.complete
+    assert summary.finished == 8
     return directory
 
 
@@ -116,7 +118,8 @@ def test_schema_is_introspected_from_the_environment_and_parameters():
     for name in inspect.signature(raw_env.__init__).parameters:
         if name not in ("self", "render_mode"):
             assert name in known or name in runs.ENV_NOT_SWEPT, name
-    assert known["noise"].kind is float and known["num_agents"].kind is int
+    assert known["noise"].kind is float
+    assert known["num_agents"].kind is int
     assert known["feedback"].kind is bool
     assert set(known["selection"].choices) == {"random", "least_successful", "most_successful"}
 
@@ -128,7 +131,8 @@ def test_toml_file_flags_and_keys(tmp_path):
         "[grid]\nnoise = [0, 0.1]\n"
     )
     loaded = load_spec(path, SCHEMA)
-    assert loaded.seeds == [5, 6] and loaded.grid == {"noise": [0.0, 0.1]}
+    assert loaded.seeds == [5, 6]
+    assert loaded.grid == {"noise": [0.0, 0.1]}
     flags = spec_from_flags(
         SCHEMA, seeds="5-6", sets=["experiment=fig6", "games=200"], grids=["noise=0.0,0.1"]
     )
@@ -146,7 +150,7 @@ def test_toml_file_flags_and_keys(tmp_path):
     assert spec.run_key({"experiment": "fig2"}, 0) == "e2877fc97dc318a3d5349a51"
     bad = tmp_path / "bad.toml"
     bad.write_text("[sweep\nseeds = 1\n")
-    with pytest.raises(SpecError, match="bad.toml"):
+    with pytest.raises(SpecError, match=r"bad\.toml"):
         load_spec(bad, SCHEMA)
 
 
@@ -165,7 +169,8 @@ def test_local_processes_give_the_serial_results(reference, tmp_path):
     summary = backends.run_sweep(
         small_spec(), tmp_path, runs.run_experiment, backend="local", jobs=2, progress=False
     )
-    assert summary.complete and summary.finished == 8
+    assert summary.complete
+    assert summary.finished == 8
     assert rows_by_key(tmp_path) == rows_by_key(reference)
 
 
@@ -183,7 +188,8 @@ def test_ray_gives_the_same_results(reference, tmp_path):
         )
     finally:
         ray.shutdown()
-    assert summary.complete and summary.finished == 8
+    assert summary.complete
+    assert summary.finished == 8
     assert rows_by_key(tmp_path) == rows_by_key(reference)
 
 
@@ -196,20 +202,28 @@ def flaky(parameters, seed):
 
 def test_failed_runs_are_recorded_and_retried(tmp_path, monkeypatch):
     first = backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)
-    assert first.finished == 4 and len(first.failed) == 4 and not first.complete
+    assert first.finished == 4
+    assert len(first.failed) == 4
+    assert not first.complete
     failures = store.RunStore(tmp_path).failures()
-    assert len(failures) == 4 and all("boom" in f["error"] for f in failures)
+    assert len(failures) == 4
+    assert all("boom" in f["error"] for f in failures)
     monkeypatch.setenv("SWEEP_TEST_HEALED", "1")
     second = backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)
-    assert second.skipped == 4 and second.finished == 4 and second.complete
+    assert second.skipped == 4
+    assert second.finished == 4
+    assert second.complete
     assert store.RunStore(tmp_path).failures() == []
 
 
 def dying(parameters, seed):
     """A fake run function whose worker dies at one grid point (as if killed for memory)."""
-    if parameters["noise"] == 0.1 and parameters["num_agents"] == 3:
-        if not os.environ.get("SWEEP_TEST_HEALED"):
-            os._exit(3)
+    if (
+        parameters["noise"] == 0.1
+        and parameters["num_agents"] == 3
+        and not os.environ.get("SWEEP_TEST_HEALED")
+    ):
+        os._exit(3)
     return [{"block": 0, "games": 100, "success": parameters["noise"], "seed": seed}]
 
 
@@ -218,13 +232,15 @@ def test_a_dead_worker_fails_its_runs_only(tmp_path, monkeypatch):
         small_spec(), tmp_path, dying, backend="local", jobs=2, progress=False
     )
     # the two runs of that point fail, and perhaps the run in flight beside one of them
-    assert 2 <= len(first.failed) <= 4 and first.finished + len(first.failed) == 8
+    assert 2 <= len(first.failed) <= 4
+    assert first.finished + len(first.failed) == 8
     assert any("worker process died" in error for error in first.failed.values())
     monkeypatch.setenv("SWEEP_TEST_HEALED", "1")
     second = backends.run_sweep(
         small_spec(), tmp_path, dying, backend="local", jobs=2, progress=False
     )
-    assert second.complete and second.finished == len(first.failed)
+    assert second.complete
+    assert second.finished == len(first.failed)
 
 
 def test_runs_with_their_own_seeds(tmp_path):
@@ -233,20 +249,21 @@ def test_runs_with_their_own_seeds(tmp_path):
     summary = backends.play_runs(
         made, tmp_path, flaky, backend="serial", name="own", size=lambda run: 10, unit="game"
     )
-    assert summary.complete and summary.finished == 3
+    assert summary.complete
+    assert summary.finished == 3
     stored = store.RunStore(tmp_path).records()
     assert [(r["key"], r["run_seed"], r["rows"][0]["seed"]) for r in stored] == [
         (f"k{i}", 1000 + i, 1000 + i) for i in range(3)
     ]
     assert not (tmp_path / "sweep.json").exists()
     again = backends.play_runs(made, tmp_path, flaky, backend="serial", progress=False)
-    assert again.skipped == 3 and again.finished == 0
+    assert again.skipped == 3
+    assert again.finished == 0
 
 
 def test_one_sweep_per_directory(tmp_path):
-    with store.RunStore(tmp_path).lock():
-        with pytest.raises(store.SweepLocked):
-            backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)
+    with store.RunStore(tmp_path).lock(), pytest.raises(store.SweepLocked):
+        backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)
 
 
 def records(directory: Path) -> list[Path]:
@@ -294,10 +311,8 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
         else:
             pytest.fail(f"worker processes {live_members(process.pid)} outlived the killed sweep")
     finally:
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(process.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
         process.stderr.close()
     stored = records(out)
     assert 2 <= len(stored) < 8, "the sweep was killed before it finished"
@@ -309,9 +324,11 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
     assert sweep_main([*command[3:], "--backend", "serial"]) == 0
     printed = capsys.readouterr().out
     assert f"({8 - len(stored)} now, {len(stored)} already)" in printed
-    assert "cleaned" in printed and "1 unreadable record(s)" in printed
+    assert "cleaned" in printed
+    assert "1 unreadable record(s)" in printed
     files = sorted(p.name for p in (out / "runs").iterdir())
-    assert len(files) == 8 and all(not name.startswith(".tmp-") for name in files)
+    assert len(files) == 8
+    assert all(not name.startswith(".tmp-") for name in files)
     assert rows_by_key(out) == rows_by_key(reference)
 
 
@@ -323,7 +340,8 @@ def test_report_table_and_plots(reference, tmp_path, capsys):
     assert built.parameters == ["noise", "num_agents"]
     with (tmp_path / "summary.csv").open() as handle:
         table = list(csv.DictReader(handle))
-    assert len(table) == 4 and all(row["runs"] == "2" for row in table)
+    assert len(table) == 4
+    assert all(row["runs"] == "2" for row in table)
     records = store.RunStore(reference).records()
     for row in table:
         point = [
@@ -352,6 +370,7 @@ def test_report_table_and_plots(reference, tmp_path, capsys):
     )  # fmt: skip
     printed = capsys.readouterr().out
     assert status == 0
-    assert "| noise | num_agents | runs |" in printed and "cv_final" in printed
+    assert "| noise | num_agents | runs |" in printed
+    assert "cv_final" in printed
     assert (tmp_path / "cli" / "cv_final_vs_num_agents_by_noise.png").exists()
     assert json.loads((reference / "sweep.json").read_text())["runs"] == 8

@@ -32,7 +32,8 @@ def test_to_world_inverts_to_camera(seed: int, xs: list) -> None:
 def test_random_rotation_is_proper_and_translation_bounded(seed: int) -> None:
     camera = Camera.random(np.random.default_rng(seed))
     r = camera.rotation
-    assert r.shape == (3, 3) and camera.translation.shape == (3,)
+    assert r.shape == (3, 3)
+    assert camera.translation.shape == (3,)
     np.testing.assert_allclose(r @ r.T, np.eye(3), rtol=0, atol=1e-12)
     assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-12)
     assert np.linalg.norm(camera.translation) <= 0.5
@@ -82,7 +83,8 @@ def test_to_camera_is_a_rigid_transform_with_leading_axes() -> None:
     camera = Camera.random(np.random.default_rng(2))
     x = np.random.default_rng(3).normal(size=(4, 6, 3))
     c = camera.to_camera(x)
-    assert c.shape == (4, 6, 3) and c.dtype == np.float64
+    assert c.shape == (4, 6, 3)
+    assert c.dtype == np.float64
     np.testing.assert_allclose(c, np.einsum("ij,abj->abi", camera.rotation, x) + camera.translation)
     d_world = np.linalg.norm(x[0, 0] - x[1, 2])
     assert np.linalg.norm(c[0, 0] - c[1, 2]) == pytest.approx(d_world, rel=1e-12)
@@ -93,7 +95,7 @@ def test_camera_arrays_are_read_only_copies() -> None:
     camera = Camera(rotation, translation)
     rotation[0, 0] = 5.0
     assert camera.rotation[0, 0] == 1.0
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         camera.translation[0] = 1.0
 
 
@@ -124,7 +126,7 @@ def test_observation_bound_derivation() -> None:
 
 
 @pytest.mark.parametrize(
-    "rotation, translation, match",
+    ("rotation", "translation", "match"),
     [
         (np.diag([1.0, 1.0, -1.0]), np.zeros(3), "proper"),
         (2 * np.eye(3), np.zeros(3), "orthonormal"),

@@ -84,7 +84,7 @@ step for the imitator, one every second step for the initiator.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import numpy as np
@@ -262,7 +262,7 @@ class RoleCodec:
 class RoleEnv(gymnasium.Env):
     """One seat of the imitation game as a single-agent Gymnasium env (see the module docstring)."""
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(
         self,

@@ -53,6 +53,7 @@ code is reused (its record says which version played it); sweep into a new direc
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
 import hashlib
@@ -163,10 +164,9 @@ class Schema:
         result = {}
         for name, parameter in self.parameters.items():
             if parameter.default is not inspect.Parameter.empty:
-                try:
+                # a default outside the spec types (None): no value equals it
+                with contextlib.suppress(SpecError):
                     result[name] = parameter.coerce(parameter.default, name)
-                except SpecError:  # a default outside the spec types (None): no value equals it
-                    pass
         return result
 
 

@@ -99,7 +99,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -114,15 +114,15 @@ from imitation_env.robot import Arm
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
 __all__ = [
+    "PAIRINGS",
+    "REWARDS",
     "Phase",
     "Verdict",
-    "REWARDS",
-    "PAIRINGS",
-    "env",
-    "raw_env",
-    "parallel_env",
-    "make_action",
     "action_bounds",
+    "env",
+    "make_action",
+    "parallel_env",
+    "raw_env",
 ]
 
 
@@ -504,7 +504,7 @@ _GAME_ARGUMENTS = (
 class raw_env(AECEnv):
     """The imitation game, AEC API: one phase of one game per step (see the module docstring)."""
 
-    metadata = {
+    metadata: ClassVar[dict[str, Any]] = {
         "name": "imitation_game_v0",
         "render_modes": ["human", "rgb_array"],
         "render_fps": 2,
@@ -619,7 +619,7 @@ class parallel_env(ParallelEnv):
     agent is present at every step, with the same spaces, as SuperSuit's vector wrappers require.
     """
 
-    metadata = {
+    metadata: ClassVar[dict[str, Any]] = {
         "name": "imitation_game_v0",
         "render_modes": ["human", "rgb_array"],
         "render_fps": 2,
