@@ -1,4 +1,4 @@
-"""Benchmark of imitation_env.dtw (issue 4): nearest-prototype search and all-pairs DTW.
+"""Benchmark of imitation_env.dtw: nearest-prototype search and all-pairs DTW.
 
 Run by hand, not in CI (it takes a few minutes and wants a quiet machine)::
 
@@ -56,7 +56,7 @@ from imitation_env.noise import Noise  # noqa: E402
 from imitation_env.robot import Arm  # noqa: E402
 from imitation_env.vision import Camera  # noqa: E402
 
-# Targets of issue 4, item 5 (T = 50 is the environment's default number of samples).
+# The performance targets (T = 50 is the environment's default number of samples).
 TARGET_T = 50
 TARGET_K = 350
 TARGET_SPEEDUP = 100.0
@@ -411,7 +411,7 @@ def main() -> None:
     if not (args.quick or args.no_compile):
         bench_compile()
 
-    print("\n## targets (issue 4, item 5)\n")
+    print("\n## targets\n")
     if (TARGET_T, TARGET_K) in results:
         r = results[(TARGET_T, TARGET_K)]
         loop, batch = r["loop"] / r["ours"], r["batch"] / r["ours"]

@@ -22,7 +22,7 @@ the fraction of its step time spent in the wrappers (ours: ``OrderEnforcingWrapp
 ``OrderEnforcingWrapper`` around ``AssertOutOfBoundsWrapper``).
 
 rps_v2 needs pygame at import (in the ``bench`` extra: ``pip install -e .[bench]``).
-Target (issue 4): ours (2 agents, ``env()``) >= 0.5 x rps_v2 (``env()``).
+Target: ours (2 agents, ``env()``) >= 0.5 x rps_v2 (``env()``).
 """
 
 from __future__ import annotations
@@ -146,7 +146,7 @@ def main() -> None:
             f"({(t_wrapped - t_raw) / t_wrapped:.0%})"
         )
 
-    print("\n## target (issue 4): ours (2 agents, env()) >= 0.5 x rps_v2.env()\n")
+    print("\n## target: ours (2 agents, env()) >= 0.5 x rps_v2.env()\n")
     for label, rates in (("CPU time", cpu), ("wall clock", wall)):
         value = ratio(rates, OURS)
         spread = sorted(a / b for a, b in zip(rates[OURS], rates[RPS], strict=True))

@@ -1,7 +1,16 @@
-"""The imitation game, version 0 (see :mod:`imitation_env.imitation_game.imitation_game`)."""
+"""The imitation game, version 0: everything a policy or a wrapper of the game needs.
 
+The environment (``env``, ``parallel_env``, ``raw_env``) and what acting in it takes: the phases,
+the verdict, the action's layout (``ACTION_SIZE`` motion components, then the verdict at
+``VERDICT_INDEX``) and ``make_action``. The specification is
+:mod:`imitation_env.imitation_game.imitation_game`'s docstring; import it from here, versioned.
+"""
+
+from imitation_env.body import ACTION_SIZE
 from imitation_env.imitation_game.imitation_game import (
+    PAIRINGS,
     REWARDS,
+    VERDICT_INDEX,
     Phase,
     Verdict,
     action_bounds,
@@ -12,7 +21,10 @@ from imitation_env.imitation_game.imitation_game import (
 )
 
 __all__ = [
+    "ACTION_SIZE",
+    "PAIRINGS",
     "REWARDS",
+    "VERDICT_INDEX",
     "Phase",
     "Verdict",
     "action_bounds",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import pickle
 import re
 
@@ -19,7 +20,6 @@ from pettingzoo.test import (
 import imitation_env
 from imitation_env import imitation_game_v0
 from imitation_env.body import CalibrationError
-from imitation_env.imitation_game import imitation_game as game_module
 from imitation_env.imitation_game_v0 import Phase, Verdict, make_action
 from imitation_env.vision import OBSERVATION_BOUND
 from imitation_env.wrappers import ClipAction, ClipActionParallel
@@ -32,6 +32,12 @@ VARIANTS = [
     for n in (2, 5)
     for c in (True, False)
     for f in (True, False)
+]
+# Rendering draws a 3-D figure every step: the default run renders the first variant, the slow
+# tier every other one.
+RENDER_VARIANTS = [
+    VARIANTS[0],
+    *(pytest.param(*v.values, id=v.id, marks=pytest.mark.slow) for v in VARIANTS[1:]),
 ]
 
 
@@ -53,7 +59,7 @@ def test_pettingzoo_seed(kwargs):
     )
 
 
-@pytest.mark.parametrize("kwargs", VARIANTS)
+@pytest.mark.parametrize("kwargs", RENDER_VARIANTS)
 def test_pettingzoo_render(kwargs):
     render_test(
         lambda render_mode: imitation_game_v0.env(num_games=20, render_mode=render_mode, **kwargs)
@@ -321,7 +327,8 @@ def test_observations_in_space_with_its_dtype():
 
 
 def test_docstring_documents_the_real_spaces():
-    doc = game_module.__doc__
+    # The specification is the docstring of the module that defines the versioned env.
+    doc = inspect.getmodule(imitation_game_v0.raw_env).__doc__
     env = imitation_game_v0.env(num_samples=37)
     obs_space = env.observation_space("agent_0")
     act_space = env.action_space("agent_0")

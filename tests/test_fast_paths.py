@@ -1,7 +1,7 @@
 """The environment's internal fast paths give, bit for bit, what the public validating calls give.
 
 The AEC step skips re-validating data that was already validated, and fuses a few elementwise steps
-(issue 4, ``docs/PERFORMANCE.md``). These tests hold every fast path to the public functions, and to
+(``docs/PERFORMANCE.md``). These tests hold every fast path to the public functions, and to
 numpy's own random calls, exactly: same values, same random stream state afterwards.
 """
 

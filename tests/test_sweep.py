@@ -111,7 +111,7 @@ def test_schema_is_introspected_from_the_environment_and_parameters():
     import inspect
 
     from baselines.agents.parameters import GameParameters
-    from imitation_env.imitation_game.imitation_game import raw_env
+    from imitation_env.imitation_game_v0 import raw_env
 
     known = SCHEMA.parameters
     assert {f.name for f in dataclasses.fields(GameParameters)} <= set(known)

@@ -41,7 +41,7 @@ from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
 from baselines.agents.repertoire import Repertoire
 from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.imitation_game.imitation_game import Phase, make_action
+from imitation_env.imitation_game_v0 import Phase, make_action
 
 __all__ = ["CategoryLearner", "Selection", "select_category"]
 

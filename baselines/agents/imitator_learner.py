@@ -45,7 +45,7 @@ from __future__ import annotations
 import numpy as np
 
 from baselines.agents.category_learner import CategoryLearner
-from imitation_env.imitation_game.imitation_game import Verdict
+from imitation_env.imitation_game_v0 import Verdict
 
 __all__ = ["ImitatorLearner"]
 

@@ -2,7 +2,7 @@
 
 A :class:`Policy` plays one seat (one agent) of the environment. The rollout binds it to its agent
 once per episode, then calls :meth:`Policy.act` at each of that agent's turns with the observation the
-environment gave (see :mod:`imitation_env.imitation_game.imitation_game` for the phases). The paper's
+environment gave (see :mod:`imitation_env.imitation_game_v0` for the phases). The paper's
 category learners, the random policy and learned policies (Stable-Baselines3, RLlib) all fit it, so a
 rollout can seat any mix of them.
 """

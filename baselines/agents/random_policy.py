@@ -29,7 +29,7 @@ from gymnasium import spaces
 
 from baselines.agents.policy import Policy
 from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.imitation_game.imitation_game import VERDICT_INDEX, Phase
+from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase
 from imitation_env.robot import Arm
 
 __all__ = ["RandomPolicy", "RandomPopulation", "random_category_sets"]

@@ -34,7 +34,7 @@ from gymnasium import spaces
 from baselines.agents.policy import Policy
 from baselines.rl.role_env import RoleCodec
 from imitation_env.body import Body
-from imitation_env.imitation_game.imitation_game import Phase, make_action
+from imitation_env.imitation_game_v0 import Phase, make_action
 
 __all__ = ["CodecPolicy", "RLlibPolicy", "SB3Policy"]
 

@@ -62,7 +62,7 @@ O2 in JUDGE, zeros otherwise)]``; action as the initiator's, (7,).
 Rewards and episodes
 --------------------
 ``reward="similarity"`` (default here) or ``"verdict"``, the environment's rewards (see
-:mod:`imitation_env.imitation_game.imitation_game`): a step's reward is the sum of the learned
+:mod:`imitation_env.imitation_game_v0`): a step's reward is the sum of the learned
 seat's rewards from its action up to its next turn. For the imitator, the similarity reward is minus
 the ground-truth DTW distance (metres) of its imitation; the verdict reward is 1 if the initiator
 judged it a success. The similarity reward is the default because it is graded and does not depend
@@ -98,7 +98,7 @@ from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
 from imitation_env import imitation_game_v0
 from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.imitation_game.imitation_game import VERDICT_INDEX, Phase, Verdict, make_action
+from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase, Verdict, make_action
 from imitation_env.vision import OBSERVATION_BOUND
 
 __all__ = [

@@ -1,0 +1,95 @@
+"""Every ```python block of README.md and docs/*.md runs, as a user would run it, from the repo root.
+
+Each block runs alone in a fresh interpreter (a block must not rely on another one). A block that
+imports an optional library which is not installed is skipped, naming the library. A block that
+takes more than a few seconds is marked by the line ``<!-- snippet: slow -->`` right before its
+opening fence and runs in the slow tier.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+SLOW_MARK = "<!-- snippet: slow -->"
+_FENCE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.DOTALL | re.MULTILINE)
+
+
+def _blocks(path: Path) -> list[tuple[int, str, bool]]:
+    """The python blocks of one Markdown file: (line of the fence, code, marked slow)."""
+    text = path.read_text(encoding="utf-8")
+    blocks = []
+    for match in _FENCE.finditer(text):
+        line = text.count("\n", 0, match.start()) + 1
+        before = text[: match.start()].rstrip().splitlines()
+        slow = bool(before) and before[-1].strip() == SLOW_MARK
+        blocks.append((line, match.group(1), slow))
+    return blocks
+
+
+def _snippets() -> list:
+    params = []
+    for path in DOCUMENTS:
+        for line, code, slow in _blocks(path):
+            name = f"{path.relative_to(ROOT)}:{line}"
+            marks = [pytest.mark.slow] if slow else []
+            params.append(pytest.param(code, id=name, marks=marks))
+    return params
+
+
+def _missing_imports(code: str) -> list[str]:
+    """The top-level modules that ``code`` imports and that cannot be found here."""
+    modules = set()
+    for node in ast.walk(ast.parse(code)):
+        if isinstance(node, ast.Import):
+            modules.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            modules.add(node.module.split(".")[0])
+    return sorted(m for m in modules if importlib.util.find_spec(m) is None)
+
+
+def test_the_documents_have_snippets() -> None:
+    # Guards the extraction itself: the README's usage section is python.
+    assert len(_blocks(ROOT / "README.md")) >= 2
+
+
+def test_the_slow_mark_is_read(tmp_path: Path) -> None:
+    text = f"x\n\n{SLOW_MARK}\n```python\nprint(1)\n```\n\n```python\nprint(2)\n```\n"
+    document = tmp_path / "probe.md"
+    document.write_text(text, encoding="utf-8")
+    assert [(line, code, slow) for line, code, slow in _blocks(document)] == [
+        (4, "print(1)\n", True),
+        (8, "print(2)\n", False),
+    ]
+
+
+@pytest.mark.parametrize("code", _snippets())
+def test_snippet_runs(code: str) -> None:
+    missing = _missing_imports(code)
+    if missing:
+        pytest.skip(f"optional libraries not installed: {', '.join(missing)}")
+    environment = dict(os.environ)
+    # The checkout under test wins over any installed copy of the project.
+    environment["PYTHONPATH"] = os.pathsep.join(
+        [str(ROOT), *filter(None, [environment.get("PYTHONPATH")])]
+    )
+    environment.setdefault("MPLBACKEND", "Agg")
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert result.returncode == 0, f"snippet failed:\n{code}\n--- stderr ---\n{result.stderr}"
