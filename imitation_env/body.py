@@ -26,7 +26,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from imitation_env.noise import Noise
+from imitation_env.noise import Noise, NoiseAnchor, perturb_kernel, perturb_point
 from imitation_env.robot import Arm
 from imitation_env.vision import OBSERVATION_BOUND, Camera, _as_points
 
@@ -36,24 +36,25 @@ ACTION_SIZE = 6  # gripper start (x, y, z) then end (x, y, z), action frame, met
 
 
 @numba.njit(cache=True)
-def _seen(rotated, translation, draws, level, relative, extent, bound, out):
+def _seen(rotated, translation, draws, code, level, extent, reach, centre, bound, out):
     # What observe() computes after the camera's rotation, fused into one pass over the points
     # (N, 3): the camera's translation (Camera.to_camera: (p @ R^T) + t), the observation noise
-    # (Noise.perturb: u = rng.uniform(-1, 1), which is -1 + 2 * rng.random() as numpy computes it,
-    # then "relative": x * (1 + level u), "range": x + u (level extent)), the clip to
+    # (noise.perturb_point, the one implementation of every noise formula), the clip to
     # [-bound, bound] (numpy's clip: min(max(x, -b), b) for finite x) and the float64 -> float32
     # rounding of astype. Every value goes through the same IEEE operations in the same order as
     # the numpy version (compiled without fast-math: no reassociation, no FMA contraction); the
     # tests compare both bit for bit.
     low = -bound
     for i in range(rotated.shape[0]):
-        for j in range(3):
-            x = rotated[i, j] + translation[j]
-            u = -1.0 + 2.0 * draws[i, j]
-            x = x * (1.0 + level * u) if relative else x + u * (level * extent[j])
-            x = x if x > low else low
-            x = x if x < bound else bound
-            out[i, j] = x
+        x, y, z = perturb_point(
+            rotated[i, 0] + translation[0], rotated[i, 1] + translation[1],
+            rotated[i, 2] + translation[2], draws[i, 0], draws[i, 1], draws[i, 2],
+            code, level, extent, reach, centre,
+        )  # fmt: skip
+        for j, v in enumerate((x, y, z)):
+            v = v if v > low else low
+            v = v if v < bound else bound
+            out[i, j] = v
 
 
 class CalibrationError(RuntimeError):
@@ -80,8 +81,13 @@ class Body:
         self.observation_noise = observation_noise
         self._camera = camera
         self._rng = rng
-        self._extent = arm.workspace_high - arm.workspace_low
-        self._extent_values = tuple(self._extent.tolist())
+        # The physical set-up the noise refers to: in the world (action) frame for the execution,
+        # in this agent's camera frame for the observation (the same optical centre, moved).
+        world = NoiseAnchor.of_arm(arm)
+        self._execution_arguments = execution_noise.kernel_arguments(world, role="execution")
+        self._observation_arguments = observation_noise.kernel_arguments(
+            world.moved(camera.rotation, camera.translation), role="observation"
+        )
 
     @property
     def rng(self) -> np.random.Generator:
@@ -114,8 +120,11 @@ class Body:
         Internal fast path: the environment calls it with actions its own ``check_action`` has
         already validated (the noise and the arm would only repeat those checks).
         """
-        targets = self.execution_noise._perturb_values(action.tolist(), self._extent_values, rng)
-        return self.arm._trajectory_unchecked(*targets, self.num_samples)
+        targets = np.empty((2, 3))
+        perturb_kernel(
+            action.reshape(2, 3), rng.random((2, 3)), *self._execution_arguments, targets
+        )
+        return self.arm._trajectory_unchecked(*targets.ravel().tolist(), self.num_samples)
 
     def observe(self, trajectory: ArrayLike, rng: np.random.Generator | None = None) -> np.ndarray:
         """Return ``trajectory`` (world frame) as this agent's camera sees it: ``(T, 3)`` float32, m."""
@@ -134,12 +143,11 @@ class Body:
         # numpy call) and the random draws by numpy, the rest fused in _seen.
         camera = self._camera
         rotated = camera._rotate(trajectory)
-        noise = self.observation_noise
         draws = rng.random(rotated.shape)
         out = np.empty(rotated.shape, dtype=np.float32)
         _seen(
-            rotated.reshape(-1, 3), camera.translation, draws.reshape(-1, 3), float(noise.level),
-            noise.mode == "relative", self._extent, OBSERVATION_BOUND, out.reshape(-1, 3),
+            rotated.reshape(-1, 3), camera.translation, draws.reshape(-1, 3),
+            *self._observation_arguments, OBSERVATION_BOUND, out.reshape(-1, 3),
         )  # fmt: skip
         return out
 

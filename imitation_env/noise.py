@@ -4,35 +4,67 @@
 
 Section 2 of the paper: "Both in the simulated execution and observation of actions, noise (e.g.
 5%) is added for simulating imprecision when performed on real physical robots." The paper does not
-say 5% *of what*. :class:`Noise` implements the two natural readings, selected by ``mode``:
+say 5% *of what*. :class:`Noise` implements three readings, selected by ``mode``; every variate is
+``u ~ U(-1, 1)``, three per point, ``(u0, u1, u2)``:
 
-| mode           | perturbed coordinate ``i``, ``u ~ U(-1, 1)`` | "5%" means                      |
-|----------------|----------------------------------------------|---------------------------------|
-| ``"relative"`` | ``p_i * (1 + u * level)``                    | 5% of the value itself (default)|
-| ``"range"``    | ``p_i + u * level * extent_i``               | 5% of the workspace's size      |
-|                |                                              | along that axis                 |
+| mode                     | a point ``p`` becomes                       | "5%" means                    |
+|--------------------------|---------------------------------------------|-------------------------------|
+| ``"physical"`` (default) | execution: ``p + level * reach * w``, ``w`` | 5% of the arm's reach (upper  |
+|                          | uniform in the unit ball                    | arm + forearm + hand)         |
+|                          | observation: ``o + (p - o) (1 + level u0)`` | 5% of the distance from the   |
+|                          |                                             | camera's optical centre ``o`` |
+| ``"range"``              | ``p_i + u_i * level * extent_i``            | 5% of the workspace's size    |
+|                          |                                             | along that axis               |
+| ``"relative"``           | ``p_i * (1 + u_i * level)``                 | 5% of the coordinate's value  |
 
-* ``"relative"`` (default) is de Boer's reading in the vowel-system imitation games that this paper
-  follows (noise proportional to each formant value). In Cartesian coordinates the error grows with
-  the distance from the frame's origin, which is what a real arm and a real stereo head do: joint
-  angle errors move the gripper in proportion to its reach from the base, and stereo triangulation
-  errors grow with the distance from the camera. A coordinate near 0 gets almost no noise.
-  ``extent`` is validated but unused. It is also the reading under which the paper's numbers are
-  reproduced at the paper's 5% (``docs/REPRODUCTION.md``, the parameter sweep).
-* ``"range"`` makes the noise independent of where the frame's origin is: with the default arm's
-  workspace extent (0.82, 0.88, 0.46) m, 5% is a displacement of up to (4.1, 4.4, 2.3) cm.
-  ``extent`` is the per-axis size of the workspace (``arm.workspace_high - arm.workspace_low``,
-  metres). At 5% it is much harsher than the paper's world: the imitator's success with feedback
-  falls to about 0.88 (paper: 0.95).
+* ``"physical"`` gives both noises a meaning on the physical set-up, independent of the coordinate
+  frame that describes it. *Execution*: a real arm's position error comes from its joints; a small
+  joint-angle error ``dq`` moves the gripper by up to ``reach * dq``, in any direction. The noise
+  is a displacement uniform in a ball of radius ``level * reach`` (2.6 cm at 5% for the default arm,
+  reach 0.52 m): isotropic and additive, so its distribution is the same in every rigidly moved
+  frame. The ball is drawn from the three variates by inversion (``cos(theta) = u0``, ``phi = pi
+  u1``, radius ``((u2 + 1) / 2)^(1/3)``), which is exactly uniform in volume. *Observation*: a
+  stereo head triangulates depth along each viewing ray, and depth is what it measures worst; the
+  noise moves the point along the ray from the optical centre ``o`` by up to ``level`` times its
+  distance from ``o``. It depends only on where the point is relative to the camera, so it commutes
+  exactly with any rigid change of frame (move ``o`` and ``p`` together and the same variates give
+  the moved result). The lateral error of a stereo head is smaller than its depth error by the
+  ratio baseline / depth and is left out; a real head's depth error grows with the square of the
+  depth, and the linear law is used because it anchors "5%" to one stated quantity (the distance)
+  without a second, unstated reference depth. Only ``u0`` is used; ``u1`` and ``u2`` are drawn
+  and ignored, so the random stream advances as in the other modes.
+* ``"range"`` is independent of where the frame's origin is, but each axis gets its own extent,
+  so it depends on the frame's orientation: ``extent`` is the per-axis size of the workspace box.
+* ``"relative"`` is de Boer's reading in the vowel games (noise proportional to each formant). In
+  Cartesian coordinates it is tied to the frame: the noise vanishes at the frame's origin and
+  along its axes' planes, so in the world frame execution noise vanishes near the base axis (x,
+  y) and near the table (z), and in a random camera frame its size depends on where the random
+  transform put the origin. Kept for comparison with earlier results.
 
-Each coordinate gets its own independent variate ``u``. The number of variates drawn is always
-``points.size``, whatever the level (even 0) and mode, so that a random stream shared with other
-consumers stays aligned when only the noise level changes; ``level = 0`` returns an exact copy.
+Each coordinate gets its own variate; the number of variates drawn is always ``points.size``,
+whatever the level (even 0) and mode, so that a random stream shared with other consumers stays
+aligned when the noise changes; ``level = 0`` returns an exact copy.
 
-Units: the units of ``points`` and ``extent`` (metres in this project); ``level`` is a fraction.
-Frames: none; the noise is applied in whatever frame ``points`` are given (the body applies
-execution noise to the commanded gripper points in the world frame and observation noise in the
-camera frame).
+## Frames and units
+
+Metres; ``level`` is a fraction. The noise is applied in whatever frame ``points`` are given; the
+:class:`NoiseAnchor` holds the physical quantities the noise refers to *in that frame* (the
+workspace extent, the arm's reach, the optical centre). :meth:`NoiseAnchor.of_arm` gives them in
+the world frame; :meth:`NoiseAnchor.moved` expresses the same physical set-up in a frame ``c = R p
++ t`` (the body applies execution noise in the world frame and observation noise in the camera
+frame, with the optical centre moved into the camera frame).
+
+The optical centre: :data:`OPTICAL_CENTRE` = (0, 0, 1.0) m, world frame: the stereo head 1 m above
+the table on the base axis, looking down. The workspace is a solid of revolution about the base
+axis, and this is the one placement that sees it the same at every base angle; the gripper is then
+0.52 to 1.1 m from the optical centre.
+
+## One implementation
+
+Each formula exists once, in the numba kernel :func:`perturb_point` (one point, three variates).
+:func:`perturb_kernel` applies it to an array, and :meth:`Noise.perturb` is the checked entry point.
+Compiled code elsewhere (the body's fused observation) calls :func:`perturb_point` with the
+arguments :meth:`Noise.kernel_arguments` returns; nothing else reimplements the noise.
 """
 
 from __future__ import annotations
@@ -41,24 +73,180 @@ import math
 from dataclasses import dataclass
 from typing import Literal, get_args
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["Noise", "NoiseMode"]
+from imitation_env.robot import Arm
 
-NoiseMode = Literal["range", "relative"]
+__all__ = [
+    "MODE_CODES",
+    "OPTICAL_CENTRE",
+    "Noise",
+    "NoiseAnchor",
+    "NoiseMode",
+    "NoiseRole",
+    "perturb_kernel",
+    "perturb_point",
+]
+
+NoiseMode = Literal["physical", "range", "relative"]
+NoiseRole = Literal["execution", "observation"]
+
+OPTICAL_CENTRE: tuple[float, float, float] = (0.0, 0.0, 1.0)
+"""The stereo head's optical centre, world frame (m): 1 m above the table on the base axis."""
+
+# Kernel codes: one per formula.
+RELATIVE, RANGE, ARM_BALL, STEREO_RAY = 0, 1, 2, 3
+MODE_CODES: dict[tuple[str, str], int] = {
+    ("relative", "execution"): RELATIVE,
+    ("relative", "observation"): RELATIVE,
+    ("range", "execution"): RANGE,
+    ("range", "observation"): RANGE,
+    ("physical", "execution"): ARM_BALL,
+    ("physical", "observation"): STEREO_RAY,
+}
+"""Kernel code of each (mode, role): the ``code`` argument of :func:`perturb_point`."""
+
+
+@numba.njit(cache=True)
+def perturb_point(x, y, z, r0, r1, r2, code, level, extent, reach, centre):  # pragma: no cover
+    """One point ``(x, y, z)`` perturbed with the three draws ``r0, r1, r2`` in [0, 1).
+
+    Returns the perturbed ``(x, y, z)`` (same frame, m). ``code``: :data:`MODE_CODES`; ``extent``
+    (3,), ``reach`` (m) and ``centre`` (3,) are the :class:`NoiseAnchor`'s quantities in the
+    points' frame. Unchecked: the caller passes finite values. Each draw becomes ``u = -1 + 2 r``,
+    which is how numpy computes ``rng.uniform(-1, 1)`` from ``rng.random()``, so the result is bit
+    for bit the same as with numpy's uniform variates.
+    """
+    u0 = -1.0 + 2.0 * r0
+    u1 = -1.0 + 2.0 * r1
+    u2 = -1.0 + 2.0 * r2
+    if code == RELATIVE:
+        return x * (1.0 + level * u0), y * (1.0 + level * u1), z * (1.0 + level * u2)
+    if code == RANGE:
+        return (
+            x + u0 * (level * extent[0]),
+            y + u1 * (level * extent[1]),
+            z + u2 * (level * extent[2]),
+        )
+    if code == ARM_BALL:
+        cos_theta = u0
+        sin_theta = math.sqrt(max(0.0, 1.0 - cos_theta * cos_theta))
+        phi = math.pi * u1
+        radius = level * reach * (0.5 * (u2 + 1.0)) ** (1.0 / 3.0)
+        return (
+            x + radius * sin_theta * math.cos(phi),
+            y + radius * sin_theta * math.sin(phi),
+            z + radius * cos_theta,
+        )
+    # STEREO_RAY: along the viewing ray, by up to level times the distance from the optical centre.
+    scale = 1.0 + level * u0
+    if scale == 1.0:  # exact copy at level 0 (o + (p - o) would round)
+        return x, y, z
+    return (
+        centre[0] + (x - centre[0]) * scale,
+        centre[1] + (y - centre[1]) * scale,
+        centre[2] + (z - centre[2]) * scale,
+    )
+
+
+@numba.njit(cache=True)
+def perturb_kernel(points, draws, code, level, extent, reach, centre, out):  # pragma: no cover
+    """:func:`perturb_point` over rows: ``points``, ``draws`` and ``out`` are (N, 3) float64.
+
+    ``out`` may be ``points`` itself. Unchecked (see :meth:`Noise.perturb` for the checked call).
+    """
+    for i in range(points.shape[0]):
+        x, y, z = perturb_point(
+            points[i, 0], points[i, 1], points[i, 2], draws[i, 0], draws[i, 1], draws[i, 2],
+            code, level, extent, reach, centre,
+        )  # fmt: skip
+        out[i, 0] = x
+        out[i, 1] = y
+        out[i, 2] = z
+
+
+def _vector(value: ArrayLike, name: str) -> np.ndarray:
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a numeric array of shape (3,)") from error
+    if array.shape != (3,) or not np.isfinite(array).all():
+        raise ValueError(f"{name} must be a finite array of shape (3,), got {value!r}")
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class NoiseAnchor:
+    """The physical quantities the noise refers to, expressed in one frame (m).
+
+    ``extent`` (3,): the workspace box's size per axis (``"range"``, >= 0); ``reach``: the arm's
+    reach (``"physical"`` execution, > 0); ``optical_centre`` (3,): the stereo head's optical
+    centre (``"physical"`` observation). Raises ``ValueError`` on non-finite, negative or
+    wrongly shaped values.
+    """
+
+    extent: np.ndarray
+    reach: float
+    optical_centre: np.ndarray
+
+    def __post_init__(self) -> None:
+        extent = _vector(self.extent, "extent")
+        if (extent < 0).any():
+            raise ValueError(f"extent must be >= 0, got {extent}")
+        centre = _vector(self.optical_centre, "optical_centre")
+        reach = self.reach
+        if (
+            isinstance(reach, bool)
+            or not isinstance(reach, int | float | np.floating)
+            or not math.isfinite(reach)
+            or reach <= 0
+        ):
+            raise ValueError(f"reach must be a finite number > 0 (m), got {reach!r}")
+        object.__setattr__(self, "extent", extent)
+        object.__setattr__(self, "reach", float(reach))
+        object.__setattr__(self, "optical_centre", centre)
+
+    @classmethod
+    def of_arm(cls, arm: Arm, optical_centre: ArrayLike = OPTICAL_CENTRE) -> NoiseAnchor:
+        """Return the anchor of ``arm``'s set-up in the world frame.
+
+        Extent: ``workspace_high - workspace_low``; reach: upper arm + forearm + hand (the stretched
+        arm's length, the lever arm of its joint errors); optical centre: ``optical_centre``.
+        """
+        if not isinstance(arm, Arm):
+            raise ValueError(f"arm must be an Arm, got {type(arm).__name__}")
+        g = arm.geometry
+        return cls(
+            arm.workspace_high - arm.workspace_low, g.upper_arm + g.forearm + g.hand, optical_centre
+        )
+
+    def moved(self, rotation: ArrayLike, translation: ArrayLike) -> NoiseAnchor:
+        """Return this set-up expressed in the frame ``c = rotation @ p + translation``.
+
+        The optical centre is a point and moves; the reach is a length and stays. The extent stays
+        per axis: the ``"range"`` reading has no frame-free meaning, which is its known flaw.
+        """
+        rotation = np.asarray(rotation, dtype=np.float64)
+        if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
+            raise ValueError(f"rotation must be a finite (3, 3) array, got {rotation.shape}")
+        centre = rotation @ self.optical_centre + _vector(translation, "translation")
+        return NoiseAnchor(self.extent, self.reach, centre)
 
 
 @dataclass(frozen=True)
 class Noise:
-    """Uniform multiplicative or range-scaled noise at ``level`` (a fraction, e.g. 0.05 = 5%).
+    """Noise at ``level`` (a fraction, e.g. 0.05 = 5%) of the reading ``mode``.
 
     Raises ``ValueError`` at construction if ``level`` is negative, NaN or infinite, or ``mode`` is
-    not one of ``"range"``, ``"relative"``.
+    unknown. Where it applies is given at each call by ``role``: ``"execution"`` (the arm) or
+    ``"observation"`` (the stereo head); only the ``"physical"`` mode treats them differently.
     """
 
     level: float = 0.05
-    mode: NoiseMode = "relative"
+    mode: NoiseMode = "physical"
 
     def __post_init__(self) -> None:
         if isinstance(self.level, bool) or not isinstance(self.level, int | float | np.floating):
@@ -66,52 +254,51 @@ class Noise:
         if not math.isfinite(self.level) or self.level < 0:
             raise ValueError(f"Noise level must be finite and >= 0, got {self.level!r}")
         if self.mode not in get_args(NoiseMode):
-            raise ValueError(f"Noise mode must be 'range' or 'relative', got {self.mode!r}")
+            raise ValueError(f"Noise mode must be one of {get_args(NoiseMode)}, got {self.mode!r}")
 
-    def perturb(self, points: ArrayLike, extent: ArrayLike, rng: np.random.Generator) -> np.ndarray:
+    def kernel_arguments(
+        self, anchor: NoiseAnchor, *, role: NoiseRole
+    ) -> tuple[int, float, np.ndarray, float, np.ndarray]:
+        """Return ``(code, level, extent, reach, centre)``: what :func:`perturb_point` takes after
+        the point and its draws, for ``role`` and points in ``anchor``'s frame."""
+        if not isinstance(anchor, NoiseAnchor):
+            raise ValueError(f"anchor must be a NoiseAnchor, got {type(anchor).__name__}")
+        if role not in get_args(NoiseRole):
+            raise ValueError(f"noise role must be one of {get_args(NoiseRole)}, got {role!r}")
+        return (
+            MODE_CODES[(self.mode, role)],
+            float(self.level),  # the float64 value numpy would broadcast
+            anchor.extent,
+            anchor.reach,
+            anchor.optical_centre,
+        )
+
+    def perturb(
+        self,
+        points: ArrayLike,
+        anchor: NoiseAnchor,
+        rng: np.random.Generator,
+        *,
+        role: NoiseRole,
+    ) -> np.ndarray:
         """Return a perturbed copy of ``points`` (..., 3): float64, same shape, frame and units.
 
-        ``extent`` (3,) is the workspace size per axis (m, >= 0). Draws exactly ``points.size``
-        uniform variates from ``rng`` (see the module docstring).
+        ``anchor`` holds the set-up's quantities in the frame of ``points``; ``role`` is the noise's
+        source (``"execution"``: the arm, ``"observation"``: the stereo head). Draws exactly
+        ``points.size`` variates from ``rng`` (``rng.random``, see the module docstring).
         """
         try:
             points = np.asarray(points, dtype=np.float64)
-            extent = np.asarray(extent, dtype=np.float64)
         except (TypeError, ValueError) as error:
-            raise ValueError("points and extent must be numeric arrays") from error
+            raise ValueError("points must be a numeric array of shape (..., 3)") from error
         if points.ndim == 0 or points.shape[-1] != 3:
             raise ValueError(f"points must have shape (..., 3), got {points.shape}")
-        if extent.shape != (3,):
-            raise ValueError(
-                f"extent must have shape (3,) (workspace size per axis), got {extent.shape}"
-            )
         if not np.isfinite(points).all():
             raise ValueError("points must be finite (no NaN or inf)")
-        if not (np.isfinite(extent).all() and (extent >= 0).all()):
-            raise ValueError(f"extent must be finite and >= 0, got {extent}")
+        arguments = self.kernel_arguments(anchor, role=role)
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        u = rng.uniform(-1.0, 1.0, size=points.shape)
-        if self.mode == "range":
-            return points + u * (self.level * extent)
-        return points * (1.0 + self.level * u)
-
-    def _perturb_values(
-        self, values: list[float], extent: tuple[float, float, float], rng: np.random.Generator
-    ) -> list[float]:
-        """:meth:`perturb` of a few points given flat as Python floats (``3 k`` values), unchecked.
-
-        Internal fast path for the six values of an executed action (``Body``), which for so few
-        values costs less than numpy's per-call overheads. Same variates, same IEEE double
-        operations: ``rng.uniform(-1, 1)`` is ``-1 + 2 * rng.random()`` (numpy's documented
-        ``low + (high - low) * random()``, computed so in its C code; the tests check both give the
-        same bits and leave the stream in the same state), and the noise is applied as in the array
-        version. ``extent`` holds the workspace size per axis as floats; the caller guarantees
-        finite values.
-        """
-        draws = rng.random(len(values)).tolist()
-        level = float(self.level)  # the float64 value numpy would broadcast
-        if self.mode == "range":
-            scaled = [level * e for e in extent] * (len(values) // 3)  # level * extent
-            return [v + (-1.0 + 2.0 * d) * s for v, d, s in zip(values, draws, scaled, strict=True)]
-        return [v * (1.0 + level * (-1.0 + 2.0 * d)) for v, d in zip(values, draws, strict=True)]
+        draws = rng.random(points.shape)
+        out = np.empty(points.shape, dtype=np.float64)
+        perturb_kernel(points.reshape(-1, 3), draws.reshape(-1, 3), *arguments, out.reshape(-1, 3))
+        return out

@@ -39,10 +39,13 @@ reachable gripper point, with noise, under any random camera with the default ``
   ever reaches reachable points;
 * observation noise at level ``l`` adds at most ``l * extent_i <= l * 0.88`` m per coordinate in
   ``"range"`` mode (the workspace extent is (0.82, 0.88, 0.46) m), or multiplies by at most ``1 +
-  l`` in ``"relative"`` mode.
+  l`` in ``"relative"`` mode;
+* in ``"physical"`` mode observation noise moves a point along the viewing ray by at most ``l``
+  times its distance from the optical centre, at most ``P + |OPTICAL_CENTRE| = 1.54`` m.
 
-So the bound holds for any noise level up to 0.4 in either mode (``1.04 * 1.4 = 1.456``, ``1.04 +
-0.4 * 0.88 = 1.392``), eight times the paper's 5%. The environment's observation Box is
+So the bound holds for any noise level up to 0.4 in the ``"range"`` and ``"relative"`` modes
+(``1.04 * 1.4 = 1.456``, ``1.04 + 0.4 * 0.88 = 1.392``), eight times the paper's 5%, and up to 0.29
+in ``"physical"`` mode (``0.54 + 0.29 * 1.54 + 0.5 = 1.487``). The environment's observation Box is
 ``[-OBSERVATION_BOUND, OBSERVATION_BOUND]`` and observations are clipped to it, so an unusual
 configuration (larger noise, translation or arm) is clipped rather than leaving the space.
 """

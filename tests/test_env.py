@@ -359,8 +359,8 @@ def test_docstring_documents_the_real_spaces():
     assert imitation_game_v0.raw_env().game.num_samples == 50
     assert game.execution_noise.level == 0.05
     assert "default 0.05" in doc
-    assert game.observation_noise.mode == "relative"
-    assert '``"relative"``, default' in doc
+    assert game.observation_noise.mode == "physical"
+    assert '``"physical"``, default' in doc
 
 
 def test_supersuit_vector_env_steps():

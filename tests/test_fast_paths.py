@@ -14,16 +14,16 @@ import pytest
 
 from imitation_env import dtw
 from imitation_env.body import Body
-from imitation_env.noise import Noise
+from imitation_env.noise import Noise, NoiseAnchor
 from imitation_env.robot import HAND_PITCH, Arm
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
 ARM = Arm()
-EXTENT = ARM.workspace_high - ARM.workspace_low
+ANCHOR = NoiseAnchor.of_arm(ARM)
 T = 50
 NOISES = [
     Noise(level, mode)
-    for mode in ("relative", "range")
+    for mode in ("physical", "relative", "range")
     for level in (0.0, 0.05, 0.4, 2.0, np.float32(0.05))
 ]
 
@@ -55,18 +55,6 @@ def test_uniform_is_minus_one_plus_two_random(shape):
         r1, r2 = twins(seed)
         np.testing.assert_array_equal(
             r1.uniform(-1.0, 1.0, size=shape), -1.0 + 2.0 * r2.random(shape), strict=True
-        )
-        assert same_state(r1, r2)
-
-
-@pytest.mark.parametrize("noise", NOISES, ids=repr)
-def test_perturb_values_equals_perturb(noise):
-    for seed in range(100):
-        r1, r2 = twins(seed)
-        targets = points(np.random.default_rng(seed + 7), 2)
-        expected = noise.perturb(targets, EXTENT, r1).ravel().tolist()
-        assert noise._perturb_values(targets.ravel().tolist(), tuple(EXTENT.tolist()), r2) == (
-            expected
         )
         assert same_state(r1, r2)
 
@@ -156,7 +144,7 @@ def test_execute_equals_noise_then_trajectory(noise):
     for seed in range(40):
         r1, r2 = twins(seed)
         action = points(np.random.default_rng(seed + 5), 2).ravel()
-        targets = noise.perturb(action.reshape(2, 3), EXTENT, r2)
+        targets = noise.perturb(action.reshape(2, 3), ANCHOR, r2, role="execution")
         np.testing.assert_array_equal(
             b.execute(action, r1), ARM.trajectory(targets[0], targets[1], T), strict=True
         )
@@ -170,7 +158,9 @@ def test_observe_equals_camera_noise_clip_cast(noise, shape):
     for seed in range(20):
         r1, r2 = twins(seed)
         world = points(np.random.default_rng(seed + 9), math.prod(shape) // 3).reshape(shape)
-        seen = noise.perturb(b._camera.to_camera(world), EXTENT, r2)
+        camera = b._camera
+        anchor = ANCHOR.moved(camera.rotation, camera.translation)
+        seen = noise.perturb(camera.to_camera(world), anchor, r2, role="observation")
         expected = np.clip(seen, -OBSERVATION_BOUND, OBSERVATION_BOUND).astype(np.float32)
         np.testing.assert_array_equal(b.observe(world, r1), expected, strict=True)
         assert same_state(r1, r2)

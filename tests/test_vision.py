@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from imitation_env.noise import Noise
+from imitation_env.noise import OPTICAL_CENTRE, Noise, NoiseAnchor
 from imitation_env.robot import Arm
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
@@ -107,10 +107,15 @@ def test_observation_bound_holds_for_random_cameras_and_noisy_reachable_points()
     far = np.array([ARM.reachable_point(5.0 * d / np.linalg.norm(d)) for d in directions])
     world = np.concatenate([targets, far])
     worst = 0.0
+    noises = (
+        Noise(0.05, "range"), Noise(0.05, "relative"), Noise(0.4, "relative"),
+        Noise(0.05, "physical"), Noise(0.29, "physical"),
+    )  # fmt: skip
     for _ in range(300):
         camera = Camera.random(rng)
-        for noise in (Noise(0.05, "range"), Noise(0.05, "relative"), Noise(0.4, "relative")):
-            seen = noise.perturb(camera.to_camera(world), EXTENT, rng)
+        anchor = NoiseAnchor.of_arm(ARM).moved(camera.rotation, camera.translation)
+        for noise in noises:
+            seen = noise.perturb(camera.to_camera(world), anchor, rng, role="observation")
             worst = max(worst, float(np.abs(seen).max()))
     assert worst < OBSERVATION_BOUND
 
@@ -123,6 +128,8 @@ def test_observation_bound_derivation() -> None:
     assert np.linalg.norm(far, axis=1).max() <= radius
     assert (radius + 0.5) * 1.4 < OBSERVATION_BOUND
     assert radius + 0.5 + 0.4 * EXTENT.max() < OBSERVATION_BOUND
+    # "physical": the point moves along the ray by at most level * its distance from the centre.
+    assert radius + 0.29 * (radius + np.linalg.norm(OPTICAL_CENTRE)) + 0.5 < OBSERVATION_BOUND
 
 
 @pytest.mark.parametrize(

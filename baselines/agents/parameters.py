@@ -32,9 +32,10 @@ class GameParameters:
     """Parameters shared by every experiment (defaults: the paper's where it gives one).
 
     * ``noise = 0.05``: the paper's "noise (e.g. 5%)", used for both execution and observation.
-    * ``noise_mode = "relative"``: 5% of each coordinate's value (see :mod:`imitation_env.noise`),
-      chosen over ``"range"`` by the sensitivity sweep ``sweeps/parameters.toml``
-      (``docs/REPRODUCTION.md``).
+    * ``noise_mode = "physical"``: execution noise 5% of the arm's reach, observation noise 5% of
+      the distance from the stereo head's optical centre along the viewing ray (see
+      :mod:`imitation_env.noise`); chosen by its meaning, not by its results. ``"range"`` and
+      ``"relative"`` are kept for comparison.
     * ``num_samples = 50``: T, points per observed trajectory (the environment's default).
     * ``shift_rate = 0.2``: the fraction of the way a shifted category moves towards its target
       (observation prototype and action alike); the paper gives no value.
@@ -50,7 +51,7 @@ class GameParameters:
     """
 
     noise: float = 0.05
-    noise_mode: str = "relative"
+    noise_mode: str = "physical"
     num_samples: int = 50
     shift_rate: float = 0.2
     high_success: float = 0.5

@@ -87,8 +87,9 @@ Arguments
 training one role), ``num_games`` (>= 1, default 10000, the paper's run), ``num_samples``
 (T >= 2, default 50: enough samples to resolve the curved joint-space path; DTW costs O(T^2)),
 ``execution_noise`` and ``observation_noise`` (>= 0, default 0.05: the paper's "noise (e.g. 5%)"),
-``noise_mode`` (``"relative"``, default, or ``"range"``: see :mod:`imitation_env.noise`), ``reward``
-(``"verdict"`` or ``"similarity"``), ``render_mode`` (``None``, ``"rgb_array"`` or ``"human"``).
+``noise_mode`` (``"physical"``, default, ``"range"`` or ``"relative"``: see
+:mod:`imitation_env.noise`), ``reward`` (``"verdict"`` or ``"similarity"``), ``render_mode``
+(``None``, ``"rgb_array"`` or ``"human"``).
 
 Version history
 ---------------
@@ -519,7 +520,7 @@ class raw_env(AECEnv):
         num_samples: int = 50,
         execution_noise: float = 0.05,
         observation_noise: float = 0.05,
-        noise_mode: str = "relative",
+        noise_mode: str = "physical",
         reward: str = "verdict",
         pairing: str = "random",
         render_mode: str | None = None,
