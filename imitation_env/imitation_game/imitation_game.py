@@ -67,12 +67,25 @@ Both players of a game get the same reward; idle agents get 0.
 * ``"similarity"``: at the ``IMITATE`` step, minus the ground-truth DTW distance
   (:func:`imitation_env.dtw.distance`, metres) between the executed demonstration and the executed
   imitation in the world frame. It does not depend on any agent's judgement.
+* ``"discrimination"``: at the ``IMITATE`` step, the game's *bits* of the ground-truth
+  discrimination verdict (:mod:`imitation_env.motions`): the environment keeps every agent's last
+  ``DISCRIMINATION_WINDOW`` (32) executed demonstrations as initiator (world frame); it clusters
+  them with this game's demonstration into distinct motions (DTW within a threshold tied to the
+  execution noise, :func:`~imitation_env.motions.same_motion_threshold`: 0.225 m at the default 5%
+  physical noise); the imitation succeeds by ground truth when the recent demonstration nearest to
+  it is the motion demonstrated; the reward is ``log2(k)`` when it succeeds and the demonstration
+  repeats one of the ``k`` motions the initiator has shown at least twice, else 0. It depends on no
+  agent's judgement, and neither one repeated motion (``log2(1) = 0``) nor never-repeated motions
+  nor an imitation that ignores O1 earns it; a larger repertoire of repeated, imitable motions
+  earns more (up to ``log2(16) = 4`` bits with the window of 32). The verdict action is still read,
+  observed in ``FEEDBACK`` and reported as ``"success"``, but does not enter this reward.
 
 Infos
 -----
 At the step that ends a game, every agent's info is ``{"game": k, "initiator": name, "imitator": name,
 "success": bool, "distance": float}`` (``k`` counts from 0; ``distance`` as in the similarity reward,
-positive); ``{}`` at every other step.
+positive); ``{}`` at every other step. With ``reward="discrimination"`` the info also has
+``"ground_truth": bool`` (the imitation succeeds by ground truth) and ``"bits": float`` (the reward).
 
 Episode end
 -----------
@@ -88,12 +101,13 @@ training one role), ``num_games`` (>= 1, default 10000, the paper's run), ``num_
 (T >= 2, default 50: enough samples to resolve the curved joint-space path; DTW costs O(T^2)),
 ``execution_noise`` and ``observation_noise`` (>= 0, default 0.05: the paper's "noise (e.g. 5%)"),
 ``noise_mode`` (``"physical"``, default, ``"range"`` or ``"relative"``: see
-:mod:`imitation_env.noise`), ``reward`` (``"verdict"`` or ``"similarity"``), ``render_mode``
-(``None``, ``"rgb_array"`` or ``"human"``).
+:mod:`imitation_env.noise`), ``reward`` (``"verdict"``, ``"similarity"`` or ``"discrimination"``),
+``render_mode`` (``None``, ``"rgb_array"`` or ``"human"``).
 
 Version history
 ---------------
-* v0: initial release.
+* v0: initial release. ``reward="discrimination"`` added later (an option; the defaults, spaces and
+  every other reward are unchanged).
 """
 
 from __future__ import annotations
@@ -110,6 +124,7 @@ from pettingzoo import AECEnv, ParallelEnv
 
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE, Body
+from imitation_env.motions import RecentDemonstrations, same_motion_threshold
 from imitation_env.noise import Noise
 from imitation_env.robot import Arm
 from imitation_env.vision import OBSERVATION_BOUND, Camera
@@ -155,7 +170,7 @@ _IDLE, _DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK = (
     Phase.FEEDBACK,
 )
 
-REWARDS = ("verdict", "similarity")
+REWARDS = ("verdict", "similarity", "discrimination")
 PAIRINGS = ("random", "fixed")
 VERDICT_INDEX = ACTION_SIZE  # the verdict's place in the action vector
 _CAMERA_TRANSLATION = 0.5  # metres: how far a random camera's origin may sit from the world's
@@ -206,6 +221,7 @@ class _GameRecord:
             "imitator": self.imitator,
             "success": bool(self.success),
             "distance": float(self.distance),
+            **self.extra,
         }
 
 
@@ -266,6 +282,13 @@ class _Game:
         self.pairing = pairing
         self.execution_noise = Noise(float(execution_noise), noise_mode)  # validates the mode
         self.observation_noise = Noise(float(observation_noise), noise_mode)
+        # the discrimination reward's same-motion threshold (m), tied to the execution noise
+        self.motion_threshold = (
+            same_motion_threshold(self.execution_noise, self.num_samples)
+            if reward == "discrimination"
+            else None
+        )
+        self.recent: dict[str, RecentDemonstrations] = {}
         self.agents = [f"agent_{i}" for i in range(self.num_agents)]
         self.arm = Arm()
         low, high = action_bounds(self.arm)
@@ -314,6 +337,8 @@ class _Game:
                 self.calibrated,
                 body_rng,
             )
+        if self.motion_threshold is not None:
+            self.recent = {a: RecentDemonstrations(self.motion_threshold) for a in self.agents}
         self.games_played = 0
         self.record = self.last_record = None
         self._start_game()
@@ -430,6 +455,10 @@ class _Game:
             record.distance = dtw._distance_unchecked(record.demonstration, imitation)
             if self.reward == "similarity":
                 rewards[record.initiator] = rewards[record.imitator] = -record.distance
+            elif self.reward == "discrimination":
+                verdict = self.recent[record.initiator].judge(record.demonstration, imitation)
+                record.extra = {"ground_truth": verdict.success, "bits": verdict.bits}
+                rewards[record.initiator] = rewards[record.imitator] = verdict.bits
             self.phase = _JUDGE
         elif phase is _JUDGE:
             record.success = bool(action[VERDICT_INDEX] > 0)
