@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from imitation_env import imitation_game_v0
-from imitation_env.imitation_game.imitation_game import make_action
+from imitation_env.imitation_game_v0 import make_action
 from imitation_env.motions import (
     DISCRIMINATION_WINDOW,
     RecentDemonstrations,

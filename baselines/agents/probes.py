@@ -31,7 +31,7 @@ from baselines.agents.policy import Policy
 from baselines.agents.random_policy import RandomPolicy
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.imitation_game.imitation_game import VERDICT_INDEX, Phase, make_action
+from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase, make_action
 from imitation_env.robot import Arm
 
 __all__ = [

@@ -52,7 +52,7 @@ from baselines.reproduction.metrics import (
 )
 from imitation_env import dtw, imitation_game_v0
 from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.imitation_game.imitation_game import Phase
+from imitation_env.imitation_game_v0 import Phase
 from imitation_env.motions import cluster_motions, same_motion_threshold
 from imitation_env.noise import Noise
 
