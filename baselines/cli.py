@@ -40,55 +40,43 @@ and prints the markdown table.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 import time
 from collections.abc import Sequence
 from typing import Any
 
 from baselines.agents.parameters import GameParameters
-from baselines.reproduction.experiments import DERIVED, EXPERIMENTS
+from baselines.reproduction.experiments import NAMES, resolve
 from baselines.reproduction.runner import reproduce
 from baselines.reproduction.runs import default_schema, run_experiment
 from baselines.reproduction.summary import format_table
 from baselines.sweep.backends import run_sweep
 from baselines.sweep.report import write_report
-from baselines.sweep.spec import flag_overrides, load_spec, spec_from_flags
+from baselines.sweep.spec import (
+    flag_overrides,
+    load_spec,
+    parameters_from_dataclass,
+    parse_assignments,
+    spec_from_flags,
+)
 from baselines.sweep.store import RunStore, SweepLocked
 
 __all__ = ["QUICK_GAMES", "QUICK_RUNS", "main"]
 
-ALL_EXPERIMENTS = ("fig2", "fig3", "fig4", "fig5", "fig6", "fig6_5agents")
 QUICK_RUNS = 2
 QUICK_GAMES = 10000
 
 
 def _parameters(assignments: Sequence[str]) -> GameParameters:
-    fields = {field.name: field for field in dataclasses.fields(GameParameters)}
-    values = {}
-    for assignment in assignments:
-        name, sep, text = assignment.partition("=")
-        if not sep or name not in fields:
-            raise ValueError(
-                f"--set expects NAME=VALUE with NAME one of {sorted(fields)}, got {assignment!r}"
-            )
-        default = getattr(GameParameters(), name)
-        try:
-            values[name] = type(default)(text) if not isinstance(default, str) else text
-        except ValueError:
-            raise ValueError(f"--set {name}: {text!r} is not a {type(default).__name__}") from None
-    return GameParameters(**values)
+    fields = parameters_from_dataclass(GameParameters, "GameParameters")
+    return GameParameters(**parse_assignments(assignments, fields, "--set"))
 
 
 def _experiments(values: Sequence[str] | None) -> list[str]:
     if not values:
-        return list(ALL_EXPERIMENTS)
-    names = [name for value in values for name in value.split(",") if name]
-    known = set(EXPERIMENTS) | set(DERIVED)
-    unknown = [name for name in names if name not in known]
-    if unknown:
-        raise ValueError(f"unknown experiment(s) {unknown}; known: {sorted(known)}")
-    return names
+        return list(NAMES)
+    requested, _ = resolve([name for value in values for name in value.split(",") if name])
+    return requested
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -212,8 +200,8 @@ def sweep_command(args: argparse.Namespace) -> int:
         f"{args.out} ({summary.finished} now, {summary.skipped} already)"
     )
     if summary.failed:
-        key, error = next(iter(summary.failed.items()))
-        last = error.strip().splitlines()[-1] if error.strip() else error
+        key, failure = next(iter(summary.failed.items()))
+        last = failure.strip().splitlines()[-1] if failure.strip() else failure
         print(
             f"{len(summary.failed)} run(s) failed (details in {args.out}/failed/; run again to "
             f"retry); e.g. {key}: {last}",

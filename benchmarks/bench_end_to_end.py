@@ -53,7 +53,7 @@ if str(ROOT) not in sys.path:
 import imitation_env  # noqa: E402
 from baselines.agents.parameters import GameParameters  # noqa: E402
 from baselines.agents.rollout import play  # noqa: E402
-from baselines.reproduction.experiments import EXPERIMENTS, make_policy, run_once, run_seed  # noqa: E402
+from baselines.reproduction.experiments import EXPERIMENTS, run_once, run_seed  # noqa: E402
 from imitation_env import imitation_game_v0  # noqa: E402
 
 GAMES = 10_000
@@ -86,7 +86,7 @@ def games_per_second(games: int, seed: int) -> None:
         num_games=games,
         **parameters.env_kwargs(),
     )
-    policies = {agent: make_policy(experiment, parameters) for agent in env.possible_agents}
+    policies = {agent: experiment.make_policy(parameters) for agent in env.possible_agents}
     in_act = [0.0]
     for policy in policies.values():
         act = policy.act

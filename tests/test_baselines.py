@@ -8,7 +8,9 @@ import pytest
 from baselines.agents.category_learner import select_category
 from baselines.agents.imitator_learner import ImitatorLearner
 from baselines.agents.initiator_learner import InitiatorLearner
+from baselines.agents.learners import make_learner
 from baselines.agents.parameters import GameParameters
+from baselines.agents.policy import Seat
 from baselines.agents.random_policy import RandomPolicy, RandomPopulation, random_category_sets
 from baselines.agents.repertoire import Repertoire
 from imitation_env import imitation_game_v0
@@ -418,6 +420,36 @@ def test_learner_refuses_bad_configuration_and_unbound_use():
         learner.act(obs(Phase.JUDGE, np.zeros((T, 3))))
     with pytest.raises(ValueError, match="shift_rate"):
         GameParameters(shift_rate=0.0)
+
+
+@pytest.mark.parametrize("make", [ImitatorLearner, InitiatorLearner, RandomPolicy])
+def test_a_policy_is_bound_to_one_seat_and_says_when_it_is_not(make):
+    policy = make()
+    assert not policy.bound
+    for read in ("seat", "agent", "body", "action_space"):
+        with pytest.raises(ValueError, match="not bound"):
+            getattr(policy, read)
+    body = make_body()
+    bound(policy, body)
+    assert policy.bound
+    assert policy.seat == Seat("agent_0", body, policy.action_space)
+    assert (policy.agent, policy.body) == ("agent_0", body)
+
+
+@pytest.mark.parametrize(
+    ("learner", "kind"),
+    [("imitator", ImitatorLearner), ("initiator", InitiatorLearner), ("random", RandomPolicy)],
+)
+def test_make_learner_builds_each_learner_with_its_switches(learner, kind):
+    policy = make_learner(learner, no_random_add(), selection="least_successful")
+    assert type(policy) is kind
+    if kind is not RandomPolicy:
+        assert policy.selection == "least_successful"
+        assert policy.parameters == no_random_add()
+    initiator = make_learner("initiator", failure_rule="always_shift", imitator_random_add=False)
+    assert (initiator.failure_rule, initiator.imitator_random_add) == ("always_shift", False)
+    with pytest.raises(ValueError, match="learner must be one of"):
+        make_learner("teacher")
 
 
 # -- random baselines ------------------------------------------------------------------------------

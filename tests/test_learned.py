@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from baselines.agents.imitator_learner import ImitatorLearner
+from baselines.agents.learners import make_learner
 from baselines.agents.random_policy import RandomPolicy
 from baselines.agents.rollout import evaluate, rollout
 from baselines.rl import evaluation
 from baselines.rl.learned import RLlibPolicy, SB3Policy
-from baselines.rl.role_env import FlatSeats, RoleEnv, paper_agent
+from baselines.rl.role_env import FlatSeats, RoleEnv
 from imitation_env import imitation_game_v0
 
 HELD_OUT_SEEDS = (1000, 1001, 1002)  # never used in training (training seeds come from seed 0)
@@ -20,7 +21,7 @@ def _evaluate(make_imitator, games=100):
     """Mean distance (m) and success ratio of an imitator against the paper's initiator."""
     distances, successes = [], []
     for seed in HELD_OUT_SEEDS:
-        policies = {"agent_0": paper_agent(feedback=True), "agent_1": make_imitator()}
+        policies = {"agent_0": make_learner("imitator"), "agent_1": make_imitator()}
         result = rollout(policies, seed, games, pairing="fixed")
         distances.append(result["mean_distance"])
         successes.append(result["success_ratio"])
@@ -151,7 +152,7 @@ def test_held_out_tables_are_the_comparisons_on_the_same_seeds():
     )
     assert list(table) == ["learned", "paper's imitator", "random", "another"]
     direct = evaluate(
-        lambda: {"agent_0": paper_agent(feedback=True), "agent_1": ImitatorLearner()},
+        lambda: {"agent_0": make_learner("imitator"), "agent_1": ImitatorLearner()},
         seeds,
         games,
         pairing="fixed",

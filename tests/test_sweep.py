@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from baselines.agents.parameters import GameParameters
 from baselines.cli import main as sweep_main
 from baselines.reproduction import runs
 from baselines.sweep import backends, report, spec, store
@@ -122,6 +123,23 @@ def test_schema_is_introspected_from_the_environment_and_parameters():
     assert known["num_agents"].kind is int
     assert known["feedback"].kind is bool
     assert set(known["selection"].choices) == {"random", "least_successful", "most_successful"}
+
+
+def test_name_value_assignments_are_read_as_toml_and_checked():
+    fields = spec.parameters_from_dataclass(GameParameters, "GameParameters")
+    values = spec.parse_assignments(
+        ["noise=0", "noise_mode=range", "num_samples=20", "shift_rate = 0.3"], fields, "--set"
+    )
+    assert values == {"noise": 0.0, "noise_mode": "range", "num_samples": 20, "shift_rate": 0.3}
+    assert type(values["noise"]) is float
+    for bad, match in [
+        ("colour=red", "NAME must be one of"),
+        ("noise", "expected NAME=VALUE"),
+        ("num_samples=2.5", "num_samples must be of type int"),
+        ("noise=nan", "finite"),
+    ]:
+        with pytest.raises(SpecError, match=match):
+            spec.parse_assignments([bad], fields, "--set")
 
 
 def test_toml_file_flags_and_keys(tmp_path):

@@ -32,7 +32,7 @@ box because of the noise).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Literal, get_args
+from typing import Any, Literal, TypeVar, get_args
 
 import numpy as np
 from gymnasium import spaces
@@ -46,6 +46,7 @@ from imitation_env.imitation_game_v0 import Phase, make_action
 __all__ = ["CategoryLearner", "Selection", "select_category"]
 
 Selection = Literal["random", "least_successful", "most_successful"]
+_T = TypeVar("_T")
 
 
 def select_category(repertoire: Repertoire, selection: Selection, rng: np.random.Generator) -> int:
@@ -77,20 +78,27 @@ class CategoryLearner(Policy):
             raise ValueError(f"selection must be one of {get_args(Selection)}, got {selection!r}")
         self.parameters = parameters
         self.selection = selection
-        self.repertoire: Repertoire | None = None
-        self._low = self._high = None
+        self._repertoire: Repertoire | None = None
+        # What this game has shown so far (None before the step that sets it).
+        self._demonstrated: int | None = None
+        self._recognised: int | None = None
+        self._o1: np.ndarray | None = None
 
     def bind(self, agent: str, body: Body, action_space: spaces.Box) -> None:
         """Seat the learner as ``agent`` with an empty repertoire (the paper's agents start empty)."""
         super().bind(agent, body, action_space)
-        self.repertoire = Repertoire(body.num_samples)
+        self._repertoire = Repertoire(body.num_samples)
         self._low = np.asarray(action_space.low[:ACTION_SIZE], dtype=np.float64)
         self._high = np.asarray(action_space.high[:ACTION_SIZE], dtype=np.float64)
         self._reset_game()
 
+    @property
+    def repertoire(self) -> Repertoire:
+        """Return the bound learner's action category memory; ``ValueError`` if it is not bound."""
+        return self._require_bound()
+
     def categories(self) -> np.ndarray:
         """Return a copy of the repertoire's actions ``(K, 6)``, action frame, metres."""
-        self._require_bound()
         return self.repertoire.actions.copy()
 
     # -- the turns -----------------------------------------------------------------------------
@@ -159,21 +167,21 @@ class CategoryLearner(Policy):
         if len(self.repertoire) == 0:
             self.add_random_category()
 
-    def _pending(self, name: str) -> int:
-        index = getattr(self, name)
-        if index is None:
-            role = "demonstrated" if name == "_demonstrated" else "imitated"
+    def _pending(self, value: _T | None, role: str) -> _T:
+        """Return ``value``, what this game has shown of the category ``role``, once it is set."""
+        if value is None:
             raise ValueError(
                 f"{type(self).__name__} of {self.agent}: no category {role} in this game "
                 "(was the policy bound in the middle of a game?)"
             )
-        return index
+        return value
 
     def _reset_game(self) -> None:
-        self._demonstrated: int | None = None
-        self._recognised: int | None = None
-        self._o1: np.ndarray | None = None
+        self._demonstrated = None
+        self._recognised = None
+        self._o1 = None
 
-    def _require_bound(self) -> None:
-        if self.repertoire is None:
+    def _require_bound(self) -> Repertoire:
+        if self._repertoire is None:
             raise ValueError(f"{type(self).__name__} is not bound: call bind(agent, body, space)")
+        return self._repertoire

@@ -55,7 +55,7 @@ class ImitatorLearner(CategoryLearner):
 
     def judge(self, o2: np.ndarray) -> bool:
         """Initiator: verdict ``a'_rec == a`` for O2 (camera frame); count the use; end the game."""
-        demonstrated = self._pending("_demonstrated")
+        demonstrated = self._pending(self._demonstrated, "demonstrated")
         success = self.repertoire.categorise(o2) == demonstrated
         self.repertoire.record(demonstrated, success)
         self.end_game()
@@ -67,10 +67,10 @@ class ImitatorLearner(CategoryLearner):
             raise ValueError(
                 f"feedback verdict must be FAILURE (1) or SUCCESS (2), got {verdict!r}"
             )
-        recognised = self._pending("_recognised")
+        recognised = self._pending(self._recognised, "imitated")
         rep = self.repertoire
         success = verdict == Verdict.SUCCESS
-        o1 = self._o1
+        o1 = self._pending(self._o1, "imitated")
         recovered = self.recovered_action(o1)
         if not success and rep.success_ratio()[recognised] > self.parameters.high_success:
             rep.add(recovered, o1)

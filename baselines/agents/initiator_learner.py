@@ -102,7 +102,7 @@ class InitiatorLearner(CategoryLearner):
 
     def judge(self, o2: np.ndarray) -> bool:
         """Initiator: verdict ``a'_rec == a``; shift ``a`` in the action space; count; end the game."""
-        demonstrated = self._pending("_demonstrated")
+        demonstrated = self._pending(self._demonstrated, "demonstrated")
         rep = self.repertoire
         imitated = rep.categorise(o2)
         success = imitated == demonstrated

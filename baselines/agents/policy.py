@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,24 +19,62 @@ from gymnasium import spaces
 
 from imitation_env.body import Body
 
-__all__ = ["Policy"]
+__all__ = ["Policy", "Seat"]
+
+
+@dataclass(frozen=True)
+class Seat:
+    """What a policy is bound to for one episode: its agent, that agent's body, the action space."""
+
+    agent: str
+    body: Body
+    action_space: spaces.Box
 
 
 class Policy(ABC):
-    """A player of one seat of the imitation game."""
+    """A player of one seat of the imitation game.
 
-    agent: str | None = None
-    body: Body | None = None
-    action_space: spaces.Box | None = None
+    ``agent``, ``body`` and ``action_space`` are those of the :class:`Seat` given to :meth:`bind`;
+    reading them before the policy is bound raises ``ValueError``.
+    """
+
+    _seat: Seat | None = None
 
     def bind(self, agent: str, body: Body, action_space: spaces.Box) -> None:
         """Seat the policy as ``agent`` for a new episode, with its body and the action space.
 
         Stateful policies forget the previous episode here (the paper's agents start empty).
         """
-        self.agent = agent
-        self.body = body
-        self.action_space = action_space
+        self._seat = Seat(agent, body, action_space)
+
+    @property
+    def bound(self) -> bool:
+        """Return whether :meth:`bind` has seated the policy."""
+        return self._seat is not None
+
+    @property
+    def seat(self) -> Seat:
+        """Return the seat the policy is bound to; ``ValueError`` if it is not bound."""
+        if self._seat is None:
+            raise ValueError(
+                f"{type(self).__name__} is not bound: call bind(agent, body, action_space)"
+            )
+        return self._seat
+
+    @property
+    def agent(self) -> str:
+        """Return the name of the agent whose seat this policy plays."""
+        return self.seat.agent
+
+    @property
+    def body(self) -> Body:
+        """Return the bound agent's body (its arm, camera, noise and random stream)."""
+        return self.seat.body
+
+    @property
+    def action_space(self) -> spaces.Box:
+        """Return the environment's action space (7,) of the bound agent."""
+        return self.seat.action_space
 
     @abstractmethod
     def act(self, observation: Mapping[str, Any]) -> np.ndarray:

@@ -31,6 +31,7 @@ from baselines.agents.policy import Policy
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase
 from imitation_env.robot import Arm
+from imitation_env.seeding import child_seed
 
 __all__ = ["RandomPolicy", "RandomPopulation", "random_category_sets"]
 
@@ -38,19 +39,24 @@ __all__ = ["RandomPolicy", "RandomPopulation", "random_category_sets"]
 class RandomPolicy(Policy):
     """Uniform random motions and fair-coin verdicts; no categories."""
 
-    rng: np.random.Generator | None = None
+    _rng: np.random.Generator | None = None
 
     def bind(self, agent: str, body: Body, action_space: spaces.Box) -> None:
         """Seat the policy; its random stream is seeded from ``body.rng``."""
         super().bind(agent, body, action_space)
-        self.rng = np.random.default_rng(int(body.rng.integers(2**63)))
+        self._rng = np.random.default_rng(child_seed(body.rng))
         self._low = np.asarray(action_space.low, dtype=np.float64)
         self._high = np.asarray(action_space.high, dtype=np.float64)
 
+    @property
+    def rng(self) -> np.random.Generator:
+        """Return the policy's own random stream (drawn at :meth:`bind`); ``ValueError`` if unbound."""
+        if self._rng is None:
+            raise ValueError("RandomPolicy is not bound: call bind(agent, body, space)")
+        return self._rng
+
     def act(self, observation: Mapping[str, Any]) -> np.ndarray:
         """Return a uniform random action (7,) float32; in JUDGE its verdict is a fair coin."""
-        if self.rng is None:
-            raise ValueError("RandomPolicy is not bound: call bind(agent, body, space)")
         action = self.rng.uniform(self._low, self._high).astype(np.float32)
         # float32 rounding may step past a bound by one ulp
         action = np.clip(action, self.action_space.low, self.action_space.high)

@@ -46,6 +46,12 @@ _MIN_CAPACITY = 16
 class Repertoire:
     """An agent's action categories: actions, observations, uses and successes (see module doc)."""
 
+    # Storage with spare rows (capacity); the first ``len(self)`` rows are the categories.
+    _actions: np.ndarray
+    _observations: np.ndarray
+    _uses: np.ndarray
+    _successes: np.ndarray
+
     def __init__(self, num_samples: int, capacity: int = _MIN_CAPACITY) -> None:
         """Create an empty repertoire for observations of ``num_samples`` (T >= 2) points."""
         if isinstance(num_samples, bool) or not isinstance(num_samples, int | np.integer):

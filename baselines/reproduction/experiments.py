@@ -58,36 +58,39 @@ from __future__ import annotations
 import zlib
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Any, Literal, get_args
+from typing import Any, get_args
 
 import numba
 import numpy as np
 
 from baselines.agents.category_learner import Selection
-from baselines.agents.imitator_learner import ImitatorLearner
-from baselines.agents.initiator_learner import FailureRule, InitiatorLearner
+from baselines.agents.initiator_learner import FailureRule
+from baselines.agents.learners import Learner, make_learner
 from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
-from baselines.agents.random_policy import RandomPolicy, RandomPopulation
+from baselines.agents.random_policy import RandomPopulation
 from baselines.agents.rollout import play
-from baselines.reproduction.metrics import TrajectoryDistance, category_variance
+from baselines.reproduction.metrics import (
+    TrajectoryDistance,
+    category_variance,
+    imitative_success,
+    number_of_categories,
+)
 from imitation_env import imitation_game_v0
 
 __all__ = [
     "BLOCK_GAMES",
     "DERIVED",
     "EXPERIMENTS",
+    "NAMES",
     "PAPER",
     "Experiment",
-    "make_policy",
     "resolve",
     "run_once",
     "run_seed",
 ]
 
 BLOCK_GAMES = 100  # the paper averages per 100 games and computes the CV every 100 games
-
-Learner = Literal["imitator", "initiator", "random"]
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,16 @@ class Experiment:
         """Return the experiment as a plain dict (for JSON and run keys)."""
         return asdict(self)
 
+    def make_policy(self, parameters: GameParameters) -> Policy:
+        """Return a fresh, unbound policy of this experiment's learner, with its switches."""
+        return make_learner(
+            self.learner,
+            parameters,
+            selection=self.selection,
+            failure_rule=self.failure_rule,
+            imitator_random_add=self.imitator_random_add,
+        )
+
 
 EXPERIMENTS: dict[str, Experiment] = {
     "fig2": Experiment("fig2", 2, feedback=True, calibrated=True, learner="imitator"),
@@ -161,6 +174,9 @@ EXPERIMENTS: dict[str, Experiment] = {
 
 DERIVED: dict[str, str] = {"fig4": "fig2", "fig5": "fig3"}
 """Figures computed from another experiment's runs (CV and ECV)."""
+
+NAMES: tuple[str, ...] = tuple(sorted([*EXPERIMENTS, *DERIVED]))
+"""Every experiment, played or derived, in the order of the paper's figures (fig2 ... fig6_5agents)."""
 
 PAPER: dict[str, dict[str, Any]] = {
     "fig2": {"categories": (345.46, 2.34), "success": (0.95, 0.01)},
@@ -179,8 +195,7 @@ def resolve(names: list[str]) -> tuple[list[str], list[str]]:
     played: list[str] = []
     for name in names:
         if name not in EXPERIMENTS and name not in DERIVED:
-            known = sorted([*EXPERIMENTS, *DERIVED])
-            raise ValueError(f"unknown experiment {name!r}; known: {known}")
+            raise ValueError(f"unknown experiment {name!r}; known: {list(NAMES)}")
         if name not in requested:
             requested.append(name)
         base = DERIVED.get(name, name)
@@ -198,20 +213,6 @@ def run_seed(base_seed: int, experiment: str, run: int) -> int:
     key = zlib.crc32(experiment.encode("utf-8"))  # stable across processes, unlike hash()
     sequence = np.random.SeedSequence(int(base_seed), spawn_key=(key, int(run)))
     return int(sequence.generate_state(1, np.uint64)[0] >> np.uint64(1))
-
-
-def make_policy(experiment: Experiment, parameters: GameParameters) -> Policy:
-    """Return a fresh, unbound policy of ``experiment``'s learner with ``parameters``."""
-    if experiment.learner == "imitator":
-        return ImitatorLearner(parameters, selection=experiment.selection)
-    if experiment.learner == "initiator":
-        return InitiatorLearner(
-            parameters,
-            selection=experiment.selection,
-            failure_rule=experiment.failure_rule,
-            imitator_random_add=experiment.imitator_random_add,
-        )
-    return RandomPolicy()
 
 
 def _experiment(experiment_or_config: Experiment | str) -> Experiment:
@@ -291,7 +292,7 @@ def _play(
         **parameters.env_kwargs(),
     )
     policies = {
-        agent: make_policy(experiment, parameters)
+        agent: experiment.make_policy(parameters)
         if policy_factory is None
         else policy_factory(agent)
         for agent in env.possible_agents
@@ -354,8 +355,8 @@ def _block_row(
         "seed": int(seed),
         "block": block,
         "games": games,
-        "success": float(np.mean(verdicts)),
-        "categories": float(np.mean(sizes)),
+        "success": imitative_success(verdicts),
+        "categories": number_of_categories(sets),
         "distance": float(np.mean(distances)),
         "cv": cv,
         "ecv": ecv,

@@ -203,7 +203,7 @@ def imitative_success(verdicts: ArrayLike) -> float:
     return float(np.mean(verdicts.astype(bool)))
 
 
-def number_of_categories(category_sets: Sequence[ArrayLike | None]) -> float:
+def number_of_categories(category_sets: Sequence[np.ndarray | None]) -> float:
     """Return the mean number of categories over the agents' category sets (None counts as 0)."""
     if len(category_sets) == 0:
         raise ValueError("number_of_categories needs at least one agent")

@@ -33,10 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from baselines.agents.learners import make_learner
 from baselines.agents.policy import Policy
 from baselines.agents.random_policy import RandomPolicy
 from baselines.agents.rollout import evaluate
-from baselines.rl.role_env import paper_agent
 
 __all__ = [
     "HELD_OUT_SEEDS",
@@ -83,7 +83,7 @@ class HeldOut:
     def as_imitator(self, make: Callable[[], Policy], games: int) -> dict[str, Any]:
         """``make()`` as ``agent_1``, the imitator, against the paper's initiator ``agent_0``."""
         return evaluate(
-            lambda: {"agent_0": paper_agent(feedback=True), "agent_1": make()},
+            lambda: {"agent_0": make_learner("imitator"), "agent_1": make()},
             self.seeds,
             games,
             pairing="fixed",
@@ -103,14 +103,14 @@ class HeldOut:
     def imitator_baselines(self, games: int) -> Table:
         """The paper's imitator and the random policy as the imitator."""
         return {
-            "paper's imitator": self.as_imitator(lambda: paper_agent(feedback=True), games),
+            "paper's imitator": self.as_imitator(lambda: make_learner("imitator"), games),
             "random": self.as_imitator(RandomPolicy, games),
         }
 
     def self_play_baselines(self, games: int) -> Table:
         """Populations of the paper's agents and of random policies."""
         return {
-            "paper's agents": self.self_play(lambda agent: paper_agent(feedback=True), games),
+            "paper's agents": self.self_play(lambda agent: make_learner("imitator"), games),
             "random": self.self_play(lambda agent: RandomPolicy(), games),
         }
 

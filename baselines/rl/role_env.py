@@ -84,7 +84,7 @@ step for the imitator, one every second step for the initiator.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -92,13 +92,13 @@ from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper, BaseWrapper
 
-from baselines.agents.imitator_learner import ImitatorLearner
-from baselines.agents.initiator_learner import InitiatorLearner
+from baselines.agents.learners import make_learner
 from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
 from imitation_env import imitation_game_v0
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase, Verdict, make_action
+from imitation_env.seeding import child_seed
 from imitation_env.vision import OBSERVATION_BOUND
 
 __all__ = [
@@ -109,7 +109,6 @@ __all__ = [
     "FlatSeatsParallel",
     "RoleCodec",
     "RoleEnv",
-    "paper_agent",
 ]
 
 ROLES = ("imitator", "initiator", "any")
@@ -121,15 +120,6 @@ _ROLE_PHASES = {
     "any": (Phase.DEMONSTRATE, Phase.IMITATE, Phase.JUDGE, Phase.FEEDBACK),
 }
 _MAX_EMPTY_EPISODES = 100  # episodes in a row without a learned turn before reset gives up
-
-
-def paper_agent(feedback: bool, parameters: GameParameters | None = None) -> Policy:
-    """Return a fresh paper's agent for a game with or without feedback.
-
-    ``feedback=True``: the section-3 learner (:class:`ImitatorLearner`); ``False``: the section-5.2
-    learner (:class:`InitiatorLearner`).
-    """
-    return ImitatorLearner(parameters) if feedback else InitiatorLearner(parameters)
 
 
 class RoleCodec:
@@ -226,7 +216,7 @@ class RoleCodec:
         if self.role == "initiator":
             if phase in (Phase.DEMONSTRATE, Phase.JUDGE):
                 flat[0 if phase == Phase.DEMONSTRATE else 1] = 1.0
-        elif self._phase_at is not None:
+        elif self._phase_at is not None and self._verdict_at is not None:  # role "any"
             flat[self._phase_at + phase] = 1.0
             flat[self._verdict_at + int(observation["verdict"])] = 1.0
         if phase in (Phase.IMITATE, Phase.JUDGE):
@@ -262,7 +252,8 @@ class RoleCodec:
 class RoleEnv(gymnasium.Env):
     """One seat of the imitation game as a single-agent Gymnasium env (see the module docstring)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    # gymnasium.Env declares metadata an instance attribute, so it cannot be a ClassVar here.
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
 
     def __init__(
         self,
@@ -280,10 +271,11 @@ class RoleEnv(gymnasium.Env):
 
         ``policies``: agent name -> Policy for the other seats (and, with random pairing, for the
         learned seat's turns outside its role); missing seats get ``policy_factory()`` (default:
-        :func:`paper_agent` for the game's feedback setting). ``parameters``: the paper's
-        :class:`GameParameters`, for the default agents and the environment's noise and T (explicit
-        ``env_kwargs`` win). ``env_kwargs``: the environment's arguments (default ``num_agents=2``;
-        ``pairing="fixed"`` for two agents, ``"random"`` for more).
+        :func:`~baselines.agents.learners.make_learner` of the game's feedback setting).
+        ``parameters``: the paper's :class:`GameParameters`, for the default agents and the
+        environment's noise and T (explicit ``env_kwargs`` win). ``env_kwargs``: the environment's
+        arguments (default ``num_agents=2``; ``pairing="fixed"`` for two agents, ``"random"`` for
+        more).
         """
         super().__init__()
         if role not in ROLES:
@@ -328,7 +320,9 @@ class RoleEnv(gymnasium.Env):
                     f"policies[{agent!r}] must be a Policy, got {type(policy).__name__}"
                 )
         feedback = kwargs.get("feedback", True)
-        factory = policy_factory or (lambda: paper_agent(feedback, parameters))
+        factory = policy_factory or (
+            lambda: make_learner("imitator" if feedback else "initiator", parameters)
+        )
         # with random pairing the learned seat also has turns outside its role ("any" has none)
         other_roles = kwargs["pairing"] == "random" and role != "any"
         needs_policy = [a for a in agents if a != learned_agent or other_roles]
@@ -356,7 +350,7 @@ class RoleEnv(gymnasium.Env):
         """Start an episode; return the learned seat's first role observation and ``{"games": []}``."""
         super().reset(seed=seed)
         for _ in range(_MAX_EMPTY_EPISODES):
-            self._start_episode(int(self.np_random.integers(2**63 - 1)))
+            self._start_episode(child_seed(self.np_random))
             observation, _, games = self._play_others()
             if observation is not None:
                 return observation, {"games": games}

@@ -121,13 +121,14 @@ def _init_worker(parent: int) -> None:
 # -- backends: each yields ("started", run) and ("finished", run, outcome) events --------------
 
 
-def _serial(runs: Sequence[Run], function: RunFunction, jobs: int, address: str | None):
+def _serial(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
     for run in runs:
         yield ("started", run)
         yield ("finished", run, execute(function, run.key, run.parameters, run.run_seed))
 
 
-def _local(runs: Sequence[Run], function: RunFunction, jobs: int, address: str | None):
+def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
+    workers = default_jobs() if jobs is None else jobs
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -136,13 +137,16 @@ def _local(runs: Sequence[Run], function: RunFunction, jobs: int, address: str |
     queue = list(reversed(runs))
     while queue:
         pool = ProcessPoolExecutor(
-            max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),)
+            max_workers=workers,
+            mp_context=context,
+            initializer=_init_worker,
+            initargs=(os.getpid(),),
         )
         in_flight: dict[Any, Run] = {}
         broken = False
         try:
             while queue or in_flight:
-                while queue and len(in_flight) < jobs and not broken:
+                while queue and len(in_flight) < workers and not broken:
                     run = queue[-1]
                     try:
                         future = pool.submit(
@@ -284,8 +288,6 @@ def play_runs(
         raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
     if address is not None and backend != "ray":
         raise ValueError(f"address is for the ray backend, not {backend!r}")
-    if backend == "local" and jobs is None:
-        jobs = default_jobs()
     if backend == "serial":
         jobs = 1
     runs = list({run.key: run for run in runs}.values())  # a key names one run

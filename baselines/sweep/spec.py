@@ -45,8 +45,9 @@ Runs and their keys
 :meth:`SweepSpec.runs` expands the grid (in the order the grid's names are given, last name fastest)
 times the seeds. A run's *key* is a stable hash (SHA-256 of canonical JSON) of its parameters and
 seed; parameters set to their schema default are left out of the key, so spelling out a default does
-not make a new run. The seed the run function receives (``run_seed``) is derived from the key, never
-from a position in a queue, so results depend neither on the backend nor on the number of workers.
+not make a new run. The seed the run function receives (``run_seed``) is derived from the key
+(:func:`key_seed`), never from a position in a queue, so results depend neither on the backend nor
+on the number of workers.
 The key holds neither the package version nor the defaults: a run stored by an older version of the
 code is reused (its record says which version played it); sweep into a new directory to replay.
 """
@@ -82,12 +83,13 @@ __all__ = [
     "SweepSpec",
     "build_spec",
     "flag_overrides",
+    "key_seed",
     "load_spec",
     "parameters_from_callable",
     "parameters_from_dataclass",
+    "parse_assignments",
     "parse_value",
     "run_key",
-    "run_seed",
     "spec_from_flags",
 ]
 
@@ -239,7 +241,7 @@ def run_key(parameters: Mapping[str, Any], seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
-def run_seed(key: str) -> int:
+def key_seed(key: str) -> int:
     """Return the seed a run's function receives, derived from its key (below 2**32)."""
     digest = hashlib.sha256(f"run-seed:{key}".encode()).digest()
     return int.from_bytes(digest[:8], "big") % RUN_SEED_BOUND
@@ -290,7 +292,7 @@ class SweepSpec:
             resolved = None if self.resolve is None else self.resolve(merged)
             for seed in self.seeds:
                 key = run_key(explicit, seed)
-                result.append(Run(merged, seed, key, run_seed(key), tuple(point.items()), resolved))
+                result.append(Run(merged, seed, key, key_seed(key), tuple(point.items()), resolved))
         return result
 
     def to_dict(self) -> dict[str, Any]:
@@ -473,6 +475,23 @@ def _assignment(text: str, flag: str) -> tuple[str, str]:
     if not sep or not name.strip() or not value.strip():
         raise SpecError(f"{flag} {text!r}: expected NAME=VALUE")
     return name.strip(), value.strip()
+
+
+def parse_assignments(
+    texts: Sequence[str], parameters: Mapping[str, Parameter], flag: str
+) -> dict[str, Any]:
+    """Return ``{NAME: value}`` for ``NAME=VALUE`` texts, each value read as TOML and checked.
+
+    ``parameters`` are the names allowed and their types (:meth:`Parameter.coerce`); SpecError
+    names the flag and what was wrong. The sweep's ``--set`` reads its values the same way.
+    """
+    values: dict[str, Any] = {}
+    for text in texts:
+        name, value = _assignment(text, flag)
+        if name not in parameters:
+            raise SpecError(f"{flag} {text!r}: NAME must be one of {sorted(parameters)}")
+        values[name] = parameters[name].coerce(parse_value(value), f"{flag} {name}")
+    return values
 
 
 def flag_overrides(

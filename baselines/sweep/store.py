@@ -34,6 +34,7 @@ import contextlib
 import json
 import math
 import os
+import sys
 import tempfile
 from collections.abc import Iterator, Mapping
 from datetime import datetime, timezone
@@ -153,11 +154,9 @@ class RunStore:
         self.create()
         handle = open(self.directory / ".lock", "a+")  # noqa: SIM115 (held for the block)
         try:
-            try:
+            if sys.platform != "win32":  # flock is POSIX; elsewhere trust the user
                 import fcntl
-            except ImportError:  # no flock on this platform: trust the user
-                fcntl = None
-            if fcntl is not None:
+
                 try:
                     fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
                 except OSError:

@@ -127,6 +127,7 @@ from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.motions import RecentDemonstrations, same_motion_threshold
 from imitation_env.noise import Noise
 from imitation_env.robot import Arm
+from imitation_env.seeding import child_seed
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
 __all__ = [
@@ -327,7 +328,7 @@ class _Game:
         self.bodies = {}
         for agent in self.agents:
             camera = Camera.random(rng, max_translation=_CAMERA_TRANSLATION)
-            body_rng = np.random.default_rng(int(rng.integers(2**63)))
+            body_rng = np.random.default_rng(child_seed(rng))
             self.bodies[agent] = Body(
                 self.arm,
                 camera,
