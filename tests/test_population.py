@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from baselines.agents.learners import make_learner
 from baselines.agents.probes import (
     ConstantPolicy,
     Copier,
@@ -21,7 +22,6 @@ from baselines.reproduction.population import (
     measure,
     measure_over,
 )
-from baselines.rl.role_env import paper_agent
 
 QUIET = {"execution_noise": 0.0, "observation_noise": 0.0}
 
@@ -85,9 +85,9 @@ def test_random_and_copier_populations_repeat_nothing():
 
 
 def test_judges_and_o1_do_not_buy_bits():
-    paper = measure(_pair(lambda: paper_agent(feedback=True)), 4, 150, last=80)
-    liar = measure(_pair(lambda: FixedJudge(paper_agent(feedback=True), True)), 4, 150, last=80)
-    deaf = measure(_pair(lambda: IgnoresO1(paper_agent(feedback=True))), 4, 150, last=80)
+    paper = measure(_pair(lambda: make_learner("imitator")), 4, 150, last=80)
+    liar = measure(_pair(lambda: FixedJudge(make_learner("imitator"), True)), 4, 150, last=80)
+    deaf = measure(_pair(lambda: IgnoresO1(make_learner("imitator"))), 4, 150, last=80)
     assert liar["judged_success"] == 1.0
     assert liar["bits"] < paper["bits"]
     assert deaf["ground_truth_success"] < paper["ground_truth_success"]
