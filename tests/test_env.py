@@ -283,7 +283,7 @@ def test_parallel_bad_input():
     ],
 )
 def test_bad_arguments_are_refused_at_construction(kwargs, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises((TypeError, ValueError), match=message):
         imitation_game_v0.env(**kwargs)
 
 

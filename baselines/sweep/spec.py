@@ -423,7 +423,7 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
             merged = {**fixed, **point}
             try:
                 schema.check(merged)
-            except ValueError as error:
+            except (TypeError, ValueError) as error:
                 label = ", ".join(f"{k}={v!r}" for k, v in point.items()) or "the fixed parameters"
                 where = "grid point " + label if point else label
                 raise SpecError(f"{where}: {error}") from None

@@ -94,15 +94,21 @@ There are no terminations.
 
 Arguments
 ---------
-``num_agents`` (>= 2, default 2), ``feedback`` (default True: section 3; False: section 5.2),
-``calibrated`` (default True), ``pairing`` (``"random"``, default: the paper's random pair every game;
-``"fixed"``: with two agents only, ``agent_0`` always initiates and ``agent_1`` always imitates, for
-training one role), ``num_games`` (>= 1, default 10000, the paper's run), ``num_samples``
-(T >= 2, default 50: enough samples to resolve the curved joint-space path; DTW costs O(T^2)),
+``num_agents`` (2 to :data:`MAX_NUM_AGENTS` = 1000, default 2), ``feedback`` (default True:
+section 3; False: section 5.2), ``calibrated`` (default True), ``pairing`` (``"random"``,
+default: the paper's random pair every game; ``"fixed"``: with two agents only, ``agent_0``
+always initiates and ``agent_1`` always imitates, for training one role), ``num_games`` (>= 1,
+default 10000, the paper's run), ``num_samples`` (T from 2 to :data:`MAX_NUM_SAMPLES` = 2000,
+default 50: enough samples to resolve the curved joint-space path; DTW costs O(T^2)),
 ``execution_noise`` and ``observation_noise`` (>= 0, default 0.05: the paper's "noise (e.g. 5%)"),
 ``noise_mode`` (``"physical"``, default, ``"range"`` or ``"relative"``: see
 :mod:`imitation_env.noise`), ``reward`` (``"verdict"``, ``"similarity"`` or ``"discrimination"``),
 ``render_mode`` (``None``, ``"rgb_array"`` or ``"human"``).
+Booleans must be ``bool`` (or ``numpy.bool_``), integers any integral type but a bool; a value of
+the wrong type raises TypeError, one out of range ValueError, naming the argument
+(:func:`checked_arguments`). ``reset(seed=...)`` takes ``None`` or any integer >= 0 (numpy integers
+included, bools not) and ``options`` ``None`` or a dict; a refused reset (or step, or constructor)
+changes nothing: the env stays in its previous valid state.
 
 Version history
 ---------------
@@ -113,29 +119,36 @@ Version history
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, get_args
 
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from numpy.typing import ArrayLike
 from pettingzoo import AECEnv, ParallelEnv
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.motions import RecentDemonstrations, same_motion_threshold
-from imitation_env.noise import Noise
+from imitation_env.noise import Noise, NoiseMode
 from imitation_env.robot import Arm
 from imitation_env.seeding import child_seed
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
 __all__ = [
+    "MAX_NUM_AGENTS",
+    "MAX_NUM_SAMPLES",
+    "NOISE_MODES",
     "PAIRINGS",
     "REWARDS",
     "Phase",
     "Verdict",
     "action_bounds",
+    "checked_arguments",
+    "checked_seed",
     "env",
     "make_action",
     "parallel_env",
@@ -173,6 +186,7 @@ _IDLE, _DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK = (
 
 REWARDS = ("verdict", "similarity", "discrimination")
 PAIRINGS = ("random", "fixed")
+NOISE_MODES: tuple[str, ...] = get_args(NoiseMode)
 VERDICT_INDEX = ACTION_SIZE  # the verdict's place in the action vector
 _CAMERA_TRANSLATION = 0.5  # metres: how far a random camera's origin may sit from the world's
 
@@ -198,6 +212,85 @@ def make_action(motion: ArrayLike | None = None, success: bool = False) -> np.nd
         action[:ACTION_SIZE] = np.asarray(motion, dtype=np.float32).reshape(ACTION_SIZE)
     action[VERDICT_INDEX] = 1.0 if success else -1.0
     return action
+
+
+MAX_NUM_AGENTS = 1000
+"""The largest population the environment accepts (a reset draws a camera and a stream per agent)."""
+MAX_NUM_SAMPLES = 2000
+"""The largest ``num_samples`` (T) accepted: a game computes DTW in O(T^2), ~7 ms per game at T=2000."""
+
+
+def _integer(name: str, value: Any, low: int, high: int | None = None) -> int:
+    """Return ``value`` as an int in ``[low, high]``; TypeError/ValueError naming ``name``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    if value < low or (high is not None and value > high):
+        bound = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ValueError(f"{name} must be {bound}, got {value!r}")
+    return int(value)
+
+
+def _boolean(name: str, value: Any) -> bool:
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(
+            f"{name} must be a bool (True or False), got {type(value).__name__} {value!r}"
+        )
+    return bool(value)
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+    return value
+
+
+def _noise_level(name: str, value: Any) -> float:
+    if isinstance(value, bool | np.bool_) or not isinstance(
+        value, int | float | np.integer | np.floating
+    ):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+def checked_arguments(**arguments: Any) -> dict[str, Any]:
+    """Return the environment's arguments checked and normalised to plain Python values.
+
+    Every argument of :class:`raw_env` but ``render_mode`` may be given (those not given are not
+    checked). Raises TypeError for a value of the wrong type (booleans must be ``bool`` or
+    ``numpy.bool_``; integers any integral type but a bool) and ValueError for one out of range,
+    both naming the argument. It changes nothing, so a refused constructor leaves nothing behind.
+    """
+    result = dict(arguments)
+    checks = {
+        "num_agents": lambda v: _integer("num_agents", v, 2, MAX_NUM_AGENTS),
+        "feedback": lambda v: _boolean("feedback", v),
+        "calibrated": lambda v: _boolean("calibrated", v),
+        "num_games": lambda v: _integer("num_games", v, 1),
+        "num_samples": lambda v: _integer("num_samples (T)", v, 2, MAX_NUM_SAMPLES),
+        "execution_noise": lambda v: _noise_level("execution_noise", v),
+        "observation_noise": lambda v: _noise_level("observation_noise", v),
+        "noise_mode": lambda v: _choice("noise_mode", v, NOISE_MODES),
+        "reward": lambda v: _choice("reward", v, REWARDS),
+        "pairing": lambda v: _choice("pairing", v, PAIRINGS),
+    }
+    unknown = sorted(set(arguments) - set(checks))
+    if unknown:
+        raise TypeError(f"unknown argument(s) {unknown}; expected some of {list(checks)}")
+    for name, value in arguments.items():
+        result[name] = checks[name](value)
+    if result.get("pairing") == "fixed" and result.get("num_agents", 2) != 2:
+        raise ValueError(f'pairing="fixed" needs num_agents=2, got {result["num_agents"]}')
+    return result
+
+
+def checked_seed(seed: Any) -> int | None:
+    """Return a reset seed as an int (or None); TypeError/ValueError unless an integer >= 0.
+
+    Any integral type is accepted (numpy integers included), a bool is not.
+    """
+    return None if seed is None else _integer("seed", seed, 0)
 
 
 @dataclass
@@ -242,47 +335,21 @@ class _Game:
         reward: str,
         pairing: str,
     ) -> None:
-        if isinstance(num_agents, bool) or not isinstance(num_agents, (int, np.integer)):
-            raise ValueError(f"num_agents must be an integer, got {num_agents!r}")
-        if num_agents < 2:
-            raise ValueError(
-                f"num_agents must be at least 2 (an initiator and an imitator), got {num_agents}"
-            )
-        if (
-            isinstance(num_games, bool)
-            or not isinstance(num_games, (int, np.integer))
-            or num_games < 1
-        ):
-            raise ValueError(f"num_games must be a positive integer, got {num_games!r}")
-        if isinstance(num_samples, bool) or not isinstance(num_samples, (int, np.integer)):
-            raise ValueError(f"num_samples must be an integer, got {num_samples!r}")
-        if num_samples < 2:
-            raise ValueError(f"num_samples (T) must be at least 2, got {num_samples}")
-        if pairing not in PAIRINGS:
-            raise ValueError(f"pairing must be one of {PAIRINGS}, got {pairing!r}")
-        if pairing == "fixed" and num_agents != 2:
-            raise ValueError(f'pairing="fixed" needs num_agents=2, got {num_agents}')
-        if reward not in REWARDS:
-            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
-        for name, level in (
-            ("execution_noise", execution_noise),
-            ("observation_noise", observation_noise),
-        ):
-            if (
-                not isinstance(level, (int, float, np.floating, np.integer))
-                or not np.isfinite(level)
-                or level < 0
-            ):
-                raise ValueError(f"{name} must be a finite number >= 0, got {level!r}")
-        self.num_agents = int(num_agents)
-        self.feedback = bool(feedback)
-        self.calibrated = bool(calibrated)
-        self.num_games = int(num_games)
-        self.num_samples = int(num_samples)
-        self.reward = reward
-        self.pairing = pairing
-        self.execution_noise = Noise(float(execution_noise), noise_mode)  # validates the mode
-        self.observation_noise = Noise(float(observation_noise), noise_mode)
+        arguments = checked_arguments(
+            num_agents=num_agents, feedback=feedback, calibrated=calibrated, num_games=num_games,
+            num_samples=num_samples, execution_noise=execution_noise,
+            observation_noise=observation_noise, noise_mode=noise_mode, reward=reward,
+            pairing=pairing,
+        )  # fmt: skip
+        self.num_agents = arguments["num_agents"]
+        self.feedback = arguments["feedback"]
+        self.calibrated = arguments["calibrated"]
+        self.num_games = arguments["num_games"]
+        self.num_samples = arguments["num_samples"]
+        self.reward = arguments["reward"]
+        self.pairing = arguments["pairing"]
+        self.execution_noise = Noise(arguments["execution_noise"], arguments["noise_mode"])
+        self.observation_noise = Noise(arguments["observation_noise"], arguments["noise_mode"])
         # the discrimination reward's same-motion threshold (m), tied to the execution noise
         self.motion_threshold = (
             same_motion_threshold(self.execution_noise, self.num_samples)
@@ -291,6 +358,7 @@ class _Game:
         )
         self.recent: dict[str, RecentDemonstrations] = {}
         self.agents = [f"agent_{i}" for i in range(self.num_agents)]
+        self._agent_names = frozenset(self.agents)
         self.arm = Arm()
         low, high = action_bounds(self.arm)
         self.action_space = spaces.Box(low, high, dtype=np.float32)
@@ -320,8 +388,14 @@ class _Game:
 
     # -- episode ---------------------------------------------------------------------------------
 
-    def reset(self, seed: int | None) -> None:
-        """Draw the cameras and the bodies' streams from ``seed`` and start the first game."""
+    def reset(self, seed: int | None, options: Mapping[str, Any] | None = None) -> None:
+        """Draw the cameras and the bodies' streams from ``seed`` and start the first game.
+
+        A bad ``seed`` or ``options`` raises before anything changes (see :func:`checked_seed`).
+        """
+        seed = checked_seed(seed)
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
         if seed is not None or self.np_random is None:
             self.np_random, _ = seeding.np_random(seed)
         rng = self.np_random
@@ -372,6 +446,8 @@ class _Game:
     def observation(self, agent: str) -> dict[str, Any]:
         """Return what ``agent`` observes now (see the module docstring)."""
         if agent != self.acting_agent:
+            if not isinstance(agent, str) or agent not in self._agent_names:
+                raise ValueError(f"unknown agent {agent!r}; the agents are {self.agents}")
             return {"phase": 0, "trajectory": self._zeros.copy(), "verdict": 0}  # IDLE
         phase = self.phase
         trajectory = self._zeros
@@ -556,7 +632,9 @@ class raw_env(AECEnv):
         render_mode: str | None = None,
     ) -> None:
         super().__init__()
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        if render_mode is not None and (
+            not isinstance(render_mode, str) or render_mode not in self.metadata["render_modes"]
+        ):
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
             )
@@ -588,7 +666,7 @@ class raw_env(AECEnv):
         return self.game.bodies[agent]
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
-        self.game.reset(seed)
+        self.game.reset(seed, options)
         self.agents = list(self.possible_agents)
         self.rewards = dict.fromkeys(self.agents, 0.0)
         self._cumulative_rewards = dict.fromkeys(self.agents, 0.0)
@@ -656,7 +734,11 @@ class parallel_env(ParallelEnv):
         "render_fps": 2,
     }
 
-    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, render_mode: str | None = None, **kwargs: Any) -> None:
+        if args:  # parallel_env(2) must not make 2 the render mode
+            raise TypeError(
+                f"parallel_env takes keyword arguments only (e.g. num_agents=2), got {args!r}"
+            )
         unknown = set(kwargs) - set(_GAME_ARGUMENTS)
         if unknown:
             raise TypeError(
@@ -679,12 +761,16 @@ class parallel_env(ParallelEnv):
         return self._aec.body(agent)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        self.game.reset(seed)
+        self.game.reset(seed, options)
         self.agents = list(self.possible_agents)
         observations = {agent: self.game.observation(agent) for agent in self.agents}
         return observations, {agent: {} for agent in self.agents}
 
     def step(self, actions: dict[str, Any]):
+        if not isinstance(actions, Mapping):
+            raise TypeError(
+                f"actions must be a dict of agent name -> action, got {type(actions).__name__}"
+            )
         if not self.agents:
             raise RuntimeError("step() called on a finished episode: call reset() first")
         missing = [agent for agent in self.agents if agent not in actions]
@@ -715,6 +801,20 @@ class parallel_env(ParallelEnv):
 
 def env(**kwargs: Any) -> AECEnv:
     """Return the AEC environment with PettingZoo's order-enforcing wrapper (see module docstring)."""
-    from pettingzoo.utils import wrappers
+    return _OrderEnforcing(raw_env(**kwargs))
 
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+
+class _OrderEnforcing(OrderEnforcingWrapper):
+    """PettingZoo's order-enforcing wrapper, but a refused ``reset`` leaves it as it was.
+
+    PettingZoo's marks the env as reset before resetting it, so after a refused reset (a bad seed)
+    the next ``step`` would reach an env that was never reset.
+    """
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> None:
+        has_reset, has_updated = self._has_reset, self._has_updated
+        try:
+            super().reset(seed=seed, options=options)
+        except BaseException:
+            self._has_reset, self._has_updated = has_reset, has_updated
+            raise
