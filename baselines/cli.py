@@ -35,20 +35,31 @@ retry them) or another sweep holds ``DIR``, 2 for a bad spec or bad options.
 
 ``sweep-report`` writes ``summary.csv``, ``summary.md`` and figures (:mod:`baselines.sweep.report`)
 and prints the markdown table.
+
+Errors: every failure is one line on stderr, ``imitation-game COMMAND: error: ...``, never a
+traceback (``--debug``, before or after the command, shows it): exit status 2 for bad input (an
+option, a spec, an ``--out`` that is a file, unwritable or cannot be created), 1 for a failure of
+the run (failed runs, a full disk, a lost Ray cluster, another process holding the directory),
+130 when interrupted (Ctrl-C; the finished runs are kept, the same command resumes). Warnings
+(e.g. an invalid run record moved aside) are one line each too. See docs/FAILURES.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
 import time
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
+from pathlib import Path
 from typing import Any
 
 from baselines.agents.parameters import GameParameters
 from baselines.reproduction.experiments import NAMES, resolve
 from baselines.reproduction.runner import reproduce
-from baselines.reproduction.runs import default_schema, run_experiment
+from baselines.reproduction.runs import ROW_SCHEMA, default_schema, run_experiment
 from baselines.reproduction.summary import format_table
 from baselines.sweep.backends import run_sweep
 from baselines.sweep.report import write_report
@@ -59,9 +70,9 @@ from baselines.sweep.spec import (
     parse_assignments,
     spec_from_flags,
 )
-from baselines.sweep.store import RunStore, SweepLocked
+from baselines.sweep.store import RunStore
 
-__all__ = ["QUICK_GAMES", "QUICK_RUNS", "main"]
+__all__ = ["QUICK_GAMES", "QUICK_RUNS", "BadInput", "main"]
 
 QUICK_RUNS = 2
 QUICK_GAMES = 10000
@@ -79,10 +90,30 @@ def _experiments(values: Sequence[str] | None) -> list[str]:
     return requested
 
 
+class BadInput(ValueError):
+    """A command line the CLI refuses (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (and raised, so that ``main`` returns 2)."""
+
+    def error(self, message: str) -> Any:  # argparse's would print the usage and exit
+        raise BadInput(f"{message} (see {self.prog} --help)")
+
+
+def _add_debug(parser: argparse.ArgumentParser, default: Any) -> None:
+    parser.add_argument(
+        "--debug", action="store_true", default=default, help="show the traceback of an error"
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="imitation-game", description=__doc__.split("\n\n")[0])
+    parser = _Parser(prog="imitation-game", description=__doc__.split("\n\n")[0])
+    _add_debug(parser, False)
     commands = parser.add_subparsers(dest="command", required=True)
     rep = commands.add_parser("reproduce", help="reproduce the paper's figures 2-6 and numbers")
+    rep.set_defaults(handler=reproduce_command)
+    _add_debug(rep, argparse.SUPPRESS)
     rep.add_argument("--experiments", nargs="+", metavar="NAME", help="default: all")
     rep.add_argument("--runs", type=int, help="runs per experiment (default: the paper's)")
     rep.add_argument("--games", type=int, help="games per run (default: 10000)")
@@ -137,6 +168,7 @@ def _register_sweep_commands(subparsers: Any) -> None:
     sweep.add_argument("--dry-run", action="store_true", help="validate and count; play nothing")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.set_defaults(handler=sweep_command)
+    _add_debug(sweep, argparse.SUPPRESS)
 
     report = subparsers.add_parser(
         "sweep-report",
@@ -151,31 +183,49 @@ def _register_sweep_commands(subparsers: Any) -> None:
     )
     report.add_argument("--out", metavar="DIR", help="where to write (default DIR/report)")
     report.set_defaults(handler=report_command)
+    _add_debug(report, argparse.SUPPRESS)
 
 
-def _error(command: str, message: str, status: int = 2) -> int:
-    print(f"imitation-game {command}: error: {message}", file=sys.stderr)
-    return status
+def _checked_out(option: str, value: str, create: bool = True) -> Path:
+    """Return ``value`` as the directory to write into, created; BadInput if it cannot be."""
+    if not value.strip():
+        raise BadInput(f"{option}: empty path (give a directory)")
+    path = Path(value)
+    if path.exists() and not path.is_dir():
+        raise BadInput(f"{option} {value}: exists and is not a directory")
+    if not create:
+        return path
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise BadInput(f"{option} {value}: cannot create it ({error.strerror})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise BadInput(f"{option} {value}: not writable")
+    return path
 
 
 def sweep_command(args: argparse.Namespace) -> int:
     """Run ``imitation-game sweep``; return the exit status."""
-    try:
-        schema = default_schema()
-        if args.spec is not None:
-            overrides = flag_overrides(args.seeds, args.set, args.grid, args.name)
-            spec = load_spec(args.spec, schema, overrides)
-        else:
-            spec = spec_from_flags(schema, args.seeds, args.set, args.grid, args.name)
-        if args.jobs is not None and args.jobs < 1:
-            raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
-        if args.address is not None and args.backend != "ray":
-            raise ValueError("--address is for --backend ray")
-    except ValueError as error:
-        return _error("sweep", str(error))
+    schema = default_schema()
+    if args.spec is not None:
+        overrides = flag_overrides(args.seeds, args.set, args.grid, args.name)
+        spec = load_spec(args.spec, schema, overrides)
+    elif args.seeds is None:
+        what = "--set/--grid without --seeds" if args.set or args.grid else "no sweep"
+        raise BadInput(
+            f"{what}: give a SPEC.toml, or --seeds with --set/--grid "
+            "(e.g. --seeds 3 --set experiment=fig2)"
+        )
+    else:
+        spec = spec_from_flags(schema, args.seeds, args.set, args.grid, args.name)
+    if args.jobs is not None and args.jobs < 1:
+        raise BadInput(f"--jobs must be at least 1, got {args.jobs}")
+    if args.address is not None and args.backend != "ray":
+        raise BadInput("--address is for --backend ray")
+    out = _checked_out("--out", args.out, create=not args.dry_run)
     runs = spec.runs()
     if args.dry_run:
-        stored = RunStore(args.out).finished()
+        stored = RunStore(out, ROW_SCHEMA).finished()
         keys = {run.key for run in runs}
         grid = ", ".join(f"{name} ({len(values)})" for name, values in spec.grid.items())
         print(
@@ -183,18 +233,16 @@ def sweep_command(args: argparse.Namespace) -> int:
             f"{len(spec.seeds)} seeds = {len(keys)} runs; {len(keys & stored)} already in {args.out}"
         )
         return 0
-    try:
-        summary = run_sweep(
-            spec, args.out, run_experiment, backend=args.backend, jobs=args.jobs, address=args.address,
-            progress=not args.no_progress,
-        )  # fmt: skip
-    except SweepLocked as error:
-        return _error("sweep", str(error), status=1)
-    except (ValueError, RuntimeError) as error:
-        return _error("sweep", str(error))
-    temporary, corrupt = summary.cleaned
-    if temporary or corrupt:
-        print(f"cleaned {temporary} temporary file(s) and {corrupt} unreadable record(s)")
+    summary = run_sweep(
+        spec, out, run_experiment, backend=args.backend, jobs=args.jobs, address=args.address,
+        progress=not args.no_progress, rows=ROW_SCHEMA,
+    )  # fmt: skip
+    temporary, invalid = summary.cleaned
+    if temporary or invalid:
+        print(
+            f"cleaned {temporary} temporary file(s); moved {invalid} invalid record(s) to "
+            f"{out / 'invalid'}"
+        )
     print(
         f"{spec.name}: {summary.skipped + summary.finished}/{summary.total} runs stored in "
         f"{args.out} ({summary.finished} now, {summary.skipped} already)"
@@ -203,8 +251,8 @@ def sweep_command(args: argparse.Namespace) -> int:
         key, failure = next(iter(summary.failed.items()))
         last = failure.strip().splitlines()[-1] if failure.strip() else failure
         print(
-            f"{len(summary.failed)} run(s) failed (details in {args.out}/failed/; run again to "
-            f"retry); e.g. {key}: {last}",
+            f"imitation-game sweep: error: {len(summary.failed)} run(s) failed (details in "
+            f"{args.out}/failed/; run again to retry); e.g. {key}: {last}",
             file=sys.stderr,
         )
         return 1
@@ -214,12 +262,13 @@ def sweep_command(args: argparse.Namespace) -> int:
 
 def report_command(args: argparse.Namespace) -> int:
     """Run ``imitation-game sweep-report``; return the exit status."""
-    try:
-        report, written = write_report(
-            args.directory, out=args.out, x=args.x, hue=args.hue, metric=args.metric
-        )
-    except ValueError as error:
-        return _error("sweep-report", str(error))
+    directory = Path(args.directory)
+    if not directory.is_dir():
+        raise BadInput(f"{args.directory}: not a directory")
+    out = _checked_out("--out", args.out) if args.out is not None else None
+    report, written = write_report(
+        directory, out=out, x=args.x, hue=args.hue, metric=args.metric, rows=ROW_SCHEMA
+    )
     print(written[1].read_text().rstrip())  # summary.md
     if len(report.versions) > 1:
         print(f"\nnote: the runs were played with different versions: {report.versions}")
@@ -227,42 +276,86 @@ def report_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the console script; return the exit status."""
-    parser = _parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "handler", None) is not None:  # sweep, sweep-report
-        return args.handler(args)
-    try:
-        parameters = _parameters(args.set)
-        experiments = _experiments(args.experiments)
-        runs, games = args.runs, args.games
-        if args.quick:
-            runs = QUICK_RUNS if runs is None else runs
-            games = QUICK_GAMES if games is None else games
-        start = time.perf_counter()
-        summary = reproduce(
-            experiments,
-            args.out,
-            runs=runs,
-            games=games,
-            seed=args.seed,
-            jobs=args.jobs,
-            parameters=parameters,
-            progress=not args.no_progress,
-            figures=not args.no_figures,
-            backend=args.backend,
-            address=args.address,
-        )
-    except ValueError as error:
-        parser.error(str(error))
-    except RuntimeError as error:  # failed runs, another process writing into --out, no Ray
-        print(f"imitation-game reproduce: error: {error}", file=sys.stderr)
-        return 1
+def reproduce_command(args: argparse.Namespace) -> int:
+    """Run ``imitation-game reproduce``; return the exit status."""
+    parameters = _parameters(args.set)
+    experiments = _experiments(args.experiments)
+    out = _checked_out("--out", args.out)
+    runs, games = args.runs, args.games
+    if args.quick:
+        runs = QUICK_RUNS if runs is None else runs
+        games = QUICK_GAMES if games is None else games
+    start = time.perf_counter()
+    summary = reproduce(
+        experiments,
+        out,
+        runs=runs,
+        games=games,
+        seed=args.seed,
+        jobs=args.jobs,
+        parameters=parameters,
+        progress=not args.no_progress,
+        figures=not args.no_figures,
+        backend=args.backend,
+        address=args.address,
+    )
     elapsed = time.perf_counter() - start
     print(format_table(summary["experiments"]))
     print(f"\nwrote {args.out}/blocks.csv, summary.json and figures; wall time {elapsed:.1f} s")
     return 0
+
+
+@contextlib.contextmanager
+def _one_line_warnings(prog: str) -> Iterator[None]:
+    """Show warnings as one line each on stderr (not Python's two, with a source line)."""
+
+    def show(message: Any, category: Any, *args: Any, **kwargs: Any) -> None:
+        print(f"{prog}: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
+
+
+def _one_line(error: BaseException) -> str:
+    if isinstance(error, OSError) and error.strerror:
+        where = f"{error.filename}: " if error.filename else ""
+        return f"{where}{error.strerror}"
+    text = " ".join(str(error).split()) or type(error).__name__
+    if isinstance(error, ValueError | RuntimeError | OSError):
+        return text
+    return f"{type(error).__name__}: {text} (run with --debug for the traceback)"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the console script; return the exit status (0, 1 run failed, 2 bad input, 130 Ctrl-C).
+
+    Every error is one line on stderr unless ``--debug`` is given (then the traceback).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    prog = "imitation-game"
+    try:
+        args = _parser().parse_args(argv)
+        prog = f"imitation-game {args.command}"
+        with _one_line_warnings(prog):
+            return args.handler(args)
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(
+            f"{prog}: interrupted; the finished runs are kept: the same command resumes",
+            file=sys.stderr,
+        )
+        return 130
+    except Exception as error:
+        if debug:
+            raise
+        # ValueError is bad input (options, specs, the output directory), found before anything
+        # runs; the rest is a failure of the run (failed runs, a full disk, another sweep, Ray)
+        status = 2 if isinstance(error, ValueError) else 1
+        print(f"{prog}: error: {_one_line(error)}", file=sys.stderr)
+        return status
 
 
 if __name__ == "__main__":

@@ -186,8 +186,7 @@ def test_console_script_writes_outputs_and_prints_the_table(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["parameters"]["num_samples"] == 20
     assert summary["experiments"]["fig2"]["categories_std"] is None  # one run
-    with pytest.raises(SystemExit):
-        main(["reproduce", "--set", "colour=red"])
+    assert main(["reproduce", "--set", "colour=red"]) == 2
 
 
 def test_console_script_reports_failed_runs(tmp_path, capsys, monkeypatch):

@@ -342,8 +342,8 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
     assert sweep_main([*command[3:], "--backend", "serial"]) == 0
     printed = capsys.readouterr().out
     assert f"({8 - len(stored)} now, {len(stored)} already)" in printed
-    assert "cleaned" in printed
-    assert "1 unreadable record(s)" in printed
+    assert "cleaned 1 temporary file(s); moved 1 invalid record(s)" in printed
+    assert [p.name for p in (out / "invalid").iterdir()] == ["0123456789abcdef01234567.json"]
     files = sorted(p.name for p in (out / "runs").iterdir())
     assert len(files) == 8
     assert all(not name.startswith(".tmp-") for name in files)

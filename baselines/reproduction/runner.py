@@ -41,6 +41,7 @@ from typing import Any
 from baselines.agents.parameters import GameParameters
 from baselines.reproduction.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
 from baselines.reproduction.figures import write_figures
+from baselines.reproduction.runs import ROW_SCHEMA
 from baselines.reproduction.summary import summarise
 from baselines.sweep.backends import default_jobs, play_runs
 from baselines.sweep.spec import Run, run_key
@@ -156,7 +157,7 @@ def reproduce(
     requested, played = resolve(list(experiments))
     out = Path(out)
     todo = make_runs(played, runs, games, seed, parameters)
-    store = RunStore(out)
+    store = RunStore(out, ROW_SCHEMA)
     if backend == "local" and address is None:  # a worker is no use for one run at a time
         stored = store.finished()
         if (jobs or default_jobs()) == 1 or sum(run.key not in stored for run in todo) <= 1:
@@ -172,7 +173,7 @@ def reproduce(
     )
     done = play_runs(
         order, out, play_run, backend, jobs, address, progress,
-        name="reproduce", size=lambda run: run.parameters["games"], unit="game",
+        name="reproduce", size=lambda run: run.parameters["games"], unit="game", rows=ROW_SCHEMA,
     )  # fmt: skip
     if done.failed:
         error = next(iter(done.failed.values())).strip()

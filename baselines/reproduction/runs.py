@@ -37,9 +37,36 @@ from baselines.sweep.spec import (
     parameters_from_callable,
     parameters_from_dataclass,
 )
+from baselines.sweep.store import Column
 from imitation_env import imitation_game_v0
 
-__all__ = ["ENV_NOT_SWEPT", "check", "default_schema", "resolve", "run_experiment", "split"]
+__all__ = [
+    "ENV_NOT_SWEPT",
+    "ROW_SCHEMA",
+    "check",
+    "default_schema",
+    "resolve",
+    "run_experiment",
+    "split",
+]
+
+ROW_SCHEMA = {
+    "experiment": Column(str),
+    "run": Column(int, 0),
+    "seed": Column(int, 0),
+    "block": Column(int, 0),
+    "games": Column(int, 1),
+    "success": Column(float, 0.0, 1.0),
+    "categories": Column(float, 0.0),
+    "distance": Column(float, 0.0),
+    "cv": Column(float, 0.0, optional=True),
+    "ecv": Column(float, 0.0, optional=True),
+}
+"""The rows of :func:`~baselines.reproduction.experiments.run_once` (one per 100-game block): a
+stored record whose rows do not match is invalid (:mod:`baselines.sweep.store`). ``success`` is the
+block's success ratio, ``categories`` the mean repertoire size, ``distance`` the mean ground-truth
+DTW distance (m), ``cv``/``ecv`` the category variance and its random expectation (null when not
+computed)."""
 
 ENV_NOT_SWEPT = {
     "num_games": "run_once plays the experiment's games: set games",

@@ -26,13 +26,18 @@ and seed (:class:`~baselines.sweep.spec.Run`; in a sweep the seed is derived fro
 :mod:`baselines.sweep.spec`) and nothing else.
 
 A run that raises is recorded in ``failed/`` with its traceback and the sweep goes on; run the sweep
-again to retry the failures. A worker process that dies (e.g. killed for memory) fails the runs it
-was playing, and the pool is restarted for the others.
+again to retry the failures. A local worker process that dies (e.g. killed for memory) fails the one
+run it was playing; the runs of the other workers go on, and a new worker takes its place. On Ray a
+lost node fails the runs of its tasks the same way. An interrupted driver (Ctrl-C, SIGTERM, a kill)
+keeps every run stored so far; the workers stop (local ones ignore Ctrl-C and exit with the driver),
+and the same command resumes.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import socket
 import sys
 import threading
@@ -44,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.sweep.spec import Run, SweepSpec
-from baselines.sweep.store import RunStore, package_version
+from baselines.sweep.store import RowSchema, RunStore, package_version
 
 __all__ = [
     "BACKENDS",
@@ -115,6 +120,8 @@ def _init_worker(parent: int) -> None:
         # compilation raise. Its runs limit themselves to one thread (run_once) all the same.
         if name != "NUMBA_NUM_THREADS" or "numba" not in sys.modules:
             os.environ.setdefault(name, "1")
+    # Ctrl-C reaches the whole process group: the driver alone handles it (and stops the workers)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
@@ -127,54 +134,81 @@ def _serial(runs: Sequence[Run], function: RunFunction, jobs: int | None, addres
         yield ("finished", run, execute(function, run.key, run.parameters, run.run_seed))
 
 
+def _worker(connection: Any, parent: int) -> None:
+    """A local worker's loop: receive a run, send back its Outcome, until told to stop."""
+    _init_worker(parent)
+    while True:
+        try:
+            task = connection.recv()
+        except (EOFError, OSError):  # the driver is gone
+            return
+        if task is None:
+            return
+        connection.send(execute(*task))
+
+
 def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
-    workers = default_jobs() if jobs is None else jobs
+    # One pipe per worker rather than a ProcessPoolExecutor: when a worker dies, its pipe reports
+    # end-of-file, so exactly the run it was playing fails; an executor's pool breaks as a whole
+    # and fails every run in flight.
+    jobs = default_jobs() if jobs is None else jobs
     import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
+    from multiprocessing.connection import wait
 
     context = multiprocessing.get_context("spawn")
     queue = list(reversed(runs))
-    while queue:
-        pool = ProcessPoolExecutor(
-            max_workers=workers,
-            mp_context=context,
-            initializer=_init_worker,
-            initargs=(os.getpid(),),
-        )
-        in_flight: dict[Any, Run] = {}
-        broken = False
-        try:
-            while queue or in_flight:
-                while queue and len(in_flight) < workers and not broken:
-                    run = queue[-1]
-                    try:
-                        future = pool.submit(
-                            execute, function, run.key, run.parameters, run.run_seed
-                        )
-                    except BrokenProcessPool:  # a worker died since the last wait: new pool
-                        broken = True
-                        break
-                    queue.pop()
-                    in_flight[future] = run
-                    yield ("started", run)
-                if not in_flight:
-                    break
-                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                for future in done:
-                    run = in_flight.pop(future)
-                    try:
-                        outcome = future.result()
-                    except BrokenProcessPool:
-                        broken = True
-                        outcome = Outcome(run.key, None, 0.0, socket.gethostname(),
-                                          "a worker process died while playing this run "
-                                          "(killed? out of memory?)")  # fmt: skip
-                    yield ("finished", run, outcome)
-        finally:
-            pool.shutdown(wait=not broken, cancel_futures=True)
-        if not broken:
-            break
+    workers: list[Any] = []  # processes, to stop them all at the end
+    idle: list[tuple[Any, Any]] = []  # (connection, process)
+    busy: dict[Any, tuple[Any, Run]] = {}  # connection -> (process, run)
+
+    def spawn() -> None:
+        here, there = context.Pipe()
+        process = context.Process(target=_worker, args=(there, os.getpid()), daemon=True)
+        process.start()
+        there.close()  # only the worker holds its end now: its death is end-of-file here
+        workers.append(process)
+        idle.append((here, process))
+
+    try:
+        for _ in range(min(jobs, len(queue))):
+            spawn()
+        while queue or busy:
+            while queue and idle:
+                connection, process = idle.pop()
+                run = queue.pop()
+                connection.send((function, run.key, run.parameters, run.run_seed))
+                busy[connection] = (process, run)
+                yield ("started", run)
+            for connection in wait(list(busy)):
+                process, run = busy.pop(connection)
+                try:
+                    outcome = connection.recv()
+                except (EOFError, OSError):
+                    connection.close()
+                    process.join(timeout=5)
+                    outcome = Outcome(
+                        run.key, None, 0.0, socket.gethostname(),
+                        f"a worker process died while playing this run (pid {process.pid}, exit "
+                        f"code {process.exitcode}: killed? out of memory?)",
+                    )  # fmt: skip
+                    if queue:
+                        spawn()
+                else:
+                    idle.append((connection, process))
+                yield ("finished", run, outcome)
+    finally:
+        for process, _ in busy.values():  # interrupted mid-run: its result has nowhere to go
+            process.kill()
+        for connection, _ in idle:
+            with contextlib.suppress(OSError):
+                connection.send(None)
+        for process in workers:
+            process.join(timeout=5)
+            if process.is_alive():
+                process.kill()
+                process.join()
+        for connection in [*busy, *(c for c, _ in idle)]:
+            connection.close()
 
 
 def _ray(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
@@ -225,7 +259,7 @@ class SweepSummary:
     skipped: int
     finished: int = 0
     failed: dict[str, str] = field(default_factory=dict)
-    cleaned: tuple[int, int] = (0, 0)  # temporary files, corrupt records deleted
+    cleaned: tuple[int, int] = (0, 0)  # temporary files deleted, invalid records moved aside
 
     @property
     def complete(self) -> bool:
@@ -245,6 +279,8 @@ def run_sweep(
     jobs: int | None = None,
     address: str | None = None,
     progress: bool = True,
+    *,
+    rows: RowSchema | None = None,
 ) -> SweepSummary:
     """Play every run of ``spec`` not yet stored in ``directory``; return what was done.
 
@@ -253,7 +289,7 @@ def run_sweep(
     """
     return play_runs(
         spec.runs(), directory, function, backend, jobs, address, progress,
-        name=spec.name, spec=spec.to_dict(),
+        name=spec.name, spec=spec.to_dict(), rows=rows,
     )  # fmt: skip
 
 
@@ -270,6 +306,7 @@ def play_runs(
     spec: Mapping[str, Any] | None = None,
     size: Callable[[Run], int] | None = None,
     unit: str = "run",
+    rows: RowSchema | None = None,
 ) -> SweepSummary:
     """Play every run of ``runs`` not yet stored in ``directory``, in their order; return what was done.
 
@@ -279,7 +316,10 @@ def play_runs(
     runs at once (default: every local core; for Ray, every CPU of the cluster). ``spec`` (plain
     data), if given, is stored as ``sweep.json`` with the number of runs, the version and the
     function. The progress bar is labelled ``name`` and counts ``size(run)`` ``unit`` per run
-    (default: 1 run). Raises ValueError for an unknown backend or a bad ``jobs``,
+    (default: 1 run). ``rows``, the run function's row schema
+    (:class:`~baselines.sweep.store.Column` by name), if given, validates every stored record: one
+    that fails is moved to ``invalid/`` and played again, and a run whose rows fail is recorded as
+    failed, not stored. Raises ValueError for an unknown backend or a bad ``jobs``,
     :class:`~baselines.sweep.store.SweepLocked` if another sweep writes there.
     """
     if backend not in _BACKENDS:
@@ -291,7 +331,7 @@ def play_runs(
     if backend == "serial":
         jobs = 1
     runs = list({run.key: run for run in runs}.values())  # a key names one run
-    store = RunStore(directory)
+    store = RunStore(directory, rows)
     version = package_version()
     with store.lock():
         cleaned = store.clean()
@@ -316,16 +356,20 @@ def play_runs(
                 else:
                     _, run, outcome = event
                     running -= 1
-                    if outcome.error is None:
-                        store.write(_record(run, outcome, version, function))
-                        summary.finished += 1
-                    else:
+                    error = outcome.error
+                    if error is None:
+                        try:
+                            store.write(_record(run, outcome, version, function))
+                            summary.finished += 1
+                        except ValueError as invalid:  # the run function's rows are invalid
+                            error = str(invalid)
+                    if error is not None:
                         store.write_failure(
                             run.key,
                             {"parameters": run.parameters, "seed": run.seed,
-                             "run_seed": run.run_seed, "error": outcome.error, "version": version},
+                             "run_seed": run.run_seed, "error": error, "version": version},
                         )  # fmt: skip
-                        summary.failed[run.key] = outcome.error
+                        summary.failed[run.key] = error
                     bar.update(weigh(run))
                 left = len(todo) - summary.finished - len(summary.failed) - running
                 bar.set_postfix_str(

@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.sweep.store import RunStore
+from baselines.sweep.store import RowSchema, RunStore
 
 __all__ = ["GridPoint", "Report", "build_report", "main_measures", "write_report"]
 
@@ -182,9 +182,12 @@ def _float(value: Any) -> float:
     return float(value)
 
 
-def build_report(directory: str | Path) -> Report:
-    """Return the :class:`Report` of a sweep directory; ValueError if it holds no finished run."""
-    store = RunStore(directory)
+def build_report(directory: str | Path, rows: RowSchema | None = None) -> Report:
+    """Return the :class:`Report` of a sweep directory; ValueError if it holds no finished run.
+
+    Only valid records count (:mod:`baselines.sweep.store`; ``rows`` is the row schema, if any).
+    """
+    store = RunStore(directory, rows)
     records = store.records()
     if not records:
         raise ValueError(f"{directory}: no finished runs (is it a sweep directory?)")
@@ -357,13 +360,14 @@ def write_report(
     x: str | None = None,
     hue: str | None = None,
     metric: str | None = None,
+    rows: RowSchema | None = None,
 ) -> tuple[Report, list[Path]]:
     """Write the summary table and the figures of a sweep directory; return the report and files.
 
     ``out`` defaults to ``DIR/report``. Raises ValueError for names that are not varying parameters
-    or metrics (before writing anything).
+    or metrics (before writing anything). ``rows``: :func:`build_report`'s.
     """
-    report = build_report(directory)
+    report = build_report(directory, rows)
     metrics = list(DEFAULT_METRICS) if metric is None else [report.metric(metric)]
     metrics = [m for m in metrics if m in report.metrics]
     if x is not None:

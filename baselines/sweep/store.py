@@ -5,6 +5,7 @@ Layout of a sweep directory ``DIR``::
     DIR/sweep.json          the spec of the latest ``imitation-game sweep`` into DIR (plain data)
     DIR/runs/<key>.json     one finished run (the record below); <key> is its run key
     DIR/failed/<key>.json   the error of a run that raised (deleted when a later attempt succeeds)
+    DIR/invalid/            records that failed validation, moved aside (never deleted)
     DIR/.lock               held (``flock``) by the one sweep writing into DIR
     DIR/report/             what ``imitation-game sweep-report DIR`` writes
 
@@ -19,13 +20,25 @@ in a sweep, from the base seed, the experiment and the run index in a reproducti
 ``elapsed`` (seconds the run took), ``finished`` (UTC, ISO 8601) and ``rows`` (the run function's
 rows, as it returned them).
 
+Validation: a record counts (as finished, in :meth:`RunStore.records`, in a report) only if it
+passes :func:`record_problem`: a JSON object whose ``key`` is its file name, ``seed`` and
+``run_seed`` integers >= 0 (not bools), ``parameters`` an object, ``rows`` a non-empty list of
+objects with JSON scalar values (no NaN, no nested values), the same names in every row, and, if
+the store was given a row schema (``rows=``, a mapping of column name to :class:`Column`; the
+reproduction's is :data:`baselines.reproduction.runs.ROW_SCHEMA`), every column of the schema in
+every row with a value of its type and in its range. A record is validated before it is written
+too (:meth:`RunStore.write` raises ValueError), so a run function returning bad rows fails its run
+instead of storing it.
+
 Atomicity: a record is written to a temporary file ``.tmp-*`` in the same directory, flushed and
 ``fsync``-ed, then ``os.replace``-d onto its name and the directory ``fsync``-ed: a reader (or a
 resumed sweep) sees either no file or the whole record. A sweep killed at any moment (``kill -9``
-included) leaves at most temporary files; :meth:`RunStore.clean` deletes them, and a record that
-does not parse (a disk fault, a hand edit) is deleted too so that its run is played again. Only one
+included) leaves at most temporary files; :meth:`RunStore.clean` deletes them, and moves a record
+that does not parse or fails validation (a disk fault, a hand edit, an older format) to
+``DIR/invalid/`` with an :class:`InvalidRecordWarning`, so that its run is played again and the
+file can still be inspected. Only one
 sweep writes into a directory at a time (the lock; the kernel releases it when its holder dies), so
-cleaning never races a writer. Resuming means: the runs whose record exists and parses are skipped.
+cleaning never races a writer. Resuming means: the runs whose record exists and is valid are skipped.
 """
 
 from __future__ import annotations
@@ -36,27 +49,122 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterator, Mapping
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 __all__ = [
     "FORMAT",
+    "Column",
+    "InvalidRecordWarning",
+    "RowSchema",
     "RunStore",
     "SweepLocked",
     "atomic_write_json",
     "atomic_write_text",
     "package_version",
+    "record_problem",
 ]
 
 FORMAT = 1
 _TEMP_PREFIX = ".tmp-"
 _REQUIRED = ("key", "seed", "run_seed", "parameters", "rows")
+_INVALID = "invalid"
 
 
 class SweepLocked(RuntimeError):
     """Another sweep is writing into the same directory."""
+
+
+class InvalidRecordWarning(UserWarning):
+    """A run record failed validation; it does not count (and :meth:`RunStore.clean` moves it aside)."""
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a run function's rows: its type, its range (inclusive) and whether it may be null.
+
+    ``kind`` is ``int`` (not a bool), ``float`` (an int is accepted too), ``str`` or ``bool``.
+    """
+
+    kind: type
+    low: float | None = None
+    high: float | None = None
+    optional: bool = False
+
+    def problem(self, value: Any) -> str | None:
+        """Return what is wrong with ``value`` for this column, or None if nothing is."""
+        if value is None:
+            return None if self.optional else "missing (null)"
+        if self.kind is float:
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+        elif self.kind is int:
+            ok = isinstance(value, int) and not isinstance(value, bool)
+        else:
+            ok = isinstance(value, self.kind)
+        if not ok:
+            return f"must be {self.kind.__name__}, got {type(value).__name__} {value!r}"
+        if self.low is not None and value < self.low:
+            return f"must be >= {self.low}, got {value!r}"
+        if self.high is not None and value > self.high:
+            return f"must be <= {self.high}, got {value!r}"
+        return None
+
+
+RowSchema = Mapping[str, Column]
+
+
+def _is_index(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _scalar(value: Any) -> bool:
+    if isinstance(value, float):
+        return math.isfinite(value)
+    return value is None or isinstance(value, str | int | bool)
+
+
+def record_problem(data: Any, key: str, rows: RowSchema | None = None) -> str | None:
+    """Return what makes ``data`` an invalid record of run ``key`` (None if it is valid).
+
+    See the module docstring for what is checked; ``rows`` is the row schema, if any.
+    """
+    if not isinstance(data, dict):
+        return f"not a JSON object but {type(data).__name__}"
+    missing = [name for name in _REQUIRED if name not in data]
+    if missing:
+        return f"missing field(s) {missing}"
+    if data["key"] != key:
+        return f"key {data['key']!r} is not the file's name {key!r}"
+    for name in ("seed", "run_seed"):
+        if not _is_index(data[name]):
+            return f"{name} must be an integer >= 0, got {data[name]!r}"
+    if not isinstance(data["parameters"], dict):
+        return f"parameters must be an object, got {type(data['parameters']).__name__}"
+    table = data["rows"]
+    if not isinstance(table, list) or not table:
+        return "rows must be a non-empty list (a run that finished has rows)"
+    names: Sequence[str] | None = None
+    for index, row in enumerate(table):
+        if not isinstance(row, dict):
+            return f"rows[{index}] is not an object"
+        if names is None:
+            names = sorted(row)
+        elif sorted(row) != names:
+            return f"rows[{index}] has the names {sorted(row)}, rows[0] {list(names)}"
+        for name, value in row.items():
+            if not _scalar(value):
+                return f"rows[{index}].{name} is not a finite JSON scalar: {value!r}"
+        for name, column in (rows or {}).items():
+            if name not in row:
+                return f"rows[{index}] has no {name!r}"
+            problem = column.problem(row[name])
+            if problem is not None:
+                return f"rows[{index}].{name} {problem}"
+    return None
 
 
 def package_version() -> str:
@@ -122,26 +230,27 @@ def atomic_write_json(path: Path, data: Mapping[str, Any]) -> None:
     atomic_write_text(path, json.dumps(data, default=_plain, indent=1, sort_keys=True))
 
 
-def _parse(path: Path) -> dict[str, Any] | None:
-    """Return the record in ``path``, or None if it is missing, partial or not a run record."""
+def _read(path: Path, rows: RowSchema | None) -> tuple[dict[str, Any] | None, str | None]:
+    """Return (record, None) for a valid record in ``path``, else (None, what is wrong with it)."""
+    if not path.is_file():
+        return None, "not a regular file"
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(data, dict) or any(name not in data for name in _REQUIRED):
-        return None
-    if data["key"] != path.stem or not isinstance(data["rows"], list):
-        return None
-    return data
+    except (OSError, ValueError) as error:  # ValueError: not JSON, or not UTF-8
+        return None, f"unreadable ({type(error).__name__}: {error})"
+    problem = record_problem(data, path.stem, rows)
+    return (None, problem) if problem is not None else (data, None)
 
 
 class RunStore:
     """The files of one sweep directory (see the module docstring)."""
 
-    def __init__(self, directory: str | Path) -> None:
+    def __init__(self, directory: str | Path, rows: RowSchema | None = None) -> None:
         self.directory = Path(directory)
         self.runs_directory = self.directory / "runs"
         self.failed_directory = self.directory / "failed"
+        self.invalid_directory = self.directory / _INVALID
+        self.rows = rows
 
     def create(self) -> None:
         """Create the directory and its subdirectories if needed."""
@@ -168,25 +277,39 @@ class RunStore:
             handle.close()  # releases the lock
 
     def clean(self) -> tuple[int, int]:
-        """Delete temporary files and records that do not parse; return (temporary, corrupt) counts.
+        """Delete temporary files, move invalid records to ``invalid/``; return the two counts.
 
-        Call it only while holding :meth:`lock`.
+        Each record moved aside gets an :class:`InvalidRecordWarning` saying why. Call it only
+        while holding :meth:`lock`.
         """
-        temporary = corrupt = 0
+        temporary = invalid = 0
         for directory in (self.runs_directory, self.failed_directory, self.directory):
             if not directory.is_dir():
                 continue
             for path in directory.glob(f"{_TEMP_PREFIX}*"):
-                with contextlib.suppress(FileNotFoundError):
+                with contextlib.suppress(FileNotFoundError, IsADirectoryError):
                     path.unlink()
                     temporary += 1
-        if self.runs_directory.is_dir():
-            for path in self._record_paths():
-                if _parse(path) is None:
-                    with contextlib.suppress(FileNotFoundError):
-                        path.unlink()
-                        corrupt += 1
-        return temporary, corrupt
+        for path in self._record_paths():
+            record, problem = _read(path, self.rows)
+            if record is None:
+                self.invalid_directory.mkdir(parents=True, exist_ok=True)
+                target = self.invalid_directory / path.name
+                for copy in range(1, 1000):
+                    if not target.exists():
+                        break
+                    target = self.invalid_directory / f"{path.stem}.{copy}{path.suffix}"
+                os.replace(path, target)
+                invalid += 1
+                warnings.warn(
+                    f"{path}: invalid run record ({problem}); moved to {target}, its run is "
+                    "played again",
+                    InvalidRecordWarning,
+                    stacklevel=2,
+                )
+        if invalid:
+            _fsync_directory(self.runs_directory)
+        return temporary, invalid
 
     def _record_paths(self) -> list[Path]:
         """Return the paths of the record files (not the temporary ones), sorted."""
@@ -203,22 +326,34 @@ class RunStore:
         return self.runs_directory / f"{key}.json"
 
     def load(self, key: str) -> dict[str, Any] | None:
-        """Return run ``key``'s record, or None if it is missing or does not parse."""
-        return _parse(self.path(key))
+        """Return run ``key``'s record, or None if it is missing or invalid."""
+        return _read(self.path(key), self.rows)[0]
 
     def finished(self) -> set[str]:
-        """Return the keys of every finished run (record present and parsing)."""
-        return {path.stem for path in self._record_paths() if _parse(path)}
+        """Return the keys of every finished run (record present and valid)."""
+        return {path.stem for path in self._record_paths() if _read(path, self.rows)[0]}
 
     def records(self) -> list[dict[str, Any]]:
-        """Return every finished run's record, sorted by key."""
-        found = (_parse(path) for path in self._record_paths())
-        return [record for record in found if record is not None]
+        """Return every valid record, sorted by key; an :class:`InvalidRecordWarning` per invalid one."""
+        result = []
+        for path in self._record_paths():
+            record, problem = _read(path, self.rows)
+            if record is None:
+                warnings.warn(
+                    f"{path}: invalid run record ({problem}); not counted",
+                    InvalidRecordWarning,
+                    stacklevel=2,
+                )
+            else:
+                result.append(record)
+        return result
 
     def write(self, record: Mapping[str, Any]) -> Path:
         """Store a finished run's record atomically (adds ``format`` and ``finished``); return its path.
 
         A float that is not finite in the rows is stored as null, so every reader parses the file.
+        Raises ValueError (naming the problem) for a record that would not be valid
+        (:func:`record_problem`): nothing is written then.
         """
         data = {
             "format": FORMAT,
@@ -226,6 +361,12 @@ class RunStore:
             **record,
         }
         data["rows"] = [_finite(row) for row in data["rows"]]
+        # validate what a reader will see: the data after a round trip through JSON
+        problem = record_problem(
+            json.loads(json.dumps(data, default=_plain)), str(record["key"]), self.rows
+        )
+        if problem is not None:
+            raise ValueError(f"run {record['key']}: refusing to store an invalid record: {problem}")
         path = self.path(record["key"])
         atomic_write_json(path, data)
         with contextlib.suppress(FileNotFoundError):
