@@ -8,12 +8,17 @@ the verdict, the action's layout (``ACTION_SIZE`` motion components, then the ve
 
 from imitation_env.body import ACTION_SIZE
 from imitation_env.imitation_game.imitation_game import (
+    MAX_NUM_AGENTS,
+    MAX_NUM_SAMPLES,
+    NOISE_MODES,
     PAIRINGS,
     REWARDS,
     VERDICT_INDEX,
     Phase,
     Verdict,
     action_bounds,
+    checked_arguments,
+    checked_seed,
     env,
     make_action,
     parallel_env,
@@ -22,12 +27,17 @@ from imitation_env.imitation_game.imitation_game import (
 
 __all__ = [
     "ACTION_SIZE",
+    "MAX_NUM_AGENTS",
+    "MAX_NUM_SAMPLES",
+    "NOISE_MODES",
     "PAIRINGS",
     "REWARDS",
     "VERDICT_INDEX",
     "Phase",
     "Verdict",
     "action_bounds",
+    "checked_arguments",
+    "checked_seed",
     "env",
     "make_action",
     "parallel_env",

@@ -6,11 +6,7 @@ import numpy as np
 import pytest
 
 from imitation_env import imitation_game_v0
-from imitation_env.imitation_game.imitation_game import (
-    MAX_NUM_AGENTS,
-    MAX_NUM_SAMPLES,
-    make_action,
-)
+from imitation_env.imitation_game_v0 import MAX_NUM_AGENTS, MAX_NUM_SAMPLES, make_action
 
 
 @pytest.mark.parametrize("name", ["feedback", "calibrated"])
