@@ -42,6 +42,12 @@ option, a spec, an ``--out`` that is a file, unwritable or cannot be created), 1
 the run (failed runs, a full disk, a lost Ray cluster, another process holding the directory),
 130 when interrupted (Ctrl-C; the finished runs are kept, the same command resumes). Warnings
 (e.g. an invalid run record moved aside) are one line each too. See docs/FAILURES.md.
+
+``imitation-game fig6-readings DIR [DIR ...] --out OUT``: figure 6 under each reading of sections
+5.1/5.2 found in the sweep directories (:mod:`baselines.reproduction.readings`).
+``imitation-game repertoire-map --experiment fig2 --seed 0 --games 10000 --at 1000 10000 [--gif
+--every 500] --out DIR``: the agents' categories drawn in the workspace
+(:mod:`baselines.reproduction.maps`).
 """
 
 from __future__ import annotations
@@ -57,7 +63,10 @@ from pathlib import Path
 from typing import Any
 
 from baselines.agents.parameters import GameParameters
-from baselines.reproduction.experiments import NAMES, resolve
+from baselines.reproduction.experiments import EXPERIMENTS, NAMES, resolve
+from baselines.reproduction.maps import animate, draw, record
+from baselines.reproduction.readings import markdown, tabulate
+from baselines.reproduction.readings import write as write_readings
 from baselines.reproduction.runner import reproduce
 from baselines.reproduction.runs import ROW_SCHEMA, default_schema, run_experiment
 from baselines.reproduction.summary import format_table
@@ -136,7 +145,64 @@ def _parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--address", metavar="ADDR", help="Ray cluster address (--backend ray)")
     _register_sweep_commands(commands)
+    readings = commands.add_parser(
+        "fig6-readings", help="figure 6 under each reading of sections 5.1/5.2 (from sweeps)"
+    )
+    readings.add_argument("directories", nargs="+", metavar="DIR", help="sweep directories")
+    readings.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    readings.set_defaults(handler=readings_command)
+    _add_debug(readings, argparse.SUPPRESS)
+    maps = commands.add_parser("repertoire-map", help="the agents' categories in the workspace")
+    maps.add_argument("--experiment", default="fig2", choices=sorted(EXPERIMENTS))
+    _add_debug(maps, argparse.SUPPRESS)
+    maps.add_argument("--seed", type=int, default=0, help="the run's seed (default 0)")
+    maps.add_argument("--games", type=int, default=10000, help="games to play (default 10000)")
+    maps.add_argument("--at", type=int, nargs="+", default=[], help="games of the PNG maps")
+    maps.add_argument("--gif", action="store_true", help="also an animated GIF over the run")
+    maps.add_argument("--every", type=int, default=500, help="games between GIF frames")
+    maps.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    maps.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="override a parameter"
+    )
+    maps.set_defaults(handler=maps_command)
     return parser
+
+
+def readings_command(args: argparse.Namespace) -> int:
+    """Run ``imitation-game fig6-readings``; return the exit status."""
+    for directory in args.directories:
+        if not Path(directory).is_dir():
+            raise BadInput(f"{directory}: not a directory")
+    out = _checked_out("--out", args.out)
+    entries = tabulate(args.directories)
+    print(markdown(entries))
+    print("\nwrote " + ", ".join(str(path) for path in write_readings(entries, out)))
+    return 0
+
+
+def maps_command(args: argparse.Namespace) -> int:
+    """Run ``imitation-game repertoire-map``; return the exit status."""
+    parameters = _parameters(args.set)
+    if args.games < 100:
+        raise BadInput(f"--games must be at least 100, got {args.games}")
+    if args.every < 100 or args.every % 100:
+        raise BadInput(f"--every must be a positive multiple of 100, got {args.every}")
+    frames = list(range(args.every, args.games + 1, args.every)) if args.gif else []
+    if not args.at and not frames:
+        raise BadInput("give --at GAMES ... or --gif")
+    out = _checked_out("--out", args.out)
+    snapshots = record(args.experiment, args.seed, args.games, [*args.at, *frames], parameters)
+    stem = f"{args.experiment}_seed{args.seed}"
+    written = [
+        draw(snapshots[g], Path(out) / f"{stem}_{g}.png", f"{args.experiment}, seed "
+             f"{args.seed}, after {g} games")
+        for g in sorted(set(args.at))
+    ]  # fmt: skip
+    if frames:
+        gif = Path(out) / f"{stem}.gif"
+        written.append(animate({g: snapshots[g] for g in frames}, gif, args.experiment))
+    print("wrote " + ", ".join(str(path) for path in written))
+    return 0
 
 
 def _register_sweep_commands(subparsers: Any) -> None:

@@ -295,9 +295,13 @@ def test_random_add_rate_with_real_categories():
 # -- section 5.2: the initiator learns ---------------------------------------------------------------
 
 
-def initiator_case(uses: int, successes: int, failure_rule="high_success_shift", rate=0.25):
+def initiator_case(
+    uses: int, successes: int, failure_rule="high_success_shift", rate=0.25, success_rule="none"
+):
     learner = bound(
-        InitiatorLearner(no_random_add(shift_rate=rate), failure_rule=failure_rule),
+        InitiatorLearner(
+            no_random_add(shift_rate=rate), failure_rule=failure_rule, success_rule=success_rule
+        ),
         make_body(calibrated=False),
     )
     for seed in (1, 2):
@@ -316,6 +320,24 @@ def test_initiator_success_changes_nothing():
     np.testing.assert_array_equal(learner.repertoire.observations, observations)
     assert learner.repertoire.uses[0] == 3
     assert learner.repertoire.successes[0] == 3
+
+
+def test_initiator_success_shift_observation_alternative_moves_a_towards_o2():
+    learner, actions, observations = initiator_case(
+        2, 2, rate=0.5, success_rule="shift_observation"
+    )
+    o2 = observations[0] + np.float32(0.01)  # still categorised as category 0: a success
+    verdict = learner.act(obs(Phase.JUDGE, o2))[6]
+    assert verdict > 0
+    rep = learner.repertoire
+    np.testing.assert_allclose(rep.observations[0], observations[0] + np.float32(0.005), atol=1e-6)
+    np.testing.assert_array_equal(rep.actions, actions)  # the action stays: no calibration
+    np.testing.assert_array_equal(rep.observations[1], observations[1])
+
+
+def test_initiator_refuses_an_unknown_success_rule():
+    with pytest.raises(ValueError, match="success_rule"):
+        InitiatorLearner(success_rule="always")  # type: ignore[arg-type]
 
 
 def test_initiator_failure_with_high_success_shifts_in_action_space_and_reobserves():

@@ -22,7 +22,9 @@ def test_run_once_rows_blocks_and_determinism():
     rows = run_once("fig2", seed=11, games=250, run=4)
     assert [row["games"] for row in rows] == [100, 200, 250]
     assert [row["block"] for row in rows] == [0, 1, 2]
-    assert all(tuple(row) == BLOCK_COLUMNS for row in rows)
+    assert all(tuple(k for k in row if k != "instruments") == BLOCK_COLUMNS for row in rows)
+    assert rows[-1]["instruments"] is not None
+    assert rows[0]["instruments"] is None
     assert all(
         row["run"] == 4 and row["seed"] == 11 and row["experiment"] == "fig2" for row in rows
     )
@@ -87,6 +89,8 @@ def test_two_agents_learn_well_above_chance():
 def test_rows_round_trip_through_csv(tmp_path):
     rows = run_once("fig2", seed=3, games=200)
     rows[0]["cv"] = None
+    for row in rows:  # the run's summary goes to instruments.json, not the CSV
+        del row["instruments"]
     write_rows(rows, tmp_path / "x.csv")
     assert read_rows(tmp_path / "x.csv") == rows
 

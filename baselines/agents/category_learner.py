@@ -139,10 +139,14 @@ class CategoryLearner(Policy):
 
     # -- shared mechanics ------------------------------------------------------------------------
 
-    def add_random_category(self) -> int:
-        """Add a random category (random action, its executed observation); return its index."""
+    def add_random_category(self, origin: str = "random") -> int:
+        """Add a random category (random action, its executed observation); return its index.
+
+        ``origin`` is recorded in the repertoire's ledger (``"random"``, or ``"empty"`` when the
+        memory was empty).
+        """
         action = self.clip_action(self.body.random_action())
-        return self.repertoire.add(action, self.body.execute_and_observe(action))
+        return self.repertoire.add(action, self.body.execute_and_observe(action), origin)
 
     def clip_action(self, action: np.ndarray) -> np.ndarray:
         """Return ``action`` (6,) clipped into the action space's motion box, float64, m."""
@@ -165,7 +169,7 @@ class CategoryLearner(Policy):
 
     def _ensure_category(self) -> None:
         if len(self.repertoire) == 0:
-            self.add_random_category()
+            self.add_random_category("empty")
 
     def _pending(self, value: _T | None, role: str) -> _T:
         """Return ``value``, what this game has shown of the category ``role``, once it is set."""

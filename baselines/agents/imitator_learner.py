@@ -73,7 +73,7 @@ class ImitatorLearner(CategoryLearner):
         o1 = self._pending(self._o1, "imitated")
         recovered = self.recovered_action(o1)
         if not success and rep.success_ratio()[recognised] > self.parameters.high_success:
-            rep.add(recovered, o1)
+            rep.add(recovered, o1, "failure")
         else:
             rep.shift(recognised, self.parameters.shift_rate, observation=o1, action=recovered)
         rep.record(recognised, success)

@@ -11,7 +11,10 @@ Initiator
     ``a'_rec == a``. With ``s`` = the success ratio of ``a`` before this game:
 
     * success: the paper's shift of ``a`` towards ``a'_rec`` is the identity (``a'_rec`` is ``a``):
-      nothing changes;
+      by default nothing changes (``success_rule="none"``). With ``success_rule="shift_observation"``
+      ``a``'s observation prototype moves the fraction ``r`` of the way towards O2 (section 5.1:
+      "the initiator adapts its categories to resemble the imitated action even more"; without
+      calibration the imitated action is known only as its observation O2);
     * failure and ``s > high_success`` (strictly; 0.5, "high success"): shift ``a``'s *action* the
       fraction ``r`` of the way towards ``a'_rec``'s action (action space), then re-observe ``a``:
       its observation becomes ``body.execute_and_observe`` of the shifted action;
@@ -61,9 +64,10 @@ import numpy as np
 from baselines.agents.category_learner import CategoryLearner, Selection
 from baselines.agents.parameters import GameParameters
 
-__all__ = ["FailureRule", "InitiatorLearner"]
+__all__ = ["FailureRule", "InitiatorLearner", "SuccessRule"]
 
 FailureRule = Literal["high_success_shift", "always_shift"]
+SuccessRule = Literal["none", "shift_observation"]
 
 
 class InitiatorLearner(CategoryLearner):
@@ -75,8 +79,10 @@ class InitiatorLearner(CategoryLearner):
         selection: Selection = "random",
         failure_rule: FailureRule = "high_success_shift",
         imitator_random_add: bool = True,
+        success_rule: SuccessRule = "none",
     ) -> None:
-        """See the module docstring for ``selection``, ``failure_rule`` and ``imitator_random_add``."""
+        """See the module docstring for ``selection``, ``failure_rule``, ``imitator_random_add``
+        and ``success_rule``."""
         super().__init__(parameters, selection)
         if not isinstance(imitator_random_add, bool):
             raise ValueError(f"imitator_random_add must be a bool, got {imitator_random_add!r}")
@@ -86,6 +92,11 @@ class InitiatorLearner(CategoryLearner):
                 f"failure_rule must be one of {get_args(FailureRule)}, got {failure_rule!r}"
             )
         self.failure_rule = failure_rule
+        if success_rule not in get_args(SuccessRule):
+            raise ValueError(
+                f"success_rule must be one of {get_args(SuccessRule)}, got {success_rule!r}"
+            )
+        self.success_rule = success_rule
 
     def imitate(self, o1: np.ndarray) -> np.ndarray:
         """Imitator: categorise O1 and return that category's action (6,), m; no learning.
@@ -106,7 +117,10 @@ class InitiatorLearner(CategoryLearner):
         rep = self.repertoire
         imitated = rep.categorise(o2)
         success = imitated == demonstrated
-        if not success and (
+        if success:
+            if self.success_rule == "shift_observation":
+                rep.shift(demonstrated, self.parameters.shift_rate, observation=o2)
+        elif (
             self.failure_rule == "always_shift"
             or rep.success_ratio()[demonstrated] > self.parameters.high_success
         ):

@@ -12,7 +12,7 @@ from typing import Literal, get_args
 
 from baselines.agents.category_learner import Selection
 from baselines.agents.imitator_learner import ImitatorLearner
-from baselines.agents.initiator_learner import FailureRule, InitiatorLearner
+from baselines.agents.initiator_learner import FailureRule, InitiatorLearner, SuccessRule
 from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
 from baselines.agents.random_policy import RandomPolicy
@@ -29,11 +29,13 @@ def make_learner(
     selection: Selection = "random",
     failure_rule: FailureRule = "high_success_shift",
     imitator_random_add: bool = True,
+    success_rule: SuccessRule = "none",
 ) -> Policy:
     """Return a fresh, unbound policy of ``learner`` (see the module docstring).
 
     ``parameters`` (default :class:`GameParameters()`) and ``selection`` go to both category
-    learners; ``failure_rule`` and ``imitator_random_add`` to the initiator learner only. The
+    learners; ``failure_rule``, ``imitator_random_add`` and ``success_rule`` to the initiator
+    learner only. The
     random policy takes none of them.
     """
     if learner == "imitator":
@@ -44,6 +46,7 @@ def make_learner(
             selection=selection,
             failure_rule=failure_rule,
             imitator_random_add=imitator_random_add,
+            success_rule=success_rule,
         )
     if learner == "random":
         return RandomPolicy()

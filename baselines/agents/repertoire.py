@@ -28,6 +28,13 @@ nearest to O under DTW (:func:`imitation_env.dtw.nearest`, ties to the lowest in
 
 *Shift* by rate r towards a target: every component x of the prototype becomes x + r (target - x),
 for the observation (point by point, same camera frame) and/or the action (action frame).
+
+*Ledger* (for the turnover instruments, :mod:`baselines.reproduction.instruments`): every category
+gets an identity when it is added (``ids``: 0, 1, 2, ... in order of addition, never reused) and an
+*origin* (``origins``, codes of :data:`ORIGINS`: ``"empty"``, added because the memory was empty;
+``"random"``, the random additions of the invention pressure; ``"failure"``, added for an
+observation after a failed game; ``"other"``). ``added`` counts the categories ever added and
+``removed_log`` lists ``(id, origin, uses)`` of every removed category, in order of removal.
 """
 
 from __future__ import annotations
@@ -38,9 +45,12 @@ from numpy.typing import ArrayLike
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE
 
-__all__ = ["Repertoire"]
+__all__ = ["ORIGINS", "Repertoire"]
 
 _MIN_CAPACITY = 16
+
+ORIGINS = ("empty", "random", "failure", "other")
+"""Why a category was added; ``Repertoire.origins`` holds indices into this tuple."""
 
 
 class Repertoire:
@@ -62,6 +72,8 @@ class Repertoire:
             raise ValueError(f"capacity must be a positive integer, got {capacity!r}")
         self.num_samples = int(num_samples)
         self._size = 0
+        self.added = 0
+        self.removed_log: list[tuple[int, int, int]] = []
         self._allocate(int(capacity))
 
     # -- storage ---------------------------------------------------------------------------------
@@ -72,14 +84,19 @@ class Repertoire:
         observations = np.zeros((capacity, self.num_samples, 3), dtype=np.float32)
         uses = np.zeros(capacity, dtype=np.int64)
         successes = np.zeros(capacity, dtype=np.int64)
+        ids = np.zeros(capacity, dtype=np.int64)
+        origins = np.zeros(capacity, dtype=np.int8)
         if old is not None:
             n = self._size
             actions[:n] = self._actions[:n]
             observations[:n] = self._observations[:n]
             uses[:n] = self._uses[:n]
             successes[:n] = self._successes[:n]
+            ids[:n] = self._ids[:n]
+            origins[:n] = self._origins[:n]
         self._actions, self._observations = actions, observations
         self._uses, self._successes = uses, successes
+        self._ids, self._origins = ids, origins
         self._refresh_views()
 
     def _refresh_views(self) -> None:
@@ -88,7 +105,16 @@ class Repertoire:
         self.observations = self._observations[:n]
         self.uses = self._uses[:n]
         self.successes = self._successes[:n]
-        for view in (self.actions, self.observations, self.uses, self.successes):
+        self.ids = self._ids[:n]
+        self.origins = self._origins[:n]
+        for view in (
+            self.actions,
+            self.observations,
+            self.uses,
+            self.successes,
+            self.ids,
+            self.origins,
+        ):
             view.flags.writeable = False
 
     def __len__(self) -> int:
@@ -126,12 +152,14 @@ class Repertoire:
 
     # -- changing --------------------------------------------------------------------------------
 
-    def add(self, action: ArrayLike, observation: ArrayLike) -> int:
+    def add(self, action: ArrayLike, observation: ArrayLike, origin: str = "other") -> int:
         """Append a category with 0 uses; return its index.
 
         ``action`` is ``(6,)`` (action frame, m), ``observation`` ``(T, 3)`` (camera frame, m); both
-        must be finite.
+        must be finite. ``origin``: one of :data:`ORIGINS` (the ledger, module docstring).
         """
+        if origin not in ORIGINS:
+            raise ValueError(f"origin must be one of {ORIGINS}, got {origin!r}")
         action = np.asarray(action, dtype=np.float64)
         observation = np.asarray(observation)
         if action.shape != (ACTION_SIZE,):
@@ -151,6 +179,9 @@ class Repertoire:
         self._observations[index] = observation
         self._uses[index] = 0
         self._successes[index] = 0
+        self._ids[index] = self.added
+        self._origins[index] = ORIGINS.index(origin)
+        self.added += 1
         self._size += 1
         self._refresh_views()
         return index
@@ -168,12 +199,21 @@ class Repertoire:
         removed = int(mask.sum())
         if removed == 0:
             return 0
+        gone = np.flatnonzero(mask)
+        self.removed_log.extend(
+            zip(
+                self._ids[gone].tolist(), self._origins[gone].tolist(), self._uses[gone].tolist(),
+                strict=True,
+            )
+        )  # fmt: skip
         keep = np.flatnonzero(~mask)
         n = keep.size
         self._actions[:n] = self._actions[keep]
         self._observations[:n] = self._observations[keep]
         self._uses[:n] = self._uses[keep]
         self._successes[:n] = self._successes[keep]
+        self._ids[:n] = self._ids[keep]
+        self._origins[:n] = self._origins[keep]
         self._size = n
         self._refresh_views()
         return removed

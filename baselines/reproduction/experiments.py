@@ -41,7 +41,16 @@ shorter when ``games`` is not a multiple of 100):
   every block end, from a Generator of the run's own, independent of the game). Agents with an
   empty repertoire are
   left out of both; fewer than two left (or ``category_variance_every_block=False``): both are
-  ``None``.
+  ``None``;
+* with ``instruments=True`` (default; :mod:`baselines.reproduction.instruments`, from a stream of
+  the run's own, so the game is the same with or without them): ``adds_empty``, ``adds_random``,
+  ``adds_failure``, ``adds_other`` and ``removals`` (categories added by origin and removed in the
+  block, summed over the agents; ``None`` for policies without a repertoire), ``aligned`` and
+  ``mutual`` (alignment of the repertoires) and ``random_success`` (the random-repertoire
+  baseline), the last three every 10 blocks and at the last one (else ``None``), and
+  ``instruments``: in the last row the JSON text of the run's success by role and pair and its
+  turnover (rows hold scalars only), else ``None``. With ``instruments=False`` these columns
+  are all ``None``.
 
 A run is single-threaded: :func:`run_once` limits numba to one thread while it plays (and restores
 the previous count), because the parallel kernels (``dtw.nearest_many`` for the CV) whose threads
@@ -55,6 +64,7 @@ the order or the other experiments of an invocation).
 
 from __future__ import annotations
 
+import json
 import zlib
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -64,12 +74,14 @@ import numba
 import numpy as np
 
 from baselines.agents.category_learner import Selection
-from baselines.agents.initiator_learner import FailureRule
+from baselines.agents.initiator_learner import FailureRule, SuccessRule
 from baselines.agents.learners import Learner, make_learner
 from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
 from baselines.agents.random_policy import RandomPopulation
 from baselines.agents.rollout import play
+from baselines.reproduction.instruments import COLUMNS as INSTRUMENT_COLUMNS
+from baselines.reproduction.instruments import RunInstruments, noise_radius
 from baselines.reproduction.metrics import (
     TrajectoryDistance,
     category_variance,
@@ -77,6 +89,7 @@ from baselines.reproduction.metrics import (
     number_of_categories,
 )
 from imitation_env import imitation_game_v0
+from imitation_env.noise import Noise
 
 __all__ = [
     "BLOCK_GAMES",
@@ -84,6 +97,7 @@ __all__ = [
     "EXPERIMENTS",
     "NAMES",
     "PAPER",
+    "PAPER_RUNS",
     "Experiment",
     "resolve",
     "run_once",
@@ -97,8 +111,8 @@ BLOCK_GAMES = 100  # the paper averages per 100 games and computes the CV every 
 class Experiment:
     """One experiment: the population, the game, the learner (and its switches), games and runs.
 
-    ``selection`` (both learners), ``failure_rule`` and ``imitator_random_add`` (initiator learner
-    only) are passed to the learner; the defaults are our reading of the paper's games (see
+    ``selection`` (both learners), ``failure_rule``, ``imitator_random_add`` and ``success_rule``
+    (initiator learner only) are passed to the learner; the defaults are our reading of the paper's games (see
     :mod:`baselines.agents.initiator_learner`).
     """
 
@@ -112,6 +126,7 @@ class Experiment:
     selection: Selection = "random"
     failure_rule: FailureRule = "high_success_shift"
     imitator_random_add: bool = True
+    success_rule: SuccessRule = "none"
 
     def __post_init__(self) -> None:
         if self.learner not in get_args(Learner):
@@ -125,6 +140,11 @@ class Experiment:
         if self.failure_rule not in get_args(FailureRule):
             raise ValueError(
                 f"Experiment.failure_rule must be one of {get_args(FailureRule)}, got {self.failure_rule!r}"
+            )
+        if self.success_rule not in get_args(SuccessRule):
+            raise ValueError(
+                f"Experiment.success_rule must be one of {get_args(SuccessRule)}, got "
+                f"{self.success_rule!r}"
             )
         for name in ("feedback", "calibrated", "imitator_random_add"):
             if not isinstance(getattr(self, name), bool):
@@ -140,6 +160,7 @@ class Experiment:
             for name, default in (
                 ("failure_rule", "high_success_shift"),
                 ("imitator_random_add", True),
+                ("success_rule", "none"),
             ):
                 if getattr(self, name) != default:
                     raise ValueError(
@@ -159,6 +180,7 @@ class Experiment:
             selection=self.selection,
             failure_rule=self.failure_rule,
             imitator_random_add=self.imitator_random_add,
+            success_rule=self.success_rule,
         )
 
 
@@ -187,6 +209,14 @@ PAPER: dict[str, dict[str, Any]] = {
     "fig6_5agents": {"categories": (1.28, 0.14)},
 }
 """The paper's reported numbers: (mean, +- or None) per measure; fig4/5: CV below ECV."""
+
+PAPER_RUNS: dict[str, tuple[int, str]] = {
+    "fig2": (10, "the caption of figure 2"),
+    "fig3": (10, "the caption of figure 3"),
+    "fig6": (100, "the caption of figure 6"),
+    "fig6_5agents": (10, "not given; assumed as in the paper's other 5-agent runs"),
+}
+"""How many runs each of the paper's numbers averages, and where that is said."""
 
 
 def resolve(names: list[str]) -> tuple[list[str], list[str]]:
@@ -240,7 +270,9 @@ def run_once(
     *,
     run: int = 0,
     category_variance_every_block: bool = True,
+    instruments: bool = True,
     policy_factory: Callable[[str], Policy] | None = None,
+    on_block: Callable[[int, dict[str, Policy]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Play one run and return its rows, one per 100-game block (see the module docstring).
 
@@ -248,6 +280,10 @@ def run_once(
     ``games`` defaults to the experiment's; ``run`` is only copied into the rows.
     ``policy_factory(agent)`` replaces the experiment's learner (e.g. to evaluate learned policies);
     CV and ECV use the policies' :meth:`~baselines.agents.policy.Policy.categories`.
+    ``instruments`` adds the columns of :mod:`baselines.reproduction.instruments` to every row
+    (module docstring) and the run's ``instruments`` summary to the last row.
+    ``on_block(games, policies)`` is called at every block end, after the row is made (e.g. to
+    draw the repertoires: :mod:`baselines.reproduction.maps`); it must not change the policies.
     """
     experiment = _experiment(experiment_or_config)
     parameters = GameParameters() if parameters is None else parameters
@@ -269,7 +305,9 @@ def run_once(
             int(games),
             run,
             category_variance_every_block,
+            instruments,
             policy_factory,
+            on_block,
         )
     finally:
         numba.set_num_threads(threads)
@@ -282,7 +320,9 @@ def _play(
     games: int,
     run: int,
     with_cv: bool,
+    with_instruments: bool,
     policy_factory: Callable[[str], Policy] | None,
+    on_block: Callable[[int, dict[str, Policy]], None] | None,
 ) -> list[dict[str, Any]]:
     env = imitation_game_v0.env(
         num_agents=experiment.num_agents,
@@ -303,6 +343,17 @@ def _play(
     # The random agents of the ECV get their own stream: never the game's.
     ecv_rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(0xEC5,)))
     random_agents = RandomPopulation(experiment.num_agents, ecv_rng, arm)
+    instruments = None
+    if with_instruments:
+        # The instruments' own stream too: measuring never changes the game.
+        instruments_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x1A5,)))
+        noise = Noise(parameters.noise, parameters.noise_mode)  # type: ignore[arg-type]
+        instruments = RunInstruments(
+            env.possible_agents,
+            env.unwrapped.body,
+            noise_radius(arm, noise, instruments_rng, parameters.num_samples),
+            instruments_rng,
+        )
 
     rows: list[dict[str, Any]] = []
     verdicts: list[bool] = []
@@ -311,16 +362,20 @@ def _play(
     def record(info: dict[str, Any]) -> None:
         verdicts.append(bool(info["success"]))
         distances.append(float(info["distance"]))
+        if instruments is not None:
+            instruments.game(info)
         finished = info["game"] + 1
         if finished % BLOCK_GAMES == 0 or finished == games:
             rows.append(
                 _block_row(
                     experiment.name, run, seed, len(rows), finished, verdicts, distances,
-                    policies, distance, random_agents, with_cv,
+                    policies, distance, random_agents, with_cv, instruments, finished == games,
                 )
             )  # fmt: skip
             verdicts.clear()
             distances.clear()
+            if on_block is not None:
+                on_block(finished, policies)
 
     next_game = play(env, policies, seed, record)
     if next_game != games:
@@ -340,16 +395,19 @@ def _block_row(
     distance: TrajectoryDistance,
     random_agents: RandomPopulation,
     with_cv: bool,
+    instruments: RunInstruments | None,
+    last: bool,
 ) -> dict[str, Any]:
     sets = [policy.categories() for policy in policies.values()]
     sizes = [0 if s is None else len(s) for s in sets]
     present = [s for s in sets if s is not None and len(s) > 0]
     cv = ecv = None
+    resized = None
     if with_cv and len(present) >= 2:
         cv = category_variance(present, distance)
-        randoms = [s for s in random_agents.resize(sizes) if len(s) > 0]
-        ecv = category_variance(randoms, distance)
-    return {
+        resized = random_agents.resize(sizes)
+        ecv = category_variance([s for s in resized if len(s) > 0], distance)
+    row = {
         "experiment": name,
         "run": int(run),
         "seed": int(seed),
@@ -361,3 +419,12 @@ def _block_row(
         "cv": cv,
         "ecv": ecv,
     }
+    row.update(dict.fromkeys(INSTRUMENT_COLUMNS))
+    if instruments is not None:
+        repertoires = [getattr(policy, "repertoire", None) for policy in policies.values()]
+        row.update(
+            instruments.block(games, repertoires, sets if with_cv else [], resized, distance, last)
+        )
+        if last:
+            row["instruments"] = json.dumps(instruments.summary())
+    return row

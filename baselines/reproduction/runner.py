@@ -22,7 +22,9 @@
    dies, is recorded in ``OUT/failed/`` while the others go on; then :func:`reproduce` raises
    RuntimeError and writes no outputs (run it again to retry the failed runs).
 3. Write ``OUT/blocks.csv`` (the tidy rows of every run of this invocation, sorted by experiment,
-   run, block), ``OUT/summary.json`` (:mod:`baselines.reproduction.summary`) and the figures
+   run, block; with the instrument columns of :mod:`baselines.reproduction.instruments`),
+   ``OUT/instruments.json`` (each run's success by role and pair and its turnover, per
+   experiment), ``OUT/summary.json`` (:mod:`baselines.reproduction.summary`) and the figures
    (:mod:`baselines.reproduction.figures`).
 
 Runs are single-threaded (:func:`~baselines.reproduction.experiments.run_once` limits numba to
@@ -51,10 +53,17 @@ __all__ = ["BLOCK_COLUMNS", "make_runs", "play_run", "read_rows", "reproduce", "
 
 BLOCK_COLUMNS = (
     "experiment", "run", "seed", "block", "games", "success", "categories", "distance", "cv", "ecv",
+    "adds_empty", "adds_random", "adds_failure", "adds_other", "removals", "aligned", "mutual",
+    "random_success",
 )  # fmt: skip
+"""The columns of ``blocks.csv``: every row column but ``instruments`` (in ``instruments.json``)."""
 _INTS = ("run", "seed", "block", "games")
 _FLOATS = ("success", "categories", "distance")
-_OPTIONAL = ("cv", "ecv")
+_OPTIONAL = (
+    "cv", "ecv", "adds_empty", "adds_random", "adds_failure", "adds_other", "removals", "aligned",
+    "mutual", "random_success",
+)  # fmt: skip
+_OPTIONAL_INTS = ("adds_empty", "adds_random", "adds_failure", "adds_other", "removals")
 
 
 def write_rows(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
@@ -63,10 +72,11 @@ def write_rows(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     writer = csv.DictWriter(stream, fieldnames=BLOCK_COLUMNS)
     writer.writeheader()
     for row in rows:
+        values = {k: row.get(k) for k in BLOCK_COLUMNS}  # older rows lack the instrument columns
         writer.writerow(
             {
-                k: ("" if row[k] is None else repr(row[k]) if isinstance(row[k], float) else row[k])
-                for k in BLOCK_COLUMNS
+                k: ("" if v is None else repr(v) if isinstance(v, float) else v)
+                for k, v in values.items()
             }
         )
     path = Path(path)
@@ -85,7 +95,11 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
             for key in _FLOATS:
                 row[key] = float(raw[key])
             for key in _OPTIONAL:
-                row[key] = float(raw[key]) if raw[key] != "" else None
+                value = raw.get(key, "")  # older files lack the instrument columns
+                if value in ("", None):
+                    row[key] = None
+                else:
+                    row[key] = int(value) if key in _OPTIONAL_INTS else float(value)
             rows.append({key: row[key] for key in BLOCK_COLUMNS})
     return rows
 
@@ -187,10 +201,21 @@ def reproduce(
         record = store.load(run.key)
         if record is None:
             raise RuntimeError(f"the record of a finished run vanished: {store.path(run.key)}")
-        rows.extend({name: row[name] for name in BLOCK_COLUMNS} for row in record["rows"])
+        for row in record["rows"]:
+            kept = {name: row.get(name) for name in BLOCK_COLUMNS}
+            if row.get("instruments") is not None:
+                kept["instruments"] = row["instruments"]
+            rows.append(kept)
     position = {name: i for i, name in enumerate(played)}
     rows.sort(key=lambda row: (position[row["experiment"]], row["run"], row["block"]))
     write_rows(rows, out / "blocks.csv")
+    per_run: dict[str, list[Any]] = {}
+    for row in rows:
+        if "instruments" in row:
+            per_run.setdefault(row["experiment"], []).append(
+                {"run": row["run"], "seed": row["seed"], **json.loads(row["instruments"])}
+            )
+    atomic_write_text(out / "instruments.json", json.dumps(per_run, indent=1) + "\n")
     summary = {
         "seed": seed,
         "parameters": parameters.as_dict(),

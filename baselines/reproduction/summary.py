@@ -8,7 +8,13 @@ For each played experiment (rows of :func:`baselines.reproduction.experiments.ru
 * ``success_mean``, ``success_std``: each run's imitative success over all its games (the block
   successes weighted by the block lengths), then mean and standard deviation across runs;
 * ``categories_sem``, ``success_sem``: the standard errors of those means (std / sqrt(runs)): the
-  paper does not say whether its "+-" is a standard deviation or a standard error.
+  paper does not say whether its "+-" is a standard deviation or a standard error;
+* ``categories_by_games``: the categories (mean, sd, SEM across runs) every 5000 games and at the
+  end, so that a long run shows whether the repertoire still grows;
+* ``instruments``: :func:`baselines.reproduction.instruments.summarise_instruments` (success by
+  role and pair, turnover, alignment, convergence time, the random-repertoire success);
+* ``comparison``: for every measure the paper reports, :func:`compare_to_paper` (our mean, sd and
+  SEM, and the z-score of the difference under both readings of the paper's "+-").
 
 For a derived figure (``fig4`` of ``fig2``, ``fig5`` of ``fig3``): ``source``, ``runs``, ``games``,
 ``cv_below_ecv_fraction`` (over every (run, block) with both values, the fraction with CV < ECV),
@@ -27,10 +33,75 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from scipy import stats
 
-from baselines.reproduction.experiments import DERIVED, PAPER
+from baselines.reproduction.experiments import DERIVED, PAPER, PAPER_RUNS
+from baselines.reproduction.instruments import summarise_instruments
 
-__all__ = ["format_table", "summarise"]
+__all__ = ["compare_to_paper", "format_table", "summarise"]
+
+CONSISTENT_Z = 2.0
+"""|z| below which a difference from the paper is called consistent with chance (about p > 0.05)."""
+
+CURVE_EVERY = 5000  # games between the points of categories_by_games
+
+
+def _z(difference: float, *errors: float | None) -> tuple[float | None, float | None]:
+    if any(error is None for error in errors):
+        return None, None
+    scale = math.sqrt(sum(error**2 for error in errors))  # type: ignore[operator]
+    if scale == 0:
+        return None, None
+    z = difference / scale
+    return z, float(2 * stats.norm.sf(abs(z)))
+
+
+def compare_to_paper(
+    values: Sequence[float], paper_mean: float, paper_pm: float | None, paper_runs: int
+) -> dict[str, Any]:
+    """Compare our per-run ``values`` with the paper's ``paper_mean`` +- ``paper_pm``.
+
+    Returns a dict: ``paper``, ``paper_pm``, ``paper_runs``; ``ours_mean``, ``ours_sd`` (ddof 1),
+    ``ours_sem`` (``scipy.stats.sem``), ``runs``; ``difference`` (ours - paper); and the z-score of
+    the difference with its two-sided normal p-value under each reading of the paper's "+-":
+    ``z_if_pm_is_sd`` (the paper's +- is the sd of its ``paper_runs`` runs, so its standard error
+    is ``pm / sqrt(paper_runs)``) and ``z_if_pm_is_sem`` (its +- is already the standard error);
+    the standard error of the difference adds ours and the paper's in quadrature. Without a
+    paper +- (``None``), ``z_if_exact`` treats the paper's value as exact. ``consistent_*``:
+    ``|z| < CONSISTENT_Z``. Values are None where they cannot be computed (one run).
+    """
+    array = np.asarray(values, dtype=np.float64)
+    if array.ndim != 1 or array.size == 0 or not np.isfinite(array).all():
+        raise ValueError("values must be a non-empty 1-D sequence of finite numbers")
+    if isinstance(paper_runs, bool) or not isinstance(paper_runs, int) or paper_runs < 1:
+        raise ValueError(f"paper_runs must be a positive integer, got {paper_runs!r}")
+    sd = _std(array)
+    sem = float(stats.sem(array)) if array.size > 1 else None
+    mean = float(np.mean(array))
+    difference = mean - float(paper_mean)
+    out: dict[str, Any] = {
+        "paper": float(paper_mean),
+        "paper_pm": None if paper_pm is None else float(paper_pm),
+        "paper_runs": paper_runs,
+        "runs": int(array.size),
+        "ours_mean": mean,
+        "ours_sd": sd,
+        "ours_sem": sem,
+        "difference": difference,
+    }
+    if paper_pm is None:
+        readings = {"if_exact": (sem,)}
+    else:
+        readings = {
+            "if_pm_is_sd": (sem, float(paper_pm) / math.sqrt(paper_runs)),
+            "if_pm_is_sem": (sem, float(paper_pm)),
+        }
+    for reading, errors in readings.items():
+        z, p = _z(difference, *errors)
+        out[f"z_{reading}"] = z
+        out[f"p_{reading}"] = p
+        out[f"consistent_{reading}"] = None if z is None else bool(abs(z) < CONSISTENT_Z)
+    return out
 
 
 def _std(values: np.ndarray) -> float | None:
@@ -62,6 +133,17 @@ def _played_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         last_categories.append(float(blocks[-1]["categories"]))
     last_categories_array, success_array = np.array(last_categories), np.array(success)
     games_per_run = sorted({int(blocks[-1]["games"]) for blocks in runs.values()})
+    by_games: dict[str, dict[str, float | None]] = {}
+    marks = [*range(CURVE_EVERY, games_per_run[0], CURVE_EVERY), games_per_run[0]]
+    for mark in marks:
+        at = [
+            row["categories"] for blocks in runs.values() for row in blocks if row["games"] == mark
+        ]
+        if len(at) == len(runs):
+            values = np.array(at, dtype=np.float64)
+            by_games[str(mark)] = {
+                "mean": float(np.mean(values)), "sd": _std(values), "sem": _sem(values),
+            }  # fmt: skip
     return {
         "runs": len(runs),
         "games": games_per_run[0] if len(games_per_run) == 1 else games_per_run,
@@ -71,6 +153,9 @@ def _played_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "success_std": _std(success_array),
         "categories_sem": _sem(last_categories_array),
         "success_sem": _sem(success_array),
+        "categories_by_games": by_games,
+        "instruments": summarise_instruments(runs),
+        "values": {"categories": last_categories, "success": success},
     }
 
 
@@ -117,6 +202,11 @@ def summarise(
             summary[name] = _derived_summary(source, selected)
         else:
             summary[name] = _played_summary(selected)
+            values = summary[name].pop("values")
+            summary[name]["comparison"] = {
+                key: compare_to_paper(values[key], *reported, PAPER_RUNS[name][0])
+                for key, reported in PAPER.get(name, {}).items()
+            }
         summary[name]["paper"] = {
             key: (list(value) if isinstance(value, tuple) else value)
             for key, value in PAPER.get(name, {}).items()
@@ -137,20 +227,34 @@ def _paper_text(reported: Sequence[float | None]) -> str:
     return f"{mean}" if spread is None else f"{mean} +- {spread}"
 
 
+def _z_text(comparison: dict[str, Any] | None) -> str:
+    if comparison is None:
+        return "-"
+    if "z_if_exact" in comparison:
+        z = comparison["z_if_exact"]
+        return "-" if z is None else f"{z:+.1f} (exact)"
+    sd, sem = comparison["z_if_pm_is_sd"], comparison["z_if_pm_is_sem"]
+    return "-" if sd is None else f"{sd:+.1f} / {sem:+.1f}"
+
+
 def format_table(summary: dict[str, dict[str, Any]]) -> str:
     """Return a plain-text table of the paper's numbers beside ours, one line per measure."""
-    lines = [f"{'experiment':<14}{'measure':<26}{'paper':<20}{'ours':<22}runs x games"]
+    lines = [
+        f"{'experiment':<14}{'measure':<26}{'paper':<20}{'ours':<22}{'z (sd / SEM)':<18}"
+        "runs x games"
+    ]
     for name, entry in summary.items():
         paper = entry.get("paper", {})
         size = f"{entry['runs']} x {entry['games']}"
         if name in DERIVED:
             fraction = entry["cv_below_ecv_fraction"]
             ours = "-" if fraction is None else f"{fraction:.3f} of blocks"
-            lines.append(f"{name:<14}{'CV < ECV':<26}{'always':<20}{ours:<22}{size}")
+            lines.append(f"{name:<14}{'CV < ECV':<26}{'always':<20}{ours:<22}{'-':<18}{size}")
             cv = _pm(entry["cv_last_mean"], None, 4)
             ecv = _pm(entry["ecv_last_mean"], None, 4)
             lines.append(
-                f"{name:<14}{'CV / ECV at last block':<26}{'-':<20}{cv + ' / ' + ecv:<22}{size}"
+                f"{name:<14}{'CV / ECV at last block':<26}{'-':<20}{cv + ' / ' + ecv:<22}"
+                f"{'-':<18}{size}"
             )
             continue
         for key, label, digits in (
@@ -160,8 +264,11 @@ def format_table(summary: dict[str, dict[str, Any]]) -> str:
             reported = paper.get(key)
             paper_text = "-" if reported is None else _paper_text(reported)
             ours = _pm(entry[f"{key}_mean"], entry[f"{key}_std"], digits)
-            lines.append(f"{name:<14}{label:<26}{paper_text:<20}{ours:<22}{size}")
+            z = _z_text(entry.get("comparison", {}).get(key))
+            lines.append(f"{name:<14}{label:<26}{paper_text:<20}{ours:<22}{z:<18}{size}")
     lines.append(
-        "ours: mean +- sample standard deviation across runs (summary.json also has the SEM)"
+        "ours: mean +- sample standard deviation across runs (summary.json also has the SEM); "
+        "z: (ours - paper) / standard error of the difference, reading the paper's +- as a "
+        "standard deviation / as a standard error; (exact): the paper gives no +-"
     )
     return "\n".join(lines)

@@ -1,0 +1,249 @@
+"""Figure 6 under every reading of sections 5.1/5.2 the text supports: the table and the curves.
+
+The game without feedback (section 5.2) is described in a few sentences that leave four choices
+open. :data:`READINGS` names each choice, its values and the sentences that support each value;
+:func:`tabulate` reads the runs of sweeps over these switches (``sweeps/fig6_readings.toml``,
+``sweeps/fig6_long.toml``; any sweep directory of the ``fig6`` experiment) and gives, per reading
+(one combination of the switches), the number of categories over time (mean, sd, SEM across runs
+every 5000 games), the success over the first 10000 games, and the z-scores against the paper's
+9.04 +- 0.89 categories and 0.82 +- 0.01 success at 10000 games under both readings of its "+-"
+(:func:`baselines.reproduction.summary.compare_to_paper`, 100 runs).
+
+``python -m baselines.reproduction.readings DIR [DIR ...] --out OUT`` writes ``OUT/fig6_readings.md``
+(the table), ``OUT/fig6_readings.json`` and ``OUT/fig6_readings.png`` (categories against games,
+one line per reading, +-1 sd band).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.reproduction.experiments import PAPER, PAPER_RUNS
+from baselines.reproduction.summary import compare_to_paper
+from baselines.sweep.store import RunStore
+
+__all__ = ["READINGS", "SWITCHES", "main", "markdown", "tabulate", "write"]
+
+SWITCHES = ("success_rule", "imitator_random_add", "failure_rule", "high_success")
+"""The run parameters that make a reading (the rest are the reproduction's defaults)."""
+
+READINGS: dict[str, dict[str, Any]] = {
+    "success_rule": {
+        "default": "none",
+        "values": {
+            "none": "5.2: 'The initiator shifts its original action category a towards the action "
+            "category a'_rec of the observed imitation.' On a success a'_rec is a: the shift is "
+            "the identity.",
+            "shift_observation": "5.1: 'If the initiator's action category and the "
+            "categorization of the imitation are equal [...] the initiator adapts its categories "
+            "to resemble the imitated action even more.' Uncalibrated, the initiator knows the "
+            "imitated action only as O2, so a's observation moves towards O2.",
+        },
+    },
+    "imitator_random_add": {
+        "default": True,
+        "values": {
+            True: "3: 'Agents are forced to invent and share new random action categories because "
+            "with a small probability (e.g. 0.02) new random action categories are added to their "
+            "repertoire'; 5.1: 'Both initiator and imitator are keeping success scores, removing "
+            "bad actions and randomly adding new actions.'",
+            False: "5.2: 'the initiator updates its action categories and the imitator does not.'",
+        },
+    },
+    "failure_rule": {
+        "default": "high_success_shift",
+        "values": {
+            "high_success_shift": "5.2: 'In case of a failure, this same shift can be done in case "
+            "of an action category a with high success. If the action category a does not have "
+            "high success, it is not useful to add a new action category [...] no new action "
+            "category is added.' (no update is named for low success)",
+            "always_shift": "The same sentences read as ruling out only the addition: the shift "
+            "is done on every failure.",
+        },
+    },
+    "high_success": {
+        "default": 0.5,
+        "values": {
+            0.5: "3: 'has been successful in the past (i.e. its success-ratio is above 0.5)'.",
+            0.7: "3: a category 'not successfully imitated' is one whose success ratio is below "
+            "0.7 (the removal rule).",
+        },
+    },
+}
+"""Each open choice of sections 5.1/5.2: its default (our reading) and the text behind each value."""
+
+_MARKS = (5000, 10000, 20000, 30000, 40000, 50000)
+
+
+def _reading_of(resolved: dict[str, Any]) -> tuple[Any, ...]:
+    return tuple(resolved[name] for name in SWITCHES)
+
+
+def _label(reading: Sequence[Any]) -> str:
+    changes = [
+        f"{name}={value}"
+        for name, value in zip(SWITCHES, reading, strict=True)
+        if value != READINGS[name]["default"]
+    ]
+    return ", ".join(changes) if changes else "default"
+
+
+def _stats(values: Sequence[float]) -> dict[str, float | None]:
+    array = np.asarray(values, dtype=np.float64)
+    sd = float(np.std(array, ddof=1)) if array.size > 1 else None
+    return {
+        "mean": float(array.mean()),
+        "sd": sd,
+        "sem": None if sd is None else sd / float(np.sqrt(array.size)),
+        "runs": int(array.size),
+    }
+
+
+def tabulate(directories: Sequence[str | Path]) -> list[dict[str, Any]]:
+    """Return one entry per reading found in the sweep ``directories`` (fig6 runs only).
+
+    Each entry: ``reading`` (the switches' values), ``label``, ``runs`` per games length,
+    ``categories`` ``{games: {mean, sd, sem, runs}}`` over every run that reached those games,
+    ``curve`` (games, mean, sd of the categories per 100-game block, over the runs of the longest
+    length), and ``at_10000``: :func:`compare_to_paper` of the categories and of the success over
+    the first 10000 games, for the runs that reached 10000 games.
+    """
+    groups: dict[tuple[Any, ...], list[list[dict[str, Any]]]] = {}
+    for directory in directories:
+        store = RunStore(directory)
+        for record in store.records():
+            resolved = record["resolved"]
+            if resolved.get("experiment") != "fig6" or resolved.get("num_agents") != 2:
+                continue
+            groups.setdefault(_reading_of(resolved), []).append(record["rows"])
+    if not groups:
+        raise ValueError(f"no runs of fig6 with 2 agents in {list(map(str, directories))}")
+    paper_categories, paper_success = PAPER["fig6"]["categories"], PAPER["fig6"]["success"]
+    paper_runs = PAPER_RUNS["fig6"][0]
+    entries = []
+    for reading, runs in sorted(groups.items(), key=lambda item: _label(item[0]) != "default"):
+        lengths = sorted({rows[-1]["games"] for rows in runs})
+        categories = {}
+        for mark in _MARKS:
+            at = [row["categories"] for rows in runs for row in rows if row["games"] == mark]
+            if at:
+                categories[str(mark)] = _stats(at)
+        early = [rows for rows in runs if rows[-1]["games"] >= 10000]
+        at_10000 = None
+        if early:
+            cats = [next(r["categories"] for r in rows if r["games"] == 10000) for rows in early]
+            success = [float(np.mean([r["success"] for r in rows[:100]])) for rows in early]
+            at_10000 = {
+                "categories": compare_to_paper(cats, *paper_categories, paper_runs),
+                "success": compare_to_paper(success, *paper_success, paper_runs),
+            }
+        longest = [rows for rows in runs if rows[-1]["games"] == lengths[-1]]
+        values = np.array([[row["categories"] for row in rows] for rows in longest])
+        curve = {
+            "games": [row["games"] for row in longest[0]],
+            "mean": values.mean(axis=0).tolist(),
+            "sd": (values.std(axis=0, ddof=1) if len(longest) > 1 else 0 * values[0]).tolist(),
+            "runs": len(longest),
+        }
+        entries.append(
+            {
+                "reading": dict(zip(SWITCHES, reading, strict=True)),
+                "label": _label(reading),
+                "runs": {str(n): sum(rows[-1]["games"] == n for rows in runs) for n in lengths},
+                "categories": categories,
+                "curve": curve,
+                "at_10000": at_10000,
+            }
+        )
+    return entries
+
+
+def _fmt(stats: dict[str, Any] | None, digits: int = 1) -> str:
+    if not stats:
+        return "-"
+    sd = "" if stats["sd"] is None else f" +- {stats['sd']:.{digits}f}"
+    return f"{stats['mean']:.{digits}f}{sd} ({stats['runs']})"
+
+
+def _z(comparison: dict[str, Any]) -> str:
+    sd, sem = comparison["z_if_pm_is_sd"], comparison["z_if_pm_is_sem"]
+    return "-" if sd is None else f"{sd:+.1f} / {sem:+.1f}"
+
+
+def markdown(entries: Sequence[dict[str, Any]]) -> str:
+    """Return the table of :func:`tabulate`'s entries as markdown."""
+    lines = [
+        "| reading | categories at 5000 | at 10000 | z (sd / SEM) | success (first 10000) "
+        "| z (sd / SEM) | at 20000 | at 50000 |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for entry in entries:
+        c, at = entry["categories"], entry["at_10000"]
+        success = "-" if at is None else (
+            f"{at['success']['ours_mean']:.3f} +- {at['success']['ours_sd'] or 0:.3f}"
+        )  # fmt: skip
+        lines.append(
+            f"| {entry['label']} | {_fmt(c.get('5000'))} | {_fmt(c.get('10000'))} | "
+            f"{'-' if at is None else _z(at['categories'])} | {success} | "
+            f"{'-' if at is None else _z(at['success'])} | {_fmt(c.get('20000'))} | "
+            f"{_fmt(c.get('50000'))} |"
+        )
+    lines.append("")
+    lines.append(
+        "Categories: mean +- sd (runs) across runs at that game; paper at 10000: 9.04 +- 0.89 "
+        "categories, success 0.82 +- 0.01 (100 runs); z: (ours - paper) / standard error of the "
+        "difference, the paper's +- read as a standard deviation / as a standard error."
+    )
+    return "\n".join(lines)
+
+
+def write(entries: Sequence[dict[str, Any]], out: str | Path) -> list[Path]:
+    """Write ``fig6_readings.md``, ``.json`` and ``.png`` (categories over games) into ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "fig6_readings.md", out / "fig6_readings.json", out / "fig6_readings.png"]
+    paths[0].write_text(markdown(entries) + "\n")
+    paths[1].write_text(json.dumps(list(entries), indent=1) + "\n")
+    figure, axis = plt.subplots(figsize=(8, 4.5))
+    for entry in entries:
+        curve = entry["curve"]
+        games, mean, sd = (np.asarray(curve[k], dtype=float) for k in ("games", "mean", "sd"))
+        (line,) = axis.plot(games, mean, label=f"{entry['label']} ({curve['runs']} runs)")
+        axis.fill_between(games, mean - sd, mean + sd, color=line.get_color(), alpha=0.15)
+    axis.axhline(9.04, color="black", linestyle=":", label="paper at 10000: 9.04")
+    axis.set_xlabel("games")
+    axis.set_ylabel("categories per agent")
+    axis.set_title("Figure 6 (no feedback, 2 agents) under each reading of sections 5.1/5.2")
+    axis.legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(paths[2], dpi=110)
+    plt.close(figure)
+    return paths
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command line: tabulate the sweep directories and write the outputs (module docstring)."""
+    parser = argparse.ArgumentParser(prog="python -m baselines.reproduction.readings")
+    parser.add_argument("directories", nargs="+", help="sweep directories with fig6 runs")
+    parser.add_argument("--out", required=True, help="output directory")
+    args = parser.parse_args(argv)
+    entries = tabulate(args.directories)
+    print(markdown(entries))
+    for path in write(entries, args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
