@@ -30,7 +30,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from baselines.agents.parameters import GameParameters
-from baselines.agents.repertoire import ORIGINS
 from baselines.reproduction.experiments import EXPERIMENTS, Experiment, run_once
 from baselines.sweep.spec import (
     Parameter,
@@ -62,19 +61,13 @@ ROW_SCHEMA = {
     "distance": Column(float, 0.0),
     "cv": Column(float, 0.0, optional=True),
     "ecv": Column(float, 0.0, optional=True),
-    **{f"adds_{origin}": Column(int, 0, optional=True) for origin in ORIGINS},
-    "removals": Column(int, 0, optional=True),
-    "aligned": Column(float, 0.0, 1.0, optional=True),
-    "mutual": Column(float, 0.0, 1.0, optional=True),
-    "random_success": Column(float, 0.0, 1.0, optional=True),
-    "instruments": Column(str, optional=True),
 }
 """The rows of :func:`~baselines.reproduction.experiments.run_once` (one per 100-game block): a
 stored record whose rows do not match is invalid (:mod:`baselines.sweep.store`). ``success`` is the
 block's success ratio, ``categories`` the mean repertoire size, ``distance`` the mean ground-truth
 DTW distance (m), ``cv``/``ecv`` the category variance and its random expectation (null when not
-computed); the instrument columns (:data:`baselines.reproduction.instruments.COLUMNS`) are null
-where not measured."""
+computed). The instrument columns (:data:`baselines.reproduction.instruments.COLUMNS`) are not
+required, so that records stored before they existed stay valid."""
 
 ENV_NOT_SWEPT = {
     "num_games": "run_once plays the experiment's games: set games",
