@@ -46,7 +46,10 @@ def test_random_camera_is_deterministic_for_a_seed(seed: int, max_translation: f
     b = Camera.random(np.random.default_rng(seed), max_translation)
     np.testing.assert_array_equal(a.rotation, b.rotation)
     np.testing.assert_array_equal(a.translation, b.translation)
-    assert np.linalg.norm(a.translation) <= max_translation * (1 + 1e-12)
+    if max_translation > 0:  # scaled first: the squares of a tiny translation underflow
+        assert np.linalg.norm(a.translation / max_translation) <= 1 + 1e-12
+    else:
+        assert not a.translation.any()
 
 
 def test_random_camera_uses_only_the_given_generator() -> None:
