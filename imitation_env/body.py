@@ -124,7 +124,8 @@ class Body:
         perturb_kernel(
             action.reshape(2, 3), rng.random((2, 3)), *self._execution_arguments, targets
         )
-        return self.arm._trajectory_unchecked(*targets.ravel().tolist(), self.num_samples)
+        x0, y0, z0, x1, y1, z1 = targets.ravel().tolist()
+        return self.arm._trajectory_unchecked(x0, y0, z0, x1, y1, z1, self.num_samples)
 
     def observe(self, trajectory: ArrayLike, rng: np.random.Generator | None = None) -> np.ndarray:
         """Return ``trajectory`` (world frame) as this agent's camera sees it: ``(T, 3)`` float32, m."""

@@ -97,10 +97,8 @@ def _threshold(noise: Noise, num_samples: int, quantile: float, samples: int) ->
     points = arm.sample_reachable(rng, 2 * samples).reshape(samples, 2, 3)  # start, end
     distances = np.empty(samples)
     for i, action in enumerate(points):
-        first, second = (
-            arm.trajectory(*noise.perturb(action, anchor, rng, role="execution"), num_samples)
-            for _ in range(2)
-        )
+        executed = [noise.perturb(action, anchor, rng, role="execution") for _ in range(2)]
+        first, second = (arm.trajectory(start, end, num_samples) for start, end in executed)
         distances[i] = dtw.distance(first, second)
     return float(np.quantile(distances, quantile))
 

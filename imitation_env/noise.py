@@ -220,7 +220,9 @@ class NoiseAnchor:
             raise ValueError(f"arm must be an Arm, got {type(arm).__name__}")
         g = arm.geometry
         return cls(
-            arm.workspace_high - arm.workspace_low, g.upper_arm + g.forearm + g.hand, optical_centre
+            arm.workspace_high - arm.workspace_low,
+            g.upper_arm + g.forearm + g.hand,
+            np.asarray(optical_centre, dtype=np.float64),
         )
 
     def moved(self, rotation: ArrayLike, translation: ArrayLike) -> NoiseAnchor:

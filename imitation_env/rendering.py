@@ -24,11 +24,14 @@ and dropped at the end of every call). A call takes of the order of 0.1 s.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MultipleLocator
+from mpl_toolkits.mplot3d import Axes3D
 
 from imitation_env.robot import Arm
 
@@ -122,13 +125,12 @@ def _draw(
     # Fill the figure: the 3-D axes get the whole canvas, the title and legend sit inside it.
     # Layers in drawing order (table, arm, trajectories, markers) rather than by depth, so that the
     # start and end markers are never hidden behind the arm.
-    ax = figure.add_axes(
-        (0.0, -0.06, 1.0, 1.04 if title else 1.1), projection="3d", computed_zorder=False
-    )
+    ax = Axes3D(figure, (0.0, -0.06, 1.0, 1.04 if title else 1.1), computed_zorder=False)
+    figure.add_axes(ax)
     ax.set_xlim(low[0], high[0])
     ax.set_ylim(low[1], high[1])
     ax.set_zlim(low[2], high[2])
-    ax.set_box_aspect(high - low, zoom=1.0)
+    ax.set_box_aspect((high[0] - low[0], high[1] - low[1], high[2] - low[2]), zoom=1.0)
     ax.view_init(elev=22, azim=-58)
     ax.set_xlabel("x (m)", labelpad=2)
     ax.set_ylabel("y (m)", labelpad=2)
@@ -157,14 +159,14 @@ def _draw(
         if path is None:
             continue
         ax.plot(*path.T, color=colour, linewidth=2.2, zorder=3)
-        marker_style = {"color": colour, "depthshade": False, "zorder": 4}
+        marker_style: dict[str, Any] = {"color": colour, "depthshade": False, "zorder": 4}
         ax.scatter(*path[0], s=45, edgecolors="black", linewidths=0.6, **marker_style)
         ax.scatter(*path[-1], s=40, marker="x", linewidths=1.8, **marker_style)
         handles.append(Line2D([], [], color=colour, linewidth=2.2, label=label))
     if demonstration is not None or imitation is not None:
-        marker_style = {"color": "0.5", "linestyle": "", "markeredgecolor": "black"}
-        handles.append(Line2D([], [], marker="o", label="start", **marker_style))
-        handles.append(Line2D([], [], marker="x", markeredgewidth=1.8, label="end", **marker_style))
+        line_style: dict[str, Any] = {"color": "0.5", "linestyle": "", "markeredgecolor": "black"}
+        handles.append(Line2D([], [], marker="o", label="start", **line_style))
+        handles.append(Line2D([], [], marker="x", markeredgewidth=1.8, label="end", **line_style))
     if handles:
         # In figure coordinates, below the title and clear of the 3-D box's top-left corner.
         figure.legend(

@@ -53,7 +53,7 @@ configuration (larger noise, translation or arm) is clipped rather than leaving 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -88,6 +88,7 @@ class Camera:
 
     rotation: np.ndarray
     translation: np.ndarray
+    _rotation_t: np.ndarray = field(init=False, repr=False)  # rotation.T, for the fast path
 
     def __post_init__(self) -> None:
         try:

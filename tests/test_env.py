@@ -92,8 +92,8 @@ def test_registered_with_pettingzoo():
 def _play_one_game(env, motion_for=None, verdict=True):
     """Play one game in the AEC env; return the phases seen and the finished game's info."""
     phases, info = [], None
-    start = env.unwrapped.game.games_played
-    while env.unwrapped.game.games_played == start:
+    start = env.unwrapped.games_played
+    while env.unwrapped.games_played == start:
         agent = env.agent_selection
         obs, _, _, _, _ = env.last()
         phases.append((agent, Phase(obs["phase"])))
@@ -107,7 +107,7 @@ def _play_one_game(env, motion_for=None, verdict=True):
 def test_protocol_phases_and_infos(feedback):
     env = imitation_game_v0.env(num_agents=5, feedback=feedback, num_games=50)
     env.reset(seed=3)
-    record = env.unwrapped.game.record
+    record = env.unwrapped.current_game()
     phases, info = _play_one_game(env)
     expected = [
         (record.initiator, Phase.DEMONSTRATE),
@@ -129,17 +129,15 @@ def test_protocol_phases_and_infos(feedback):
 def test_observations_carry_o1_o2_and_verdict():
     env = imitation_game_v0.env(num_agents=2, feedback=True, num_games=10, observation_noise=0.0)
     env.reset(seed=5)
-    game = env.unwrapped.game
-    record = game.record
+    record = env.unwrapped.current_game()
     body = env.unwrapped.body(record.imitator)
-    start, end = game.arm.sample_reachable(np.random.default_rng(0), 2)
+    start, end = env.unwrapped.arm.sample_reachable(np.random.default_rng(0), 2)
     env.step(make_action(np.concatenate([start, end])))
     obs = env.observe(record.imitator)
+    demonstration = env.unwrapped.current_game().demonstration
     assert obs["phase"] == Phase.IMITATE
     # noise-free observation: the imitator's calibration maps O1 back onto the demonstration
-    np.testing.assert_allclose(
-        body.to_action_frame(obs["trajectory"]), record.demonstration, atol=1e-5
-    )
+    np.testing.assert_allclose(body.to_action_frame(obs["trajectory"]), demonstration, atol=1e-5)
     # the idle initiator sees nothing
     assert env.observe(record.initiator)["phase"] == Phase.IDLE
     env.step(make_action(np.concatenate([start, end])))
@@ -160,7 +158,7 @@ def test_uncalibrated_agents_have_no_calibration():
 def test_rewards_verdict_and_similarity():
     env = imitation_game_v0.env(num_agents=3, reward="verdict", num_games=5)
     env.reset(seed=2)
-    record = env.unwrapped.game.record
+    record = env.unwrapped.current_game()
     env.step(make_action())
     env.step(make_action())
     env.step(make_action(success=True))
@@ -170,12 +168,13 @@ def test_rewards_verdict_and_similarity():
 
     env = imitation_game_v0.env(num_agents=2, reward="similarity", num_games=5)
     env.reset(seed=2)
-    record = env.unwrapped.game.record
+    record = env.unwrapped.current_game()
     motion = [0.3, 0.1, 0.2, 0.2, -0.2, 0.1]
     env.step(make_action(motion))
     env.step(make_action(motion))
-    assert env.rewards[record.initiator] == pytest.approx(-record.distance)
-    assert record.distance > 0  # two noisy executions never coincide
+    distance = env.unwrapped.current_game().distance
+    assert env.rewards[record.initiator] == pytest.approx(-distance)
+    assert distance > 0  # two noisy executions never coincide
 
 
 def test_episode_ends_after_num_games_with_truncation():
@@ -247,13 +246,13 @@ def test_bad_actions_are_refused_and_change_nothing(bad, message):
     env = imitation_game_v0.env(num_agents=2)
     env.reset(seed=0)
     agent = env.agent_selection
-    before = env.unwrapped.game.phase
+    before = env.unwrapped.phase
     with pytest.raises(ValueError, match=message) as error:
         env.step(bad)
     assert agent in str(error.value)
     assert "DEMONSTRATE" in str(error.value)
     assert env.agent_selection == agent
-    assert env.unwrapped.game.phase == before
+    assert env.unwrapped.phase == before
 
 
 def test_parallel_bad_input():
@@ -291,14 +290,14 @@ def test_clip_wrappers():
     env = ClipAction(imitation_game_v0.env(num_agents=2))
     env.reset(seed=0)
     env.step(np.full(7, 100.0, dtype=np.float32))
-    assert env.unwrapped.game.phase == Phase.IMITATE
+    assert env.unwrapped.phase == Phase.IMITATE
     with pytest.raises(ValueError, match="NaN"):
         env.step(np.full(7, np.nan, dtype=np.float32))
 
     penv = ClipActionParallel(imitation_game_v0.parallel_env(num_agents=2))
     penv.reset(seed=0)
     penv.step({a: np.full(7, -100.0, dtype=np.float32) for a in penv.agents})
-    assert penv.unwrapped.game.phase == Phase.IMITATE
+    assert penv.unwrapped.phase == Phase.IMITATE
 
 
 def test_env_pickles_mid_episode():
@@ -352,11 +351,11 @@ def test_docstring_documents_the_real_spaces():
     assert np.all(act_space.low <= 0)
     assert np.all(act_space.high >= 0)
     # the documented defaults are the real ones
-    game = env.unwrapped.game
+    game = env.unwrapped
     assert "default 10000" in doc
-    assert imitation_game_v0.raw_env().game.num_games == 10000
+    assert imitation_game_v0.raw_env().num_games == 10000
     assert "default 50" in doc
-    assert imitation_game_v0.raw_env().game.num_samples == 50
+    assert imitation_game_v0.raw_env().num_samples == 50
     assert game.execution_noise.level == 0.05
     assert "default 0.05" in doc
     assert game.observation_noise.mode == "physical"
@@ -396,4 +395,4 @@ def test_actions_as_lists_are_accepted():
     env = imitation_game_v0.env(num_agents=2)
     env.reset(seed=0)
     env.step([0.2, 0.0, 0.2, 0.3, 0.1, 0.1, 0.0])
-    assert env.unwrapped.game.phase == Phase.IMITATE
+    assert env.unwrapped.phase == Phase.IMITATE

@@ -51,7 +51,7 @@ class GameParameters:
     """
 
     noise: float = 0.05
-    noise_mode: str = "physical"
+    noise_mode: NoiseMode = "physical"
     num_samples: int = 50
     shift_rate: float = 0.2
     high_success: float = 0.5

@@ -171,19 +171,28 @@ class FixedRepertoire(Policy):
                 raise ValueError(f"motions must have shape (K >= 1, 6), got {motions.shape}")
         elif isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
             raise ValueError(f"count must be a positive integer, got {count!r}")
-        self.fixed = motions
-        self.count = count
-        self.motions = motions
+        self.fixed: np.ndarray | None = motions
+        self.count = 0 if count is None else int(count)
+        self._motions: np.ndarray | None = motions
         self._demonstrated = 0
 
     def bind(self, agent: str, body: Body, action_space: spaces.Box) -> None:
         """Seat the policy; an unshared repertoire is drawn from the body's stream."""
         super().bind(agent, body, action_space)
-        if self.fixed is None:
-            self.motions = np.stack([body.random_action() for _ in range(int(self.count))])
+        motions = self.fixed
+        if motions is None:
+            motions = np.stack([body.random_action() for _ in range(self.count)])
+        self._motions = motions
         self._trajectories = np.stack(
-            [body.arm.trajectory(m[:3], m[3:], body.num_samples) for m in self.motions]
+            [body.arm.trajectory(m[:3], m[3:], body.num_samples) for m in motions]
         )
+
+    @property
+    def motions(self) -> np.ndarray:
+        """Return the motions ``(K, 6)`` (m, action frame); ValueError before bind draws them."""
+        if self._motions is None:
+            raise ValueError("FixedRepertoire(count=K) is not bound: call bind(agent, body, space)")
+        return self._motions
 
     def _nearest(self, observation: Mapping[str, Any]) -> int:
         seen = self.body.to_action_frame(np.asarray(observation["trajectory"]))
@@ -204,4 +213,4 @@ class FixedRepertoire(Policy):
 
     def categories(self) -> np.ndarray | None:
         """The agent's motions ``(K, 6)`` (its categories, m, action frame)."""
-        return None if self.motions is None else self.motions.copy()
+        return None if self._motions is None else self._motions.copy()

@@ -61,6 +61,8 @@ class Repertoire:
     _observations: np.ndarray
     _uses: np.ndarray
     _successes: np.ndarray
+    _ids: np.ndarray
+    _origins: np.ndarray
 
     def __init__(self, num_samples: int, capacity: int = _MIN_CAPACITY) -> None:
         """Create an empty repertoire for observations of ``num_samples`` (T >= 2) points."""

@@ -347,7 +347,7 @@ def _play(
     if with_instruments:
         # The instruments' own stream too: measuring never changes the game.
         instruments_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x1A5,)))
-        noise = Noise(parameters.noise, parameters.noise_mode)  # type: ignore[arg-type]
+        noise = Noise(parameters.noise, parameters.noise_mode)
         instruments = RunInstruments(
             env.possible_agents,
             env.unwrapped.body,

@@ -363,9 +363,10 @@ class RunInstruments:
         """
         self._blocks += 1
         row: dict[str, Any] = {f"adds_{o}": None for o in ORIGINS} | {"removals": None}
-        if all(r is not None for r in repertoires):
+        tracked = [r for r in repertoires if r is not None]
+        if len(tracked) == len(repertoires):
             self._tracked = True
-            counts = [t.update(games, r) for t, r in zip(self.turnover, repertoires, strict=True)]
+            counts = [t.update(games, r) for t, r in zip(self.turnover, tracked, strict=True)]
             for key in row:
                 row[key] = sum(c[key] for c in counts)
         # The costlier measures every random_every blocks and at the last one.

@@ -174,7 +174,7 @@ def measure(
     recorders = {agent: DemonstrationRecorder(policy, log) for agent, policy in policies.items()}
     infos: list[dict[str, Any]] = []
     play(env, recorders, seed, infos.append)
-    game = env.unwrapped.game
+    game = env.unwrapped
     threshold = same_motion_threshold(
         Noise(game.execution_noise.level, game.execution_noise.mode), game.num_samples
     )

@@ -140,8 +140,12 @@ def tabulate(directories: Sequence[str | Path]) -> list[dict[str, Any]]:
             cats = [next(r["categories"] for r in rows if r["games"] == 10000) for rows in early]
             success = [float(np.mean([r["success"] for r in rows[:100]])) for rows in early]
             at_10000 = {
-                "categories": compare_to_paper(cats, *paper_categories, paper_runs),
-                "success": compare_to_paper(success, *paper_success, paper_runs),
+                "categories": compare_to_paper(
+                    cats, paper_categories[0], paper_categories[1], paper_runs
+                ),
+                "success": compare_to_paper(
+                    success, paper_success[0], paper_success[1], paper_runs
+                ),
             }
         longest = [rows for rows in runs if rows[-1]["games"] == lengths[-1]]
         values = np.array([[row["categories"] for row in rows] for rows in longest])

@@ -47,9 +47,10 @@ CURVE_EVERY = 5000  # games between the points of categories_by_games
 
 
 def _z(difference: float, *errors: float | None) -> tuple[float | None, float | None]:
-    if any(error is None for error in errors):
+    present = [error for error in errors if error is not None]
+    if len(present) < len(errors):
         return None, None
-    scale = math.sqrt(sum(error**2 for error in errors))  # type: ignore[operator]
+    scale = math.sqrt(sum(error**2 for error in present))
     if scale == 0:
         return None, None
     z = difference / scale
@@ -89,6 +90,7 @@ def compare_to_paper(
         "ours_sem": sem,
         "difference": difference,
     }
+    readings: dict[str, tuple[float | None, ...]]
     if paper_pm is None:
         readings = {"if_exact": (sem,)}
     else:
@@ -204,8 +206,8 @@ def summarise(
             summary[name] = _played_summary(selected)
             values = summary[name].pop("values")
             summary[name]["comparison"] = {
-                key: compare_to_paper(values[key], *reported, PAPER_RUNS[name][0])
-                for key, reported in PAPER.get(name, {}).items()
+                key: compare_to_paper(values[key], mean, pm, PAPER_RUNS[name][0])
+                for key, (mean, pm) in PAPER.get(name, {}).items()
             }
         summary[name]["paper"] = {
             key: (list(value) if isinstance(value, tuple) else value)

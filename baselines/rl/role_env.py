@@ -333,7 +333,7 @@ class RoleEnv(gymnasium.Env):
         self.learned_agent = learned_agent
         self.policies = policies
         self.num_games = num_games
-        self.codec = RoleCodec(role, raw.game.num_samples, raw.action_space(learned_agent), frame)
+        self.codec = RoleCodec(role, raw.num_samples, raw.action_space(learned_agent), frame)
         self.observation_space = self.codec.observation_space
         self.action_space = self.codec.action_space
         self._neutral = make_action()
@@ -425,7 +425,7 @@ class RoleEnv(gymnasium.Env):
 def _seat_codecs(raw: Any, frame: str) -> dict[str, RoleCodec]:
     """Return one ``role="any"`` :class:`RoleCodec` per agent of the unwrapped env ``raw``."""
     return {
-        agent: RoleCodec("any", raw.game.num_samples, raw.action_space(agent), frame)
+        agent: RoleCodec("any", raw.num_samples, raw.action_space(agent), frame)
         for agent in raw.possible_agents
     }
 

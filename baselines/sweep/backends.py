@@ -153,7 +153,7 @@ def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address
     # and fails every run in flight.
     jobs = default_jobs() if jobs is None else jobs
     import multiprocessing
-    from multiprocessing.connection import wait
+    from multiprocessing.connection import Connection, wait
 
     context = multiprocessing.get_context("spawn")
     queue = list(reversed(runs))
@@ -180,6 +180,8 @@ def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address
                 busy[connection] = (process, run)
                 yield ("started", run)
             for connection in wait(list(busy)):
+                if not isinstance(connection, Connection):  # only the workers' pipes are waited on
+                    raise TypeError(f"unexpected object ready: {connection!r}")
                 process, run = busy.pop(connection)
                 try:
                     outcome = connection.recv()

@@ -384,18 +384,18 @@ def write_report(
     out = Path(directory) / "report" if out is None else Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    header, rows = report.table()
+    header, table = report.table()
     path = out / "summary.csv"
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(header)
-        for row in rows:
+        for row in table:
             writer.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in row])
     written.append(path)
     shown = main_measures(report) + [m for m in metrics if m not in main_measures(report)]
-    table = report.markdown(shown)
+    markdown = report.markdown(shown)
     path = out / "summary.md"
-    path.write_text(table + "\n")
+    path.write_text(markdown + "\n")
     written.append(path)
     if x is not None:
         for name in metrics:

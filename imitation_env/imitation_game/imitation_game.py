@@ -120,7 +120,7 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, get_args
 
 import numpy as np
@@ -144,6 +144,7 @@ __all__ = [
     "NOISE_MODES",
     "PAIRINGS",
     "REWARDS",
+    "GameRecord",
     "Phase",
     "Verdict",
     "action_bounds",
@@ -294,8 +295,11 @@ def checked_seed(seed: Any) -> int | None:
 
 
 @dataclass
-class _GameRecord:
-    """What happened in the current game, world frame unless said otherwise."""
+class GameRecord:
+    """What happened in one game, world frame unless said otherwise (None: not happened yet).
+
+    ``env.unwrapped.current_game()`` returns a copy of the game being played.
+    """
 
     index: int
     initiator: str
@@ -319,6 +323,13 @@ class _GameRecord:
         }
 
 
+def _recorded(value: np.ndarray | None, what: str, phase: Phase) -> np.ndarray:
+    """Return ``value``, what an earlier phase of this game recorded; RuntimeError if it did not."""
+    if value is None:
+        raise RuntimeError(f"phase {phase.name} needs the game's {what}, which was never recorded")
+    return value
+
+
 class _Game:
     """The protocol shared by the AEC and the parallel environment: phases, turns, what is seen."""
 
@@ -331,7 +342,7 @@ class _Game:
         num_samples: int,
         execution_noise: float,
         observation_noise: float,
-        noise_mode: str,
+        noise_mode: NoiseMode,
         reward: str,
         pairing: str,
     ) -> None:
@@ -379,11 +390,12 @@ class _Game:
             }
         )
         self._zeros = np.zeros((self.num_samples, 3), dtype=np.float32)
-        self.np_random: np.random.Generator | None = None
+        # Unseeded until a reset with a seed: a reset without one keeps drawing from this stream.
+        self.np_random: np.random.Generator = seeding.np_random(None)[0]
         self.bodies: dict[str, Body] = {}
         self.phase = Phase.IDLE
-        self.record: _GameRecord | None = None
-        self.last_record: _GameRecord | None = None
+        self.record: GameRecord | None = None
+        self.last_record: GameRecord | None = None
         self.games_played = 0
 
     # -- episode ---------------------------------------------------------------------------------
@@ -396,7 +408,7 @@ class _Game:
         seed = checked_seed(seed)
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
-        if seed is not None or self.np_random is None:
+        if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
         rng = self.np_random
         self.bodies = {}
@@ -427,10 +439,16 @@ class _Game:
             initiator, imitator = 0, 1
         else:
             initiator, imitator = self.np_random.choice(self.num_agents, size=2, replace=False)
-        self.record = _GameRecord(self.games_played, self.agents[initiator], self.agents[imitator])
+        self.record = GameRecord(self.games_played, self.agents[initiator], self.agents[imitator])
         self.phase = Phase.DEMONSTRATE
 
     # -- turns -----------------------------------------------------------------------------------
+
+    def playing(self) -> GameRecord:
+        """Return the record of the game being played; RuntimeError before the first reset."""
+        if self.record is None:
+            raise RuntimeError("no game is being played: call reset() first")
+        return self.record
 
     @property
     def acting_agent(self) -> str | None:
@@ -443,21 +461,32 @@ class _Game:
             return record.initiator
         return record.imitator
 
+    @property
+    def actor(self) -> str:
+        """The acting agent of the game being played; RuntimeError once the episode is over."""
+        agent = self.acting_agent
+        if agent is None:
+            raise RuntimeError(
+                "no agent acts now: the episode is over (or the env was never reset)"
+            )
+        return agent
+
     def observation(self, agent: str) -> dict[str, Any]:
         """Return what ``agent`` observes now (see the module docstring)."""
         if agent != self.acting_agent:
             if not isinstance(agent, str) or agent not in self._agent_names:
                 raise ValueError(f"unknown agent {agent!r}; the agents are {self.agents}")
             return {"phase": 0, "trajectory": self._zeros.copy(), "verdict": 0}  # IDLE
+        record = self.playing()
         phase = self.phase
         trajectory = self._zeros
         verdict = 0  # Verdict.NONE
         if phase is _IMITATE:
-            trajectory = self.record.o1
+            trajectory = _recorded(record.o1, "O1", phase)
         elif phase is _JUDGE:
-            trajectory = self.record.o2
+            trajectory = _recorded(record.o2, "O2", phase)
         elif phase is _FEEDBACK:
-            verdict = 2 if self.record.success else 1  # Verdict.SUCCESS, Verdict.FAILURE
+            verdict = 2 if record.success else 1  # Verdict.SUCCESS, Verdict.FAILURE
         return {"phase": int(phase), "trajectory": trajectory.copy(), "verdict": verdict}
 
     def check_action(self, agent: str, action: Any) -> np.ndarray:
@@ -512,7 +541,7 @@ class _Game:
         # The bodies' and dtw's unchecked paths are safe here: the action passed check_action
         # (float64 (7,), finite, in the box) and the trajectories are the arm's own fresh,
         # finite, C-contiguous float64 outputs; the public methods would only re-check that.
-        record = self.record
+        record = self.playing()
         rewards = dict.fromkeys(self.agents, 0.0)
         phase = self.phase
         finished = None
@@ -529,11 +558,12 @@ class _Game:
             imitation = self.bodies[record.imitator]._execute_unchecked(action[:ACTION_SIZE], rng)
             record.imitation = imitation
             record.o2 = self.bodies[record.initiator]._observe_unchecked(imitation, rng)
-            record.distance = dtw._distance_unchecked(record.demonstration, imitation)
+            demonstration = _recorded(record.demonstration, "demonstration", phase)
+            record.distance = dtw._distance_unchecked(demonstration, imitation)
             if self.reward == "similarity":
                 rewards[record.initiator] = rewards[record.imitator] = -record.distance
             elif self.reward == "discrimination":
-                verdict = self.recent[record.initiator].judge(record.demonstration, imitation)
+                verdict = self.recent[record.initiator].judge(demonstration, imitation)
                 record.extra = {"ground_truth": verdict.success, "bits": verdict.bits}
                 rewards[record.initiator] = rewards[record.imitator] = verdict.bits
             self.phase = _JUDGE
@@ -550,8 +580,9 @@ class _Game:
         return rewards, finished
 
     def _end_game(self) -> dict[str, Any]:
-        info = self.record.info()
-        self.last_record = self.record
+        record = self.playing()
+        info = record.info()
+        self.last_record = record
         self.games_played += 1
         if self.over:
             self.phase = _IDLE
@@ -568,7 +599,7 @@ class _Game:
         record = self.record
         if record is None or record.demonstration is None:
             record = self.last_record  # between games: show the one just played
-        if record is None:
+        if record is None or record.demonstration is None:
             return render_game(self.arm, None, None, None, title="no game played yet")
         latest = record.imitation if record.imitation is not None else record.demonstration
         verdict = (
@@ -608,7 +639,52 @@ _GAME_ARGUMENTS = (
 )
 
 
-class raw_env(AECEnv):
+class _Readouts:
+    """Read-only views of the game, shared by the AEC and the parallel environment."""
+
+    game: _Game
+
+    @property
+    def arm(self) -> Arm:
+        """The arm every agent has (the bodies differ in their cameras and streams, not their arms)."""
+        return self.game.arm
+
+    @property
+    def num_samples(self) -> int:
+        """T, the number of samples of every trajectory and observation."""
+        return self.game.num_samples
+
+    @property
+    def num_games(self) -> int:
+        """The number of games of an episode."""
+        return self.game.num_games
+
+    @property
+    def games_played(self) -> int:
+        """The number of games finished in this episode."""
+        return self.game.games_played
+
+    @property
+    def phase(self) -> Phase:
+        """The phase of the game being played (``IDLE`` once the episode is over)."""
+        return self.game.phase
+
+    @property
+    def execution_noise(self) -> Noise:
+        """The execution noise of every agent's arm."""
+        return self.game.execution_noise
+
+    @property
+    def observation_noise(self) -> Noise:
+        """The observation noise of every agent's camera."""
+        return self.game.observation_noise
+
+    def current_game(self) -> GameRecord:
+        """Return a copy of the record of the game being played; RuntimeError before a reset."""
+        return replace(self.game.playing())
+
+
+class raw_env(_Readouts, AECEnv):
     """The imitation game, AEC API: one phase of one game per step (see the module docstring)."""
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -626,7 +702,7 @@ class raw_env(AECEnv):
         num_samples: int = 50,
         execution_noise: float = 0.05,
         observation_noise: float = 0.05,
-        noise_mode: str = "physical",
+        noise_mode: NoiseMode = "physical",
         reward: str = "verdict",
         pairing: str = "random",
         render_mode: str | None = None,
@@ -652,11 +728,6 @@ class raw_env(AECEnv):
     def action_space(self, agent: str) -> spaces.Box:
         return self.game.action_space
 
-    @property
-    def arm(self) -> Arm:
-        """The arm every agent has (the bodies differ in their cameras and streams, not their arms)."""
-        return self.game.arm
-
     def body(self, agent: str) -> Body:
         """Return ``agent``'s body (arm, camera, noise, own stream); valid until the next reset."""
         if agent not in self.game.bodies:
@@ -672,8 +743,8 @@ class raw_env(AECEnv):
         self._cumulative_rewards = dict.fromkeys(self.agents, 0.0)
         self.terminations = dict.fromkeys(self.agents, False)
         self.truncations = dict.fromkeys(self.agents, False)
-        self.infos = {agent: {} for agent in self.agents}
-        self.agent_selection = self.game.acting_agent
+        self.infos: dict[str, dict[str, Any]] = {agent: {} for agent in self.agents}
+        self.agent_selection = self.game.actor
 
     def observe(self, agent: str) -> dict[str, Any]:
         return self.game.observation(agent)
@@ -698,7 +769,7 @@ class raw_env(AECEnv):
             # dead steps visit every agent once, in order
             self.agent_selection = self.agents[0]
         else:
-            self.agent_selection = game.acting_agent
+            self.agent_selection = game.actor
         for a, reward in rewards.items():  # AECEnv._accumulate_rewards, inlined
             cumulative[a] += reward
         if self.render_mode == "human":
@@ -721,7 +792,7 @@ class raw_env(AECEnv):
             self._human.clear()
 
 
-class parallel_env(ParallelEnv):
+class parallel_env(_Readouts, ParallelEnv):
     """The imitation game, parallel API: every agent acts at every step; one phase per step.
 
     Only the acting agent's action is read (all actions must still lie in the action space); every
@@ -780,7 +851,7 @@ class parallel_env(ParallelEnv):
         if unknown:
             raise ValueError(f"actions given for unknown agent(s) {unknown}")
         checked = {agent: self.game.check_action(agent, actions[agent]) for agent in self.agents}
-        rewards, finished = self.game.advance(checked[self.game.acting_agent])
+        rewards, finished = self.game.advance(checked[self.game.actor])
         infos = {agent: ({} if finished is None else dict(finished)) for agent in self.agents}
         done = self.game.over
         terminations = dict.fromkeys(self.agents, False)
@@ -810,6 +881,9 @@ class _OrderEnforcing(OrderEnforcingWrapper):
     PettingZoo's marks the env as reset before resetting it, so after a refused reset (a bad seed)
     the next ``step`` would reach an env that was never reset.
     """
+
+    _has_reset: bool
+    _has_updated: bool
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
         has_reset, has_updated = self._has_reset, self._has_updated
