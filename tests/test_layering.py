@@ -58,9 +58,18 @@ def test_each_subpackage_imports_alone_in_a_fresh_interpreter(name: str) -> None
 
 
 def test_the_layers_list_every_subpackage() -> None:
-    found = {p.stem if p.is_file() else p.name for p in (ROOT / "baselines").iterdir()}
-    found -= {"__init__", "__pycache__", "py.typed"}
+    found = {
+        p.stem if p.suffix == ".py" else p.name
+        for p in (ROOT / "baselines").iterdir()
+        if p.suffix == ".py" or (p / "__init__.py").exists()
+    }
+    found.discard("__init__")
     assert found == set(LAYERS)
+
+
+@pytest.mark.parametrize("package", ["imitation_env", "baselines"])
+def test_each_package_ships_its_type_hints(package: str) -> None:
+    assert (ROOT / package / "py.typed").is_file()
 
 
 def test_imitation_env_never_imports_baselines() -> None:
