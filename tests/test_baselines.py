@@ -67,15 +67,14 @@ def set_counts(rep: Repertoire, index: int, uses: int, successes: int) -> None:
 
 def test_repertoire_grows_amortised_and_views_are_contiguous_and_read_only():
     rep = Repertoire(T, capacity=2)
-    buffers = []
+    capacities = []
     for k in range(9):
         rep.add(np.full(6, k, float), np.full((T, 3), k, np.float32))
-        buffers.append(rep._observations)
+        capacities.append(rep.capacity)
     assert len(rep) == 9
-    assert rep.capacity == 16
-    assert (
-        len({id(b) for b in buffers}) == 4
-    )  # capacities 2, 4, 8, 16: reallocated only on doubling
+    # reallocated only on doubling, the categories kept
+    assert capacities == [2, 2, 4, 4, 8, 8, 8, 8, 16]
+    np.testing.assert_array_equal(rep.actions[:, 0], np.arange(9.0))
     assert rep.observations.flags.c_contiguous
     assert rep.observations.dtype == np.float32
     assert rep.actions.dtype == np.float64
@@ -212,14 +211,15 @@ def test_initiator_of_section_3_judges_and_counts():
     body = learner.body
     for seed in (1, 2):
         learner.repertoire.add(*category(body, seed))
-    learner.act(obs(Phase.DEMONSTRATE))
-    a = learner._demonstrated
+    action = learner.act(obs(Phase.DEMONSTRATE))
+    a = learner.demonstrated_category
+    np.testing.assert_array_equal(action[:6], learner.repertoire.actions[a].astype(np.float32))
     verdict = learner.act(obs(Phase.JUDGE, learner.repertoire.observations[a]))[6]
     assert verdict > 0
     assert learner.repertoire.uses[a] == 1
     assert learner.repertoire.successes[a] == 1
     learner.act(obs(Phase.DEMONSTRATE))
-    a = learner._demonstrated
+    a = learner.demonstrated_category
     verdict = learner.act(obs(Phase.JUDGE, learner.repertoire.observations[1 - a]))[6]
     assert verdict < 0
     assert learner.repertoire.uses.sum() == 2
@@ -236,7 +236,7 @@ def test_empty_memory_first_adds_a_random_category():
     other = bound(ImitatorLearner(no_random_add()))
     other.act(obs(Phase.IMITATE, np.zeros((T, 3))))
     assert len(other.repertoire) == 1
-    assert other._recognised == 0
+    assert other.recognised_category == 0
 
 
 # -- removal and random add (both learners) ----------------------------------------------------------
@@ -274,9 +274,9 @@ def test_removal_happens_after_this_games_count():
 @pytest.mark.parametrize("probability", [0.0, 0.02, 0.3, 1.0])
 def test_random_add_draws_one_variate_per_game_end(probability, monkeypatch):
     learner = bound(
-        ImitatorLearner(GameParameters(random_add_probability=probability, num_samples=T))
+        ImitatorLearner(GameParameters(random_add_probability=probability, num_samples=T)),
+        make_body(seed=5),  # the body's stream, which end_game draws from, is default_rng(5)
     )
-    learner.body._rng = np.random.default_rng(5)  # the stream end_game draws from
     calls = []
     monkeypatch.setattr(learner, "add_random_category", lambda: calls.append(1))
     for _ in range(500):
@@ -308,7 +308,8 @@ def initiator_case(
         action, _ = category(make_body(), seed)
         learner.repertoire.add(action, learner.body.execute_and_observe(action))
     set_counts(learner.repertoire, 0, uses, successes)
-    learner._demonstrated = 0  # as if it had demonstrated category 0
+    while learner.demonstrated_category != 0:  # demonstrate until it shows category 0
+        learner.act(obs(Phase.DEMONSTRATE))
     return learner, learner.repertoire.actions.copy(), learner.repertoire.observations.copy()
 
 

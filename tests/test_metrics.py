@@ -123,4 +123,5 @@ def test_trajectory_cache_changes_nothing():
     for _ in range(3):  # fills, hits, and overflows (11 actions > 8) the cache
         np.testing.assert_array_equal(cached.prepare(a), plain.prepare(a))
         assert category_distance(a, b, cached) == category_distance(a, b, plain)
-    assert len(cached._cache) <= 8
+    assert 0 < cached.cached <= 8
+    assert plain.cached == 0

@@ -97,6 +97,16 @@ class CategoryLearner(Policy):
         """Return the bound learner's action category memory; ``ValueError`` if it is not bound."""
         return self._require_bound()
 
+    @property
+    def demonstrated_category(self) -> int | None:
+        """The category (repertoire index) demonstrated in this game as initiator, if any yet."""
+        return self._demonstrated
+
+    @property
+    def recognised_category(self) -> int | None:
+        """The category (repertoire index) O1 was categorised as in this game as imitator, if any."""
+        return self._recognised
+
     def categories(self) -> np.ndarray:
         """Return a copy of the repertoire's actions ``(K, 6)``, action frame, metres."""
         return self.repertoire.actions.copy()

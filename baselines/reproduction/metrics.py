@@ -89,6 +89,11 @@ class TrajectoryDistance:
         self.cache_size = cache_size
         self._cache: dict[bytes, np.ndarray] = {}
 
+    @property
+    def cached(self) -> int:
+        """The number of trajectories memoised now (at most ``cache_size``)."""
+        return len(self._cache)
+
     def prepare(self, categories: np.ndarray) -> np.ndarray:
         """Return the trajectories ``(K, T, 3)`` float64, world frame, m, of actions ``(K, 6)``."""
         actions = _as_actions(categories)
