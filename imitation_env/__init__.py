@@ -2,6 +2,7 @@
 
 Modules, in the order data flows (no module imports one further down this list):
 
+* :mod:`imitation_env.seeding`: how one random stream seeds another (used by every layer).
 * :mod:`imitation_env.robot`: the Teach-robot-like arm, forward and inverse kinematics.
 * :mod:`imitation_env.noise`: execution and observation noise ("noise (e.g. 5%)").
 * :mod:`imitation_env.vision`: what a camera reports: a rigid transform of the world.

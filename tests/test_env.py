@@ -18,7 +18,7 @@ from pettingzoo.test import (
 )
 
 import imitation_env
-from imitation_env import imitation_game_v0
+from imitation_env import dtw, imitation_game_v0
 from imitation_env.body import CalibrationError
 from imitation_env.imitation_game_v0 import Phase, Verdict, make_action
 from imitation_env.vision import OBSERVATION_BOUND
@@ -146,6 +146,21 @@ def test_observations_carry_o1_o2_and_verdict():
     obs = env.observe(record.imitator)
     assert obs["phase"] == Phase.FEEDBACK
     assert obs["verdict"] == Verdict.FAILURE
+
+
+def test_the_distance_is_the_dtw_of_the_executed_motions():
+    """Similarity reward and info: minus / the DTW (m) of the executed demonstration and imitation."""
+    env = imitation_game_v0.env(num_agents=2, reward="similarity", feedback=False, num_games=5)
+    env.reset(seed=4)
+    motion = [0.3, 0.1, 0.2, 0.2, -0.2, 0.1]
+    env.step(make_action(motion))
+    env.step(make_action(motion))
+    game = env.unwrapped.current_game()
+    expected = dtw.distance(game.demonstration, game.imitation)
+    assert expected > 0  # two noisy executions of one motion
+    assert env.rewards[game.initiator] == env.rewards[game.imitator] == -expected
+    env.step(make_action(success=True))
+    assert env.infos[game.initiator]["distance"] == expected
 
 
 def test_uncalibrated_agents_have_no_calibration():

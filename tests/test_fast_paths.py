@@ -12,7 +12,6 @@ import math
 import numpy as np
 import pytest
 
-from imitation_env import dtw
 from imitation_env.body import Body
 from imitation_env.noise import Noise, NoiseAnchor
 from imitation_env.robot import HAND_PITCH, Arm
@@ -48,6 +47,7 @@ def points(rng: np.random.Generator, n: int) -> np.ndarray:
     return inside
 
 
+@pytest.mark.numpy_assumption
 @pytest.mark.parametrize("shape", [(6,), (2, 3), (50, 3), (1,)])
 def test_uniform_is_minus_one_plus_two_random(shape):
     """What the fast paths assume of rng.uniform(-1, 1): numpy's low + (high - low) * random()."""
@@ -164,13 +164,6 @@ def test_observe_equals_camera_noise_clip_cast(noise, shape):
         expected = np.clip(seen, -OBSERVATION_BOUND, OBSERVATION_BOUND).astype(np.float32)
         np.testing.assert_array_equal(b.observe(world, r1), expected, strict=True)
         assert same_state(r1, r2)
-
-
-def test_distance_unchecked_equals_distance():
-    rng = np.random.default_rng(5)
-    for _ in range(100):
-        a, c = rng.uniform(-1.0, 1.0, (2, T, 3))
-        assert dtw._distance_unchecked(a, c) == dtw.distance(a, c)
 
 
 @pytest.mark.parametrize(

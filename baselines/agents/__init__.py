@@ -8,5 +8,6 @@
 * :mod:`baselines.agents.imitator_learner`: section 3, the imitator learns with feedback.
 * :mod:`baselines.agents.initiator_learner`: section 5.2, the initiator learns without feedback.
 * :mod:`baselines.agents.random_policy`: random motions and random repertoires (the baselines).
+* :mod:`baselines.agents.learners`: the one factory of these agents by learner name.
 * :mod:`baselines.agents.rollout`: the one game loop that seats any mix of policies.
 """
