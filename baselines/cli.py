@@ -81,7 +81,7 @@ from baselines.sweep.spec import (
 )
 from baselines.sweep.store import RunStore
 
-__all__ = ["QUICK_GAMES", "QUICK_RUNS", "BadInput", "main"]
+__all__ = ["QUICK_GAMES", "QUICK_RUNS", "BadInput", "build_parser", "main"]
 
 QUICK_RUNS = 2
 QUICK_GAMES = 10000
@@ -116,7 +116,8 @@ def _add_debug(parser: argparse.ArgumentParser, default: Any) -> None:
     )
 
 
-def _parser() -> argparse.ArgumentParser:
+def build_parser() -> argparse.ArgumentParser:
+    """Return the console script's argument parser (every subcommand and its options)."""
     parser = _Parser(prog="imitation-game", description=__doc__.split("\n\n")[0])
     _add_debug(parser, False)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -402,7 +403,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     debug = "--debug" in argv
     prog = "imitation-game"
     try:
-        args = _parser().parse_args(argv)
+        args = build_parser().parse_args(argv)
         prog = f"imitation-game {args.command}"
         with _one_line_warnings(prog):
             return args.handler(args)
