@@ -144,3 +144,14 @@ def test_observing_an_unknown_agent_is_refused():
     for agent in ("agent_9", 3, None):
         with pytest.raises(ValueError, match="unknown agent"):
             env.observe(agent)
+
+
+def test_observing_none_after_the_last_game_is_refused():
+    """After the last game nobody acts; observe(None) used to return an acting agent's view."""
+    env = imitation_game_v0.env(num_games=1, feedback=False)
+    env.reset(seed=0)
+    for _ in range(3):  # DEMONSTRATE, IMITATE, JUDGE
+        env.step(make_action())
+    assert all(env.truncations.values())
+    with pytest.raises(ValueError, match="unknown agent None"):
+        env.observe(None)

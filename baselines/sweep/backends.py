@@ -15,9 +15,12 @@ Backends (:data:`BACKENDS`)
   (default: every core this process may use). Workers exit when the driver dies, so a ``kill -9``
   of the driver leaves no orphans computing.
 * ``"ray"``: one Ray task per run (``num_cpus=1``), on the cluster at ``address`` (``None``: the
-  already initialised Ray, else a local one with every core; ``"auto"``: the running cluster).
+  already initialised Ray, else a fresh local one with every core, never a cluster found by Ray's
+  auto-detection; ``"HOST:PORT"``: that cluster, refused with a RuntimeError if it does not answer
+  within :data:`RAY_CONNECT_TIMEOUT` seconds; ``"auto"``: the running cluster, same timeout).
   ``ray`` is imported only here (the ``ray`` extra). The cluster's workers must have this package
-  installed. Ray's own retries are off: a run that fails is recorded, not silently replayed.
+  installed. A run that raises is recorded as failed, never replayed by Ray; a run whose worker or
+  node died is replayed by Ray up to :data:`RAY_TASK_RETRIES` times, then recorded as failed.
 * ``"serial"``: in the driver's process, one run after another (debugging, tests).
 
 At most ``jobs`` runs are in flight at once (so a killed sweep loses at most ``jobs`` runs of work),
@@ -26,11 +29,11 @@ and seed (:class:`~baselines.sweep.spec.Run`; in a sweep the seed is derived fro
 :mod:`baselines.sweep.spec`) and nothing else.
 
 A run that raises is recorded in ``failed/`` with its traceback and the sweep goes on; run the sweep
-again to retry the failures. A local worker process that dies (e.g. killed for memory) fails the one
-run it was playing; the runs of the other workers go on, and a new worker takes its place. On Ray a
-lost node fails the runs of its tasks the same way. An interrupted driver (Ctrl-C, SIGTERM, a kill)
-keeps every run stored so far; the workers stop (local ones ignore Ctrl-C and exit with the driver),
-and the same command resumes.
+again to retry the failures. A local worker process that dies (e.g. killed for memory) fails the
+one run it was playing; the runs of the other workers go on, and a new worker takes its place. On
+Ray the runs of a lost worker or node are replayed elsewhere (see above). An interrupted driver
+(Ctrl-C, SIGTERM, a kill) keeps every run stored so far; the workers stop (local ones ignore
+Ctrl-C and exit with the driver), and the same command resumes.
 """
 
 from __future__ import annotations
@@ -53,6 +56,8 @@ from baselines.sweep.store import RowSchema, RunStore, package_version
 
 __all__ = [
     "BACKENDS",
+    "RAY_CONNECT_TIMEOUT",
+    "RAY_TASK_RETRIES",
     "Outcome",
     "RunFunction",
     "SweepSummary",
@@ -62,6 +67,10 @@ __all__ = [
 ]
 
 RunFunction = Callable[[Mapping[str, Any], int], list[dict[str, Any]]]
+RAY_CONNECT_TIMEOUT = 60.0
+"""Seconds the ray backend waits for the cluster at ``address`` before giving up (RuntimeError)."""
+RAY_TASK_RETRIES = 2
+"""How often Ray replays a run whose worker or node died (never one that raised)."""
 BACKENDS = ("local", "ray", "serial")
 # one thread per worker: the runs are the parallelism (BLAS or numba threads would oversubscribe)
 _THREAD_VARIABLES = (
@@ -220,12 +229,14 @@ def _ray(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: 
         raise RuntimeError("the ray backend needs Ray: pip install 'imitation-env[ray]'") from None
     started_here = False
     if not ray.is_initialized():
-        ray.init(address=address, log_to_driver=False)
+        _ray_init(ray, address, RAY_CONNECT_TIMEOUT)
         started_here = True
     try:
         if jobs is None:
             jobs = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        remote = ray.remote(num_cpus=1, max_retries=0)(execute)
+        # retries cover lost workers and nodes only (retry_exceptions is off): a run that raises
+        # is recorded as failed, a run whose node died is played again elsewhere
+        remote = ray.remote(num_cpus=1, max_retries=RAY_TASK_RETRIES)(execute)
         function_ref = ray.put(function)
         queue = list(reversed(runs))
         in_flight: dict[Any, Run] = {}
@@ -245,6 +256,58 @@ def _ray(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: 
     finally:
         if started_here:
             ray.shutdown()
+
+
+def _reachable(address: str, timeout: float) -> str | None:
+    """Return why ``host:port`` cannot be reached by TCP within ``timeout`` s (None if it can)."""
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        return f"not HOST:PORT ({address!r})"
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as error:
+        return error.strerror or str(error) or type(error).__name__
+    return None
+
+
+def _ray_init(ray: Any, address: str | None, timeout: float) -> None:
+    """Start a local Ray (``address`` None) or connect to ``address`` within ``timeout`` seconds.
+
+    Without an address Ray would look for a running cluster (RAY_ADDRESS, then the address file
+    of the latest ``ray start``) and, if that cluster has died, retry connecting to it for ever:
+    ``"local"`` always starts a fresh instance. An address that does not answer raises
+    RuntimeError instead of hanging.
+    """
+    if address is None:
+        ray.init(address="local", log_to_driver=False, include_dashboard=False)
+        return
+    if address != "auto" and not address.startswith("ray://"):
+        problem = _reachable(address, timeout)
+        if problem is not None:
+            raise RuntimeError(
+                f"cannot reach the Ray cluster at {address} ({problem}); is `ray start --head` "
+                "running there? (leave out --address to start a local Ray)"
+            )
+    failure: list[BaseException] = []
+
+    def connect() -> None:
+        try:
+            ray.init(address=address, log_to_driver=False)
+        except BaseException as error:  # handed to the caller's thread
+            failure.append(error)
+
+    # Ray retries an address that accepts connections but has no live cluster behind it for ever
+    thread = threading.Thread(target=connect, daemon=True, name="ray-init")
+    thread.start()
+    thread.join(timeout)
+    if thread.is_alive():
+        raise RuntimeError(
+            f"no Ray cluster answered at {address} within {timeout:.0f} s (a stale address? a "
+            "crashed `ray start`?); check `ray status --address ADDR` on the head node"
+        )
+    if failure:
+        error = failure[0]
+        raise RuntimeError(f"cannot connect to the Ray cluster at {address}: {error}") from error
 
 
 _BACKENDS = {"local": _local, "ray": _ray, "serial": _serial}

@@ -473,7 +473,8 @@ class _Game:
 
     def observation(self, agent: str) -> dict[str, Any]:
         """Return what ``agent`` observes now (see the module docstring)."""
-        if agent != self.acting_agent:
+        acting = self.acting_agent
+        if agent != acting or acting is None:  # None: the episode is over, nobody acts
             if not isinstance(agent, str) or agent not in self._agent_names:
                 raise ValueError(f"unknown agent {agent!r}; the agents are {self.agents}")
             return {"phase": 0, "trajectory": self._zeros.copy(), "verdict": 0}  # IDLE
