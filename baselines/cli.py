@@ -40,7 +40,8 @@ Errors: every failure is one line on stderr, ``imitation-game COMMAND: error: ..
 traceback (``--debug``, before or after the command, shows it): exit status 2 for bad input (an
 option, a spec, an ``--out`` that is a file, unwritable or cannot be created), 1 for a failure of
 the run (failed runs, a full disk, a lost Ray cluster, another process holding the directory),
-130 when interrupted (Ctrl-C; the finished runs are kept, the same command resumes). Warnings
+130 when interrupted (Ctrl-C) and 143 when terminated (SIGTERM): the finished runs are kept,
+the same command resumes. Warnings
 (e.g. an invalid run record moved aside) are one line each too. See docs/FAILURES.md.
 
 ``imitation-game fig6-readings DIR [DIR ...] --out OUT``: figure 6 under each reading of sections
@@ -55,7 +56,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import signal
 import sys
+import threading
 import time
 import warnings
 from collections.abc import Iterator, Sequence
@@ -384,6 +387,25 @@ def _one_line_warnings(prog: str) -> Iterator[None]:
         yield
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C: the workers stop, the finished runs stay, one line is printed."""
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    def terminate(signum: int, frame: Any) -> None:
+        raise _Terminated
+
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread
+        return
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _one_line(error: BaseException) -> str:
     if isinstance(error, OSError) and error.strerror:
         where = f"{error.filename}: " if error.filename else ""
@@ -395,7 +417,7 @@ def _one_line(error: BaseException) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the console script; return the exit status (0, 1 run failed, 2 bad input, 130 Ctrl-C).
+    """Run the console script; return the exit status (0; 1 run failed; 2 bad input; 130 Ctrl-C, 143 SIGTERM).
 
     Every error is one line on stderr unless ``--debug`` is given (then the traceback).
     """
@@ -405,16 +427,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         prog = f"imitation-game {args.command}"
-        with _one_line_warnings(prog):
+        with _one_line_warnings(prog), _terminate_as_interrupt():
             return args.handler(args)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as interrupt:
         if debug:
             raise
+        terminated = isinstance(interrupt, _Terminated)
         print(
-            f"{prog}: interrupted; the finished runs are kept: the same command resumes",
+            f"{prog}: {'terminated' if terminated else 'interrupted'}; the finished runs are "
+            "kept: the same command resumes",
             file=sys.stderr,
         )
-        return 130
+        return 143 if terminated else 130
     except Exception as error:
         if debug:
             raise

@@ -149,11 +149,11 @@ def _worker(connection: Any, parent: int) -> None:
     while True:
         try:
             task = connection.recv()
-        except (EOFError, OSError):  # the driver is gone
+            if task is None:
+                return
+            connection.send(execute(*task))
+        except (EOFError, OSError):  # the driver is gone: nobody would store the result
             return
-        if task is None:
-            return
-        connection.send(execute(*task))
 
 
 def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
@@ -184,8 +184,15 @@ def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address
         while queue or busy:
             while queue and idle:
                 connection, process = idle.pop()
-                run = queue.pop()
-                connection.send((function, run.key, run.parameters, run.run_seed))
+                run = queue[-1]
+                try:
+                    connection.send((function, run.key, run.parameters, run.run_seed))
+                except OSError:  # it died while idle: no run lost, a new worker takes its place
+                    connection.close()
+                    process.join(timeout=5)
+                    spawn()
+                    continue
+                queue.pop()
                 busy[connection] = (process, run)
                 yield ("started", run)
             for connection in wait(list(busy)):
