@@ -41,8 +41,8 @@ traceback (``--debug``, before or after the command, shows it): exit status 2 fo
 option, a spec, an ``--out`` that is a file, unwritable or cannot be created), 1 for a failure of
 the run (failed runs, a full disk, a lost Ray cluster, another process holding the directory),
 130 when interrupted (Ctrl-C) and 143 when terminated (SIGTERM): the finished runs are kept,
-the same command resumes. Warnings
-(e.g. an invalid run record moved aside) are one line each too. See docs/FAILURES.md.
+the same command resumes. Warnings (e.g. an invalid run record moved aside) are one line each
+too. See docs/FAILURES.md.
 
 ``imitation-game fig6-readings DIR [DIR ...] --out OUT``: figure 6 under each reading of sections
 5.1/5.2 found in the sweep directories (:mod:`baselines.reproduction.readings`).

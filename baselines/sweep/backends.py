@@ -286,7 +286,9 @@ def _ray_init(ray: Any, address: str | None, timeout: float) -> None:
     RuntimeError instead of hanging.
     """
     if address is None:
-        ray.init(address="local", log_to_driver=False, include_dashboard=False)
+        ray.init(
+            address="local", log_to_driver=False, include_dashboard=False, logging_level="ERROR"
+        )
         return
     if address != "auto" and not address.startswith("ray://"):
         problem = _reachable(address, timeout)
@@ -299,7 +301,8 @@ def _ray_init(ray: Any, address: str | None, timeout: float) -> None:
 
     def connect() -> None:
         try:
-            ray.init(address=address, log_to_driver=False)
+            # ERROR: Ray's INFO lines ("Connecting to ...") would break the CLI's one-line output
+            ray.init(address=address, log_to_driver=False, logging_level="ERROR")
         except BaseException as error:  # handed to the caller's thread
             failure.append(error)
 
