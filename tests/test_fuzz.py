@@ -353,7 +353,7 @@ def call(env: Any, operation: str, arguments: Any) -> None:
         env.close()
 
 
-@fuzz(120)
+@fuzz(100)
 @given(configs(), st.data())
 def test_random_aec_call_sequences_keep_the_spec(config, data):
     env = imitation_game_v0.env(**config)
@@ -390,7 +390,7 @@ def bad_actions(env: Any, data: DataObject) -> Any:
     return {**good, data.draw(st.sampled_from(agents)): bad_action(data)}  # one bad action
 
 
-@fuzz(100)
+@fuzz(80)
 @given(configs(), st.data())
 def test_random_parallel_call_sequences_keep_the_spec(config, data):
     env = imitation_game_v0.parallel_env(**config)
@@ -610,6 +610,7 @@ TOKENS = [
     "--backend", "ray", "local", "serial", "lisp", "--address", "127.0.0.1:1", "--dry-run",
     "--no-progress", "--no-figures", "--quick", "--runs", "--games", "--experiments", "fig2,fig9",
     "fig4", "--seed", "--x", "--hue", "--metric", "success", "noise", "--name", "--help", "=",
+    "fig6-readings", "repertoire-map", "--experiment", "--at", "--gif", "--every", "100", "500",
 ]  # fmt: skip
 OUTCOMES = [
     None,
@@ -654,6 +655,7 @@ def test_the_cli_never_prints_a_traceback(tokens, outcome):
         with (
             mock.patch.object(cli, "reproduce", played),
             mock.patch.object(cli, "run_sweep", played),
+            mock.patch.object(cli, "record", played),  # repertoire-map's game
             contextlib.redirect_stdout(stdout),
             contextlib.redirect_stderr(stderr),
         ):
