@@ -1,4 +1,4 @@
-"""Benchmark of imitation_env.dtw: nearest-prototype search and all-pairs DTW.
+"""Benchmark of imitation_env.dtw: nearest-prototype search and all-pairs DTW, against its peers.
 
 Run by hand, not in CI (it takes a few minutes and wants a quiet machine)::
 
@@ -12,7 +12,11 @@ median over repeated calls, after a warm-up call so that no JIT compile is timed
   (``dtw_ndim.distance_fast``), against its fastest batch call (``dtw_ndim.distance_matrix_fast`` on a
   one-row block, with and without its OpenMP parallelism; the faster one is reported), and against
   tslearn (``metrics.cdist_dtw``, the same convention: square root of the summed squared Euclidean
-  costs). The nearest index found by every implementation is checked equal to ours.
+  costs), and against aeon (``aeon.distances.dtw_pairwise_distance`` of the query against the
+  prototypes, channels first; aeon returns the summed squared cost, whose square root is our
+  distance). The nearest index found by every implementation is checked equal to ours. aeon is
+  optional (its releases pin numba below the project's: run this script in a venv that has it, see
+  ``docs/PERFORMANCE.md``); without it its columns say "n/a".
 * ``pairwise`` for K = 350 against dtaidistance's parallel distance matrix.
 * first-call compile cost in a fresh process with an empty numba cache, then in a second process
   that reads the cache.
@@ -56,11 +60,12 @@ from imitation_env.noise import Noise  # noqa: E402
 from imitation_env.robot import Arm  # noqa: E402
 from imitation_env.vision import Camera  # noqa: E402
 
-# The performance targets (T = 50 is the environment's default number of samples).
+# Targets (T = 50 is the environment's default number of samples).
 TARGET_T = 50
 TARGET_K = 350
-TARGET_SPEEDUP = 100.0
-TARGET_SCALING = 3.0  # time per search at K = 1000 over time at K = 100, at most
+TARGET_SPEEDUP = 100.0  # over the fastest peer's batch call, matched queries
+TARGET_SPEEDUP_UNRELATED = 50.0  # the same, unrelated queries
+TARGET_SCALING = 2.0  # time per search at K = 1000 over time at K = 100, at most (defaults)
 
 Search = Callable[[np.ndarray], tuple[int, float]]
 
@@ -129,6 +134,28 @@ def dtai_batch(protos: np.ndarray, parallel: bool) -> Search:
     return search
 
 
+def have_aeon() -> bool:
+    try:
+        import aeon.distances  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def aeon_batch(protos: np.ndarray) -> Search:
+    from aeon.distances import dtw_pairwise_distance
+
+    channels_first = np.ascontiguousarray(protos.transpose(0, 2, 1))
+
+    def search(q):
+        # The caller's work is part of the call: the query in aeon's layout (channels, time).
+        d = dtw_pairwise_distance(np.ascontiguousarray(q.T)[None], channels_first)[0]
+        k = int(np.argmin(d))
+        return k, float(np.sqrt(d[k]))
+
+    return search
+
+
 def tslearn_cdist(protos: np.ndarray) -> Search:
     from tslearn.metrics import cdist_dtw
 
@@ -193,7 +220,8 @@ def bench_nearest(sizes_t, sizes_k, num_queries, budget, seed):
     print("\n## nearest: one query against K prototypes (matched queries)\n")
     header = (
         "| T | K | ours f64 (us) | ours f32 (us) | ours, check_finite=False (us) | dtai loop (us) "
-        "| dtai batch (us) | tslearn (us) | loop / ours | batch / ours | tslearn / ours | same index |"
+        "| dtai batch (us) | tslearn (us) | aeon (us) | loop / ours | batch / ours | tslearn / ours "
+        "| aeon / ours | same index |"
     )
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
@@ -215,12 +243,16 @@ def bench_nearest(sizes_t, sizes_k, num_queries, budget, seed):
             best_parallel = min(t_batch_by, key=t_batch_by.get)
             t_batch = t_batch_by[best_parallel]
             t_ts = median_time(tslearn_cdist(protos), list(matched), budget, min_calls=2)
+            aeon = aeon_batch(protos) if have_aeon() else None
+            t_aeon = median_time(aeon, list(matched), budget, min_calls=2) if aeon else None
             others = {
                 "ours f32": ours(protos32),
                 "dtaidistance loop": dtai_loop(protos),
                 "dtaidistance batch": batch[best_parallel],
                 "tslearn": tslearn_cdist(protos),
             }
+            if aeon is not None:
+                others["aeon"] = aeon
             check_q = np.concatenate((matched[:3], unrelated[:2]))
             same = agree(mine, others, check_q)
             results[(t, k)] = dict(
@@ -231,27 +263,34 @@ def bench_nearest(sizes_t, sizes_k, num_queries, budget, seed):
                 batch=t_batch,
                 batch_parallel=best_parallel,
                 tslearn=t_ts,
+                aeon=t_aeon,
             )
             print(
                 f"| {t} | {k} | {us(t_ours)} | {us(t_ours32)} | {us(t_nocheck)} | {us(t_loop)} "
                 f"| {us(t_batch)} ({'parallel' if best_parallel else 'serial'}) | {us(t_ts)} "
+                f"| {us(t_aeon) if t_aeon else 'n/a'} "
                 f"| {t_loop / t_ours:,.0f}x | {t_batch / t_ours:,.0f}x | {t_ts / t_ours:,.0f}x "
-                f"| {same} |",
+                f"| {f'{t_aeon / t_ours:,.0f}x' if t_aeon else 'n/a'} | {same} |",
                 flush=True,
             )
-            # Unrelated queries: the worst case for pruning, and the batch call for reference.
+            # Unrelated queries: the worst case for pruning, and the batch calls for reference.
             t_unrel = median_time(mine, list(unrelated), budget)
             t_unrel_nc = median_time(ours(protos, check_finite=False), list(unrelated), budget)
             t_unrel_batch = median_time(batch[best_parallel], list(unrelated), budget)
-            unrelated_rows.append((t, k, t_unrel, t_unrel_nc, t_unrel_batch))
+            t_unrel_aeon = median_time(aeon, list(unrelated), budget) if aeon else None
+            unrelated_rows.append((t, k, t_unrel, t_unrel_nc, t_unrel_batch, t_unrel_aeon))
 
     print("\n## nearest: unrelated queries (new random actions: the worst case for pruning)\n")
     print(
-        "| T | K | ours f64 (us) | ours, check_finite=False (us) | dtai batch (us) | batch / ours |"
+        "| T | K | ours f64 (us) | ours, check_finite=False (us) | dtai batch (us) | aeon (us) "
+        "| batch / ours | aeon / ours |"
     )
-    print("|---|---|---|---|---|---|")
-    for t, k, a, b, c in unrelated_rows:
-        print(f"| {t} | {k} | {us(a)} | {us(b)} | {us(c)} | {c / a:,.0f}x |")
+    print("|---|---|---|---|---|---|---|---|")
+    for t, k, a, b, c, e in unrelated_rows:
+        print(
+            f"| {t} | {k} | {us(a)} | {us(b)} | {us(c)} | {us(e) if e else 'n/a'} "
+            f"| {c / a:,.0f}x | {f'{e / a:,.0f}x' if e else 'n/a'} |"
+        )
     return results, unrelated_rows
 
 
@@ -375,8 +414,13 @@ def machine() -> None:
     import numba
     import tslearn
 
+    modules = [np, numba, dtaidistance, tslearn]
+    if have_aeon():
+        import aeon
+
+        modules.append(aeon)
     print_machine(
-        np, numba, dtaidistance, tslearn,
+        *modules,
         notes=(
             f"numba threads {numba.config.NUMBA_NUM_THREADS}, "
             f"threading layer {numba.config.THREADING_LAYER}",
@@ -404,7 +448,7 @@ def main() -> None:
         sys.exit("dtaidistance's C library is not available: the comparison would be meaningless")
 
     machine()
-    results, _ = bench_nearest(sizes_t, sizes_k, num_queries, budget, args.seed)
+    results, unrelated_rows = bench_nearest(sizes_t, sizes_k, num_queries, budget, args.seed)
     bench_pairwise(TARGET_K, TARGET_T, budget * 4, args.seed)
     if not args.quick:
         bench_nearest_many(TARGET_K, TARGET_T, budget * 4, args.seed)
@@ -414,15 +458,22 @@ def main() -> None:
     print("\n## targets\n")
     if (TARGET_T, TARGET_K) in results:
         r = results[(TARGET_T, TARGET_K)]
-        loop, batch = r["loop"] / r["ours"], r["batch"] / r["ours"]
+        peers = {"dtaidistance batch": r["batch"]}
+        if r["aeon"] is not None:
+            peers["aeon"] = r["aeon"]
+        name, fastest = min(peers.items(), key=lambda item: item[1])
         print(
-            f"- nearest at K = {TARGET_K}, T = {TARGET_T}, >= {TARGET_SPEEDUP:.0f}x dtaidistance's "
-            f"per-pair loop: {loop:,.0f}x, {verdict(loop, TARGET_SPEEDUP)}"
+            f"- nearest (defaults) at K = {TARGET_K}, T = {TARGET_T}, matched queries, >= "
+            f"{TARGET_SPEEDUP:.0f}x the fastest peer ({name}; peers timed: {', '.join(peers)}): "
+            f"{fastest / r['ours']:,.0f}x, {verdict(fastest / r['ours'], TARGET_SPEEDUP)}"
         )
-        print(
-            f"- nearest at K = {TARGET_K}, T = {TARGET_T}, >= {TARGET_SPEEDUP:.0f}x its fastest "
-            f"batch call: {batch:,.0f}x, {verdict(batch, TARGET_SPEEDUP)}"
-        )
+        for t, k, a, _, c, e in unrelated_rows:
+            if (t, k) == (TARGET_T, TARGET_K):
+                fastest = min(x for x in (c, e) if x is not None)
+                print(
+                    f"- the same, unrelated queries, >= {TARGET_SPEEDUP_UNRELATED:.0f}x: "
+                    f"{fastest / a:,.0f}x, {verdict(fastest / a, TARGET_SPEEDUP_UNRELATED)}"
+                )
     for t in sizes_t:
         if (t, 1000) in results and (t, 100) in results:
             hi, lo = results[(t, 1000)], results[(t, 100)]

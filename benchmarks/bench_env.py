@@ -22,7 +22,8 @@ the fraction of its step time spent in the wrappers (ours: ``OrderEnforcingWrapp
 ``OrderEnforcingWrapper`` around ``AssertOutOfBoundsWrapper``).
 
 rps_v2 needs pygame at import (in the ``bench`` extra: ``pip install -e .[bench]``).
-Target: ours (2 agents, ``env()``) >= 0.5 x rps_v2 (``env()``).
+Targets: ours through ``env()`` >= 0.8 x ``rps_v2.env()`` with 2 agents and with 5, and ours
+through ``raw_env()`` (2 agents) >= 1.0 x ``rps_v2.env()``.
 """
 
 from __future__ import annotations
@@ -38,10 +39,10 @@ from _machine import print_machine  # benchmarks/_machine.py, beside this script
 from imitation_env import imitation_game_v0
 
 POOL = 1024
-TARGET = 0.5
 OURS = "imitation_game_v0.env() (2 agents, feedback)"
 OURS_RAW = "imitation_game_v0.raw_env() (2 agents, feedback)"
 OURS_5 = "imitation_game_v0.env() (5 agents, no feedback)"
+OURS_5_RAW = "imitation_game_v0.raw_env() (5 agents, no feedback)"
 RPS = "rps_v2.env()"
 RPS_RAW = "rps_v2.raw_env()"
 
@@ -98,6 +99,7 @@ def main() -> None:
         OURS: imitation_game_v0.env(num_games=10**6),
         OURS_RAW: imitation_game_v0.raw_env(num_games=10**6),
         OURS_5: imitation_game_v0.env(num_agents=5, feedback=False, num_games=10**6),
+        OURS_5_RAW: imitation_game_v0.raw_env(num_agents=5, feedback=False, num_games=10**6),
         RPS: rps_v2.env(max_cycles=10**9),
         RPS_RAW: rps_v2.raw_env(max_cycles=10**9),
     }
@@ -137,6 +139,7 @@ def main() -> None:
     print("\n## wrapper share of env()'s step time (CPU time, medians over the rounds)\n")
     for wrapped, raw, label in (
         (OURS, OURS_RAW, "ours: OrderEnforcingWrapper"),
+        (OURS_5, OURS_5_RAW, "ours, 5 agents: OrderEnforcingWrapper"),
         (RPS, RPS_RAW, "rps_v2: OrderEnforcingWrapper(AssertOutOfBoundsWrapper)"),
     ):
         t_wrapped = statistics.median(1e6 / x for x in cpu[wrapped])
@@ -146,14 +149,16 @@ def main() -> None:
             f"({(t_wrapped - t_raw) / t_wrapped:.0%})"
         )
 
-    print("\n## target: ours (2 agents, env()) >= 0.5 x rps_v2.env()\n")
-    for label, rates in (("CPU time", cpu), ("wall clock", wall)):
-        value = ratio(rates, OURS)
-        spread = sorted(a / b for a, b in zip(rates[OURS], rates[RPS], strict=True))
-        verdict = "met" if value >= TARGET else f"MISSED by {TARGET / value:.2f}x"
+    print("\n## targets: ratios to rps_v2.env() (medians over the rounds)\n")
+    print("| environment | target | CPU time (min-max over rounds) | wall clock | verdict (CPU) |")
+    print("|---|---|---|---|---|")
+    for name, target in ((OURS, 0.8), (OURS_5, 0.8), (OURS_RAW, 1.0)):
+        spread = sorted(a / b for a, b in zip(cpu[name], cpu[RPS], strict=True))
+        value = ratio(cpu, name)
+        verdict = "met" if value >= target else f"MISSED by {target / value:.2f}x"
         print(
-            f"- {label}: {value:.2f} x (rounds: min {spread[0]:.2f}, max {spread[-1]:.2f}): "
-            f"{verdict}"
+            f"| {name} | >= {target} | {value:.2f} ({spread[0]:.2f}-{spread[-1]:.2f}) "
+            f"| {ratio(wall, name):.2f} | {verdict} |"
         )
     print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
 

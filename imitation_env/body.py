@@ -11,6 +11,8 @@ their action categories without reaching into the game.
 * ``observe(trajectory)``: the trajectory as this agent's stereo camera reports it: the camera's rigid
   transform, then the observation noise, then clipping to ``OBSERVATION_BOUND``. ``(T, 3)`` float32,
   camera frame.
+* ``perform(action, observer, rng)``: one game turn in one fused call: ``execute`` on this body,
+  then ``observer.observe`` of the result, from one draw of ``6 + 3 T`` variates.
 * ``to_action_frame(points)``: the calibration, camera frame -> action frame. Only a calibrated agent
   has it (section 5: without calibration the agent "must never calculate what action caused a given
   observation"); an uncalibrated body raises :class:`CalibrationError`.
@@ -22,39 +24,105 @@ rehearses its categories never changes what happens in the game.
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from imitation_env.noise import Noise, NoiseAnchor, perturb_kernel, perturb_point
-from imitation_env.robot import Arm
-from imitation_env.vision import OBSERVATION_BOUND, Camera, _as_points
+from imitation_env import noise, robot, vision
+from imitation_env.noise import Noise, NoiseAnchor, NoiseRole, perturb_point
+from imitation_env.robot import Arm, trajectory_into
+from imitation_env.vision import OBSERVATION_BOUND, Camera, to_camera_into
 
 __all__ = ["ACTION_SIZE", "Body", "CalibrationError"]
 
 ACTION_SIZE = 6  # gripper start (x, y, z) then end (x, y, z), action frame, metres
 
+# numba's cache knows only this file: a kernel compiled here with another module's kernels inlined
+# would survive a change of that module. The kernels below therefore close over a digest of the
+# modules they call, which numba's cache key includes (it hashes a kernel's closure variables).
+_SOURCES = hashlib.sha256(
+    b"".join(Path(str(module.__file__)).read_bytes() for module in (noise, robot, vision))
+).hexdigest()
 
-@numba.njit(cache=True)
-def _seen(rotated, translation, draws, code, level, extent, reach, centre, bound, out):
-    # What observe() computes after the camera's rotation, fused into one pass over the points
-    # (N, 3): the camera's translation (Camera.to_camera: (p @ R^T) + t), the observation noise
-    # (noise.perturb_point, the one implementation of every noise formula), the clip to
-    # [-bound, bound] (numpy's clip: min(max(x, -b), b) for finite x) and the float64 -> float32
-    # rounding of astype. Every value goes through the same IEEE operations in the same order as
-    # the numpy version (compiled without fast-math: no reassociation, no FMA contraction); the
-    # tests compare both bit for bit.
-    low = -bound
-    for i in range(rotated.shape[0]):
-        x, y, z = perturb_point(
-            rotated[i, 0] + translation[0], rotated[i, 1] + translation[1],
-            rotated[i, 2] + translation[2], draws[i, 0], draws[i, 1], draws[i, 2],
-            code, level, extent, reach, centre,
+
+def _noise_vector(noise_model: Noise, anchor: NoiseAnchor, role: NoiseRole) -> np.ndarray:
+    """The noise's kernel arguments packed for the kernels below: code, level, reach, extent, centre.
+
+    (One float64 array of 9 instead of five arguments: every argument costs at each call.)
+    """
+    code, level, extent, reach, centre = noise_model.kernel_arguments(anchor, role=role)
+    vector = np.array([code, level, reach, *extent, *centre], dtype=np.float64)
+    vector.flags.writeable = False
+    return vector
+
+
+def _kernels(sources: str):
+    """The body's kernels; ``sources`` only keys numba's cache (its one closure variable).
+
+    The kernels call each other through the module's globals (``_perturb``, ...), not through this
+    function's scope, so that their closures hold ``sources`` alone: a closure holding a function
+    would change the cache key in every process.
+    """
+
+    @numba.njit(cache=True)
+    def perturb(x, y, z, draws, start, vector):
+        """:func:`imitation_env.noise.perturb_point` of (x, y, z) with ``draws[start:start + 3]``."""
+        if sources == "":  # never true: it puts the called modules' digest into the cache key
+            return x, y, z
+        return perturb_point(
+            x, y, z, draws[start], draws[start + 1], draws[start + 2], int(vector[0]), vector[1],
+            vector[3:6], vector[2], vector[6:9],
         )  # fmt: skip
-        for j, v in enumerate((x, y, z)):
-            v = v if v > low else low
-            v = v if v < bound else bound
-            out[i, j] = v
+
+    @numba.njit(cache=True)
+    def execute(arm, vector, action, draws, out):
+        """The executed trajectory of ``action`` (6,) into ``out`` (T, 3); False if not finite.
+
+        ``vector``: the execution noise (:func:`_noise_vector`); ``draws``: its 6 variates.
+        """
+        if sources == "":
+            return False
+        for i in range(6):
+            if not np.isfinite(action[i]):
+                return False
+        x0, y0, z0 = _perturb(action[0], action[1], action[2], draws, 0, vector)
+        x1, y1, z1 = _perturb(action[3], action[4], action[5], draws, 3, vector)
+        trajectory_into(arm, x0, y0, z0, x1, y1, z1, out)
+        return True
+
+    @numba.njit(cache=True)
+    def observe(rotation, translation, vector, bound, points, draws, out):
+        """``points`` (N, 3), world frame, seen by the camera (noise, clip) into float32 ``out``.
+
+        ``vector``: the observation noise in the camera's frame; ``draws``: 3 N variates, flat,
+        point by point.
+        """
+        if sources == "":
+            return
+        seen = np.empty(points.shape)
+        to_camera_into(rotation, translation, points, seen)
+        for i in range(points.shape[0]):
+            x, y, z = _perturb(seen[i, 0], seen[i, 1], seen[i, 2], draws, 3 * i, vector)
+            out[i, 0] = min(max(x, -bound), bound)
+            out[i, 1] = min(max(y, -bound), bound)
+            out[i, 2] = min(max(z, -bound), bound)
+
+    @numba.njit(cache=True)
+    def perform(arm, vector, action, rotation, translation, seen_vector, bound, draws, trajectory,
+                observation):  # fmt: skip
+        """:func:`execute` then :func:`observe` in one call; ``draws``: 6 + 3 T variates."""
+        if sources == "" or not _execute(arm, vector, action, draws[:6], trajectory):
+            return False
+        _observe(rotation, translation, seen_vector, bound, trajectory, draws[6:], observation)
+        return True
+
+    return perturb, execute, observe, perform
+
+
+_perturb, _execute, _observe, _perform = _kernels(_SOURCES)
 
 
 class CalibrationError(RuntimeError):
@@ -81,13 +149,16 @@ class Body:
         self.observation_noise = observation_noise
         self._camera = camera
         self._rng = rng
-        # The physical set-up the noise refers to: in the world (action) frame for the execution,
-        # in this agent's camera frame for the observation (the same optical centre, moved).
+        # What the kernels read, made once: they are called at every step of a game. The physical
+        # set-up the noise refers to is in the world (action) frame for the execution, in this
+        # agent's camera frame for the observation (the same optical centre, moved).
         world = NoiseAnchor.of_arm(arm)
-        self._execution_arguments = execution_noise.kernel_arguments(world, role="execution")
-        self._observation_arguments = observation_noise.kernel_arguments(
-            world.moved(camera.rotation, camera.translation), role="observation"
+        self._arm = arm.record
+        self._execution = _noise_vector(execution_noise, world, "execution")
+        self._observation = _noise_vector(
+            observation_noise, world.moved(camera.rotation, camera.translation), "observation"
         )
+        self._draws = ACTION_SIZE + 3 * self.num_samples
 
     @property
     def rng(self) -> np.random.Generator:
@@ -97,64 +168,62 @@ class Body:
     def execute(self, action: ArrayLike, rng: np.random.Generator | None = None) -> np.ndarray:
         """Execute ``action`` (6,) on the arm; return the gripper trajectory ``(T, 3)``, world frame, m.
 
-        ``rng`` defaults to the body's own stream; the environment passes the game's stream.
+        ``rng`` defaults to the body's own stream; the environment passes the game's stream. Draws
+        6 uniform variates (the execution noise).
         """
-        rng = self._rng if rng is None else rng
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        try:
-            action = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError("action must be a numeric array of shape (6,)") from error
-        if action.shape != (ACTION_SIZE,):
-            raise ValueError(
-                f"action must have shape (6,) (start xyz, end xyz), got {action.shape}"
-            )
-        if not np.isfinite(action).all():
+        action = _as_action(action)
+        rng = self._stream(rng)
+        out = np.empty((self.num_samples, 3))
+        if not _execute(self._arm, self._execution, action, rng.random(ACTION_SIZE), out):
             raise ValueError(f"action must be finite (no NaN or inf), got {action}")
-        return self._execute_unchecked(action, rng)
-
-    def _execute_unchecked(self, action: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """:meth:`execute` of a finite float64 ``(6,)`` action with a Generator, without re-checks.
-
-        Internal fast path: the environment calls it with actions its own ``check_action`` has
-        already validated (the noise and the arm would only repeat those checks).
-        """
-        targets = np.empty((2, 3))
-        perturb_kernel(
-            action.reshape(2, 3), rng.random((2, 3)), *self._execution_arguments, targets
-        )
-        x0, y0, z0, x1, y1, z1 = targets.ravel().tolist()
-        return self.arm._trajectory_unchecked(x0, y0, z0, x1, y1, z1, self.num_samples)
+        return out
 
     def observe(self, trajectory: ArrayLike, rng: np.random.Generator | None = None) -> np.ndarray:
-        """Return ``trajectory`` (world frame) as this agent's camera sees it: ``(T, 3)`` float32, m."""
-        rng = self._rng if rng is None else rng
-        if not isinstance(rng, np.random.Generator):
-            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        points = _as_points(trajectory, "trajectory")  # the camera's own check: (..., 3), finite
-        return self._observe_unchecked(points, rng)
+        """Return ``trajectory`` (world frame) as this agent's camera sees it: ``(T, 3)`` float32, m.
 
-    def _observe_unchecked(self, trajectory: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """:meth:`observe` of a finite float64 ``(..., 3)`` world-frame array, without re-checks.
-
-        Internal fast path for trajectories the arm has just computed (finite by construction).
+        Any ``(..., 3)`` array of points is accepted; draws 3 uniform variates per point.
         """
-        # Same steps as to_camera, perturb, np.clip and astype(np.float32): the rotation (the same
-        # numpy call) and the random draws by numpy, the rest fused in _seen.
+        rng = self._stream(rng)
+        points = _as_points(trajectory)
+        flat = np.ascontiguousarray(points.reshape(-1, 3))
+        out = np.empty(flat.shape, dtype=np.float32)
         camera = self._camera
-        rotated = camera._rotate(trajectory)
-        draws = rng.random(rotated.shape)
-        out = np.empty(rotated.shape, dtype=np.float32)
-        _seen(
-            rotated.reshape(-1, 3), camera.translation, draws.reshape(-1, 3),
-            *self._observation_arguments, OBSERVATION_BOUND, out.reshape(-1, 3),
+        _observe(
+            camera.rotation, camera.translation, self._observation, OBSERVATION_BOUND, flat,
+            rng.random(flat.size), out,
         )  # fmt: skip
-        return out
+        return out.reshape(points.shape)
+
+    def perform(
+        self, action: ArrayLike, observer: Body, rng: np.random.Generator | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Execute ``action`` (6,) and let ``observer`` see it, in one call (one game turn).
+
+        Returns the executed trajectory ``(T, 3)`` float64, world frame, m, and ``observer``'s
+        observation of it ``(T, 3)`` float32, its camera frame, m: the same values as
+        ``observer.observe(self.execute(action, rng), rng)``. Draws 6 + 3 T uniform variates from
+        ``rng`` (default: this body's own stream).
+        """
+        action = _as_action(action)
+        rng = self._stream(rng)
+        if not isinstance(observer, Body) or observer.num_samples != self.num_samples:
+            raise ValueError(
+                f"observer must be a Body with num_samples={self.num_samples}, got {observer!r}"
+            )
+        trajectory = np.empty((self.num_samples, 3))
+        observation = np.empty((self.num_samples, 3), dtype=np.float32)
+        camera = observer._camera
+        if not _perform(
+            self._arm, self._execution, action, camera.rotation, camera.translation,
+            observer._observation, OBSERVATION_BOUND, rng.random(self._draws), trajectory,
+            observation,
+        ):  # fmt: skip
+            raise ValueError(f"action must be finite (no NaN or inf), got {action}")
+        return trajectory, observation
 
     def execute_and_observe(self, action: ArrayLike) -> np.ndarray:
         """Execute ``action`` and observe it with the body's own stream: ``(T, 3)`` float32, camera frame."""
-        return self._observe_unchecked(self.execute(action), self._rng)
+        return self.perform(action, self, self._rng)[1]
 
     def to_action_frame(self, points: ArrayLike) -> np.ndarray:
         """Map camera-frame points ``(..., 3)`` to the action frame (float64, m); calibrated agents only."""
@@ -163,8 +232,45 @@ class Body:
                 "this agent is uncalibrated: its observation and action spaces are not related by a "
                 "known transform (paper, section 5)"
             )
-        return self._camera.to_world(np.asarray(points, dtype=np.float64))
+        return self._camera.to_world(points)
 
     def random_action(self) -> np.ndarray:
         """Return a random action (6,): two reachable gripper points, action frame, m."""
         return self.arm.sample_reachable(self._rng, 2).reshape(ACTION_SIZE)
+
+    def _stream(self, rng: np.random.Generator | None) -> np.random.Generator:
+        if rng is None:
+            return self._rng
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        return rng
+
+
+def _as_action(action: ArrayLike) -> np.ndarray:
+    """Return ``action`` as a contiguous float64 (6,) array (finiteness: the kernels check it)."""
+    if (
+        type(action) is np.ndarray
+        and action.dtype == np.float64
+        and action.shape == (ACTION_SIZE,)
+        and action.flags.c_contiguous
+    ):
+        return action
+    try:
+        array = np.ascontiguousarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError("action must be a numeric array of shape (6,)") from error
+    if array.shape != (ACTION_SIZE,):
+        raise ValueError(f"action must have shape (6,) (start xyz, end xyz), got {array.shape}")
+    return array
+
+
+def _as_points(value: ArrayLike) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError("trajectory must be a numeric array of shape (..., 3)") from error
+    if array.ndim == 0 or array.shape[-1] != 3:
+        raise ValueError(f"trajectory must have shape (..., 3), got {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError("trajectory must be finite (no NaN or inf)")
+    return array

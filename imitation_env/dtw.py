@@ -539,12 +539,14 @@ def _as_array(x: ArrayLike, name: str, ndim: int, keep_float32: bool) -> np.ndar
     if (
         type(x) is np.ndarray
         and x.ndim == ndim
-        and (x.dtype == np.float64 or (keep_float32 and x.dtype == np.float32))
         and x.shape[-1] == 3
         and x.shape[-2] >= 1
-        and x.flags.c_contiguous
+        and (x.dtype == np.float64 or x.dtype == np.float32)
     ):
-        return x
+        # What the checks below return, without them: the array itself, or its float64 copy.
+        if x.flags.c_contiguous and (x.dtype == np.float64 or keep_float32):
+            return x
+        return np.ascontiguousarray(x, dtype=np.float64)
     try:
         arr = np.asarray(x)
     except ValueError as exc:  # ragged nested sequences
@@ -590,16 +592,6 @@ def distance(a: ArrayLike, b: ArrayLike) -> float:
     if d != d:
         _raise_not_finite(a=a_arr, b=b_arr)
     return float(d)
-
-
-def _distance_unchecked(a: np.ndarray, b: np.ndarray) -> float:
-    """:func:`distance` of two C-contiguous float64 ``(T, 3)`` arrays known to be finite.
-
-    Internal fast path for the environment's ground truth (its trajectories are fresh outputs of
-    the arm, finite by construction), skipping the validation and the NaN/inf pass; the same
-    kernel, and ``sqrt`` is correctly rounded in both, so the result is the same float.
-    """
-    return math.sqrt(_dtw_sq(a, b))
 
 
 def nearest(

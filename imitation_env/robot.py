@@ -114,7 +114,21 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["DEFAULT_GEOMETRY", "HAND_PITCH", "JOINT_NAMES", "Arm", "ArmGeometry"]
+__all__ = [
+    "ARM_RECORD",
+    "DEFAULT_GEOMETRY",
+    "HAND_PITCH",
+    "JOINT_NAMES",
+    "Arm",
+    "ArmGeometry",
+    "elevation_bounds",
+    "elevation_bounds_into",
+    "forward_into",
+    "joint_path_into",
+    "sample_into",
+    "solve_into",
+    "trajectory_into",
+]
 
 JOINT_NAMES = ("base", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
 
@@ -135,15 +149,151 @@ _BOX_PAD = 1e-6
 _ANGLE_PAD = 1e-6
 
 
+ARM_RECORD = np.dtype(
+    [
+        (name, np.float64)
+        for name in (
+            "base_low", "base_high", "shoulder_low", "shoulder_high", "elbow_low", "elbow_high",
+            "pitch_low", "pitch_high", "roll", "upper_arm", "forearm", "hand", "base_height",
+            "min_height", "reach_min", "reach_max",
+        )
+    ]
+)  # fmt: skip
+"""The arm's constants as the kernels read them: one named record (``Arm.record``, shape (1,)).
+
+Joint limits (rad) in the order of ``JOINT_NAMES``, the roll the rule holds (0, or the nearer
+limit), link lengths and heights (m), and the range of the shoulder -> wrist-axis distance (m).
+"""
+
+
+# -- kernels ----------------------------------------------------------------------------------------
+# Each formula of the arm exists once, here, compiled by numba (no fast-math). The public methods of
+# Arm validate their arguments and call these; Body composes them into its fused execution. They do
+# not check anything: ``arm`` is ``Arm.record`` (passing the (1,) array is cheaper than passing a
+# record) and the points are finite floats.
+
+
 @numba.njit(cache=True)
-def _gripper_points(radius, height_sum, cos, sin, base_height, out):
-    # The last, elementwise step of Arm.trajectory, fused: x = radius cos(base), y = radius
-    # sin(base), z = sum + base_height. Each value is one IEEE multiplication or addition of the
-    # same operands numpy would use (compiled without fast-math: no reassociation, no FMA).
-    for t in range(out.shape[0]):
-        out[t, 0] = radius[t] * cos[t, 0]
-        out[t, 1] = radius[t] * sin[t, 0]
-        out[t, 2] = height_sum[t] + base_height
+def elevation_bounds(arm, d):
+    """Kernel: ``(low, high, elbow, lift)`` (rad) for the wrist at distance ``d`` (m) of the shoulder.
+
+    ``[low, high]`` is the interval of wrist elevations the rule allows (empty if low > high);
+    ``elbow`` is the elbow-up angle that puts the wrist at that distance and ``lift`` the angle
+    between the upper arm and the shoulder -> wrist line.
+    """
+    p = arm[0]
+    a = p.upper_arm
+    b = p.forearm
+    cos_elbow = (d * d - (a * a + b * b)) / (2.0 * a * b)
+    cos_elbow = min(max(cos_elbow, -1.0), 1.0)
+    elbow = -math.acos(cos_elbow)
+    lift = math.atan2(b * math.sin(-elbow), a + b * cos_elbow)
+    ratio = (p.min_height + p.hand - p.base_height) / d
+    floor = math.asin(min(max(ratio, -1.0), 1.0))
+    low = max(-_HALF_PI, p.shoulder_low - lift, HAND_PITCH - p.pitch_high - lift - elbow, floor)
+    high = min(_HALF_PI, p.shoulder_high - lift, HAND_PITCH - p.pitch_low - lift - elbow)
+    return low, high, elbow, lift
+
+
+@numba.njit(cache=True)
+def elevation_bounds_into(arm, distances, low, high):
+    """Kernel: :func:`elevation_bounds` of every distance of ``distances`` (n,) into ``low``, ``high``."""
+    for i in range(distances.shape[0]):
+        low[i], high[i], _, _ = elevation_bounds(arm, distances[i])
+
+
+@numba.njit(cache=True)
+def solve_into(arm, x, y, z, out):
+    """Kernel: the inverse kinematics with projection of the point (x, y, z) (m) into ``out`` (5,)."""
+    p = arm[0]
+    base = math.atan2(y, x)
+    if base < p.base_low or base > p.base_high:
+        # Turn to the nearer base limit, measuring angles around the circle.
+        past_high = (base - p.base_high) % _TWO_PI
+        before_low = (p.base_low - base) % _TWO_PI
+        base = p.base_high if past_high <= before_low else p.base_low
+    # Wrist-pitch axis in the arm's vertical plane, relative to the shoulder axis: the rule puts it
+    # `hand` straight above the gripper point.
+    radius = math.hypot(x, y)
+    rise = z + p.hand - p.base_height
+    distance = min(max(math.hypot(radius, rise), p.reach_min), p.reach_max)
+    low, high, elbow, lift = elevation_bounds(arm, distance)
+    elevation = min(max(math.atan2(rise, radius), low), high)
+    shoulder = elevation + lift
+    wrist_pitch = HAND_PITCH - shoulder - elbow
+    # The clamps above already keep every joint inside its limits; these only absorb rounding.
+    out[0] = min(max(base, p.base_low), p.base_high)
+    out[1] = min(max(shoulder, p.shoulder_low), p.shoulder_high)
+    out[2] = min(max(elbow, p.elbow_low), p.elbow_high)
+    out[3] = min(max(wrist_pitch, p.pitch_low), p.pitch_high)
+    out[4] = p.roll
+
+
+@numba.njit(cache=True)
+def forward_into(arm, joints, out):
+    """Kernel: the forward kinematics of joints (N, 5) (rad) into gripper points ``out`` (N, 3) (m)."""
+    p = arm[0]
+    for i in range(joints.shape[0]):
+        e1 = joints[i, 1]
+        e2 = e1 + joints[i, 2]
+        e3 = e2 + joints[i, 3]
+        radius = p.upper_arm * math.cos(e1) + p.forearm * math.cos(e2) + p.hand * math.cos(e3)
+        height = p.upper_arm * math.sin(e1) + p.forearm * math.sin(e2) + p.hand * math.sin(e3)
+        out[i, 0] = radius * math.cos(joints[i, 0])
+        out[i, 1] = radius * math.sin(joints[i, 0])
+        out[i, 2] = p.base_height + height
+
+
+@numba.njit(cache=True)
+def joint_path_into(arm, x0, y0, z0, x1, y1, z1, out):
+    """Kernel: the joint-space path (T, 5) from IK(x0, y0, z0) to IK(x1, y1, z1) into ``out``."""
+    p = arm[0]
+    n = out.shape[0]
+    solve_into(arm, x0, y0, z0, out[0])
+    solve_into(arm, x1, y1, z1, out[n - 1])
+    low = (p.base_low, p.shoulder_low, p.elbow_low, p.pitch_low, p.roll)
+    high = (p.base_high, p.shoulder_high, p.elbow_high, p.pitch_high, p.roll)
+    for t in range(1, n - 1):
+        s = t / (n - 1)
+        for j in range(5):
+            q = (1.0 - s) * out[0, j] + s * out[n - 1, j]
+            # A convex combination of two in-limit angles can round one ulp past a limit.
+            out[t, j] = min(max(q, low[j]), high[j])
+
+
+@numba.njit(cache=True)
+def sample_into(arm, sin_low, sin_high, draws, out, found):
+    """Kernel: the sampler's points from uniform ``draws`` (n, 3) into ``out[found:]``; new count.
+
+    Each row becomes a wrist distance (``d^3`` uniform over its range), the sine of an elevation
+    (uniform over ``[sin_low, sin_high]``) and a base angle (uniform over its limits), so that the
+    density is proportional to the volume element; rows outside the elevation bounds are rejected.
+    """
+    p = arm[0]
+    d3_low = p.reach_min**3
+    d3_high = p.reach_max**3
+    for i in range(draws.shape[0]):
+        if found == out.shape[0]:
+            break
+        distance = np.cbrt(d3_low + draws[i, 0] * (d3_high - d3_low))
+        elevation = math.asin(sin_low + draws[i, 1] * (sin_high - sin_low))
+        base = p.base_low + draws[i, 2] * (p.base_high - p.base_low)
+        low, high, _, _ = elevation_bounds(arm, distance)
+        if low <= elevation <= high:
+            radius = distance * math.cos(elevation)
+            out[found, 0] = radius * math.cos(base)
+            out[found, 1] = radius * math.sin(base)
+            out[found, 2] = distance * math.sin(elevation) + p.base_height - p.hand
+            found += 1
+    return found
+
+
+@numba.njit(cache=True)
+def trajectory_into(arm, x0, y0, z0, x1, y1, z1, out):
+    """Kernel: the gripper path (T, 3) (m) of :func:`joint_path_into` into ``out``."""
+    joints = np.empty((out.shape[0], 5))
+    joint_path_into(arm, x0, y0, z0, x1, y1, z1, joints)
+    forward_into(arm, joints, out)
 
 
 def _deg(value: float) -> float:
@@ -204,7 +354,7 @@ class ArmGeometry:
         if _reach(self, elbow_lo) <= 0:
             raise ValueError("ArmGeometry: the elbow can fold the wrist onto the shoulder axis")
         distances = np.linspace(_reach(self, elbow_lo), _reach(self, elbow_hi), _GRID_SIZE)
-        low, high = _elevation_bounds(self, distances)
+        low, high = _elevation_bounds(_record(self), distances)
         if np.any(low > high):
             bad = distances[np.argmax(low > high)]
             raise ValueError(
@@ -224,32 +374,30 @@ def _reach(g: ArmGeometry, elbow: float) -> float:
     return math.sqrt(max(a * a + b * b + 2 * a * b * math.cos(elbow), 0.0))
 
 
-def _elevation_bounds(g: ArmGeometry, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Interval of wrist elevations (rad) the rule allows at wrist distances ``d`` (m), vectorised.
+def _record(g: ArmGeometry) -> np.ndarray:
+    """The kernels' record (:data:`ARM_RECORD`, shape (1,), read-only) of a geometry."""
+    elbow_lo, elbow_hi = _elbow_up_range(g)
+    lo, hi = g.joint_low, g.joint_high
+    record = np.zeros(1, dtype=ARM_RECORD)
+    values = {
+        "base_low": lo[0], "base_high": hi[0], "shoulder_low": lo[1], "shoulder_high": hi[1],
+        "elbow_low": lo[2], "elbow_high": hi[2], "pitch_low": lo[3], "pitch_high": hi[3],
+        "roll": min(max(0.0, lo[4]), hi[4]),  # roll: 0, or the nearer limit
+        "upper_arm": g.upper_arm, "forearm": g.forearm, "hand": g.hand,
+        "base_height": g.base_height, "min_height": g.min_height,
+        "reach_min": _reach(g, elbow_lo), "reach_max": _reach(g, elbow_hi),
+    }  # fmt: skip
+    for name, value in values.items():
+        record[name] = value
+    record.flags.writeable = False
+    return record
 
-    Array twin of the scalar code in :meth:`Arm._solve`; the tests check that both agree on the
-    boundary of the workspace.
-    """
-    a, b = g.upper_arm, g.forearm
-    cos_elbow = np.clip((d * d - a * a - b * b) / (2 * a * b), -1.0, 1.0)
-    elbow = -np.arccos(cos_elbow)
-    lift = np.arctan2(b * np.sin(-elbow), a + b * cos_elbow)
-    floor = np.arcsin(np.clip((g.min_height + g.hand - g.base_height) / d, -1.0, 1.0))
-    low = np.maximum.reduce(
-        [
-            np.full_like(d, -_HALF_PI),
-            g.joint_low[1] - lift,
-            HAND_PITCH - g.joint_high[3] - lift - elbow,
-            floor,
-        ]
-    )
-    high = np.minimum.reduce(
-        [
-            np.full_like(d, _HALF_PI),
-            g.joint_high[1] - lift,
-            HAND_PITCH - g.joint_low[3] - lift - elbow,
-        ]
-    )
+
+def _elevation_bounds(record: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interval of wrist elevations (rad) the rule allows at wrist distances ``d`` (m): (low, high)."""
+    d = np.ascontiguousarray(d, dtype=np.float64)
+    low, high = np.empty_like(d), np.empty_like(d)
+    elevation_bounds_into(record, d, low, high)
     return low, high
 
 
@@ -301,37 +449,14 @@ class Arm:
             raise ValueError(f"geometry must be an ArmGeometry, got {type(geometry).__name__}")
         self.geometry = geometry
         g = geometry
+        self.record = _record(g)
+        """The kernels' constants (:data:`ARM_RECORD`, shape (1,), read-only)."""
         self._links = np.array([g.upper_arm, g.forearm, g.hand])
-        self._low = np.array(g.joint_low)
-        self._high = np.array(g.joint_high)
-        self._elbow_lo, self._elbow_hi = _elbow_up_range(g)
-        self._d_min = _reach(g, self._elbow_lo)
-        self._d_max = _reach(g, self._elbow_hi)
-        a, b = g.upper_arm, g.forearm
-        lo, hi = g.joint_low, g.joint_high
-        # Everything _solve needs, as Python floats. The wrist-pitch terms are the left-hand parts of
-        # ``HAND_PITCH - limit - lift - elbow`` (evaluated left to right), so precomputing them
-        # leaves the arithmetic unchanged.
-        self._constants = (
-            lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], lo[3], hi[3],
-            HAND_PITCH - hi[3],
-            HAND_PITCH - lo[3],
-            a,
-            b,
-            a * a + b * b,
-            2 * a * b,
-            g.hand - g.base_height,
-            g.min_height + g.hand - g.base_height,
-            self._d_min,
-            self._d_max,
-            min(max(0.0, lo[4]), hi[4]),  # roll: 0, or the nearer limit
-        )  # fmt: skip
-        self._base_height = g.base_height
-        # Interpolation weights of trajectory(), per number of samples: constants, computed once.
-        self._weights: dict[int, np.ndarray] = {}
+        self._d_min = float(self.record["reach_min"][0])
+        self._d_max = float(self.record["reach_max"][0])
 
         distances = np.linspace(self._d_min, self._d_max, _GRID_SIZE)
-        low, high = _elevation_bounds(g, distances)
+        low, high = _elevation_bounds(self.record, distances)
         # Horizontal radius and height ranges of the gripper over the (distance, elevation) region:
         # the radius d cos(e) is largest at the allowed elevation nearest 0 and smallest at an end,
         # the height d sin(e) is monotone in e.
@@ -362,15 +487,11 @@ class Arm:
 
         Joint limits are not checked: any finite angles have a gripper point.
         """
-        return self._fk(_as_joints(joints, "joints"))
-
-    def _fk(self, q: np.ndarray) -> np.ndarray:
-        # Absolute elevations of upper arm, forearm and hand in the arm's vertical plane.
-        elevations = np.cumsum(q[..., 1:4], axis=-1)
-        radius = np.cos(elevations) @ self._links
-        height = np.sin(elevations) @ self._links + self.geometry.base_height
-        base = q[..., 0]
-        return np.stack([radius * np.cos(base), radius * np.sin(base), height], axis=-1)
+        q = _as_joints(joints, "joints")
+        flat = np.ascontiguousarray(q.reshape(-1, 5))
+        out = np.empty((flat.shape[0], 3))
+        forward_into(self.record, flat, out)
+        return out.reshape((*q.shape[:-1], 3))
 
     def link_points(self, joints: ArrayLike) -> np.ndarray:
         """Return the arm's skeleton (5, 3), world frame, m, for joints (5,): points to draw.
@@ -392,80 +513,22 @@ class Arm:
         ``point`` is (3,), world frame, m. An unreachable point is first projected onto the
         reachable set (module docstring, "Projection"), so the result always exists.
         """
-        return np.array(self._solve(*_as_point(point, "point")))
-
-    def _solve(self, x: float, y: float, z: float) -> tuple[float, float, float, float, float]:
-        """Scalar analytic IK with projection (Python floats: far cheaper than numpy at size 1).
-
-        The clamps are written out as conditional expressions that are exactly the builtins
-        ``max(u, v) = v if v > u else u`` and ``min(u, v) = v if v < u else u`` (what CPython's
-        ``max``/``min`` return, first argument kept on ties), without their call overhead.
-        """
-        (
-            lo0, hi0, lo1, hi1, lo2, hi2, lo3, hi3, pitch_hi, pitch_lo,
-            a, b, sum_sq, twice_ab, hand_drop, floor_rise, d_min, d_max, roll,
-        ) = self._constants  # fmt: skip
-        base = math.atan2(y, x)
-        if base < lo0 or base > hi0:
-            # Turn to the nearer base limit, measuring angles around the circle.
-            past_high = (base - hi0) % _TWO_PI
-            before_low = (lo0 - base) % _TWO_PI
-            base = hi0 if past_high <= before_low else lo0
-        # Wrist-pitch axis in the arm's vertical plane, relative to the shoulder axis: the rule puts
-        # it `hand` straight above the gripper point.
-        radius = math.hypot(x, y)
-        rise = z + hand_drop
-        distance = math.hypot(radius, rise)
-        distance = d_min if d_min > distance else distance  # max(distance, d_min)
-        distance = d_max if d_max < distance else distance  # min(., d_max)
-        elevation = math.atan2(rise, radius)
-        cos_elbow = (distance * distance - sum_sq) / twice_ab
-        cos_elbow = -1.0 if cos_elbow < -1.0 else cos_elbow
-        cos_elbow = 1.0 if cos_elbow > 1.0 else cos_elbow
-        elbow = -math.acos(cos_elbow)
-        lift = math.atan2(b * math.sin(-elbow), a + b * cos_elbow)
-        ratio = floor_rise / distance
-        ratio = -1.0 if ratio < -1.0 else ratio
-        ratio = 1.0 if ratio > 1.0 else ratio
-        floor = math.asin(ratio)
-        # e_low = max(-pi/2, lo1 - lift, pitch_hi - lift - elbow, floor)
-        e_low = -_HALF_PI
-        v = lo1 - lift
-        e_low = v if v > e_low else e_low
-        v = pitch_hi - lift - elbow
-        e_low = v if v > e_low else e_low
-        e_low = floor if floor > e_low else e_low
-        # e_high = min(pi/2, hi1 - lift, pitch_lo - lift - elbow)
-        e_high = _HALF_PI
-        v = hi1 - lift
-        e_high = v if v < e_high else e_high
-        v = pitch_lo - lift - elbow
-        e_high = v if v < e_high else e_high
-        elevation = e_low if e_low > elevation else elevation
-        elevation = e_high if e_high < elevation else elevation
-        shoulder = elevation + lift
-        wrist_pitch = HAND_PITCH - shoulder - elbow
-        # The clamps above already keep every joint inside its limits; these only absorb rounding.
-        base = lo0 if lo0 > base else base
-        base = hi0 if hi0 < base else base
-        shoulder = lo1 if lo1 > shoulder else shoulder
-        shoulder = hi1 if hi1 < shoulder else shoulder
-        elbow = lo2 if lo2 > elbow else elbow
-        elbow = hi2 if hi2 < elbow else elbow
-        wrist_pitch = lo3 if lo3 > wrist_pitch else wrist_pitch
-        wrist_pitch = hi3 if hi3 < wrist_pitch else wrist_pitch
-        return base, shoulder, elbow, wrist_pitch, roll
+        out = np.empty(5)
+        solve_into(self.record, *_as_point(point, "point"), out)
+        return out
 
     def reachable_point(self, point: ArrayLike) -> np.ndarray:
         """Return FK(IK(point)) (3,), world frame, m: where the gripper goes when sent there."""
-        return self._fk(np.array(self._solve(*_as_point(point, "point"))))
+        out = np.empty((1, 3))
+        forward_into(self.record, self.inverse_kinematics(point)[None], out)
+        return out[0]
 
     def is_reachable(self, point: ArrayLike, tol: float = 1e-9) -> bool:
         """Return whether the gripper reaches ``point`` (3,), world frame, to within ``tol`` (m)."""
         target = np.array(_as_point(point, "point"))
         if not (isinstance(tol, int | float) and math.isfinite(tol) and tol >= 0):
             raise ValueError(f"tol must be a finite number >= 0 (m), got {tol!r}")
-        return bool(np.linalg.norm(self._fk(np.array(self._solve(*target))) - target) <= tol)
+        return bool(np.linalg.norm(self.reachable_point(target) - target) <= tol)
 
     # --- motions ------------------------------------------------------------------------------
 
@@ -475,16 +538,9 @@ class Arm:
         ``start`` and ``end`` are gripper points (3,), world frame, m; T = ``num_samples`` >= 2
         samples equally spaced in time, each joint moving linearly.
         """
-        q_start = np.array(self._solve(*_as_point(start, "start")))
-        q_end = np.array(self._solve(*_as_point(end, "end")))
-        t = self._times(_as_num_samples(num_samples))
-        # A convex combination of two in-limit angles can round one ulp past a limit.
-        return np.clip((1.0 - t) * q_start + t * q_end, self._low, self._high)
-
-    @staticmethod
-    def _times(num_samples: int) -> np.ndarray:
-        # (1 - t) q0 + t q1 with t exactly 0 and 1 makes the ends exactly the IK solutions.
-        return (np.arange(num_samples, dtype=np.float64) / (num_samples - 1))[:, None]
+        out = np.empty((_as_num_samples(num_samples), 5))
+        joint_path_into(self.record, *_as_point(start, "start"), *_as_point(end, "end"), out)
+        return out
 
     def trajectory(self, start: ArrayLike, end: ArrayLike, num_samples: int) -> np.ndarray:
         """Return the noise-free gripper path (T, 3), world frame, m, float64: FK of ``joint_path``.
@@ -492,43 +548,8 @@ class Arm:
         Curved in Cartesian space (the joints, not the gripper, move linearly). Same arguments as
         :meth:`joint_path`.
         """
-        return self._trajectory_unchecked(
-            *_as_point(start, "start"), *_as_point(end, "end"), _as_num_samples(num_samples)
-        )
-
-    def _trajectory_unchecked(
-        self, x0: float, y0: float, z0: float, x1: float, y1: float, z1: float, n: int
-    ) -> np.ndarray:
-        """:meth:`trajectory` from six finite Python floats (start, end) and an int ``n >= 2``.
-
-        Internal fast path for callers that have already validated their points (``Body``'s
-        executions, whose targets come out of the checked action and the noise); same arithmetic.
-        """
-        q0 = self._solve(x0, y0, z0)
-        q1 = self._solve(x1, y1, z1)
-        # Interpolating the base angle and the absolute link elevations is the same as interpolating
-        # the joints (elevations are sums of joints), and needs only one cos and one sin call.
-        # (2, 4), C order, built from a flat tuple (cheaper than nested sequences).
-        ends = np.array(
-            (
-                q0[0], q0[1], q0[1] + q0[2], q0[1] + q0[2] + q0[3],
-                q1[0], q1[1], q1[1] + q1[2], q1[1] + q1[2] + q1[3],
-            )
-        ).reshape(2, 4)  # fmt: skip
-        weights = self._weights.get(n)
-        if weights is None:
-            weights = np.empty((n, 2))
-            weights[:, 1] = np.arange(n) / (n - 1)
-            np.subtract(1.0, weights[:, 1], out=weights[:, 0])
-            weights.flags.writeable = False
-            if len(self._weights) < 64:  # a handful of sample counts in practice; stay bounded
-                self._weights[n] = weights
-        angles = weights @ ends
-        cos, sin = np.cos(angles), np.sin(angles)
-        out = np.empty((n, 3))
-        _gripper_points(
-            cos[:, 1:] @ self._links, sin[:, 1:] @ self._links, cos, sin, self._base_height, out
-        )
+        out = np.empty((_as_num_samples(num_samples), 3))
+        trajectory_into(self.record, *_as_point(start, "start"), *_as_point(end, "end"), out)
         return out
 
     # --- sampling ----------------------------------------------------------------------------
@@ -542,33 +563,11 @@ class Arm:
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 0:
             raise ValueError(f"size must be an integer >= 0, got {size!r}")
-        g = self.geometry
-        d3_lo, d3_hi = self._d_min**3, self._d_max**3
-        chunks: list[np.ndarray] = []
+        out = np.empty((size, 3))
         found = 0
         while found < size:
-            batch = max(2 * (size - found), 16)
-            u = rng.random((batch, 3))
-            # Spherical volume element d^2 cos(e) dd de dtheta around the shoulder: d^3 and sin(e)
-            # uniform give density proportional to it; the rejection keeps the allowed region.
-            distance = np.cbrt(d3_lo + u[:, 0] * (d3_hi - d3_lo))
-            elevation = np.arcsin(self._sin_lo + u[:, 1] * (self._sin_hi - self._sin_lo))
-            base = g.joint_low[0] + u[:, 2] * (g.joint_high[0] - g.joint_low[0])
-            low, high = _elevation_bounds(g, distance)
-            keep = (elevation >= low) & (elevation <= high)
-            distance, elevation, base = distance[keep], elevation[keep], base[keep]
-            radius = distance * np.cos(elevation)
-            chunks.append(
-                np.stack(
-                    [
-                        radius * np.cos(base),
-                        radius * np.sin(base),
-                        distance * np.sin(elevation) + g.base_height - g.hand,
-                    ],
-                    axis=-1,
-                )
-            )
-            found += int(keep.sum())
-        if not chunks:
-            return np.empty((0, 3))
-        return np.concatenate(chunks)[:size]
+            found = sample_into(
+                self.record, self._sin_lo, self._sin_hi, rng.random((max(2 * (size - found), 16), 3)),
+                out, found,
+            )  # fmt: skip
+        return out

@@ -53,12 +53,14 @@ configuration (larger noise, translation or arm) is clipped rather than leaving 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.spatial.transform import Rotation
 
-__all__ = ["OBSERVATION_BOUND", "Camera"]
+__all__ = ["OBSERVATION_BOUND", "Camera", "to_camera_into", "to_world_into"]
 
 OBSERVATION_BOUND: float = 1.5
 """Bound (m) on |coordinate| of any camera-frame observation; derivation in the module docstring."""
@@ -66,16 +68,42 @@ OBSERVATION_BOUND: float = 1.5
 _ORTHONORMAL_TOL = 1e-9
 
 
-def _as_points(value: ArrayLike, name: str) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a numeric array of shape (..., 3)") from error
-    if array.ndim == 0 or array.shape[-1] != 3:
-        raise ValueError(f"{name} must have shape (..., 3), got {array.shape}")
-    if not np.isfinite(array).all():
-        raise ValueError(f"{name} must be finite (no NaN or inf)")
-    return array
+# -- kernels: the camera transform, once (numba, no fast-math). Camera's methods validate and call
+# them; Body composes to_camera_into into its fused observation. They check only finiteness.
+
+
+@numba.njit(cache=True)
+def to_camera_into(rotation, translation, points, out):
+    """Kernel: ``out[i] = rotation @ points[i] + translation`` for world points (N, 3), m.
+
+    Returns False (``out`` then unspecified) if a point is not finite.
+    """
+    finite = True
+    for i in range(points.shape[0]):
+        x, y, z = points[i, 0], points[i, 1], points[i, 2]
+        finite &= np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
+        for j in range(3):
+            out[i, j] = (
+                rotation[j, 0] * x + rotation[j, 1] * y + rotation[j, 2] * z
+            ) + translation[j]
+    return finite
+
+
+@numba.njit(cache=True)
+def to_world_into(rotation, translation, points, out):
+    """Kernel: ``out[i] = rotation.T @ (points[i] - translation)`` for camera points (N, 3), m.
+
+    Returns False (``out`` then unspecified) if a point is not finite.
+    """
+    finite = True
+    for i in range(points.shape[0]):
+        x = points[i, 0] - translation[0]
+        y = points[i, 1] - translation[1]
+        z = points[i, 2] - translation[2]
+        finite &= np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
+        for j in range(3):
+            out[i, j] = rotation[0, j] * x + rotation[1, j] * y + rotation[2, j] * z
+    return finite
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,7 +116,6 @@ class Camera:
 
     rotation: np.ndarray
     translation: np.ndarray
-    _rotation_t: np.ndarray = field(init=False, repr=False)  # rotation.T, for the fast path
 
     def __post_init__(self) -> None:
         try:
@@ -110,24 +137,28 @@ class Camera:
         translation.flags.writeable = False
         object.__setattr__(self, "rotation", rotation)
         object.__setattr__(self, "translation", translation)
-        # The transposed view that to_camera multiplies by, made once (same array, same strides).
-        object.__setattr__(self, "_rotation_t", rotation.T)
 
     def to_camera(self, points_world: ArrayLike) -> np.ndarray:
         """Return ``points_world`` (..., 3), world frame, in this camera's frame: float64, m."""
-        return self._rotate(_as_points(points_world, "points_world")) + self.translation
-
-    def _rotate(self, points_world: np.ndarray) -> np.ndarray:
-        """``points_world @ rotation.T``: :meth:`to_camera` without the translation or the checks.
-
-        Internal fast path for ``Body``, whose observation adds the translation itself (fused with
-        the noise) to trajectories the arm has just computed (finite float64 by construction).
-        """
-        return points_world @ self._rotation_t
+        return self._apply(to_camera_into, points_world, "points_world")
 
     def to_world(self, points_camera: ArrayLike) -> np.ndarray:
         """Return ``points_camera`` (..., 3), camera frame, in the world frame: float64, m."""
-        return (_as_points(points_camera, "points_camera") - self.translation) @ self.rotation
+        return self._apply(to_world_into, points_camera, "points_camera")
+
+    def _apply(self, kernel, value: ArrayLike, name: str) -> np.ndarray:
+        # The shape is checked here, finiteness by the kernel (one pass instead of two).
+        try:
+            points = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{name} must be a numeric array of shape (..., 3)") from error
+        if points.ndim == 0 or points.shape[-1] != 3:
+            raise ValueError(f"{name} must have shape (..., 3), got {points.shape}")
+        flat = np.ascontiguousarray(points.reshape(-1, 3))
+        out = np.empty(flat.shape)
+        if not kernel(self.rotation, self.translation, flat, out):
+            raise ValueError(f"{name} must be finite (no NaN or inf)")
+        return out.reshape(points.shape)
 
     @classmethod
     def identity(cls) -> Camera:
@@ -138,8 +169,9 @@ class Camera:
     def random(cls, rng: np.random.Generator, max_translation: float = 0.5) -> Camera:
         """Return a camera: uniformly random rotation, translation with ``|t| <= max_translation``.
 
-        Draws only from ``rng``: 4 Gaussians (quaternion), 3 Gaussians and 1 uniform (translation);
-        a degenerate (near-zero) Gaussian vector is redrawn, which has probability ~0.
+        Draws only from ``rng``: the rotation by ``scipy.spatial.transform.Rotation.random``
+        (uniform over SO(3)), then 3 Gaussians and 1 uniform for the translation (uniform in the
+        ball); a degenerate (near-zero) Gaussian vector is redrawn, which has probability ~0.
         """
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -152,17 +184,7 @@ class Camera:
             raise ValueError(
                 f"max_translation must be a finite number >= 0 (m), got {max_translation!r}"
             )
-        quaternion = rng.standard_normal(4)
-        while np.linalg.norm(quaternion) < 1e-12:
-            quaternion = rng.standard_normal(4)
-        w, x, y, z = quaternion / np.linalg.norm(quaternion)
-        rotation = np.array(
-            [
-                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-            ]
-        )
+        rotation = Rotation.random(rng=rng).as_matrix()
         direction = rng.standard_normal(3)
         while np.linalg.norm(direction) < 1e-12:
             direction = rng.standard_normal(3)

@@ -34,6 +34,17 @@ def test_run_once_rows_blocks_and_determinism():
     assert run_once("fig2", seed=12, games=250, run=4) != rows
 
 
+def test_run_once_plays_raw_env_as_the_wrapped_env_would(monkeypatch):
+    """run_once plays raw_env (no order-enforcing wrapper): the wrapped env gives the same rows."""
+    from imitation_env import imitation_game_v0
+
+    delivered = []
+    raw = run_once("fig2", seed=3, games=300, on_block=lambda games, _: delivered.append(games))
+    assert delivered == [row["games"] for row in raw]  # on_block is called as each block ends
+    monkeypatch.setattr(imitation_game_v0, "raw_env", imitation_game_v0.env)
+    assert run_once("fig2", seed=3, games=300) == raw
+
+
 def test_run_once_variant_uncalibrated_and_five_agents():
     rows = run_once("fig6_5agents", seed=1, games=200)
     assert len(rows) == 2

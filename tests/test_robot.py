@@ -174,14 +174,14 @@ def test_sample_reachable_covers_the_workspace_uniformly() -> None:
 
 
 def test_workspace_boundary_agrees_with_the_inverse_kinematics() -> None:
-    # The vectorised elevation bounds (sampler, workspace box) and the scalar IK are two codings of
-    # the same rule: points on the boundary are reached exactly, points just outside are not.
+    # The elevation bounds the sampler and the workspace box use are the IK's own kernel: points on
+    # the boundary are reached exactly, points just outside are not.
     d_min = np.linalg.norm(
         ARM.link_points([0.0, 0.0, max(G.joint_low[2], -np.pi), 0.0, 0.0])[3]
         - [0, 0, G.base_height]
     )
     d = np.linspace(d_min, G.upper_arm + G.forearm, 101)
-    low, high = _elevation_bounds(G, d)
+    low, high = _elevation_bounds(ARM.record, d)
     for base in (G.joint_low[0], 0.0, G.joint_high[0]):
         for elevation, outward in ((low, -1e-4), (high, 1e-4)):
             for di, ei in zip(d, elevation, strict=True):

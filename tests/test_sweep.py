@@ -279,6 +279,52 @@ def test_runs_with_their_own_seeds(tmp_path):
     assert again.finished == 0
 
 
+def stepping(parameters, seed):
+    """A fake run function that reports its 10 units of progress in steps of 4, 4 and 2."""
+    for units in (4, 4, 2):
+        backends.report_progress(units)
+    return [{"block": 0, "games": 10, "success": 1.0, "seed": seed}]
+
+
+class RecordingBar:
+    def __init__(self) -> None:
+        self.updates: list[int] = []
+
+    def update(self, n: int) -> None:
+        self.updates.append(n)
+
+    def set_postfix_str(self, text: str, refresh: bool = True) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("backend", ["serial", "local"])
+def test_progress_within_runs_and_one_warm_up_before_them(tmp_path, monkeypatch, backend):
+    bar = RecordingBar()
+    monkeypatch.setattr(backends, "_progress", lambda *args, **kwargs: bar)
+    warmed: list[int] = []
+    made = [spec.Run({"n": i}, 5, f"k{i}", 1000 + i, (("n", i),)) for i in range(4)]
+    summary = backends.play_runs(
+        made, tmp_path, stepping, backend=backend, jobs=2, size=lambda run: 10, unit="game",
+        warm_up=lambda: warmed.append(len(bar.updates)),
+    )  # fmt: skip
+    assert summary.complete
+    assert warmed == [0]  # once, before any run
+    assert sum(bar.updates) == 40  # every unit once: reported ones plus the rest at the end
+    assert all(n >= 0 for n in bar.updates)
+    if backend == "serial":  # in-process: every report reaches the bar while its run plays
+        assert bar.updates == [4, 4, 2, 0] * 4
+    again = backends.play_runs(made, tmp_path, stepping, backend=backend, warm_up=warmed.clear)
+    assert again.skipped == 4
+    assert warmed == [0]  # nothing to play: no warm-up
+
+
+def test_report_progress_outside_a_sweep_does_nothing():
+    backends.report_progress(3)
+
+
 def test_one_sweep_per_directory(tmp_path):
     with store.RunStore(tmp_path).lock(), pytest.raises(store.SweepLocked):
         backends.run_sweep(small_spec(), tmp_path, flaky, backend="serial", progress=False)

@@ -48,13 +48,24 @@ __all__ = ["CategoryLearner", "Selection", "select_category"]
 Selection = Literal["random", "least_successful", "most_successful"]
 _T = TypeVar("_T")
 
+# The phases as plain ints: act() compares against them at every turn.
+_DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK = (
+    int(Phase.DEMONSTRATE),
+    int(Phase.IMITATE),
+    int(Phase.JUDGE),
+    int(Phase.FEEDBACK),
+)
+
 
 def select_category(repertoire: Repertoire, selection: Selection, rng: np.random.Generator) -> int:
     """Return the index of the category an initiator demonstrates (see the module docstring)."""
     if len(repertoire) == 0:
         raise ValueError("cannot select a category from an empty repertoire")
     if selection == "random":
-        return int(rng.integers(len(repertoire)))
+        # One uniform double scaled to the size: the same distribution as rng.integers (up to
+        # 2**-53) for about a fifth of its cost; min() guards the rounding of the largest draw.
+        size = len(repertoire)
+        return min(int(rng.random() * size), size - 1)
     ratio = repertoire.success_ratio()
     best = ratio.min() if selection == "least_successful" else ratio.max()
     candidates = np.flatnonzero(ratio == best)
@@ -117,13 +128,13 @@ class CategoryLearner(Policy):
         """Play this agent's turn: a motion (DEMONSTRATE, IMITATE), a verdict (JUDGE), or nothing."""
         self._require_bound()
         phase = int(observation["phase"])
-        if phase == Phase.DEMONSTRATE:
+        if phase == _DEMONSTRATE:
             return make_action(self.demonstrate())
-        if phase == Phase.IMITATE:
+        if phase == _IMITATE:
             return make_action(self.imitate(np.asarray(observation["trajectory"])))
-        if phase == Phase.JUDGE:
+        if phase == _JUDGE:
             return make_action(success=self.judge(np.asarray(observation["trajectory"])))
-        if phase == Phase.FEEDBACK:
+        if phase == _FEEDBACK:
             self.feedback(int(observation["verdict"]))
         return make_action()
 
@@ -160,19 +171,13 @@ class CategoryLearner(Policy):
 
     def clip_action(self, action: np.ndarray) -> np.ndarray:
         """Return ``action`` (6,) clipped into the action space's motion box, float64, m."""
-        return np.clip(np.asarray(action, dtype=np.float64), self._low, self._high)
+        # np.minimum / np.maximum: np.clip's Python wrapper costs more than the clip of 6 values.
+        return np.minimum(np.maximum(np.asarray(action, dtype=np.float64), self._low), self._high)
 
     def end_game(self) -> None:
         """This participant's last step of a game: removal, then maybe one random category."""
         p = self.parameters
-        rep = self.repertoire
-        uses = rep.uses
-        # successes / uses < threshold, compared as correctly rounded floats: exact at the edge
-        # (e.g. 7 / 10 and the literal 0.7 are the same float), unlike successes < 0.7 * uses.
-        eligible = uses >= p.removal_uses
-        if eligible.any():
-            ratio = np.divide(rep.successes, uses, out=np.ones(len(rep)), where=eligible)
-            rep.remove(eligible & (ratio < p.removal_success))
+        self.repertoire.remove_failing(p.removal_uses, p.removal_success)
         if self.body.rng.random() < p.random_add_probability:
             self.add_random_category()
         self._reset_game()

@@ -72,7 +72,7 @@ class ImitatorLearner(CategoryLearner):
         success = verdict == Verdict.SUCCESS
         o1 = self._pending(self._o1, "imitated")
         recovered = self.recovered_action(o1)
-        if not success and rep.success_ratio()[recognised] > self.parameters.high_success:
+        if not success and rep.success_ratio_of(recognised) > self.parameters.high_success:
             rep.add(recovered, o1, "failure")
         else:
             rep.shift(recognised, self.parameters.shift_rate, observation=o1, action=recovered)
@@ -84,5 +84,7 @@ class ImitatorLearner(CategoryLearner):
 
         Its first and last points through the calibration, clipped into the action box.
         """
-        ends = self.body.to_action_frame(np.asarray(observation, dtype=np.float64)[[0, -1]])
+        observation = np.asarray(observation)
+        # rows 0 and T - 1 as a strided view (no gather); to_action_frame converts it once
+        ends = self.body.to_action_frame(observation[:: max(observation.shape[0] - 1, 1)])
         return self.clip_action(ends.reshape(-1))

@@ -122,7 +122,7 @@ class InitiatorLearner(CategoryLearner):
                 rep.shift(demonstrated, self.parameters.shift_rate, observation=o2)
         elif (
             self.failure_rule == "always_shift"
-            or rep.success_ratio()[demonstrated] > self.parameters.high_success
+            or rep.success_ratio_of(demonstrated) > self.parameters.high_success
         ):
             self.shift_action(demonstrated, rep.actions[imitated])
         rep.record(demonstrated, success)

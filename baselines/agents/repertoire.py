@@ -39,6 +39,9 @@ observation after a failed game; ``"other"``). ``added`` counts the categories e
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -51,6 +54,35 @@ _MIN_CAPACITY = 16
 
 ORIGINS = ("empty", "random", "failure", "other")
 """Why a category was added; ``Repertoire.origins`` holds indices into this tuple."""
+
+
+# -- kernels: the per-game bookkeeping of small arrays, one numba call each instead of several numpy
+# calls (each about a microsecond whatever the size).
+
+
+@numba.njit(cache=True)
+def _count_failing(uses, successes, min_uses, below):
+    # successes / uses < below, compared as correctly rounded floats: exact at the edge (7 / 10 and
+    # the literal 0.7 are the same float), unlike successes < 0.7 * uses.
+    count = 0
+    for k in range(uses.shape[0]):
+        if uses[k] >= min_uses and successes[k] / uses[k] < below:
+            count += 1
+    return count
+
+
+@numba.njit(cache=True)
+def _shift_towards(row, target, rate):
+    # row += rate (target - row) for contiguous arrays of one dtype (the rate is given in it too);
+    # False, and no change, if the target is not finite.
+    flat_row = row.reshape(-1)
+    flat_target = target.reshape(-1)
+    for i in range(flat_target.shape[0]):
+        if not np.isfinite(flat_target[i]):
+            return False
+    for i in range(flat_row.shape[0]):
+        flat_row[i] += rate * (flat_target[i] - flat_row[i])
+    return True
 
 
 class Repertoire:
@@ -135,6 +167,12 @@ class Repertoire:
         np.divide(self.successes, self.uses, out=ratio, where=self.uses > 0)
         return ratio
 
+    def success_ratio_of(self, index: int) -> float:
+        """Return category ``index``'s successes / uses (0.0 if never used): :meth:`success_ratio`."""
+        self._check_index(index)
+        uses = int(self._uses[index])
+        return int(self._successes[index]) / uses if uses > 0 else 0.0
+
     def categorise(self, observation: ArrayLike) -> int:
         """Return the index of the category whose observation is nearest to ``observation``.
 
@@ -149,7 +187,9 @@ class Repertoire:
             raise ValueError(
                 f"observation must have shape ({self.num_samples}, 3), got {observation.shape}"
             )
-        index, _ = dtw.nearest(observation, self.observations)
+        # The stored observations are finite (every method that writes them checks), so the search
+        # skips re-checking them; the query is still checked.
+        index, _ = dtw.nearest(observation, self.observations, check_finite=False)
         return index
 
     # -- changing --------------------------------------------------------------------------------
@@ -220,6 +260,18 @@ class Repertoire:
         self._refresh_views()
         return removed
 
+    def remove_failing(self, min_uses: int, below: float) -> int:
+        """Remove every category used at least ``min_uses`` times with success ratio ``< below``.
+
+        Returns how many were removed (see :meth:`remove`: the others keep their order).
+        """
+        if self._size == 0 or _count_failing(self.uses, self.successes, min_uses, below) == 0:
+            return 0
+        uses = self.uses
+        eligible = uses >= min_uses
+        ratio = np.divide(self.successes, uses, out=np.ones(self._size), where=eligible)
+        return self.remove(eligible & (ratio < below))
+
     def shift(
         self,
         index: int,
@@ -235,23 +287,30 @@ class Repertoire:
         self._check_index(index)
         if not 0.0 <= rate <= 1.0:
             raise ValueError(f"shift rate must be in [0, 1], got {rate!r}")
+        observation_target = action_target = None
         if observation is not None:
-            target = np.asarray(observation)
-            if target.shape != (self.num_samples, 3) or not np.isfinite(target).all():
+            observation_target = np.ascontiguousarray(observation, dtype=np.float32)
+            if observation_target.shape != (self.num_samples, 3):
                 raise ValueError(
                     f"observation target must be finite with shape ({self.num_samples}, 3), got "
-                    f"{target.shape}"
+                    f"{observation_target.shape}"
                 )
-            row = self._observations[index]
-            row += np.float32(rate) * (target.astype(np.float32) - row)
         if action is not None:
-            target = np.asarray(action, dtype=np.float64)
-            if target.shape != (ACTION_SIZE,) or not np.isfinite(target).all():
+            action_target = np.ascontiguousarray(action, dtype=np.float64)
+            if action_target.shape != (ACTION_SIZE,) or not all(
+                map(math.isfinite, action_target.tolist())
+            ):
                 raise ValueError(
-                    f"action target must be finite with shape (6,), got {target.shape}"
+                    f"action target must be finite with shape (6,), got {action_target.shape}"
                 )
-            row = self._actions[index]
-            row += rate * (target - row)
+        if observation_target is not None and not _shift_towards(
+            self._observations[index], observation_target, np.float32(rate)
+        ):
+            raise ValueError(
+                f"observation target must be finite with shape ({self.num_samples}, 3)"
+            )
+        if action_target is not None:
+            _shift_towards(self._actions[index], action_target, float(rate))
 
     def set_observation(self, index: int, observation: ArrayLike) -> None:
         """Replace category ``index``'s observation prototype by ``observation`` (T, 3)."""

@@ -17,13 +17,14 @@ runs the 5-agent variant had; 10 is used.
 
 One run (:func:`run_once`)
 --------------------------
-The environment ``imitation_game_v0.env`` is built with the experiment's population and game and
-the parameters' noise and T, reset with the run's seed, and every agent gets a fresh policy bound to
-``env.unwrapped.body(agent)`` (so the policies' random streams come from the same seed). Then the
-public loop ``for agent in env.agent_iter(): obs, reward, termination, truncation, info =
-env.last(); ...; env.step(action)`` plays all games. The info of the step that ends game k (every
-agent sees it, so it is counted once by its ``"game"`` index) gives the verdict and the ground-truth
-distance.
+The AEC environment ``imitation_game_v0.raw_env`` (without PettingZoo's order-enforcing wrapper,
+which only checks the order of calls, and this loop makes them in order) is built with the
+experiment's population and game and the parameters' noise and T, reset with the run's seed, and
+every agent gets a fresh policy bound to ``env.unwrapped.body(agent)`` (so the policies' random
+streams come from the same seed). Then the public loop ``for agent in env.agent_iter(): obs,
+reward, termination, truncation, info = env.last(); ...; env.step(action)`` plays all games. The
+info of the step that ends game k (every agent sees it, so it is counted once by its ``"game"``
+index) gives the verdict and the ground-truth distance.
 
 Output: one row (a dict) per block of :data:`BLOCK_GAMES` = 100 games (the last block may be
 shorter when ``games`` is not a multiple of 100):
@@ -324,7 +325,10 @@ def _play(
     policy_factory: Callable[[str], Policy] | None,
     on_block: Callable[[int, dict[str, Policy]], None] | None,
 ) -> list[dict[str, Any]]:
-    env = imitation_game_v0.env(
+    # The raw AEC environment: play() is the one loop of the project and calls the AEC API in its
+    # order, so PettingZoo's order-enforcing wrapper would only add its cost (a third of a step);
+    # the tests check that both give the same rows.
+    env = imitation_game_v0.raw_env(
         num_agents=experiment.num_agents,
         feedback=experiment.feedback,
         calibrated=experiment.calibrated,

@@ -10,18 +10,21 @@
    key-derived seed, so results depend neither on ``jobs``, the backend, nor the order in which runs
    finish; its key hashes the parameters and that seed (:func:`baselines.sweep.spec.run_key`), so
    a changed setting never reuses a stale run.
-2. Hand the runs, longest first (agents x games), to the sweep's driver
+2. Warm numba's kernel cache in this process (:func:`warm_up`: one block of each experiment), so
+   that the worker processes load the compiled kernels instead of each compiling them.
+3. Hand the runs, longest first (agents x games), to the sweep's driver
    (:func:`baselines.sweep.backends.play_runs`, :func:`play_run` playing each) with ``OUT`` as
    its directory (layout: :mod:`baselines.sweep.store`). It takes ``OUT``'s lock (one reproduction
    or sweep writes into a directory at a time), deletes what a killed one left, skips every run
    whose record ``OUT/runs/<key>.json`` exists, plays the others on the backend (``local``:
    ``jobs`` ``spawn`` worker processes, which exit if the driver dies; ``ray``; ``serial``, also
-   used for ``jobs=1`` or a single run to play) with a tqdm progress bar in games, and writes each
-   finished run at once (temporary file, ``fsync``, rename), so an interrupted reproduction keeps
-   its finished runs and a restart resumes where it stopped. A run that raises, or whose worker
+   used for ``jobs=1`` or a single run to play) with a tqdm progress bar in games (moved after every
+   100-game block of every run), and writes each finished run at once (temporary file,
+   ``fsync``, rename), so an interrupted reproduction keeps its finished runs and a restart
+   resumes where it stopped. A run that raises, or whose worker
    dies, is recorded in ``OUT/failed/`` while the others go on; then :func:`reproduce` raises
    RuntimeError and writes no outputs (run it again to retry the failed runs).
-3. Write ``OUT/blocks.csv`` (the tidy rows of every run of this invocation, sorted by experiment,
+4. Write ``OUT/blocks.csv`` (the tidy rows of every run of this invocation, sorted by experiment,
    run, block; with the instrument columns of :mod:`baselines.reproduction.instruments`),
    ``OUT/instruments.json`` (each run's success by role and pair and its turnover, per
    experiment), ``OUT/summary.json`` (:mod:`baselines.reproduction.summary`) and the figures
@@ -36,20 +39,38 @@ from __future__ import annotations
 import csv
 import io
 import json
+import sys
+import threading
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from baselines.agents.parameters import GameParameters
-from baselines.reproduction.experiments import EXPERIMENTS, Experiment, resolve, run_once, run_seed
+from baselines.reproduction.experiments import (
+    BLOCK_GAMES,
+    EXPERIMENTS,
+    Experiment,
+    resolve,
+    run_once,
+    run_seed,
+)
 from baselines.reproduction.figures import write_figures
 from baselines.reproduction.runs import ROW_SCHEMA
 from baselines.reproduction.summary import summarise
-from baselines.sweep.backends import default_jobs, play_runs
+from baselines.sweep.backends import default_jobs, play_runs, report_progress
 from baselines.sweep.spec import Run, run_key
 from baselines.sweep.store import RunStore, atomic_write_text
 
-__all__ = ["BLOCK_COLUMNS", "make_runs", "play_run", "read_rows", "reproduce", "write_rows"]
+__all__ = [
+    "BLOCK_COLUMNS",
+    "make_runs",
+    "play_run",
+    "read_rows",
+    "reproduce",
+    "warm_up",
+    "write_rows",
+]
 
 BLOCK_COLUMNS = (
     "experiment", "run", "seed", "block", "games", "success", "categories", "distance", "cv", "ecv",
@@ -105,14 +126,63 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
 
 
 def play_run(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
-    """Play one run of :func:`make_runs` (the sweep backends' run function); return its rows."""
+    """Play one run of :func:`make_runs` (the sweep backends' run function); return its rows.
+
+    Reports its games to the progress bar after every block (:func:`report_progress`).
+    """
+    played = [0]
+
+    def block_done(games: int, policies: Mapping[str, Any]) -> None:
+        report_progress(games - played[0])
+        played[0] = games
+
     return run_once(
         Experiment(**parameters["experiment"]),
         GameParameters(**parameters["parameters"]),
         seed,
         parameters["games"],
         run=parameters["run"],
+        on_block=block_done,
     )
+
+
+def warm_up(runs: Sequence[Run], progress: bool = True) -> None:
+    """Play one block of each experiment of ``runs`` in this process (nothing is stored).
+
+    The first use of numba's kernels compiles them into its on-disk cache (about a minute, once per
+    machine and version); the workers of the pool then load them instead of each compiling them.
+    With ``progress``, says so on stderr (and, after two seconds, that the kernels are compiling).
+    """
+    start = time.perf_counter()
+    first: dict[str, Run] = {}
+    for run in runs:
+        first.setdefault(run.parameters["experiment"]["name"], run)
+    if progress:
+        print("reproduce: loading the numba kernels ...", file=sys.stderr, flush=True)
+    notice = threading.Timer(
+        2.0,
+        lambda: print(
+            "reproduce: compiling the numba kernels (once per machine and version, then cached; "
+            "about a minute) ...",
+            file=sys.stderr,
+            flush=True,
+        ),
+    )
+    if progress:
+        notice.start()
+    try:
+        for run in first.values():
+            run_once(
+                Experiment(**run.parameters["experiment"]),
+                GameParameters(**run.parameters["parameters"]),
+                seed=0,
+                games=min(BLOCK_GAMES, run.parameters["games"]),
+            )
+    finally:
+        notice.cancel()
+    elapsed = time.perf_counter() - start
+    if progress:
+        print(f"reproduce: kernels ready in {elapsed:.1f} s", file=sys.stderr, flush=True)
 
 
 def make_runs(
@@ -188,6 +258,7 @@ def reproduce(
     done = play_runs(
         order, out, play_run, backend, jobs, address, progress,
         name="reproduce", size=lambda run: run.parameters["games"], unit="game", rows=ROW_SCHEMA,
+        warm_up=lambda: warm_up(order, progress),
     )  # fmt: skip
     if done.failed:
         error = next(iter(done.failed.values())).strip()

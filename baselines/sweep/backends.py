@@ -28,6 +28,12 @@ and results never depend on the backend or on ``jobs``: the run function gets th
 and seed (:class:`~baselines.sweep.spec.Run`; in a sweep the seed is derived from the key,
 :mod:`baselines.sweep.spec`) and nothing else.
 
+Progress within a run: a run function may call :func:`report_progress` (e.g. once per block of
+games); the driver's bar moves by those units while the run plays (``local`` and ``serial``; on
+``ray`` the bar moves when a run finishes). ``warm_up``, if given to :func:`play_runs`, is called
+once in the driver before any worker starts (e.g. to compile numba's kernels into its on-disk
+cache, so that the workers load them instead of each compiling them).
+
 A run that raises is recorded in ``failed/`` with its traceback and the sweep goes on; run the sweep
 again to retry the failures. A local worker process that dies (e.g. killed for memory) fails the
 one run it was playing; the runs of the other workers go on, and a new worker takes its place. On
@@ -63,6 +69,7 @@ __all__ = [
     "SweepSummary",
     "default_jobs",
     "play_runs",
+    "report_progress",
     "run_sweep",
 ]
 
@@ -79,6 +86,22 @@ _THREAD_VARIABLES = (
     "MKL_NUM_THREADS",
     "NUMBA_NUM_THREADS",
 )
+
+
+# Where report_progress sends (run key, units) in this process: the driver's callback (serial
+# backend) or a worker's queue to the driver (local backend); None elsewhere (then a no-op).
+_progress_sink: Callable[[tuple[str, int]], None] | None = None
+_playing: str = ""  # the key of the run this process plays
+
+
+def report_progress(units: int) -> None:
+    """Tell the driver that the run playing in this process has done ``units`` more of its size.
+
+    For the progress bar only (e.g. ``100`` after each block of 100 games, when the run's size is
+    its number of games); a no-op outside a sweep. Never changes a result.
+    """
+    if _progress_sink is not None:
+        _progress_sink((_playing, int(units)))
 
 
 def default_jobs() -> int:
@@ -101,6 +124,8 @@ class Outcome:
 
 def execute(function: RunFunction, key: str, parameters: Mapping[str, Any], seed: int) -> Outcome:
     """Play one run in this process; return its Outcome (errors are caught and returned)."""
+    global _playing
+    _playing = key
     start = time.perf_counter()
     host = socket.gethostname()
     try:
@@ -137,15 +162,33 @@ def _init_worker(parent: int) -> None:
 # -- backends: each yields ("started", run) and ("finished", run, outcome) events --------------
 
 
-def _serial(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
+def _serial(
+    runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None,
+    on_progress: Callable[[str, int], None],
+):  # fmt: skip
+    global _progress_sink
     for run in runs:
         yield ("started", run)
-        yield ("finished", run, execute(function, run.key, run.parameters, run.run_seed))
+        previous, _progress_sink = _progress_sink, lambda item: on_progress(*item)
+        try:
+            outcome = execute(function, run.key, run.parameters, run.run_seed)
+        finally:
+            _progress_sink = previous
+        yield ("finished", run, outcome)
 
 
 def _worker(connection: Any, parent: int) -> None:
-    """A local worker's loop: receive a run, send back its Outcome, until told to stop."""
+    """A local worker's loop: receive a run, send back its progress and Outcome, until told to stop.
+
+    Messages to the driver: ``("progress", key, units)`` while a run plays, then its Outcome.
+    """
+    global _progress_sink
     _init_worker(parent)
+
+    def send_progress(item: tuple[str, int]) -> None:
+        connection.send(("progress", *item))
+
+    _progress_sink = send_progress
     while True:
         try:
             task = connection.recv()
@@ -156,7 +199,10 @@ def _worker(connection: Any, parent: int) -> None:
             return
 
 
-def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
+def _local(
+    runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None,
+    on_progress: Callable[[str, int], None],
+):  # fmt: skip
     # One pipe per worker rather than a ProcessPoolExecutor: when a worker dies, its pipe reports
     # end-of-file, so exactly the run it was playing fails; an executor's pool breaks as a whole
     # and fails every run in flight.
@@ -198,10 +244,11 @@ def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address
             for connection in wait(list(busy)):
                 if not isinstance(connection, Connection):  # only the workers' pipes are waited on
                     raise TypeError(f"unexpected object ready: {connection!r}")
-                process, run = busy.pop(connection)
+                process, run = busy[connection]
                 try:
-                    outcome = connection.recv()
+                    message = connection.recv()
                 except (EOFError, OSError):
+                    del busy[connection]
                     connection.close()
                     process.join(timeout=5)
                     outcome = Outcome(
@@ -212,7 +259,12 @@ def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address
                     if queue:
                         spawn()
                 else:
+                    if isinstance(message, tuple):  # ("progress", key, units): still playing
+                        on_progress(message[1], message[2])
+                        continue
+                    del busy[connection]
                     idle.append((connection, process))
+                    outcome = message
                 yield ("finished", run, outcome)
     finally:
         for process, _ in busy.values():  # interrupted mid-run: its result has nowhere to go
@@ -229,7 +281,10 @@ def _local(runs: Sequence[Run], function: RunFunction, jobs: int | None, address
             connection.close()
 
 
-def _ray(runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None):
+def _ray(
+    runs: Sequence[Run], function: RunFunction, jobs: int | None, address: str | None,
+    on_progress: Callable[[str, int], None],
+):  # fmt: skip
     try:
         import ray
     except ImportError:
@@ -382,6 +437,7 @@ def play_runs(
     size: Callable[[Run], int] | None = None,
     unit: str = "run",
     rows: RowSchema | None = None,
+    warm_up: Callable[[], None] | None = None,
 ) -> SweepSummary:
     """Play every run of ``runs`` not yet stored in ``directory``, in their order; return what was done.
 
@@ -391,7 +447,9 @@ def play_runs(
     runs at once (default: every local core; for Ray, every CPU of the cluster). ``spec`` (plain
     data), if given, is stored as ``sweep.json`` with the number of runs, the version and the
     function. The progress bar is labelled ``name`` and counts ``size(run)`` ``unit`` per run
-    (default: 1 run). ``rows``, the run function's row schema
+    (default: 1 run), moved within a run by :func:`report_progress`. ``warm_up()``, if given, is
+    called once before the first run when there is one to play (not on ``ray``, whose workers may
+    be other machines). ``rows``, the run function's row schema
     (:class:`~baselines.sweep.store.Column` by name), if given, validates every stored record: one
     that fails is moved to ``invalid/`` and played again, and a run whose rows fail is recorded as
     failed, not stored. Raises ValueError for an unknown backend or a bad ``jobs``,
@@ -419,13 +477,25 @@ def play_runs(
         todo = [run for run in runs if run.key not in stored]
         summary = SweepSummary(len(runs), len(runs) - len(todo), cleaned=cleaned)
         weigh = size or (lambda run: 1)
+        if todo and warm_up is not None and backend != "ray":
+            warm_up()
         bar = _progress(
             name, summary, len(todo), progress, unit, scale=size is not None,
             total=sum(map(weigh, runs)), initial=sum(weigh(run) for run in runs if run.key in stored),
         )  # fmt: skip
         running = 0
+        by_key = {run.key: run for run in todo}
+        reported: dict[str, int] = {}
+
+        def on_progress(key: str, units: int) -> None:
+            # units of a run still playing (a late message of a finished run is dropped)
+            if key in by_key:
+                units = min(units, weigh(by_key[key]) - reported.get(key, 0))
+                reported[key] = reported.get(key, 0) + units
+                bar.update(units)
+
         try:
-            for event in _BACKENDS[backend](todo, function, jobs, address):
+            for event in _BACKENDS[backend](todo, function, jobs, address, on_progress):
                 if event[0] == "started":
                     running += 1
                 else:
@@ -445,7 +515,8 @@ def play_runs(
                              "run_seed": run.run_seed, "error": error, "version": version},
                         )  # fmt: skip
                         summary.failed[run.key] = error
-                    bar.update(weigh(run))
+                    del by_key[run.key]
+                    bar.update(weigh(run) - reported.pop(run.key, 0))
                 left = len(todo) - summary.finished - len(summary.failed) - running
                 bar.set_postfix_str(
                     f"running={running} left={left} failed={len(summary.failed)}", refresh=False

@@ -123,6 +123,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, get_args
 
+import numba
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -192,6 +193,20 @@ VERDICT_INDEX = ACTION_SIZE  # the verdict's place in the action vector
 _CAMERA_TRANSLATION = 0.5  # metres: how far a random camera's origin may sit from the world's
 
 
+@numba.njit(cache=True)
+def _inside(action, low, high, out):
+    # The action as float64 into out, and whether every component lies in [low, high] (NaN
+    # compares False, so this also rejects NaN and infinities): one call instead of numpy's cast,
+    # comparisons and reduction, each about a microsecond on 7 values.
+    inside = True
+    for i in range(action.shape[0]):
+        value = np.float64(action[i])
+        out[i] = value
+        if not (low[i] <= value <= high[i]):
+            inside = False
+    return inside
+
+
 def action_bounds(arm: Arm | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Return the action space's ``(low, high)``, float32 (7,): workspace box with the origin, verdict."""
     arm = Arm() if arm is None else arm
@@ -208,11 +223,20 @@ def make_action(motion: ArrayLike | None = None, success: bool = False) -> np.nd
 
     The verdict component is ``1.0`` for ``success=True`` and ``-1.0`` otherwise.
     """
-    action = np.zeros(ACTION_SIZE + 1, dtype=np.float32)
-    if motion is not None:
-        action[:ACTION_SIZE] = np.asarray(motion, dtype=np.float32).reshape(ACTION_SIZE)
+    if motion is None:
+        return (_SUCCESS_ACTION if success else _FAILURE_ACTION).copy()
+    action = np.empty(ACTION_SIZE + 1, dtype=np.float32)
+    motion = np.asarray(motion)
+    # a (6,) array is copied in directly (cast on assignment); anything else is reshaped first
+    action[:ACTION_SIZE] = motion if motion.shape == (ACTION_SIZE,) else motion.reshape(ACTION_SIZE)
     action[VERDICT_INDEX] = 1.0 if success else -1.0
     return action
+
+
+_SUCCESS_ACTION = np.zeros(ACTION_SIZE + 1, dtype=np.float32)
+_SUCCESS_ACTION[VERDICT_INDEX] = 1.0
+_FAILURE_ACTION = np.zeros(ACTION_SIZE + 1, dtype=np.float32)
+_FAILURE_ACTION[VERDICT_INDEX] = -1.0
 
 
 MAX_NUM_AGENTS = 1000
@@ -376,10 +400,6 @@ class _Game:
         self._action_shape = self.action_space.shape
         self._action_low = low.astype(np.float64)
         self._action_high = high.astype(np.float64)
-        # The same bounds as Python floats (exact), for check_action's one pass over 7 values.
-        self._action_bounds = tuple(
-            zip(self._action_low.tolist(), self._action_high.tolist(), strict=True)
-        )
         self.observation_space = spaces.Dict(
             {
                 "phase": spaces.Discrete(len(Phase)),
@@ -438,7 +458,13 @@ class _Game:
         if self.pairing == "fixed":
             initiator, imitator = 0, 1
         else:
-            initiator, imitator = self.np_random.choice(self.num_agents, size=2, replace=False)
+            # Two uniform doubles scaled to the sizes (an ordered pair of different agents, uniform
+            # up to 2**-53): a fraction of the cost of rng.choice(n, 2, replace=False).
+            n = self.num_agents
+            first, second = self.np_random.random(2).tolist()
+            initiator = min(int(first * n), n - 1)
+            imitator = min(int(second * (n - 1)), n - 2)
+            imitator += imitator >= initiator
         self.record = GameRecord(self.games_played, self.agents[initiator], self.agents[imitator])
         self.phase = Phase.DEMONSTRATE
 
@@ -493,18 +519,12 @@ class _Game:
     def check_action(self, agent: str, action: Any) -> np.ndarray:
         """Return ``action`` as float64 (7,) or raise ValueError naming the agent, phase and problem."""
         if (
-            isinstance(action, np.ndarray)
+            type(action) is np.ndarray
             and action.shape == self._action_shape
             and action.dtype.kind in "fiu"
         ):
-            array = action.astype(np.float64)
-            # One comparison per component covers the bounds, infinities and NaN (NaN compares
-            # False); Python floats compare exactly as the float64 values they hold, and for 7
-            # values one Python pass is cheaper than numpy's comparisons and reduction.
-            for value, (low, high) in zip(array.tolist(), self._action_bounds, strict=True):
-                if not (low <= value <= high):
-                    break
-            else:
+            array = np.empty(self._action_shape)
+            if _inside(action, self._action_low, self._action_high, array):
                 return array
         return self._check_action_slowly(agent, action)
 
@@ -539,32 +559,26 @@ class _Game:
 
         The info is ``None`` unless this action ended a game.
         """
-        # The bodies' and dtw's unchecked paths are safe here: the action passed check_action
-        # (float64 (7,), finite, in the box) and the trajectories are the arm's own fresh,
-        # finite, C-contiguous float64 outputs; the public methods would only re-check that.
         record = self.playing()
         rewards = dict.fromkeys(self.agents, 0.0)
         phase = self.phase
         finished = None
         if phase is _DEMONSTRATE:
-            rng = self.np_random
-            demonstration = self.bodies[record.initiator]._execute_unchecked(
-                action[:ACTION_SIZE], rng
+            # One fused call: the initiator's execution (game stream) and the imitator's view.
+            record.demonstration, record.o1 = self.bodies[record.initiator].perform(
+                action[:ACTION_SIZE], self.bodies[record.imitator], self.np_random
             )
-            record.demonstration = demonstration
-            record.o1 = self.bodies[record.imitator]._observe_unchecked(demonstration, rng)
             self.phase = _IMITATE
         elif phase is _IMITATE:
-            rng = self.np_random
-            imitation = self.bodies[record.imitator]._execute_unchecked(action[:ACTION_SIZE], rng)
-            record.imitation = imitation
-            record.o2 = self.bodies[record.initiator]._observe_unchecked(imitation, rng)
+            record.imitation, record.o2 = self.bodies[record.imitator].perform(
+                action[:ACTION_SIZE], self.bodies[record.initiator], self.np_random
+            )
             demonstration = _recorded(record.demonstration, "demonstration", phase)
-            record.distance = dtw._distance_unchecked(demonstration, imitation)
+            record.distance = dtw.distance(demonstration, record.imitation)
             if self.reward == "similarity":
                 rewards[record.initiator] = rewards[record.imitator] = -record.distance
             elif self.reward == "discrimination":
-                verdict = self.recent[record.initiator].judge(demonstration, imitation)
+                verdict = self.recent[record.initiator].judge(demonstration, record.imitation)
                 record.extra = {"ground_truth": verdict.success, "bits": verdict.bits}
                 rewards[record.initiator] = rewards[record.imitator] = verdict.bits
             self.phase = _JUDGE
@@ -745,6 +759,7 @@ class raw_env(_Readouts, AECEnv):
         self.terminations = dict.fromkeys(self.agents, False)
         self.truncations = dict.fromkeys(self.agents, False)
         self.infos: dict[str, dict[str, Any]] = {agent: {} for agent in self.agents}
+        self._infos_empty = True
         self.agent_selection = self.game.actor
 
     def observe(self, agent: str) -> dict[str, Any]:
@@ -761,10 +776,12 @@ class raw_env(_Readouts, AECEnv):
         cumulative[agent] = 0.0
         rewards, finished = game.advance(checked)
         self.rewards = rewards
-        if finished is None:
-            self.infos = {a: {} for a in self.agents}
-        else:
+        if finished is not None:
             self.infos = {a: dict(finished) for a in self.agents}
+            self._infos_empty = False
+        elif not self._infos_empty:  # the empty infos of the step before are kept, not remade
+            self.infos = {a: {} for a in self.agents}
+            self._infos_empty = True
         if game.games_played >= game.num_games:  # game.over
             self.truncations = dict.fromkeys(self.agents, True)
             # dead steps visit every agent once, in order

@@ -1,8 +1,9 @@
-"""The environment's internal fast paths give, bit for bit, what the public validating calls give.
+"""Each formula has one kernel; the public calls and the body's fused execution agree with it.
 
-The AEC step skips re-validating data that was already validated, and fuses a few elementwise steps
-(``docs/PERFORMANCE.md``). These tests hold every fast path to the public functions, and to
-numpy's own random calls, exactly: same values, same random stream state afterwards.
+The arm, the camera and the noise each have one numba kernel per formula; ``Body`` composes them into
+one call per game turn (``docs/PERFORMANCE.md``). These tests hold the kernels to plain numpy
+references (written here, independently), and the fused call to the public calls it fuses: same
+values, same random stream state afterwards.
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ def test_uniform_is_minus_one_plus_two_random(shape):
 
 
 def reference_trajectory(arm: Arm, start: np.ndarray, end: np.ndarray, n: int) -> np.ndarray:
-    """Arm.trajectory as first written: fresh weights, one numpy call per step."""
+    """The gripper path in numpy: interpolated base angle and elevations, then cos and sin."""
     q0 = arm.inverse_kinematics(start)
     q1 = arm.inverse_kinematics(end)
     ends = np.array(
@@ -84,7 +85,7 @@ def reference_trajectory(arm: Arm, start: np.ndarray, end: np.ndarray, n: int) -
 
 
 def reference_solve(arm: Arm, x: float, y: float, z: float) -> tuple[float, ...]:
-    """Arm._solve as first written, with the builtins min and max."""
+    """The inverse kinematics in plain Python, with the builtins min and max."""
     g = arm.geometry
     lo, hi, a, b = g.joint_low, g.joint_high, g.upper_arm, g.forearm
     base = math.atan2(y, x)
@@ -115,7 +116,7 @@ def reference_solve(arm: Arm, x: float, y: float, z: float) -> tuple[float, ...]
     )
 
 
-def test_solve_equals_the_builtin_min_max_version():
+def test_inverse_kinematics_equals_the_python_reference():
     rng = np.random.default_rng(3)
     cloud = np.concatenate(
         [
@@ -126,15 +127,17 @@ def test_solve_equals_the_builtin_min_max_version():
         ]
     )
     for x, y, z in cloud.tolist():
-        assert ARM._solve(x, y, z) == reference_solve(ARM, x, y, z)
+        np.testing.assert_allclose(
+            ARM.inverse_kinematics([x, y, z]), reference_solve(ARM, x, y, z), rtol=0, atol=1e-12
+        )
 
 
 @pytest.mark.parametrize("n", [2, 3, 50, 100])
 def test_trajectory_equals_the_reference(n):
     cloud = points(np.random.default_rng(n), 400)
     for start, end in zip(cloud[::2], cloud[1::2], strict=True):
-        np.testing.assert_array_equal(
-            ARM.trajectory(start, end, n), reference_trajectory(ARM, start, end, n), strict=True
+        np.testing.assert_allclose(
+            ARM.trajectory(start, end, n), reference_trajectory(ARM, start, end, n), atol=1e-12
         )
 
 
@@ -164,6 +167,59 @@ def test_observe_equals_camera_noise_clip_cast(noise, shape):
         expected = np.clip(seen, -OBSERVATION_BOUND, OBSERVATION_BOUND).astype(np.float32)
         np.testing.assert_array_equal(b.observe(world, r1), expected, strict=True)
         assert same_state(r1, r2)
+
+
+@pytest.mark.parametrize("noise", NOISES, ids=repr)
+def test_perform_is_execute_then_observe(noise):
+    actor, observer = body(noise, 21), body(Noise(0.1, noise.mode), 22)
+    for seed in range(40):
+        r1, r2 = twins(seed)
+        action = points(np.random.default_rng(seed + 3), 2).ravel()
+        trajectory, observation = actor.perform(action, observer, r1)
+        expected = actor.execute(action, r2)
+        np.testing.assert_array_equal(trajectory, expected, strict=True)
+        np.testing.assert_array_equal(observation, observer.observe(expected, r2), strict=True)
+        assert same_state(r1, r2)
+
+
+def test_execute_and_observe_uses_the_body_stream():
+    b, twin = body(Noise(), 5), body(Noise(), 5)
+    action = points(np.random.default_rng(1), 2).ravel()
+    expected = twin.observe(twin.execute(action))
+    np.testing.assert_array_equal(b.execute_and_observe(action), expected, strict=True)
+    assert same_state(b.rng, twin.rng)
+
+
+def test_forward_kinematics_equals_the_numpy_formula():
+    rng = np.random.default_rng(8)
+    q = rng.uniform(-3.0, 3.0, (7, 11, 5))
+    e = np.cumsum(q[..., 1:4], axis=-1)
+    links = np.array([ARM.geometry.upper_arm, ARM.geometry.forearm, ARM.geometry.hand])
+    radius = np.cos(e) @ links
+    height = np.sin(e) @ links + ARM.geometry.base_height
+    expected = np.stack([radius * np.cos(q[..., 0]), radius * np.sin(q[..., 0]), height], -1)
+    np.testing.assert_allclose(ARM.forward_kinematics(q), expected, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(ARM.link_points(q[0, 0])[-1], ARM.forward_kinematics(q[0, 0]))
+
+
+def test_camera_kernels_are_the_rigid_transform_and_its_inverse():
+    camera = Camera.random(np.random.default_rng(4))
+    world = np.random.default_rng(5).uniform(-1.0, 1.0, (3, 10, 3))
+    seen = camera.to_camera(world)
+    np.testing.assert_allclose(seen, world @ camera.rotation.T + camera.translation, atol=1e-15)
+    np.testing.assert_allclose(camera.to_world(seen), world, atol=1e-15)
+
+
+def test_the_fused_kernels_cache_key_holds_the_called_modules_sources():
+    # numba keys a cached kernel on its bytecode and its closure; the body's kernels close over the
+    # digest of noise, robot and vision (so a change there recompiles them) and over nothing else
+    # (a function in the closure would make the key differ in every process).
+    from imitation_env import body as body_module
+
+    for kernel in (body_module._perturb, body_module._execute, body_module._observe,
+                   body_module._perform):  # fmt: skip
+        cells = [cell.cell_contents for cell in kernel.py_func.__closure__]
+        assert cells == [body_module._SOURCES]
 
 
 @pytest.mark.parametrize(
