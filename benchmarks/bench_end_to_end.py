@@ -103,6 +103,15 @@ def rps_units_per_second(cycles: int) -> float:
     return (steps / 4) / (time.thread_time() - start)
 
 
+def new_policy(experiment, parameters):
+    """A fresh learner of ``experiment``, in the spelling of the tree measured (older: a function)."""
+    if hasattr(experiment, "make_policy"):
+        return experiment.make_policy(parameters)
+    from baselines.reproduction import experiments
+
+    return experiments.make_policy(experiment, parameters)
+
+
 def play_fig2(games: int, seed: int, wrapped: bool, pause=None) -> dict:
     """Play fig2's game; per 1000-game window: CPU and wall seconds, act seconds, sizes."""
     experiment = EXPERIMENTS["fig2"]
@@ -115,7 +124,7 @@ def play_fig2(games: int, seed: int, wrapped: bool, pause=None) -> dict:
         num_games=games,
         **parameters.env_kwargs(),
     )
-    policies = {agent: experiment.make_policy(parameters) for agent in env.possible_agents}
+    policies = {agent: new_policy(experiment, parameters) for agent in env.possible_agents}
     in_act = [0.0]
     for policy in policies.values():
         act = policy.act
