@@ -63,12 +63,15 @@ def test_sizes_at_the_limits_are_accepted():
 
 
 def _state(env) -> tuple:
-    game = env.unwrapped.game
+    """What a reset would change: the turn, the phase, the games played and the game's record."""
+    raw = env.unwrapped
+    game = raw.current_game()
     return (
-        getattr(env.unwrapped, "agent_selection", None),
-        game.phase,
-        game.games_played,
-        None if game.np_random is None else game.np_random.bit_generator.state["state"]["state"],
+        getattr(raw, "agent_selection", None),
+        raw.phase,
+        raw.games_played,
+        (game.index, game.initiator, game.imitator),
+        None if game.demonstration is None else game.demonstration.tobytes(),
     )
 
 

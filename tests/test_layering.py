@@ -9,6 +9,7 @@ functions), so a lazy import cannot hide a cycle.
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -110,5 +111,18 @@ def test_consumers_use_only_the_versioned_environment() -> None:
         for folder in ("baselines", "examples", "benchmarks", "tests")
         for path in sorted((ROOT / folder).rglob("*.py"))
         if any(m.startswith("imitation_env.imitation_game.") for m in _imports(path))
+    ]
+    assert offenders == []
+
+
+def test_consumers_do_not_read_the_games_internals() -> None:
+    """The env's state is read through its public properties, never through its private game."""
+    internals = re.compile(r"\b(?:unwrapped|raw|raw_env\(\))\." + "game" + r"\b")
+    offenders = [
+        f"{path.relative_to(ROOT)}:{number}"
+        for folder in ("baselines", "examples", "benchmarks", "tests")
+        for path in sorted((ROOT / folder).rglob("*.py"))
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if internals.search(line)
     ]
     assert offenders == []
