@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.stats import binomtest
 
 from baselines.agents.category_learner import select_category
 from baselines.agents.imitator_learner import ImitatorLearner
@@ -289,7 +290,8 @@ def test_random_add_rate_with_real_categories():
     learner = bound(ImitatorLearner(GameParameters(random_add_probability=0.25, num_samples=T)))
     for _ in range(800):
         learner.end_game()
-    assert abs(len(learner.repertoire) - 200) < 4 * np.sqrt(800 * 0.25 * 0.75)
+    # one Bernoulli(0.25) add per end of game, nothing removed (no category is ever used)
+    assert binomtest(len(learner.repertoire), 800, 0.25).pvalue > 1e-3
 
 
 # -- section 5.2: the initiator learns ---------------------------------------------------------------
@@ -490,7 +492,7 @@ def test_random_policy_plays_valid_actions_with_fair_verdicts():
         action = policy.act(obs(Phase.JUDGE))
         assert space.contains(action)
         verdicts.append(action[6] > 0)
-    assert 0.4 < np.mean(verdicts) < 0.6
+    assert binomtest(int(np.sum(verdicts)), len(verdicts), 0.5).pvalue > 1e-3  # a fair coin
     assert policy.categories() is None
     again = RandomPolicy()
     again.bind("agent_0", make_body(seed=4), space)
