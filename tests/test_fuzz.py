@@ -230,10 +230,20 @@ def bad_seed(data: DataObject) -> Any:
     )
 
 
+def _body_streams(raw: Any) -> dict[str, Any]:
+    """Each agent's body stream state; empty before the first reset (no bodies yet)."""
+    states = {}
+    for agent in raw.possible_agents:
+        try:
+            states[agent] = raw.body(agent).rng.bit_generator.state
+        except ValueError:  # never reset: the env has no bodies
+            return {}
+    return states
+
+
 def fingerprint(env: Any) -> str:
     """Everything a refused call must leave as it was (the raw env's and the game's state)."""
     raw = env.unwrapped
-    game = raw.game
     return repr(
         (
             getattr(raw, "agents", None),
@@ -241,10 +251,10 @@ def fingerprint(env: Any) -> str:
             raw.__dict__.get("_cumulative_rewards"),
             raw.__dict__.get("truncations"),
             getattr(env, "_has_reset", None),
-            game.phase,
-            game.games_played,
-            None if game.np_random is None else game.np_random.bit_generator.state,
-            {agent: body.rng.bit_generator.state for agent, body in game.bodies.items()},
+            raw.phase,
+            raw.games_played,
+            raw.np_random.bit_generator.state,
+            _body_streams(raw),
         )
     )
 

@@ -685,6 +685,11 @@ class _Readouts:
         return self.game.phase
 
     @property
+    def np_random(self) -> np.random.Generator:
+        """The game's own random stream (pairs, noise draws), as Gymnasium envs expose theirs."""
+        return self.game.np_random
+
+    @property
     def execution_noise(self) -> Noise:
         """The execution noise of every agent's arm."""
         return self.game.execution_noise
