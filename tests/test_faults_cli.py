@@ -145,3 +145,16 @@ def test_an_invalid_record_warning_is_one_line(tmp_path, capsys):
     assert lines[0].startswith("imitation-game sweep: warning:")
     assert "invalid" in lines[0]
     assert (tmp_path / "invalid" / record.name).exists()
+
+
+@pytest.mark.parametrize(
+    ("assignment", "name"),
+    [("num_agents=100000", "num_agents"), ("num_samples=100000", "num_samples")],
+)
+def test_a_sweep_of_sizes_beyond_the_limits_is_refused_before_it_runs(
+    assignment, name, tmp_path, capsys
+):
+    """A spec with num_agents=100000 used to run for ever."""
+    argv = ["sweep", *SWEEP, "--set", assignment, "--out", str(tmp_path / "d")]
+    one_error(argv, capsys, 2, name, "1000" if name == "num_agents" else "2000")
+    assert not (tmp_path / "d").exists()
