@@ -149,6 +149,11 @@ def test_instruments_never_change_the_game_and_appear_in_the_rows() -> None:
     summary = summarise_instruments({0: measured})
     assert summary["success_as_initiator"]["runs"] == 1
     assert summary["random_success_last"]["mean"] == last["random_success"]
+    a, b = roles["as_initiator"], roles["as_imitator"]
+    assert summary["role_gap_max"]["mean"] == max(abs(a[0] - b[0]), abs(a[1] - b[1]))
+    assert summary["pairwise_spread"]["mean"] == abs(
+        roles["pairwise"][0][1] - roles["pairwise"][1][0]
+    )
 
 
 def test_the_ledger_refuses_an_unknown_origin() -> None:

@@ -419,11 +419,15 @@ def summarise_instruments(runs: Mapping[int, Sequence[Mapping[str, Any]]]) -> di
 
     ``runs``: ``{run: its block rows in order}``; the last row may hold the run's ``instruments``
     (:meth:`RunInstruments.summary`). Per-agent values are first averaged over the agents of a
-    run; the pairwise success matrix is averaged over the runs cell by cell.
+    run; the pairwise success matrix is averaged over the runs cell by cell. Averaged over the
+    agents, success as initiator and as imitator are the same number (each game has one of each),
+    so the differences are given per run: ``role_gap_max``, the largest gap between an agent's
+    success as initiator and as imitator, and ``pairwise_spread``, the range of the pairwise
+    matrix's cells.
     """
     last_values: dict[str, list[float | None]] = {"aligned": [], "mutual": [], "random_success": []}
     convergence: list[int | None] = []
-    as_init, as_imit, pairwise = [], [], []
+    as_init, as_imit, pairwise, role_gap, pair_spread = [], [], [], [], []
     additions: dict[str, list[float | None]] = {o: [] for o in ORIGINS}
     removals, lifetimes, used5 = [], [], []
     for blocks in runs.values():
@@ -440,6 +444,14 @@ def summarise_instruments(runs: Mapping[int, Sequence[Mapping[str, Any]]]) -> di
         if roles:
             as_init.append(_agent_mean(roles["as_initiator"]))
             as_imit.append(_agent_mean(roles["as_imitator"]))
+            gaps = [
+                abs(a - b)
+                for a, b in zip(roles["as_initiator"], roles["as_imitator"], strict=True)
+                if a is not None and b is not None
+            ]
+            role_gap.append(max(gaps) if gaps else None)
+            cells = [v for line in roles["pairwise"] for v in line if v is not None]
+            pair_spread.append(max(cells) - min(cells) if cells else None)
             pairwise.append(
                 [[math.nan if v is None else v for v in line] for line in roles["pairwise"]]
             )
@@ -463,6 +475,8 @@ def summarise_instruments(runs: Mapping[int, Sequence[Mapping[str, Any]]]) -> di
         "success_as_initiator": _mean_sd(as_init),
         "success_as_imitator": _mean_sd(as_imit),
         "pairwise_success": matrix,
+        "role_gap_max": _mean_sd(role_gap),
+        "pairwise_spread": _mean_sd(pair_spread),
         "additions_per_agent": {o: _mean_sd(v) for o, v in additions.items()},
         "removals_per_agent": _mean_sd(removals),
         "lifetime_mean_games": _mean_sd(lifetimes),
