@@ -40,7 +40,7 @@ def test_random_rotation_is_proper_and_translation_bounded(seed: int) -> None:
 
 
 @settings(max_examples=50, deadline=None)
-@given(seeds, st.floats(0.0, 3.0))
+@given(seeds, st.floats(0.0, 3.0, allow_subnormal=False))  # subnormal lengths round to ulps
 def test_random_camera_is_deterministic_for_a_seed(seed: int, max_translation: float) -> None:
     a = Camera.random(np.random.default_rng(seed), max_translation)
     b = Camera.random(np.random.default_rng(seed), max_translation)
