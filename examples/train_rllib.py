@@ -7,7 +7,7 @@ default of Ray 2.61) is used. It cannot build a model for the game's Dict observ
 ("No default encoder config for obs space=Dict"); its ``FlattenObservations`` connector makes it
 work but flattens the camera-frame trajectory as it is. The old API stack fails on the Dict
 observation in Ray 2.61 (a flattened-size mismatch between its preprocessor and its model). So the
-game is wrapped in :class:`baselines.rl.role_env.FlatSeats` first: flat Box observations with the
+game is wrapped in :class:`imitation_env.flat.FlatSeats` first: flat Box observations with the
 trajectory in normalised action-frame units and [-1, 1] actions, the same encoding
 :class:`baselines.rl.learned.RLlibPolicy` applies when the trained modules play the AEC game.
 
@@ -81,8 +81,8 @@ def main() -> None:
     import imitation_env
     from baselines.rl.evaluation import describe_point, print_tables, write_results
     from baselines.rl.learned import RLlibPolicy
-    from baselines.rl.role_env import FlatSeats
     from imitation_env import imitation_game_v0
+    from imitation_env.flat import FlatSeats
 
     torch.set_num_threads(1)
     args.out = args.out.resolve()

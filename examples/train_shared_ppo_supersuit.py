@@ -1,7 +1,7 @@
 """Train every agent of the population with one shared PPO policy, through SuperSuit.
 
 The parallel game (every agent acts at every step, idle agents' actions are ignored) is wrapped in
-:class:`baselines.rl.role_env.FlatSeatsParallel`: SuperSuit's vector wrappers and Stable-Baselines3's
+:class:`imitation_env.flat.FlatSeatsParallel`: SuperSuit's vector wrappers and Stable-Baselines3's
 ``MlpPolicy`` need flat Box spaces, and the game's Dict observation (phase, trajectory, verdict) is
 flattened there, into [phase one-hot, verdict one-hot, the seat's own demonstration when it judges,
 the trajectory in normalised action-frame units]; actions are normalised motions and a verdict. Then
@@ -52,8 +52,8 @@ def main() -> None:
 
     from baselines.rl.evaluation import describe_point, eval_callback, print_tables, write_results
     from baselines.rl.learned import SB3Policy
-    from baselines.rl.role_env import FlatSeatsParallel
     from imitation_env import imitation_game_v0
+    from imitation_env.flat import FlatSeatsParallel
     from imitation_env.imitation_game_v0 import Phase
 
     torch.set_num_threads(1)

@@ -8,9 +8,12 @@ the verdict, the action's layout (``ACTION_SIZE`` motion components, then the ve
 
 from imitation_env.body import ACTION_SIZE
 from imitation_env.imitation_game.imitation_game import (
+    ACTION_TYPES,
+    FRAMES,
     MAX_NUM_AGENTS,
     MAX_NUM_SAMPLES,
     NOISE_MODES,
+    OBS_TYPES,
     PAIRINGS,
     REWARDS,
     VERDICT_INDEX,
@@ -28,9 +31,12 @@ from imitation_env.imitation_game.imitation_game import (
 
 __all__ = [
     "ACTION_SIZE",
+    "ACTION_TYPES",
+    "FRAMES",
     "MAX_NUM_AGENTS",
     "MAX_NUM_SAMPLES",
     "NOISE_MODES",
+    "OBS_TYPES",
     "PAIRINGS",
     "REWARDS",
     "VERDICT_INDEX",

@@ -77,13 +77,18 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "reward": imitation_game_v0.REWARDS,
     "pairing": imitation_game_v0.PAIRINGS,
     "render_mode": (None, "rgb_array"),
+    "obs_type": imitation_game_v0.OBS_TYPES,
+    "action_type": imitation_game_v0.ACTION_TYPES,
+    "frame": (None, *imitation_game_v0.FRAMES),
 }
 BOOLEANS = ("feedback", "calibrated")
 SIZES = {
     "num_agents": (2, imitation_game_v0.MAX_NUM_AGENTS),
     "num_games": (1, None),
     "num_samples": (2, imitation_game_v0.MAX_NUM_SAMPLES),
+    "max_cycles": (1, None),
 }
+OPTIONAL = ("max_cycles",)  # None is valid too
 NOISES = ("execution_noise", "observation_noise")
 
 
@@ -118,6 +123,8 @@ def valid(name: str, value: Any) -> bool:
         )
     if name in BOOLEANS:
         return isinstance(value, bool | np.bool_)
+    if name in OPTIONAL and value is None:
+        return True
     if name in SIZES:
         low, high = SIZES[name]
         return integral and low <= value and (high is None or value <= high)
@@ -145,7 +152,8 @@ def valid_value(name: str) -> st.SearchStrategy[Any]:
         return st.sampled_from([True, False, np.bool_(True), np.bool_(False)])
     if name in SIZES:
         low, high = SIZES[name]
-        return st.integers(low, high if high is not None else 10**6)
+        sizes = st.integers(low, high if high is not None else 10**6)
+        return st.one_of(st.none(), sizes) if name in OPTIONAL else sizes
     return st.floats(0.0, 1.0)
 
 
@@ -155,6 +163,11 @@ def test_the_constructor_accepts_exactly_the_valid_arguments(kwargs, parallel):
     bad = [name for name, value in kwargs.items() if not valid(name, value)]
     if not bad and kwargs.get("pairing", "random") == "fixed" and kwargs.get("num_agents", 2) != 2:
         bad = ["pairing", "num_agents"]
+    frame = kwargs.get("frame")
+    if not bad and frame is not None and kwargs.get("obs_type", "dict") != "flat":
+        bad = ["frame"]  # the frame of the flat observation only
+    if not bad and frame == "action" and not kwargs.get("calibrated", True):
+        bad = ["frame", "calibrated"]
     make = imitation_game_v0.parallel_env if parallel else imitation_game_v0.raw_env
     env, error = attempt(make, **kwargs)
     if error is not None:
@@ -165,7 +178,7 @@ def test_the_constructor_accepts_exactly_the_valid_arguments(kwargs, parallel):
     assert not bad, f"invalid {bad} accepted: {kwargs}"
     game = env.game
     for name in [*BOOLEANS, *SIZES]:
-        if name in kwargs:
+        if kwargs.get(name) is not None:
             value = getattr(game, name)
             assert type(value) is (bool if name in BOOLEANS else int)
             assert value == kwargs[name]

@@ -11,8 +11,9 @@ from baselines.agents.random_policy import RandomPolicy
 from baselines.agents.rollout import evaluate, rollout
 from baselines.rl import evaluation
 from baselines.rl.learned import RLlibPolicy, SB3Policy
-from baselines.rl.role_env import FlatSeats, RoleEnv
+from baselines.rl.role_env import RoleEnv
 from imitation_env import imitation_game_v0
+from imitation_env.flat import FlatSeats
 
 HELD_OUT_SEEDS = (1000, 1001, 1002)  # never used in training (training seeds come from seed 0)
 

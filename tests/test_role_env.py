@@ -13,14 +13,9 @@ from pettingzoo.test import api_test, parallel_api_test
 from baselines.agents.imitator_learner import ImitatorLearner
 from baselines.agents.random_policy import RandomPolicy
 from baselines.agents.rollout import rollout
-from baselines.rl.role_env import (
-    OBSERVATION_LIMIT,
-    FlatSeats,
-    FlatSeatsParallel,
-    RoleCodec,
-    RoleEnv,
-)
+from baselines.rl.role_env import RoleEnv
 from imitation_env import imitation_game_v0
+from imitation_env.flat import OBSERVATION_LIMIT, FlatSeats, FlatSeatsParallel, RoleCodec
 from imitation_env.imitation_game_v0 import Phase, action_bounds
 
 CONFIGS = [

@@ -75,6 +75,10 @@ ENV_NOT_SWEPT = {
     "observation_noise": "run_once sets both noise levels from GameParameters.noise: set noise",
     "reward": "the category learners read the verdict, whatever the reward",
     "pairing": "the paper's games draw a random pair every game (run_once keeps the default)",
+    "obs_type": "the paper's agents read the Dict observation (the flat one is for MARL learners)",
+    "action_type": "the paper's agents act in metres (normalised actions are for MARL learners)",
+    "frame": "applies to the flat observation only, which the paper's agents do not read",
+    "max_cycles": "run_once plays whole games: set games",
 }
 """Environment arguments a sweep of run_once cannot set, and why."""
 

@@ -1,9 +1,9 @@
 """Learned policies as :class:`~baselines.agents.policy.Policy` objects: Stable-Baselines3 and RLlib.
 
-A model trained on a role environment (:class:`~baselines.rl.role_env.RoleEnv`) or on the flat-seat
-multi-agent wrappers (:class:`~baselines.rl.role_env.FlatSeats`,
-:class:`~baselines.rl.role_env.FlatSeatsParallel`,
-``role="any"``) sees the game through a :class:`~baselines.rl.role_env.RoleCodec`. The adapters here
+A model trained on a role environment (:class:`~baselines.rl.role_env.RoleEnv`), on the environment's
+``obs_type="flat", action_type="normalized"`` mode or on the flat-seat wrappers
+(:class:`~imitation_env.flat.FlatSeats`, :class:`~imitation_env.flat.FlatSeatsParallel`; these
+three are ``role="any"``) sees the game through a :class:`~imitation_env.flat.RoleCodec`. The adapters here
 apply the same codec, so the model plays any seat of the AEC game (:func:`baselines.agents.rollout.rollout`,
 :func:`baselines.reproduction.experiments.run_once`) next to the paper's agents and the random policy:
 
@@ -32,8 +32,8 @@ import numpy as np
 from gymnasium import spaces
 
 from baselines.agents.policy import Policy
-from baselines.rl.role_env import RoleCodec
 from imitation_env.body import Body
+from imitation_env.flat import RoleCodec
 from imitation_env.imitation_game_v0 import Phase, make_action
 
 __all__ = ["CodecPolicy", "RLlibPolicy", "SB3Policy"]

@@ -16,8 +16,8 @@ Roles
     The learned seat acts in ``DEMONSTRATE`` (a motion) and in ``JUDGE`` (a verdict on O2).
 ``role="any"``
     The learned seat acts in every turn it has (``DEMONSTRATE``, ``IMITATE``, ``JUDGE``,
-    ``FEEDBACK``), its phase in its observation. This is also the encoding of the multi-agent
-    wrappers :class:`FlatSeats` (AEC) and :class:`FlatSeatsParallel`, for RLlib and SuperSuit.
+    ``FEEDBACK``), its phase in its observation. This is also the encoding of the environment's
+    ``obs_type="flat"`` mode and of :class:`imitation_env.flat.FlatSeats`.
 
 With ``pairing="fixed"`` (the default here: two agents, ``agent_0`` always initiates and ``agent_1``
 always imitates) the learned seat is ``agent_1`` for the imitator and ``agent_0`` for the
@@ -26,38 +26,15 @@ the imitator or the initiator also gets turns of the other role; those are playe
 ``policies[learned_agent]`` (default: the paper's agent), and games in which it is idle are played
 through.
 
-Observations and actions (:class:`RoleCodec`, shared with :mod:`baselines.rl.learned`)
-----------------------------------------------------------------------------------
-Both are flat float32 boxes scaled for PPO's unit-variance Gaussian head.
-
-*Motion normalisation*: a point ``p`` (metres, action frame) is mapped per axis to
-``u = 2 (p - low) / (high - low) - 1`` with ``low, high`` the motion part of the environment's action
-box (the workspace box with the origin), so the box is ``[-1, 1]^3``.
-
-*Imitator* observation: ``Box(-L, L, (3 T,), float32)``, O1's T points flattened (x0, y0, z0, x1, ...):
-
-* ``frame="action"`` (default; needs ``calibrated=True``): O1 mapped to the action frame through
-  the seat's own calibration (``Body.to_action_frame``, what the paper's calibrated agents have,
-  section 2.1), then motion-normalised. The cameras are drawn anew at every reset, so only this
-  frame lets a policy trained on some cameras imitate under others.
-* ``frame="camera"``: O1 as the camera reports it, divided by ``OBSERVATION_BOUND`` (uncalibrated
-  seats; a policy then learns one camera's transform at best).
-
-``L = 3`` (normalised units): observations are clipped to it; execution and observation noise
-take points at most a few percent of the box outside ``[-1, 1]``.
-
-*Imitator* action: ``Box(-1, 1, (6,), float32)``: the motion (start, end), motion-normalised; it is
-mapped onto the action box (and clipped into it first, so any finite action is valid).
-
-*Initiator* observation: ``Box(-L, L, (8 + 3 T,), float32)`` = ``[is DEMONSTRATE, is JUDGE, the
-motion it demonstrated in this game (6, normalised; zeros in DEMONSTRATE), O2 (3 T, as for the
-imitator; zeros in DEMONSTRATE)]``. The remembered demonstration makes the verdict a function of
-the observation (a judge must know what it demonstrated). *Initiator* action: ``Box(-1, 1, (7,),
-float32)`` = motion (read in DEMONSTRATE) and verdict (read in JUDGE, ``> 0`` is success).
-
-*Any* observation: ``Box(-L, L, (14 + 3 T,), float32)`` = ``[phase one-hot (5), verdict one-hot
-(3), the motion demonstrated in this game (6, in JUDGE only), the trajectory (3 T: O1 in IMITATE,
-O2 in JUDGE, zeros otherwise)]``; action as the initiator's, (7,).
+Observations and actions
+------------------------
+The seat sees the game through a :class:`imitation_env.flat.RoleCodec` of its role (the encodings
+are documented there; the same codec serves the environment's ``obs_type="flat"`` mode and the
+learned-policy adapters of :mod:`baselines.rl.learned`): flat float32 boxes scaled for PPO's
+unit-variance Gaussian head. *Imitator*: O1 (3 T,) in, a normalised motion (6,) out. *Initiator*:
+``[is DEMONSTRATE, is JUDGE, its demonstrated motion, O2]`` (8 + 3 T,) in, normalised motion and
+verdict (7,) out. *Any*: the environment's flat observation (14 + 3 T,) in, (7,) out. Any finite
+action is valid (clipped into ``[-1, 1]``). ``frame="action"`` (default) needs a calibrated game.
 
 Rewards and episodes
 --------------------
@@ -88,165 +65,18 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from gymnasium import spaces
-from pettingzoo import AECEnv, ParallelEnv
-from pettingzoo.utils.wrappers import BaseParallelWrapper, BaseWrapper
 
 from baselines.agents.learners import make_learner
 from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
 from imitation_env import imitation_game_v0
-from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase, Verdict, make_action
+from imitation_env.flat import ROLES, RoleCodec
+from imitation_env.imitation_game_v0 import Phase, make_action
 from imitation_env.seeding import child_seed
-from imitation_env.vision import OBSERVATION_BOUND
 
-__all__ = [
-    "FRAMES",
-    "OBSERVATION_LIMIT",
-    "ROLES",
-    "FlatSeats",
-    "FlatSeatsParallel",
-    "RoleCodec",
-    "RoleEnv",
-]
+__all__ = ["RoleEnv"]
 
-ROLES = ("imitator", "initiator", "any")
-FRAMES = ("action", "camera")
-OBSERVATION_LIMIT = 3.0  # normalised units: the clip of every role observation
-_ROLE_PHASES = {
-    "imitator": (Phase.IMITATE,),
-    "initiator": (Phase.DEMONSTRATE, Phase.JUDGE),
-    "any": (Phase.DEMONSTRATE, Phase.IMITATE, Phase.JUDGE, Phase.FEEDBACK),
-}
 _MAX_EMPTY_EPISODES = 100  # episodes in a row without a learned turn before reset gives up
-
-
-class RoleCodec:
-    """How a learned seat of one role sees the game and how its actions become the game's actions.
-
-    Encodings are described in the module docstring. The codec remembers the motion the seat
-    demonstrated in the current game (shown to it when it judges); :meth:`reset` forgets it.
-    """
-
-    def __init__(
-        self,
-        role: str,
-        num_samples: int,
-        action_space: spaces.Box,
-        frame: str = "action",
-    ) -> None:
-        """``action_space``: the environment's (7,) action box; ``num_samples``: T."""
-        if role not in ROLES:
-            raise ValueError(f"role must be one of {ROLES}, got {role!r}")
-        if frame not in FRAMES:
-            raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
-        if isinstance(num_samples, bool) or not isinstance(num_samples, int | np.integer):
-            raise ValueError(f"num_samples must be an integer, got {num_samples!r}")
-        if num_samples < 2:
-            raise ValueError(f"num_samples (T) must be at least 2, got {num_samples}")
-        if not isinstance(action_space, spaces.Box) or action_space.shape != (ACTION_SIZE + 1,):
-            raise ValueError(
-                f"action_space must be the game's Box of shape (7,), got {action_space}"
-            )
-        self.role = role
-        self.frame = frame
-        self.num_samples = int(num_samples)
-        self.env_action_space = action_space
-        low = np.asarray(action_space.low[:3], dtype=np.float64)
-        high = np.asarray(action_space.high[:3], dtype=np.float64)
-        self._low, self._span = low, high - low
-        # where each part of the observation starts (None: the role does not see it)
-        self._phase_at = self._verdict_at = self._demo_at = None
-        if role == "imitator":
-            self._trajectory_at = 0
-        elif role == "initiator":
-            self._phase_at, self._demo_at, self._trajectory_at = 0, 2, 2 + ACTION_SIZE
-        else:
-            self._phase_at, self._verdict_at = 0, len(Phase)
-            self._demo_at = len(Phase) + len(Verdict)
-            self._trajectory_at = self._demo_at + ACTION_SIZE
-        size = self._trajectory_at + 3 * self.num_samples
-        self.observation_space = spaces.Box(
-            -OBSERVATION_LIMIT, OBSERVATION_LIMIT, (size,), dtype=np.float32
-        )
-        width = ACTION_SIZE if role == "imitator" else ACTION_SIZE + 1
-        self.action_space = spaces.Box(-1.0, 1.0, (width,), dtype=np.float32)
-        self.reset()
-
-    @property
-    def phases(self) -> tuple[Phase, ...]:
-        """The phases in which the learned seat acts (its role's turns)."""
-        return _ROLE_PHASES[self.role]
-
-    def reset(self) -> None:
-        """Forget the current game (the demonstrated motion)."""
-        self._demonstrated = np.zeros(ACTION_SIZE, dtype=np.float64)
-
-    def normalise_points(self, points: np.ndarray) -> np.ndarray:
-        """Return action-frame points ``(..., 3)`` (metres) in normalised units (float64)."""
-        return 2.0 * (np.asarray(points, dtype=np.float64) - self._low) / self._span - 1.0
-
-    def motion(self, unit: np.ndarray) -> np.ndarray:
-        """Return the motion (6,) float64, metres, action frame, of a normalised motion (6,).
-
-        ``unit`` is clipped into ``[-1, 1]`` first; NaN or infinity raises ``ValueError``.
-        """
-        unit = np.asarray(unit, dtype=np.float64).reshape(-1)
-        if unit.shape != (ACTION_SIZE,) or not np.all(np.isfinite(unit)):
-            raise ValueError(f"a normalised motion must be 6 finite numbers, got {unit.tolist()}")
-        points = self._low + (np.clip(unit, -1.0, 1.0).reshape(2, 3) + 1.0) / 2.0 * self._span
-        return points.reshape(ACTION_SIZE)
-
-    def _trajectory(self, trajectory: Any, body: Body) -> np.ndarray:
-        trajectory = np.asarray(trajectory, dtype=np.float64)
-        if self.frame == "action":
-            return self.normalise_points(body.to_action_frame(trajectory))
-        return trajectory / OBSERVATION_BOUND
-
-    def encode(self, observation: Mapping[str, Any], body: Body) -> np.ndarray:
-        """Return the role observation (float32, in ``observation_space``) of a game observation.
-
-        ``observation`` is the environment's Dict observation of the seat, ``body`` its body (for
-        ``frame="action"``, its calibration). The trajectory is encoded in IMITATE (O1) and JUDGE
-        (O2) only, zeros otherwise; the demonstrated motion in JUDGE only.
-        """
-        phase = int(observation["phase"])
-        flat = np.zeros(self.observation_space.shape, dtype=np.float64)
-        if self.role == "initiator":
-            if phase in (Phase.DEMONSTRATE, Phase.JUDGE):
-                flat[0 if phase == Phase.DEMONSTRATE else 1] = 1.0
-        elif self._phase_at is not None and self._verdict_at is not None:  # role "any"
-            flat[self._phase_at + phase] = 1.0
-            flat[self._verdict_at + int(observation["verdict"])] = 1.0
-        if phase in (Phase.IMITATE, Phase.JUDGE):
-            flat[self._trajectory_at :] = self._trajectory(observation["trajectory"], body).ravel()
-        if phase == Phase.JUDGE and self._demo_at is not None:
-            flat[self._demo_at : self._demo_at + ACTION_SIZE] = self._demonstrated
-        return np.clip(flat, -OBSERVATION_LIMIT, OBSERVATION_LIMIT).astype(np.float32)
-
-    def decode(self, action: Any, phase: int) -> np.ndarray:
-        """Return the game's action (7,) float32 for a role action taken in ``phase``.
-
-        Any finite role action is valid: it is clipped into the role's box, then mapped onto the
-        environment's action box (NaN, infinity or a wrong shape: ``ValueError``). Remembers the
-        motion of a DEMONSTRATE turn.
-        """
-        action = np.asarray(action, dtype=np.float64).reshape(-1)
-        if action.shape != self.action_space.shape:
-            raise ValueError(
-                f"{self.role} action must have shape {self.action_space.shape}, got {action.shape}"
-            )
-        if not np.all(np.isfinite(action)):
-            raise ValueError(f"{self.role} action contains NaN or infinity: {action.tolist()}")
-        action = np.clip(action, -1.0, 1.0)
-        if int(phase) == Phase.DEMONSTRATE:
-            self._demonstrated = action[:ACTION_SIZE].copy()
-        out = make_action(self.motion(action[:ACTION_SIZE]))
-        if self.role != "imitator":
-            out[VERDICT_INDEX] = 1.0 if action[VERDICT_INDEX] > 0 else -1.0
-        # float32 rounding of low + span may step past a bound by one ulp
-        return np.clip(out, self.env_action_space.low, self.env_action_space.high)
 
 
 class RoleEnv(gymnasium.Env):
@@ -288,7 +118,10 @@ class RoleEnv(gymnasium.Env):
         kwargs = {**parameters.env_kwargs(), "num_agents": 2, **env_kwargs}
         # fixed pairing exists for two agents only: larger populations default to the paper's
         kwargs.setdefault("pairing", "fixed" if kwargs["num_agents"] == 2 else "random")
-        for reserved in ("num_games", "reward", "render_mode"):
+        # the codec needs the game's Dict observations and metre actions
+        for reserved in (
+            "num_games", "reward", "render_mode", "obs_type", "action_type", "max_cycles",
+        ):  # fmt: skip
             if reserved in env_kwargs:
                 raise ValueError(f"{reserved!r} is a RoleEnv argument, not an environment one")
         if frame == "action" and not kwargs.get("calibrated", True):
@@ -420,88 +253,3 @@ class RoleEnv(gymnasium.Env):
                 env.step(self.policies[agent].act(observation))
             reward += float(env.rewards[self.learned_agent])
             games.extend(self._finished_game())
-
-
-def _seat_codecs(raw: Any, frame: str) -> dict[str, RoleCodec]:
-    """Return one ``role="any"`` :class:`RoleCodec` per agent of the unwrapped env ``raw``."""
-    return {
-        agent: RoleCodec("any", raw.num_samples, raw.action_space(agent), frame)
-        for agent in raw.possible_agents
-    }
-
-
-class FlatSeats(BaseWrapper):
-    """AEC wrapper: every seat sees :class:`RoleCodec` ``role="any"`` observations and acts in it.
-
-    For multi-agent learners that need flat Box spaces (RLlib, SuperSuit): observations are
-    ``Box(-L, L, (14 + 3 T,), float32)`` = [phase one-hot (5), verdict one-hot (3), the motion the
-    seat demonstrated in this game (6, in JUDGE), the trajectory (3 T, in IMITATE and JUDGE)], and
-    actions ``Box(-1, 1, (7,), float32)`` (normalised motion, verdict). Rewards, infos and the turn
-    order are the environment's. ``frame="action"`` needs a calibrated game.
-    """
-
-    def __init__(self, env: AECEnv, frame: str = "action") -> None:
-        super().__init__(env)
-        self.codecs = _seat_codecs(env.unwrapped, frame)
-
-    def observation_space(self, agent: str) -> spaces.Box:
-        return self.codecs[agent].observation_space
-
-    def action_space(self, agent: str) -> spaces.Box:
-        return self.codecs[agent].action_space
-
-    def reset(self, seed: int | None = None, options: dict | None = None) -> None:
-        for codec in self.codecs.values():
-            codec.reset()
-        self.env.reset(seed=seed, options=options)
-
-    def observe(self, agent: str) -> np.ndarray:
-        return self.codecs[agent].encode(self.env.observe(agent), self.env.unwrapped.body(agent))
-
-    def step(self, action: Any) -> None:
-        agent = self.env.agent_selection
-        if self.env.terminations[agent] or self.env.truncations[agent]:
-            self.env.step(action)  # the dead step: the environment checks it is None
-            return
-        phase = int(self.env.observe(agent)["phase"])
-        self.env.step(self.codecs[agent].decode(action, phase))
-
-
-class FlatSeatsParallel(BaseParallelWrapper):
-    """Parallel wrapper with the encodings of :class:`FlatSeats` (every agent acts every step).
-
-    Every agent is present at every step with the same spaces, as SuperSuit's vector wrappers need.
-    """
-
-    def __init__(self, env: ParallelEnv, frame: str = "action") -> None:
-        super().__init__(env)
-        self.codecs = _seat_codecs(env.unwrapped, frame)
-        self._phases: dict[str, int] = {}
-
-    def observation_space(self, agent: str) -> spaces.Box:
-        return self.codecs[agent].observation_space
-
-    def action_space(self, agent: str) -> spaces.Box:
-        return self.codecs[agent].action_space
-
-    def _encode(self, observations: dict[str, Any]) -> dict[str, np.ndarray]:
-        self._phases = {agent: int(obs["phase"]) for agent, obs in observations.items()}
-        body = self.env.unwrapped.body
-        return {
-            agent: self.codecs[agent].encode(obs, body(agent))
-            for agent, obs in observations.items()
-        }
-
-    def reset(self, seed: int | None = None, options: dict | None = None):
-        for codec in self.codecs.values():
-            codec.reset()
-        observations, infos = self.env.reset(seed=seed, options=options)
-        return self._encode(observations), infos
-
-    def step(self, actions: dict[str, Any]):
-        decoded = {
-            agent: self.codecs[agent].decode(action, self._phases.get(agent, Phase.IDLE))
-            for agent, action in actions.items()
-        }
-        observations, rewards, terminations, truncations, infos = self.env.step(decoded)
-        return self._encode(observations), rewards, terminations, truncations, infos

@@ -6,7 +6,8 @@
 | Parallel API       | Yes (``imitation_game_v0.parallel_env``)                 |
 | Agents             | ``agents = ["agent_0", ..., "agent_{N-1}"]``             |
 | Action shape       | ``(7,)``                                                 |
-| Observation        | ``Dict(phase, trajectory, verdict)``                     |
+| Observation        | ``Dict(phase, trajectory, verdict)``; flat ``Box``       |
+| State shape        | ``(15 + 2 N + 6 T,)``                                    |
 
 A population of ``num_agents`` simulated robot arms plays imitation games. For every game the
 environment draws, with its own seeded random stream, two different agents: the *initiator* and the
@@ -37,7 +38,7 @@ drawn from the seed at ``reset``. With ``calibrated=True`` the agent knows that 
 
 Observation space (the same object for every agent)
 ---------------------------------------------------
-``Dict`` with
+``obs_type="dict"`` (default): ``Dict`` with
 
 * ``"phase"``: ``Discrete(5)``, this agent's phase now: ``0 IDLE`` (not its turn), ``1 DEMONSTRATE``,
   ``2 IMITATE``, ``3 JUDGE``, ``4 FEEDBACK``.
@@ -45,6 +46,17 @@ Observation space (the same object for every agent)
   agent's camera frame, metres: O1 in ``IMITATE``, O2 in ``JUDGE``, zeros otherwise. Observations are
   clipped to the bound (never reached by a reachable point under the default cameras and noise).
 * ``"verdict"``: ``Discrete(3)``: in ``FEEDBACK`` ``1`` failure, ``2`` success; ``0`` otherwise.
+
+``obs_type="flat"`` (for MARL libraries): ``Box(-3, 3, (14 + 3 T,), float32)``, normalised to roughly
+unit scale (:mod:`imitation_env.flat`, ``role="any"``): ``[phase one-hot (5), verdict one-hot (3), the
+motion this agent commanded as initiator in this game (6, normalised, in JUDGE only), the trajectory
+(3 T: O1 in IMITATE, O2 in JUDGE, zeros otherwise)]``. It holds what the agent knows in its phase
+and nothing else. ``frame`` chooses the trajectory's frame: ``"action"`` (the agent's own calibration
+maps it to its action frame, then normalised; needs ``calibrated=True``) or ``"camera"`` (as the camera
+reports it, divided by ``OBSERVATION_BOUND``); default ``None``: ``"action"`` when calibrated, else
+``"camera"``. Values are clipped to ``[-3, 3]``. A point ``p`` of the action frame is normalised per
+axis as ``2 (p - low) / (high - low) - 1`` with ``low, high`` the motion part of the action box in
+metres.
 
 Action space (the same object for every agent)
 ----------------------------------------------
@@ -56,7 +68,14 @@ success. ``DEMONSTRATE`` and ``IMITATE`` read the motion, ``JUDGE`` reads the ve
 reads nothing; every action must still lie in the space. An action of the wrong shape, a non-numeric
 dtype, NaN or infinite, or outside the box raises ``ValueError`` naming the agent, the phase and the
 problem, and changes nothing. :class:`imitation_env.wrappers.ClipAction` clips instead.
-:func:`make_action` builds an action.
+:func:`make_action` builds an action. This is ``action_type="metres"``, the default.
+
+``action_type="normalized"``: ``Box(-1, 1, (7,), float32)``, the same layout, for policies with
+unbounded Gaussian heads. A finite value outside ``[-1, 1]`` is clipped into it (no error); each
+motion component is then mapped affinely onto its range of the metres box (``-1`` to ``low``, ``1``
+to ``high``); the verdict keeps its value (``> 0``: success). A wrong shape or dtype, NaN or
+infinity still raises ``ValueError``. The game, its rewards and its semantics are those of the
+metres mode.
 
 Rewards (``reward=``)
 ---------------------
@@ -87,10 +106,36 @@ At the step that ends a game, every agent's info is ``{"game": k, "initiator": n
 positive); ``{}`` at every other step. With ``reward="discrimination"`` the info also has
 ``"ground_truth": bool`` (the imitation succeeds by ground truth) and ``"bits": float`` (the reward).
 
+Global state (``state()``, ``state_space``)
+-------------------------------------------
+For centralised critics (MAPPO, QMIX, MADDPG), on the AEC and the parallel env, whatever the
+``obs_type``: ``Box(low, high, (15 + 2 N + 6 T,), float32)`` =
+
+* the game's phase one-hot (5; ``IDLE`` once the episode is over),
+* the initiator one-hot (N) and the imitator one-hot (N) of the current game,
+* the last verdict given one-hot (3: none, failure, success): the current game's from ``JUDGE`` on,
+  else the previous game's,
+* the fraction of the episode played (1: games played / ``num_games``, or steps / ``max_cycles``
+  when that is larger),
+* the motion the initiator commanded in this game (6, normalised; zeros before ``DEMONSTRATE``),
+* the executed demonstration and the executed imitation (3 T each), world frame, normalised as the
+  flat observation's points; zeros until executed.
+
+One-hots and the fraction lie in ``[0, 1]``, the rest is clipped to ``[-3, 3]``. The state holds the
+ground truth (world-frame executions), not any agent's camera view: a critic may see it, a policy
+should not.
+
 Episode end
 -----------
 After ``num_games`` games every agent is truncated (a time limit: nothing in the state is terminal).
-There are no terminations.
+There are no terminations. ``max_cycles`` (PettingZoo's name) also truncates every agent after that
+many steps, whichever comes first; a *cycle* here is one phase of one game, which is one AEC step and
+one parallel step (only one agent acts per phase), so a limit may fall inside a game, whose info is
+then never given. (``pettingzoo.test.max_cycles_test`` checks the parallel env, and for the AEC env
+assumes that every agent acts in every cycle, which a turn-based game does not.) Every agent is
+present at every step of the parallel env until the episode ends, so SuperSuit's ``black_death_v3``
+is not needed; its release 3.11 ends an episode only when every agent is terminated *and*
+truncated, which a time limit never is, so do not wrap this env in it.
 
 Arguments
 ---------
@@ -103,7 +148,10 @@ default 50: enough samples to resolve the curved joint-space path; DTW costs O(T
 ``execution_noise`` and ``observation_noise`` (>= 0, default 0.05: the paper's "noise (e.g. 5%)"),
 ``noise_mode`` (``"physical"``, default, ``"range"`` or ``"relative"``: see
 :mod:`imitation_env.noise`), ``reward`` (``"verdict"``, ``"similarity"`` or ``"discrimination"``),
-``render_mode`` (``None``, ``"rgb_array"`` or ``"human"``).
+``render_mode`` (``None``, ``"rgb_array"`` or ``"human"``), ``obs_type`` (``"dict"``, default, or
+``"flat"``), ``action_type`` (``"metres"``, default, or ``"normalized"``), ``frame`` (``None``,
+default, ``"action"`` or ``"camera"``; ``obs_type="flat"`` only), ``max_cycles`` (``None``, default,
+or a number of steps >= 1).
 Booleans must be ``bool`` (or ``numpy.bool_``), integers any integral type but a bool; a value of
 the wrong type raises TypeError, one out of range ValueError, naming the argument
 (:func:`checked_arguments`). ``reset(seed=...)`` takes ``None`` or any integer >= 0 (numpy integers
@@ -114,12 +162,14 @@ Version history
 ---------------
 * v0: initial release. ``reward="discrimination"`` added later (an option; the defaults, spaces and
   every other reward are unchanged).
+* v0, later options for MARL libraries: ``obs_type="flat"``, ``action_type="normalized"``,
+  ``frame``, ``max_cycles``, ``state()`` and ``state_space``. The defaults (``"dict"``,
+  ``"metres"``) are unchanged: same seeds, same observations, same results.
 """
 
 from __future__ import annotations
 
-import enum
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, get_args
 
@@ -127,22 +177,26 @@ import numba
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
-from numpy.typing import ArrayLike
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE, Body
+from imitation_env.flat import FRAMES, OBSERVATION_LIMIT, RoleCodec, denormalise_action
 from imitation_env.motions import RecentDemonstrations, same_motion_threshold
 from imitation_env.noise import Noise, NoiseMode
+from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict, make_action
 from imitation_env.robot import Arm
 from imitation_env.seeding import child_seed
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
 __all__ = [
+    "ACTION_TYPES",
+    "FRAMES",
     "MAX_NUM_AGENTS",
     "MAX_NUM_SAMPLES",
     "NOISE_MODES",
+    "OBS_TYPES",
     "PAIRINGS",
     "REWARDS",
     "GameRecord",
@@ -158,24 +212,6 @@ __all__ = [
 ]
 
 
-class Phase(enum.IntEnum):
-    """What an agent is asked to do now (the ``"phase"`` observation)."""
-
-    IDLE = 0
-    DEMONSTRATE = 1
-    IMITATE = 2
-    JUDGE = 3
-    FEEDBACK = 4
-
-
-class Verdict(enum.IntEnum):
-    """The ``"verdict"`` observation: what the imitator is told in ``FEEDBACK``."""
-
-    NONE = 0
-    FAILURE = 1
-    SUCCESS = 2
-
-
 # Module-level aliases of the phases the step path compares against (enum attribute lookups cost
 # more than the comparisons themselves); the members are singletons, so ``is`` is exact.
 _IDLE, _DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK = (
@@ -189,7 +225,8 @@ _IDLE, _DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK = (
 REWARDS = ("verdict", "similarity", "discrimination")
 PAIRINGS = ("random", "fixed")
 NOISE_MODES: tuple[str, ...] = get_args(NoiseMode)
-VERDICT_INDEX = ACTION_SIZE  # the verdict's place in the action vector
+OBS_TYPES = ("dict", "flat")
+ACTION_TYPES = ("metres", "normalized")
 _CAMERA_TRANSLATION = 0.5  # metres: how far a random camera's origin may sit from the world's
 
 
@@ -216,27 +253,6 @@ def action_bounds(arm: Arm | None = None) -> tuple[np.ndarray, np.ndarray]:
         np.concatenate([low, low, [-1.0]]).astype(np.float32),
         np.concatenate([high, high, [1.0]]).astype(np.float32),
     )
-
-
-def make_action(motion: ArrayLike | None = None, success: bool = False) -> np.ndarray:
-    """Return an action (7,) float32: ``motion`` (6,) in metres (default: the origin), and a verdict.
-
-    The verdict component is ``1.0`` for ``success=True`` and ``-1.0`` otherwise.
-    """
-    if motion is None:
-        return (_SUCCESS_ACTION if success else _FAILURE_ACTION).copy()
-    action = np.empty(ACTION_SIZE + 1, dtype=np.float32)
-    motion = np.asarray(motion)
-    # a (6,) array is copied in directly (cast on assignment); anything else is reshaped first
-    action[:ACTION_SIZE] = motion if motion.shape == (ACTION_SIZE,) else motion.reshape(ACTION_SIZE)
-    action[VERDICT_INDEX] = 1.0 if success else -1.0
-    return action
-
-
-_SUCCESS_ACTION = np.zeros(ACTION_SIZE + 1, dtype=np.float32)
-_SUCCESS_ACTION[VERDICT_INDEX] = 1.0
-_FAILURE_ACTION = np.zeros(ACTION_SIZE + 1, dtype=np.float32)
-_FAILURE_ACTION[VERDICT_INDEX] = -1.0
 
 
 MAX_NUM_AGENTS = 1000
@@ -299,6 +315,10 @@ def checked_arguments(**arguments: Any) -> dict[str, Any]:
         "noise_mode": lambda v: _choice("noise_mode", v, NOISE_MODES),
         "reward": lambda v: _choice("reward", v, REWARDS),
         "pairing": lambda v: _choice("pairing", v, PAIRINGS),
+        "obs_type": lambda v: _choice("obs_type", v, OBS_TYPES),
+        "action_type": lambda v: _choice("action_type", v, ACTION_TYPES),
+        "frame": lambda v: None if v is None else _choice("frame", v, FRAMES),
+        "max_cycles": lambda v: None if v is None else _integer("max_cycles", v, 1),
     }
     unknown = sorted(set(arguments) - set(checks))
     if unknown:
@@ -307,6 +327,13 @@ def checked_arguments(**arguments: Any) -> dict[str, Any]:
         result[name] = checks[name](value)
     if result.get("pairing") == "fixed" and result.get("num_agents", 2) != 2:
         raise ValueError(f'pairing="fixed" needs num_agents=2, got {result["num_agents"]}')
+    if result.get("frame") is not None and result.get("obs_type", "dict") != "flat":
+        raise ValueError(f'frame applies to obs_type="flat" only, got frame={result["frame"]!r}')
+    if result.get("frame") == "action" and not result.get("calibrated", True):
+        raise ValueError(
+            'frame="action" needs calibrated=True (an uncalibrated agent cannot map what it '
+            'sees to its action frame); use frame="camera"'
+        )
     return result
 
 
@@ -316,6 +343,11 @@ def checked_seed(seed: Any) -> int | None:
     Any integral type is accepted (numpy integers included), a bool is not.
     """
     return None if seed is None else _integer("seed", seed, 0)
+
+
+def _verdict(success: bool) -> Verdict:
+    """Return the verdict observation of a judged game."""
+    return Verdict.SUCCESS if success else Verdict.FAILURE
 
 
 @dataclass
@@ -328,6 +360,7 @@ class GameRecord:
     index: int
     initiator: str
     imitator: str
+    motion: np.ndarray | None = None  # commanded by the initiator, (6,) metres, action frame
     demonstration: np.ndarray | None = None  # executed by the initiator, (T, 3) world
     imitation: np.ndarray | None = None  # executed by the imitator, (T, 3) world
     o1: np.ndarray | None = None  # the demonstration in the imitator's camera frame
@@ -369,12 +402,17 @@ class _Game:
         noise_mode: NoiseMode,
         reward: str,
         pairing: str,
+        obs_type: str = "dict",
+        action_type: str = "metres",
+        frame: str | None = None,
+        max_cycles: int | None = None,
     ) -> None:
         arguments = checked_arguments(
             num_agents=num_agents, feedback=feedback, calibrated=calibrated, num_games=num_games,
             num_samples=num_samples, execution_noise=execution_noise,
             observation_noise=observation_noise, noise_mode=noise_mode, reward=reward,
-            pairing=pairing,
+            pairing=pairing, obs_type=obs_type, action_type=action_type, frame=frame,
+            max_cycles=max_cycles,
         )  # fmt: skip
         self.num_agents = arguments["num_agents"]
         self.feedback = arguments["feedback"]
@@ -400,7 +438,7 @@ class _Game:
         self._action_shape = self.action_space.shape
         self._action_low = low.astype(np.float64)
         self._action_high = high.astype(np.float64)
-        self.observation_space = spaces.Dict(
+        self.observation_space: spaces.Dict | spaces.Box = spaces.Dict(
             {
                 "phase": spaces.Discrete(len(Phase)),
                 "trajectory": spaces.Box(
@@ -410,6 +448,28 @@ class _Game:
             }
         )
         self._zeros = np.zeros((self.num_samples, 3), dtype=np.float32)
+        self.obs_type = arguments["obs_type"]
+        self.action_type = arguments["action_type"]
+        self.max_cycles = arguments["max_cycles"]
+        # A step limit no episode reaches stands for "no max_cycles": one comparison either way.
+        self.step_limit = np.iinfo(np.int64).max if self.max_cycles is None else self.max_cycles
+        self.steps = 0
+        self.metres_space = self.action_space
+        frame = arguments["frame"]
+        self.frame = frame if frame is not None else ("action" if self.calibrated else "camera")
+        # One codec for every agent: the env passes each agent's remembered motion explicitly.
+        self.codec = RoleCodec("any", self.num_samples, self.metres_space, self.frame)
+        # What an agent observes and how its action is read, bound once for the env's modes so
+        # that the default (Dict, metres) path keeps its one method call.
+        self.observe: Callable[[str], dict[str, Any] | np.ndarray] = self.observation
+        self.game_action: Callable[[str, Any], np.ndarray] = self.check_action
+        if self.obs_type == "flat":
+            self.observation_space = self.codec.observation_space
+            self.observe = self.flat_observation
+        if self.action_type == "normalized":
+            self.action_space = self.codec.action_space
+            self.game_action = self._check_normalized_action
+        self.state_space = self._state_space()
         # Unseeded until a reset with a seed: a reset without one keeps drawing from this stream.
         self.np_random: np.random.Generator = seeding.np_random(None)[0]
         self.bodies: dict[str, Body] = {}
@@ -447,12 +507,14 @@ class _Game:
         if self.motion_threshold is not None:
             self.recent = {a: RecentDemonstrations(self.motion_threshold) for a in self.agents}
         self.games_played = 0
+        self.steps = 0
         self.record = self.last_record = None
         self._start_game()
 
     @property
     def over(self) -> bool:
-        return self.games_played >= self.num_games
+        """Whether the episode is over: ``num_games`` games played or ``max_cycles`` steps taken."""
+        return self.games_played >= self.num_games or self.steps >= self.step_limit
 
     def _start_game(self) -> None:
         if self.pairing == "fixed":
@@ -480,7 +542,7 @@ class _Game:
     def acting_agent(self) -> str | None:
         """The agent whose action the current phase reads (the imitator in FEEDBACK)."""
         record = self.record
-        if record is None or self.games_played >= self.num_games:
+        if record is None or self.games_played >= self.num_games or self.steps >= self.step_limit:
             return None
         phase = self.phase
         if phase is _DEMONSTRATE or phase is _JUDGE:
@@ -516,6 +578,59 @@ class _Game:
             verdict = 2 if record.success else 1  # Verdict.SUCCESS, Verdict.FAILURE
         return {"phase": int(phase), "trajectory": trajectory.copy(), "verdict": verdict}
 
+    def flat_observation(self, agent: str) -> np.ndarray:
+        """Return ``agent``'s flat observation (``obs_type="flat"``, see the module docstring)."""
+        observation = self.observation(agent)
+        demonstrated = None
+        if observation["phase"] == _JUDGE:
+            # the judge's own commanded motion, normalised
+            motion = _recorded(self.playing().motion, "motion", _JUDGE)
+            demonstrated = self.codec.normalise_points(motion.reshape(2, 3)).ravel()
+        return self.codec.encode(observation, self.bodies[agent], demonstrated)
+
+    def state(self) -> np.ndarray:
+        """Return the global state (float32, in ``state_space``; see the module docstring)."""
+        n, record = self.num_agents, self.record
+        state = np.zeros(self.state_space.shape, dtype=np.float64)
+        phase = _IDLE if self.over else self.phase
+        state[int(phase)] = 1.0
+        at = len(Phase)
+        if record is not None:
+            state[at + self.agents.index(record.initiator)] = 1.0
+            state[at + n + self.agents.index(record.imitator)] = 1.0
+        at += 2 * n
+        judged = record if record is not None and record.success is not None else self.last_record
+        verdict = Verdict.NONE if judged is None else _verdict(bool(judged.success))
+        state[at + int(verdict)] = 1.0
+        at += len(Verdict)
+        elapsed = self.games_played / self.num_games
+        if self.max_cycles is not None:
+            elapsed = max(elapsed, self.steps / self.max_cycles)
+        state[at] = elapsed
+        at += 1
+        normalise = self.codec.normalise_points
+        if record is not None and record.motion is not None:
+            state[at : at + ACTION_SIZE] = normalise(record.motion.reshape(2, 3)).ravel()
+        at += ACTION_SIZE
+        size = 3 * self.num_samples
+        for trajectory in (
+            None if record is None else record.demonstration,
+            None if record is None else record.imitation,
+        ):
+            if trajectory is not None:
+                state[at : at + size] = normalise(trajectory).ravel()
+            at += size
+        return np.clip(state, self.state_space.low, self.state_space.high).astype(np.float32)
+
+    def _state_space(self) -> spaces.Box:
+        """The ``Box`` of :meth:`state`: one-hots and progress in [0, 1], the rest in [-L, L]."""
+        flags = len(Phase) + 2 * self.num_agents + len(Verdict) + 1
+        size = flags + ACTION_SIZE + 6 * self.num_samples
+        low = np.full(size, -OBSERVATION_LIMIT, dtype=np.float32)
+        high = np.full(size, OBSERVATION_LIMIT, dtype=np.float32)
+        low[:flags], high[:flags] = 0.0, 1.0
+        return spaces.Box(low, high, dtype=np.float32)
+
     def check_action(self, agent: str, action: Any) -> np.ndarray:
         """Return ``action`` as float64 (7,) or raise ValueError naming the agent, phase and problem."""
         if (
@@ -528,8 +643,28 @@ class _Game:
                 return array
         return self._check_action_slowly(agent, action)
 
-    def _check_action_slowly(self, agent: str, action: Any) -> np.ndarray:
-        """Check any array-like ``action`` step by step, to say exactly what is wrong with it."""
+    def _check_normalized_action(self, agent: str, action: Any) -> np.ndarray:
+        """Return a normalised ``action`` as the game's float64 (7,) action in metres.
+
+        A finite value outside ``[-1, 1]`` is clipped; a wrong shape or dtype, NaN or infinity
+        raises ValueError naming the agent, phase and problem.
+        """
+        if (
+            isinstance(action, np.ndarray)
+            and action.shape == self._action_shape
+            and action.dtype.kind in "fiu"
+            and np.isfinite(action).all()
+        ):
+            unit = action
+        else:
+            unit = self._check_action_slowly(agent, action, bounded=False)
+        return denormalise_action(unit, self.metres_space).astype(np.float64)
+
+    def _check_action_slowly(self, agent: str, action: Any, bounded: bool = True) -> np.ndarray:
+        """Check any array-like ``action`` step by step, to say exactly what is wrong with it.
+
+        ``bounded=False`` (normalised actions, clipped later) skips the bounds check.
+        """
         phase = self.phase.name if agent == self.acting_agent else "IDLE"
         where = f"action of {agent} in phase {phase}"
         try:
@@ -543,6 +678,8 @@ class _Game:
         array = array.astype(np.float64)
         if not np.all(np.isfinite(array)):
             raise ValueError(f"{where}: contains NaN or infinity: {array.tolist()}")
+        if not bounded:
+            return array
         low, high = self._action_low, self._action_high
         outside = np.flatnonzero((array < low) | (array > high))
         if outside.size == 0:
@@ -563,7 +700,9 @@ class _Game:
         rewards = dict.fromkeys(self.agents, 0.0)
         phase = self.phase
         finished = None
+        self.steps += 1
         if phase is _DEMONSTRATE:
+            record.motion = action[:ACTION_SIZE]
             # One fused call: the initiator's execution (game stream) and the imitator's view.
             record.demonstration, record.o1 = self.bodies[record.initiator].perform(
                 action[:ACTION_SIZE], self.bodies[record.imitator], self.np_random
@@ -651,6 +790,10 @@ _GAME_ARGUMENTS = (
     "noise_mode",
     "reward",
     "pairing",
+    "obs_type",
+    "action_type",
+    "frame",
+    "max_cycles",
 )
 
 
@@ -703,6 +846,15 @@ class _Readouts:
         """Return a copy of the record of the game being played; RuntimeError before a reset."""
         return replace(self.game.playing())
 
+    @property
+    def state_space(self) -> spaces.Box:
+        """The ``Box`` of :meth:`state` (see the module docstring)."""
+        return self.game.state_space
+
+    def state(self) -> np.ndarray:
+        """Return the global state for centralised critics (float32, see the module docstring)."""
+        return self.game.state()
+
 
 class raw_env(_Readouts, AECEnv):
     """The imitation game, AEC API: one phase of one game per step (see the module docstring)."""
@@ -726,6 +878,10 @@ class raw_env(_Readouts, AECEnv):
         reward: str = "verdict",
         pairing: str = "random",
         render_mode: str | None = None,
+        obs_type: str = "dict",
+        action_type: str = "metres",
+        frame: str | None = None,
+        max_cycles: int | None = None,
     ) -> None:
         super().__init__()
         if render_mode is not None and (
@@ -737,12 +893,13 @@ class raw_env(_Readouts, AECEnv):
         self.game = _Game(
             num_agents, feedback, calibrated, num_games, num_samples,
             execution_noise, observation_noise, noise_mode, reward, pairing,
+            obs_type, action_type, frame, max_cycles,
         )  # fmt: skip
         self.render_mode = render_mode
         self.possible_agents = list(self.game.agents)
         self._human: dict[str, Any] = {}
 
-    def observation_space(self, agent: str) -> spaces.Dict:
+    def observation_space(self, agent: str) -> spaces.Dict | spaces.Box:
         return self.game.observation_space
 
     def action_space(self, agent: str) -> spaces.Box:
@@ -767,8 +924,8 @@ class raw_env(_Readouts, AECEnv):
         self._infos_empty = True
         self.agent_selection = self.game.actor
 
-    def observe(self, agent: str) -> dict[str, Any]:
-        return self.game.observation(agent)
+    def observe(self, agent: str) -> dict[str, Any] | np.ndarray:
+        return self.game.observe(agent)
 
     def step(self, action: Any) -> None:
         agent = self.agent_selection
@@ -776,7 +933,7 @@ class raw_env(_Readouts, AECEnv):
             self._was_dead_step(action)
             return
         game = self.game
-        checked = game.check_action(agent, action)
+        checked = game.game_action(agent, action)
         cumulative = self._cumulative_rewards
         cumulative[agent] = 0.0
         rewards, finished = game.advance(checked)
@@ -787,7 +944,7 @@ class raw_env(_Readouts, AECEnv):
         elif not self._infos_empty:  # the empty infos of the step before are kept, not remade
             self.infos = {a: {} for a in self.agents}
             self._infos_empty = True
-        if game.games_played >= game.num_games:  # game.over
+        if game.games_played >= game.num_games or game.steps >= game.step_limit:  # game.over
             self.truncations = dict.fromkeys(self.agents, True)
             # dead steps visit every agent once, in order
             self.agent_selection = self.agents[0]
@@ -844,7 +1001,7 @@ class parallel_env(_Readouts, ParallelEnv):
         self.possible_agents = list(self.game.agents)
         self.agents: list[str] = []
 
-    def observation_space(self, agent: str) -> spaces.Dict:
+    def observation_space(self, agent: str) -> spaces.Dict | spaces.Box:
         return self.game.observation_space
 
     def action_space(self, agent: str) -> spaces.Box:
@@ -857,7 +1014,7 @@ class parallel_env(_Readouts, ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         self.game.reset(seed, options)
         self.agents = list(self.possible_agents)
-        observations = {agent: self.game.observation(agent) for agent in self.agents}
+        observations = {agent: self.game.observe(agent) for agent in self.agents}
         return observations, {agent: {} for agent in self.agents}
 
     def step(self, actions: dict[str, Any]):
@@ -873,13 +1030,13 @@ class parallel_env(_Readouts, ParallelEnv):
         unknown = [agent for agent in actions if agent not in self.agents]
         if unknown:
             raise ValueError(f"actions given for unknown agent(s) {unknown}")
-        checked = {agent: self.game.check_action(agent, actions[agent]) for agent in self.agents}
+        checked = {agent: self.game.game_action(agent, actions[agent]) for agent in self.agents}
         rewards, finished = self.game.advance(checked[self.game.actor])
         infos = {agent: ({} if finished is None else dict(finished)) for agent in self.agents}
         done = self.game.over
         terminations = dict.fromkeys(self.agents, False)
         truncations = dict.fromkeys(self.agents, done)
-        observations = {agent: self.game.observation(agent) for agent in self.agents}
+        observations = {agent: self.game.observe(agent) for agent in self.agents}
         if done:
             self.agents = []
         if self.render_mode == "human":
