@@ -86,6 +86,24 @@ def test_repertoire_grows_amortised_and_views_are_contiguous_and_read_only():
         rep.actions[0, 0] = 1.0
 
 
+def test_repertoire_bookkeeping_kernels_match_their_numpy_definitions():
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        rep = Repertoire(T)
+        for _ in range(int(rng.integers(1, 40))):
+            rep.add(rng.uniform(-0.1, 0.1, 6), rng.uniform(-0.1, 0.1, (T, 3)))
+        for _ in range(200):
+            rep.record(int(rng.integers(len(rep))), bool(rng.random() < 0.7))
+        ratio = rep.success_ratio()
+        assert [rep.success_ratio_of(k) for k in range(len(rep))] == ratio.tolist()
+        min_uses, below = int(rng.integers(1, 8)), float(rng.choice([0.5, 0.7, 0.75]))
+        keep = ~((rep.uses >= min_uses) & (ratio < below))
+        kept = rep.actions[keep].copy()
+        assert rep.remove_failing(min_uses, below) == int((~keep).sum())
+        np.testing.assert_array_equal(rep.actions, kept)
+        assert rep.remove_failing(min_uses, below) == 0
+
+
 def test_repertoire_remove_keeps_order_and_counts():
     rep = Repertoire(T)
     for k in range(5):

@@ -233,6 +233,9 @@ def test_the_fused_kernels_cache_key_holds_the_called_modules_sources():
         (lambda b: b.observe(np.full((T, 3), np.inf)), "finite"),
         (lambda b: b.observe(np.zeros((T, 3)), rng=1), "Generator"),
         (lambda b: b.execute_and_observe(np.zeros(7)), "shape"),
+        (lambda b: b.execute_and_observe(np.array([0.1, 0.0, 0.2, np.inf, 0.0, 0.2])), "finite"),
+        (lambda b: b.perform(np.zeros(6), observer=object()), "observer must be a Body"),
+        (lambda b: b.perform(np.zeros(6), b, rng="seed"), "Generator"),
     ],
 )
 def test_body_refuses_bad_input(call, message):
