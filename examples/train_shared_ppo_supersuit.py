@@ -48,10 +48,11 @@ def main() -> None:
     import supersuit as ss
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
+    from stable_baselines3.common.vec_env import VecMonitor
 
     from baselines.rl.evaluation import describe_point, eval_callback, print_tables, write_results
     from baselines.rl.learned import SB3Policy
+    from baselines.rl.marl import seeded_vec_env
     from imitation_env import imitation_game_v0
     from imitation_env.flat import FlatSeatsParallel
     from imitation_env.imitation_game_v0 import Phase
@@ -68,29 +69,7 @@ def main() -> None:
     vec = ss.pettingzoo_env_to_vec_env_v1(parallel)
     vec = ss.concat_vec_envs_v1(vec, args.copies, num_cpus=0, base_class="stable_baselines3")
 
-    class Seeded(VecEnvWrapper):
-        """Seeding for SuperSuit's SB3 wrapper, whose seed() (which PPO calls) reaches a
-        ConcatVecEnv that has none: the games are seeded at the next reset (copy i with seed + i),
-        and every later reset continues their seeded streams."""
-
-        def __init__(self, venv) -> None:
-            super().__init__(venv)
-            self.pending_seed: int | None = None
-
-        def seed(self, seed: int | None = None) -> list[None]:
-            self.pending_seed = seed
-            return [None] * self.num_envs
-
-        def reset(self) -> np.ndarray:
-            if self.pending_seed is not None:
-                self.venv.venv.reset(seed=self.pending_seed)
-                self.pending_seed = None
-            return self.venv.reset()
-
-        def step_wait(self):
-            return self.venv.step_wait()
-
-    vec = VecMonitor(Seeded(vec))
+    vec = VecMonitor(seeded_vec_env(vec))
     # gamma = 0.5: in the parallel game the initiator's demonstration is rewarded one step later
     # (at the imitation), so a little discounting is needed to credit it; nothing lasts longer.
     model = PPO(

@@ -169,11 +169,11 @@ class RecentDemonstrations:
         d = np.asarray(demonstration, dtype=np.float64)
         m = np.asarray(imitation, dtype=np.float64)
         h = len(self._trajectories)
-        if h:
-            past = np.stack(self._trajectories)
-            to_past = dtw.pairwise(np.stack([d, m]), past)  # (2, h)
-        else:
-            to_past = np.zeros((2, 0))
+        # One distance at a time: at most 2 x 32 small DTWs per game, for which the threads of
+        # dtw.pairwise cost far more than they save (20x slower on a busy 2-core machine).
+        to_past = np.array(
+            [[dtw.distance(x, past) for past in self._trajectories] for x in (d, m)]
+        ).reshape(2, h)
         m_to_d = dtw.distance(m, d)
         full = np.empty((h + 1, h + 1))
         full[:h, :h] = self._distances

@@ -54,7 +54,6 @@ from imitation_env import dtw, imitation_game_v0
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game_v0 import Phase
 from imitation_env.motions import cluster_motions, same_motion_threshold
-from imitation_env.noise import Noise
 
 __all__ = [
     "MEASURES",
@@ -175,9 +174,7 @@ def measure(
     infos: list[dict[str, Any]] = []
     play(env, recorders, seed, infos.append)
     game = env.unwrapped
-    threshold = same_motion_threshold(
-        Noise(game.execution_noise.level, game.execution_noise.mode), game.num_samples
-    )
+    threshold = same_motion_threshold(game.execution_noise, game.num_samples)
     infos, log = infos[-last:], log[-last:]
     distance = TrajectoryDistance(num_samples=game.num_samples)
     demonstrations = np.stack([motion for _, motion in log])

@@ -1,0 +1,491 @@
+"""Multi-agent PPO on the discrimination task: IPPO and MAPPO (TorchRL), shared IPPO (SB3 + SuperSuit).
+
+The population plays the parallel game with ``reward="discrimination"``
+(:mod:`imitation_env.motions`), every seat through the flat encoding
+(:class:`~imitation_env.flat.FlatSeatsParallel`) with an intent
+(:class:`~baselines.rl.intent.IntentParallel`), wrapped by TorchRL's ``PettingZooWrapper`` into
+one group ``"agent"`` of ``N`` agents. The networks are TorchRL's ``MultiAgentMLP``:
+
+* the actor: per-agent input (its own observation), a ``TanhNormal`` head on the ``[-1, 1]^7``
+  flat action; ``shared=True`` one set of parameters for every agent (parameter sharing), else
+  one per agent;
+* the critic: ``critic="ippo"`` (independent: each agent's value from its own observation) or
+  ``"mappo"`` (centralised: every agent's value from all agents' observations, TorchRL's
+  ``centralised=True``, which is MAPPO's critic in TorchRL and BenchMARL), shared or not as the
+  actor.
+
+:func:`train` runs clipped PPO with GAE (TorchRL's ``ClipPPOLoss``), one process, CPU.
+:func:`population` turns a trained actor into :class:`~baselines.rl.intent.IntentPolicy` seats of
+the AEC game (deterministic: the ``TanhNormal``'s mode), so a learned population is measured and
+played next to the paper's agents; :func:`save` and :func:`load_population` store and restore it
+(``model.pt``: the actor's and critic's weights and the configuration).
+
+``library="sb3"``: the same game and wrappers through SuperSuit's vector env
+(``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1``) and one Stable-Baselines3 PPO model for
+every seat: IPPO with parameter sharing (SB3 has no centralised critic or per-agent models), about
+twenty times more environment steps per second than TorchRL's collector here.
+:func:`train_sb3` trains it, :func:`sb3_population` seats it.
+
+torch, tensordict, TorchRL, Stable-Baselines3 and SuperSuit are imported when these functions run
+(the ``rl`` extra).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pettingzoo import ParallelEnv
+from pettingzoo.utils.wrappers import BaseParallelWrapper
+
+from baselines.rl.intent import IntentParallel, IntentPolicy
+from imitation_env import imitation_game_v0
+from imitation_env.flat import FlatSeatsParallel
+
+__all__ = [
+    "MarlConfig",
+    "SimilarityBonus",
+    "build_modules",
+    "load_population",
+    "make_env",
+    "parallel_game",
+    "population",
+    "save",
+    "sb3_population",
+    "seeded_vec_env",
+    "train",
+    "train_sb3",
+]
+
+CRITICS = ("ippo", "mappo")
+LIBRARIES = ("torchrl", "sb3")
+
+
+@dataclass
+class MarlConfig:
+    """One training run. ``frames``: environment steps (one phase of one game each)."""
+
+    library: str = "torchrl"
+    agents: int = 2
+    critic: str = "ippo"
+    shared: bool = True
+    intents: int = 8
+    frames: int = 60_000
+    frames_per_batch: int = 2_000
+    games_per_episode: int = 50
+    epochs: int = 8
+    minibatch: int = 500
+    learning_rate: float = 1e-3
+    gamma: float = 0.9
+    lmbda: float = 0.9
+    clip: float = 0.2
+    entropy: float = 1e-3
+    initial_scale: float = 0.3
+    cells: int = 128
+    similarity: float = 0.5
+    num_samples: int = 50
+    seed: int = 0
+    log_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.critic not in CRITICS:
+            raise ValueError(f"critic must be one of {CRITICS}, got {self.critic!r}")
+        if self.library not in LIBRARIES:
+            raise ValueError(f"library must be one of {LIBRARIES}, got {self.library!r}")
+        if self.library == "sb3" and (self.critic != "ippo" or not self.shared):
+            raise ValueError("library='sb3' trains shared-parameter IPPO only")
+        for name in ("agents", "frames", "frames_per_batch", "games_per_episode", "epochs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if self.agents < 2:
+            raise ValueError(f"agents must be at least 2, got {self.agents}")
+        if not (np.isfinite(self.similarity) and self.similarity >= 0):
+            raise ValueError(f"similarity must be a finite number >= 0, got {self.similarity!r}")
+        if self.frames_per_batch % self.minibatch:
+            raise ValueError("frames_per_batch must be a multiple of minibatch")
+
+
+class SimilarityBonus(BaseParallelWrapper):
+    """Training shaping: both players also get ``-weight * distance`` (m) when their game ends.
+
+    The bits of the discrimination reward are zero until the imitators copy and the initiators
+    repeat distinct motions, so PPO starting from random policies sees no gradient; the similarity
+    term (the environment's ground-truth imitation distance, from the game's info) is dense and
+    teaches copying first. It is training only: every held-out number is the environment's bits
+    and the population measures. On its own it rewards a single motion (``docs/LEARNED.md``), which
+    the bits do not.
+    """
+
+    def __init__(self, env: ParallelEnv, weight: float) -> None:
+        super().__init__(env)
+        self.weight = float(weight)
+        self.totals = {"games": 0, "bits": 0.0, "distance": 0.0}  # over every game played
+
+    def step(self, actions: dict[str, Any]):
+        observations, rewards, terminations, truncations, infos = self.env.step(actions)
+        info = next((i for i in infos.values() if i), None)
+        if info is not None:
+            self.totals["games"] += 1
+            self.totals["bits"] += info["bits"]
+            self.totals["distance"] += info["distance"]
+            if self.weight:
+                rewards = dict(rewards)
+                for agent in (info["initiator"], info["imitator"]):
+                    rewards[agent] -= self.weight * info["distance"]
+        return observations, rewards, terminations, truncations, infos
+
+
+def parallel_game(config: MarlConfig) -> SimilarityBonus:
+    """The training game: parallel, flat seats with intents, similarity shaping."""
+    game = imitation_game_v0.parallel_env(
+        num_agents=config.agents,
+        num_games=config.games_per_episode,
+        num_samples=config.num_samples,
+        reward="discrimination",
+    )
+    return SimilarityBonus(
+        IntentParallel(FlatSeatsParallel(game), config.intents), config.similarity
+    )
+
+
+def make_env(config: MarlConfig, seed: int):
+    """Return ``(env, bonus)``: the TorchRL env of the training game and its
+    :class:`SimilarityBonus` (whose ``totals`` count the games played, their bits and distances)."""
+    from torchrl.envs.libs.pettingzoo import PettingZooWrapper
+
+    bonus = parallel_game(config)
+    env = PettingZooWrapper(env=bonus, categorical_actions=False, use_mask=False, seed=seed)
+    return env, bonus
+
+
+def build_modules(config: MarlConfig, observation_size: int, action_size: int = 7):
+    """Return ``(actor, critic)`` TensorDict modules over the group ``"agent"``."""
+    import torch
+    from tensordict.nn import TensorDictModule
+    from tensordict.nn.distributions import NormalParamExtractor
+    from torchrl.data import Bounded
+    from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
+
+    actor_net = torch.nn.Sequential(
+        MultiAgentMLP(
+            n_agent_inputs=observation_size,
+            n_agent_outputs=2 * action_size,
+            n_agents=config.agents,
+            centralised=False,
+            share_params=config.shared,
+            depth=2,
+            num_cells=config.cells,
+            activation_class=torch.nn.Tanh,
+        ),
+        NormalParamExtractor(scale_mapping=f"biased_softplus_{config.initial_scale}"),
+    )
+    spec = Bounded(-1.0, 1.0, (config.agents, action_size))
+    actor = ProbabilisticActor(
+        TensorDictModule(
+            actor_net,
+            in_keys=[("agent", "observation")],
+            out_keys=[("agent", "loc"), ("agent", "scale")],
+        ),
+        spec=spec,
+        in_keys=[("agent", "loc"), ("agent", "scale")],
+        out_keys=[("agent", "action")],
+        distribution_class=TanhNormal,
+        distribution_kwargs={"low": -1.0, "high": 1.0},
+        return_log_prob=True,
+        log_prob_key=("agent", "sample_log_prob"),
+    )
+    critic = TensorDictModule(
+        MultiAgentMLP(
+            n_agent_inputs=observation_size,
+            n_agent_outputs=1,
+            n_agents=config.agents,
+            centralised=config.critic == "mappo",
+            share_params=config.shared,
+            depth=2,
+            num_cells=config.cells,
+            activation_class=torch.nn.Tanh,
+        ),
+        in_keys=[("agent", "observation")],
+        out_keys=[("agent", "state_value")],
+    )
+    return actor, critic
+
+
+def train(
+    config: MarlConfig,
+    on_batch: Callable[[dict[str, float], Any], None] | None = None,
+    logger: Any = None,
+) -> tuple[Any, Any, dict[str, Any]]:
+    """Train ``config``; return ``(actor, critic, stats)``.
+
+    ``on_batch(point, actor)`` is called after every batch with ``{"frames", "bits_per_game",
+    "seconds"}`` (training bits per game on that batch, stochastic actions); ``logger``: a
+    ``torch.utils.tensorboard.SummaryWriter`` or ``None``. ``stats``: ``"frames"``,
+    ``"train_seconds"`` (wall clock of sampling and updates), ``"curve"`` (the points).
+    """
+    import torch
+    from tensordict.nn import set_composite_lp_aggregate
+    from torchrl.collectors import SyncDataCollector
+    from torchrl.data.replay_buffers import ReplayBuffer
+    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+    from torchrl.data.replay_buffers.storages import LazyTensorStorage
+    from torchrl.objectives import ClipPPOLoss, ValueEstimators
+
+    set_composite_lp_aggregate(False).set()
+    torch.manual_seed(config.seed)
+    env, bonus = make_env(config, config.seed)
+    seen = dict(bonus.totals)
+    observation_size = env.observation_spec["agent", "observation"].shape[-1]
+    actor, critic = build_modules(config, observation_size)
+    collector = SyncDataCollector(
+        env,
+        actor,
+        frames_per_batch=config.frames_per_batch,
+        total_frames=config.frames,
+        device="cpu",
+    )
+    buffer = ReplayBuffer(
+        storage=LazyTensorStorage(config.frames_per_batch),
+        sampler=SamplerWithoutReplacement(),
+        batch_size=config.minibatch,
+    )
+    loss = ClipPPOLoss(
+        actor_network=actor,
+        critic_network=critic,
+        clip_epsilon=config.clip,
+        entropy_coeff=config.entropy,
+        normalize_advantage=False,
+    )
+    loss.set_keys(
+        reward=("agent", "reward"),
+        action=("agent", "action"),
+        sample_log_prob=("agent", "sample_log_prob"),
+        value=("agent", "state_value"),
+        done=("agent", "done"),
+        terminated=("agent", "terminated"),
+    )
+    loss.make_value_estimator(ValueEstimators.GAE, gamma=config.gamma, lmbda=config.lmbda)
+    optimiser = torch.optim.Adam(loss.parameters(), config.learning_rate)
+    curve: list[dict[str, float]] = []
+    frames = 0
+    start = time.perf_counter()
+    excluded = 0.0  # time spent in on_batch (evaluations), left out of the training time
+    for batch in collector:
+        with torch.no_grad():
+            loss.value_estimator(
+                batch,
+                params=loss.critic_network_params,
+                target_params=loss.target_critic_network_params,
+            )
+        buffer.extend(batch.reshape(-1))
+        for _ in range(config.epochs):
+            for _ in range(config.frames_per_batch // config.minibatch):
+                sample = buffer.sample()
+                terms = loss(sample)
+                total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+                optimiser.zero_grad()
+                total.backward()
+                torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
+                optimiser.step()
+        collector.update_policy_weights_()
+        frames += batch.numel()
+        totals = dict(bonus.totals)
+        games = max(totals["games"] - seen["games"], 1)
+        bits = (totals["bits"] - seen["bits"]) / games
+        distance = (totals["distance"] - seen["distance"]) / games
+        seen = totals
+        point = {
+            "frames": frames,
+            "bits_per_game": bits,
+            "distance": distance,
+            "seconds": time.perf_counter() - start - excluded,
+        }
+        curve.append(point)
+        if logger is not None:
+            logger.add_scalar("train/bits_per_game", bits, frames)
+            logger.add_scalar("train/distance", distance, frames)
+            logger.add_scalar("train/loss_critic", float(terms["loss_critic"]), frames)
+            logger.add_scalar("train/entropy", float(terms["entropy"]), frames)
+        if on_batch is not None:
+            began = time.perf_counter()
+            on_batch(point, actor)
+            excluded += time.perf_counter() - began
+    collector.shutdown()
+    stats = {
+        "frames": frames,
+        "train_seconds": time.perf_counter() - start - excluded,
+        "curve": curve,
+    }
+    return actor, critic, stats
+
+
+def population(actor: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
+    """Return one deterministic :class:`IntentPolicy` per agent of a trained ``actor``."""
+    import torch
+    from tensordict import TensorDict
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    size = actor.module[0].module[0].n_agent_inputs
+
+    def seat(index: int) -> Callable[[np.ndarray], np.ndarray]:
+        def act(observation: np.ndarray) -> np.ndarray:
+            batch = torch.zeros((config.agents, size))
+            batch[index] = torch.as_tensor(observation)
+            td = TensorDict({"agent": TensorDict({"observation": batch}, [config.agents])}, [])
+            with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+                out = actor(td)
+            return out["agent", "action"][index].numpy()
+
+        return act
+
+    return {f"agent_{i}": IntentPolicy(seat(i), config.intents) for i in range(config.agents)}
+
+
+def save(path: Path, actor: Any, critic: Any, config: MarlConfig) -> Path:
+    """Write the actor's and critic's weights and ``config`` to ``path`` (``torch.save``)."""
+    import torch
+
+    torch.save(
+        {"actor": actor.state_dict(), "critic": critic.state_dict(), "config": asdict(config)}, path
+    )
+    return path
+
+
+def load_population(path: str | Path) -> tuple[dict[str, IntentPolicy], MarlConfig]:
+    """Return the population (one :class:`IntentPolicy` per agent) saved at ``path``, and its config."""
+    import torch
+
+    saved = torch.load(path, weights_only=False)
+    config = MarlConfig(**saved["config"])
+    size = make_env(config, 0)[0].observation_spec["agent", "observation"].shape[-1]
+    actor, _ = build_modules(config, size)
+    actor.load_state_dict(saved["actor"])
+    return population(actor, config), config
+
+
+def seeded_vec_env(venv: Any) -> Any:
+    """Wrap SuperSuit's SB3 vector env so that PPO's ``seed(s)`` seeds its games.
+
+    SuperSuit's wrapper forwards ``seed()`` to a ``ConcatVecEnv`` that has none: the games are
+    seeded at the next reset instead (copy i with seed + i), and every later reset continues
+    their seeded streams.
+    """
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class Seeded(VecEnvWrapper):
+        def __init__(self, venv: Any) -> None:
+            super().__init__(venv)
+            self.pending_seed: int | None = None
+
+        def seed(self, seed: int | None = None) -> list[None]:
+            self.pending_seed = seed
+            return [None] * self.num_envs
+
+        def reset(self) -> Any:
+            if self.pending_seed is not None:
+                self.venv.venv.reset(seed=self.pending_seed)  # type: ignore[attr-defined]
+                self.pending_seed = None
+            return self.venv.reset()
+
+        def step_wait(self):
+            return self.venv.step_wait()
+
+    return Seeded(venv)
+
+
+def train_sb3(
+    config: MarlConfig,
+    on_batch: Callable[[dict[str, float], Any], None] | None = None,
+    copies: int = 4,
+    chunk: int = 20_480,
+) -> tuple[Any, dict[str, Any]]:
+    """Train shared-parameter IPPO with SB3 + SuperSuit; return ``(model, stats)``.
+
+    TensorBoard logs go to ``config.log_dir`` when it is set (SB3 writes them itself).
+    ``on_batch(point, model)`` after every ``chunk`` steps (all vector slots) with ``{"frames"``
+    (environment steps, one phase of one game each, summed over the copies), ``"bits_per_game"``,
+    ``"distance"`` (m), ``"seconds"}``; ``stats`` as :func:`train`'s.
+    """
+    import supersuit as ss
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    torch.manual_seed(config.seed)
+    vec = ss.pettingzoo_env_to_vec_env_v1(parallel_game(config))
+    vec = ss.concat_vec_envs_v1(vec, copies, num_cpus=0, base_class="stable_baselines3")
+    vec = VecMonitor(seeded_vec_env(vec))
+    model = PPO(
+        "MlpPolicy",
+        vec,
+        gamma=config.gamma,
+        gae_lambda=config.lmbda,
+        n_steps=256,
+        batch_size=256,
+        n_epochs=config.epochs,
+        learning_rate=config.learning_rate,
+        clip_range=config.clip,
+        ent_coef=config.entropy,
+        policy_kwargs={
+            "log_std_init": float(np.log(config.initial_scale)),
+            "net_arch": [config.cells] * 2,
+        },
+        seed=config.seed,
+        device="cpu",
+        tensorboard_log=config.log_dir,
+        verbose=0,
+    )
+    totals = {"games": 0.0, "bits": 0.0, "distance": 0.0}
+
+    class Count(BaseCallback):
+        """Each game's info reaches every agent's slot: each slot counts 1 / N of it."""
+
+        def _on_step(self) -> bool:
+            for info in self.locals["infos"]:
+                if "bits" in info:
+                    totals["games"] += 1.0 / config.agents
+                    totals["bits"] += info["bits"] / config.agents
+                    totals["distance"] += info["distance"] / config.agents
+            return True
+
+    curve: list[dict[str, float]] = []
+    start = time.perf_counter()
+    excluded = 0.0
+    seen = dict(totals)
+    while model.num_timesteps < config.frames * config.agents:
+        model.learn(chunk, reset_num_timesteps=False, callback=Count(), tb_log_name="ippo_sb3")
+        games = max(totals["games"] - seen["games"], 1.0)
+        point = {
+            "frames": model.num_timesteps // config.agents,
+            "bits_per_game": (totals["bits"] - seen["bits"]) / games,
+            "distance": (totals["distance"] - seen["distance"]) / games,
+            "seconds": time.perf_counter() - start - excluded,
+        }
+        seen = dict(totals)
+        curve.append(point)
+        if on_batch is not None:
+            began = time.perf_counter()
+            on_batch(point, model)
+            excluded += time.perf_counter() - began
+    vec.close()
+    stats = {
+        "frames": model.num_timesteps // config.agents,
+        "train_seconds": time.perf_counter() - start - excluded,
+        "curve": curve,
+    }
+    return model, stats
+
+
+def sb3_population(model: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
+    """Return one deterministic :class:`IntentPolicy` per agent, all played by the shared model."""
+
+    def act(observation: np.ndarray) -> np.ndarray:
+        return np.asarray(model.predict(observation, deterministic=True)[0])
+
+    return {f"agent_{i}": IntentPolicy(act, config.intents) for i in range(config.agents)}

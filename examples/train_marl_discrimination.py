@@ -1,0 +1,168 @@
+"""Learned populations on the discrimination task: IPPO / MAPPO, shared or per-agent; held out.
+
+Trains one population per training seed (:mod:`baselines.rl.marl`: TorchRL for IPPO and MAPPO with
+shared or per-agent parameters, or Stable-Baselines3 + SuperSuit for shared IPPO), then measures
+each on held-out seeds (never used in training) with the ground-truth measures of
+:mod:`baselines.reproduction.population` (bits per game, ground-truth success, distinguishable
+motions, CV / ECV, distance), deterministic actions, in the AEC loop, as ``examples/task_table.py``
+measures the paper's agents and the degenerate populations. The spread is over training seeds.
+
+    python examples/train_marl_discrimination.py --library sb3 --agents 2 --out results/ippo_sb3_2
+    python examples/train_marl_discrimination.py --library torchrl --critic mappo --out results/mappo_2
+    python examples/train_marl_discrimination.py --library torchrl --params per-agent --agents 5 ...
+    python examples/train_marl_discrimination.py --intents 0 ...      # without intents (ablation)
+
+Writes into ``--out``: ``results.json`` (configuration; per training seed the curve, training time
+and held-out measures; their mean and spread over the training seeds), ``learning_curve.png``
+(training bits per game and imitation distance against frames, one line per training seed), one
+model per training seed (TorchRL: ``model_seed{S}.pt``, :func:`baselines.rl.marl.load_population`;
+SB3: ``model_seed{S}.zip``, ``PPO.load`` then :func:`baselines.rl.marl.sb3_population`), and
+TensorBoard logs under ``tensorboard/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.reproduction.population import MEASURES, measure_over
+from baselines.rl.evaluation import HELD_OUT_SEEDS
+from baselines.rl.marl import MarlConfig, population, save, sb3_population, train, train_sb3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--library", choices=["torchrl", "sb3"], default="sb3")
+    parser.add_argument("--agents", type=int, default=2)
+    parser.add_argument("--critic", choices=["ippo", "mappo"], default="ippo")
+    parser.add_argument("--params", choices=["shared", "per-agent"], default="shared")
+    parser.add_argument("--intents", type=int, default=4)
+    parser.add_argument("--frames", type=int, default=100_000, help="environment steps per run")
+    parser.add_argument("--num-samples", type=int, default=10, help="T, for training and tests")
+    parser.add_argument("--similarity", type=float, default=1.0, help="training shaping weight")
+    parser.add_argument("--initial-scale", type=float, default=0.05, help="initial action std")
+    parser.add_argument("--train-seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--eval-seeds", type=int, nargs="+", default=list(HELD_OUT_SEEDS))
+    parser.add_argument("--eval-games", type=int, default=500, help="games per held-out seed")
+    parser.add_argument("--eval-last", type=int, default=200, help="final games measured")
+    parser.add_argument("--out", type=Path, default=Path("results/marl_discrimination"))
+    args = parser.parse_args()
+    if set(args.train_seeds) & set(args.eval_seeds):
+        parser.error("training and held-out seeds must differ")
+
+    import torch
+
+    torch.set_num_threads(1)
+    args.out.mkdir(parents=True, exist_ok=True)
+    runs = []
+    for seed in args.train_seeds:
+        config = MarlConfig(
+            library=args.library,
+            agents=args.agents,
+            critic=args.critic,
+            shared=args.params == "shared",
+            intents=args.intents,
+            frames=args.frames,
+            num_samples=args.num_samples,
+            similarity=args.similarity,
+            initial_scale=args.initial_scale,
+            seed=seed,
+            log_dir=str(args.out / "tensorboard" / f"seed{seed}"),
+        )
+
+        def progress(point: dict[str, float], _model: Any, seed: int = seed) -> None:
+            print(
+                f"seed {seed} {point['frames']:7d} frames  bits/game {point['bits_per_game']:.3f}"
+                f"  distance {point['distance']:.3f} m  {point['seconds']:.0f} s",
+                flush=True,
+            )
+
+        if args.library == "sb3":
+            model, stats = train_sb3(config, progress)
+            model.save(args.out / f"model_seed{seed}")
+            make = lambda model=model, config=config: sb3_population(model, config)  # noqa: E731
+        else:
+            from torch.utils.tensorboard import SummaryWriter
+
+            writer = SummaryWriter(config.log_dir)
+            actor, critic, stats = train(config, progress, writer)
+            writer.close()
+            save(args.out / f"model_seed{seed}.pt", actor, critic, config)
+            make = lambda actor=actor, config=config: population(actor, config)  # noqa: E731
+        start = time.perf_counter()
+        held_out = measure_over(
+            make,
+            args.eval_seeds,
+            args.eval_games,
+            args.eval_last,
+            num_agents=args.agents,
+            num_samples=args.num_samples,
+        )
+        print(f"seed {seed} held out: {held_out['mean']}", flush=True)
+        runs.append(
+            {
+                "seed": seed,
+                "config": vars(config),
+                **stats,
+                "eval_seconds": time.perf_counter() - start,
+                "held_out": held_out,
+            }
+        )
+    summary = {}
+    for key in MEASURES:
+        values = [
+            r["held_out"]["mean"][key] for r in runs if r["held_out"]["mean"][key] is not None
+        ]
+        summary[key] = {
+            "mean": float(np.mean(values)) if values else None,
+            "std": float(np.std(values)) if values else None,
+            "runs": len(values),
+        }
+    results = {
+        "command": vars(args) | {"out": str(args.out)},
+        "runs": runs,
+        "summary_over_training_seeds": summary,
+    }
+    (args.out / "results.json").write_text(json.dumps(results, indent=2))
+    plot(results, args.out / "learning_curve.png")
+    for key, value in summary.items():
+        print(f"{key:22s} {value}")
+
+
+def plot(results: dict, path: Path) -> None:
+    """Training bits per game and distance against frames, one line per training seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for run in results["runs"]:
+        frames = [p["frames"] for p in run["curve"]]
+        axes[0].plot(
+            frames, [p["bits_per_game"] for p in run["curve"]], label=f"seed {run['seed']}"
+        )
+        axes[1].plot(frames, [p["distance"] for p in run["curve"]], label=f"seed {run['seed']}")
+    axes[0].set_ylabel("bits per game (training, stochastic)")
+    axes[1].set_ylabel("imitation distance (m, training)")
+    for axis in axes:
+        axis.set_xlabel("environment steps (frames)")
+        axis.legend()
+    c = results["command"]
+    name = "MAPPO" if c["critic"] == "mappo" else "IPPO"
+    figure.suptitle(
+        f"{name} ({c['library']}, {c['params']}), {c['agents']} agents, {c['intents']} intents"
+    )
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
