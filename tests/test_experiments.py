@@ -144,10 +144,16 @@ def test_same_seed_same_summary_with_one_and_two_jobs(tmp_path, monkeypatch):
     }
 
     # each run is run_once with its run_seed(seed, experiment, run), whatever the jobs
+    # (blocks.csv holds every column but the run's instrument summary, kept in instruments.json)
     rows = read_rows(tmp_path / "two" / "blocks.csv")
-    assert [row for row in rows if row["experiment"] == "fig6" and row["run"] == 1] == run_once(
-        "fig6", seed=run_seed(7, "fig6", 1), games=200, run=1
-    )
+    expected = run_once("fig6", seed=run_seed(7, "fig6", 1), games=200, run=1)
+    assert [
+        {name: value for name, value in row.items() if name != "instruments"}
+        for row in rows
+        if row["experiment"] == "fig6" and row["run"] == 1
+    ] == [{name: value for name, value in row.items() if name != "instruments"} for row in expected]
+    per_run = json.loads((tmp_path / "two" / "instruments.json").read_text())
+    assert any(entry["run"] == 1 for entry in per_run["fig6"])
 
     # a restart reuses every finished run and plays nothing
     def fail(parameters, seed):

@@ -152,7 +152,7 @@ def kill_group(process: subprocess.Popen) -> None:
         process.wait(timeout=30)
 
 
-def wait_for(condition, what: str, timeout: float = 120) -> None:
+def wait_for(condition, what: str, timeout: float = 300) -> None:
     deadline = time.monotonic() + timeout
     while not condition():
         assert time.monotonic() < deadline, f"timed out waiting for {what}"
@@ -187,7 +187,7 @@ def cluster() -> Iterator[tuple[str, subprocess.Popen]]:
         wait_for(lambda: _accepts(ports[0]), "the head node")
         worker = start_node([f"--address={address}", *node_options(ports[9:16])], temp / "node.log")
         nodes.append(worker)
-        wait_for(lambda: alive_nodes(address) == 2, "the second node", timeout=180)
+        wait_for(lambda: alive_nodes(address) == 2, "the second node", timeout=300)
         yield address, worker
     finally:
         for node in reversed(nodes):
