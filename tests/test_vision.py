@@ -40,7 +40,8 @@ def test_random_rotation_is_proper_and_translation_bounded(seed: int) -> None:
 
 
 @settings(max_examples=50, deadline=None)
-@given(seeds, st.floats(0.0, 3.0, allow_subnormal=False))  # subnormal lengths round to ulps
+# 0, or at least a nanometre: lengths near the smallest normal float round to subnormals (ulps)
+@given(seeds, st.just(0.0) | st.floats(1e-9, 3.0))
 def test_random_camera_is_deterministic_for_a_seed(seed: int, max_translation: float) -> None:
     a = Camera.random(np.random.default_rng(seed), max_translation)
     b = Camera.random(np.random.default_rng(seed), max_translation)
