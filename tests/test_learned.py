@@ -49,8 +49,8 @@ def one_torch_thread():
 def test_short_ppo_imitator_beats_random_on_held_out_seeds(one_torch_thread):
     """6144 steps of PPO (about 10 s of one CPU core) as the imitator against the paper's
     initiator, similarity reward, fixed pairing. Measured by hand with training seeds 0 to 5
-    (relative noise, the default): learned 0.88-1.05 m mean DTW distance, random 2.83 m, success
-    ratio 0.99-1.0 vs 0.87."""
+    under the relative noise (the default then; not re-measured under the physical one): learned
+    0.88-1.05 m mean DTW distance, random 2.83 m, success ratio 0.99-1.0 vs 0.87."""
     pytest.importorskip("stable_baselines3")
     model = _ppo(RoleEnv(num_games=20, reward="similarity"), seed=0)
     model.learn(6144)
