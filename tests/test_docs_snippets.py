@@ -14,41 +14,24 @@ from __future__ import annotations
 
 import ast
 import importlib.util
-import os
 import re
 import shlex
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from doc_snippets import ROOT, SLOW_MARK, markdown_blocks, run_python
 
 from baselines.cli import build_parser, main
 
-ROOT = Path(__file__).resolve().parent.parent
 DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-SLOW_MARK = "<!-- snippet: slow -->"
-_FENCE = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.DOTALL | re.MULTILINE)
 _SHELL = re.compile(r"^```(?:bash|sh|console)[ \t]*\n(.*?)^```[ \t]*$", re.DOTALL | re.MULTILINE)
 _LOOP = re.compile(r"for (\w+) in ([^;]+); do")
-
-
-def _blocks(path: Path, fence: re.Pattern[str] = _FENCE) -> list[tuple[int, str, bool]]:
-    """The blocks of one Markdown file: (line of the fence, code, marked slow)."""
-    text = path.read_text(encoding="utf-8")
-    blocks = []
-    for match in fence.finditer(text):
-        line = text.count("\n", 0, match.start()) + 1
-        before = text[: match.start()].rstrip().splitlines()
-        slow = bool(before) and before[-1].strip() == SLOW_MARK
-        blocks.append((line, match.group(1), slow))
-    return blocks
 
 
 def _snippets() -> list:
     params = []
     for path in DOCUMENTS:
-        for line, code, slow in _blocks(path):
+        for line, code, slow in markdown_blocks(path):
             name = f"{path.relative_to(ROOT)}:{line}"
             marks = [pytest.mark.slow] if slow else []
             params.append(pytest.param(code, id=name, marks=marks))
@@ -79,7 +62,7 @@ def _commands(code: str) -> list[list[str]]:
 def _documented_commands() -> list:
     params = []
     for path in DOCUMENTS:
-        for line, code, _ in _blocks(path, _SHELL):
+        for line, code, _ in markdown_blocks(path, _SHELL):
             for argv in _commands(code):
                 name = f"{path.relative_to(ROOT)}:{line}:{' '.join(argv[:2])}"
                 params.append(pytest.param(argv, id=name))
@@ -99,7 +82,7 @@ def _missing_imports(code: str) -> list[str]:
 
 def test_the_documents_have_snippets() -> None:
     # Guards the extraction itself: the README's usage section is python.
-    assert len(_blocks(ROOT / "README.md")) >= 2
+    assert len(markdown_blocks(ROOT / "README.md")) >= 2
 
 
 def test_shell_commands_are_found_and_loops_unrolled() -> None:
@@ -119,7 +102,7 @@ def test_the_slow_mark_is_read(tmp_path: Path) -> None:
     text = f"x\n\n{SLOW_MARK}\n```python\nprint(1)\n```\n\n```python\nprint(2)\n```\n"
     document = tmp_path / "probe.md"
     document.write_text(text, encoding="utf-8")
-    assert [(line, code, slow) for line, code, slow in _blocks(document)] == [
+    assert [(line, code, slow) for line, code, slow in markdown_blocks(document)] == [
         (4, "print(1)\n", True),
         (8, "print(2)\n", False),
     ]
@@ -130,21 +113,7 @@ def test_snippet_runs(code: str) -> None:
     missing = _missing_imports(code)
     if missing:
         pytest.skip(f"optional libraries not installed: {', '.join(missing)}")
-    environment = dict(os.environ)
-    # The checkout under test wins over any installed copy of the project.
-    environment["PYTHONPATH"] = os.pathsep.join(
-        [str(ROOT), *filter(None, [environment.get("PYTHONPATH")])]
-    )
-    environment.setdefault("MPLBACKEND", "Agg")
-    result = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=ROOT,
-        env=environment,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
+    result = run_python(code)
     assert result.returncode == 0, f"snippet failed:\n{code}\n--- stderr ---\n{result.stderr}"
 
 

@@ -23,6 +23,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from processes import children, live_members
 
 from baselines.cli import main
 from baselines.reproduction import runs
@@ -66,32 +67,6 @@ def stored(directory: Path) -> list[Path]:
 
 def temporary_files(directory: Path) -> list[Path]:
     return list(directory.rglob(".tmp-*"))
-
-
-def children(pid: int) -> list[int]:
-    """Return the live child processes of ``pid`` that are sweep workers (Linux /proc)."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-            command = (stat.parent / "cmdline").read_bytes()
-        except OSError:
-            continue
-        if int(fields[1]) == pid and fields[0] != "Z" and b"spawn_main" in command:
-            found.append(int(stat.parent.name))
-    return found
-
-
-def live_members(group: int) -> list[int]:
-    members = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == group and fields[0] != "Z":
-            members.append(int(stat.parent.name))
-    return members
 
 
 @contextlib.contextmanager

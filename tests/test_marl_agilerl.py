@@ -7,51 +7,30 @@ AgileRL pins PettingZoo < 1.27, so it lives in a virtual environment of its own 
 from __future__ import annotations
 
 import importlib.util
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from doc_snippets import ROOT, markdown_blocks, run_python
 from pettingzoo.test import api_test, parallel_api_test
 
 from imitation_env import imitation_game_v0
 
-ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.skipif(
     importlib.util.find_spec("agilerl") is None, reason="AgileRL is not installed here"
 )
 
 
 def _readme_block(library: str) -> str:
-    """The README's python block that imports ``library`` (the snippet test's own extraction)."""
-    spec = importlib.util.spec_from_file_location(
-        "snippets", ROOT / "tests" / "test_docs_snippets.py"
-    )
-    snippets = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(snippets)
+    """The README's python block that imports ``library``."""
     blocks = [
-        code for _, code, _ in snippets._blocks(ROOT / "README.md") if f"from {library}" in code
+        code for _, code, _ in markdown_blocks(ROOT / "README.md") if f"from {library}" in code
     ]
     assert len(blocks) == 1, f"expected one README block importing {library}, got {len(blocks)}"
     return blocks[0]
 
 
 def test_the_readme_agilerl_block_runs():
-    environment = dict(os.environ)
-    environment["PYTHONPATH"] = os.pathsep.join(
-        [str(ROOT), *filter(None, [environment.get("PYTHONPATH")])]
-    )
-    result = subprocess.run(
-        [sys.executable, "-c", _readme_block("agilerl")],
-        cwd=ROOT,
-        env=environment,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
+    result = run_python(_readme_block("agilerl"))
     assert result.returncode == 0, result.stderr
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from processes import live_members
 
 from baselines.agents.parameters import GameParameters
 from baselines.cli import main as sweep_main
@@ -333,19 +334,6 @@ def test_one_sweep_per_directory(tmp_path):
 def records(directory: Path) -> list[Path]:
     """Return the run records in a sweep directory (not the temporary files)."""
     return [p for p in (directory / "runs").glob("*.json") if not p.name.startswith(".tmp-")]
-
-
-def live_members(group: int) -> list[int]:
-    """Return the live (not zombie) processes of a process group (Linux /proc; [] elsewhere)."""
-    members = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == group and fields[0] != "Z":
-            members.append(int(stat.parent.name))
-    return members
 
 
 def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
