@@ -89,6 +89,8 @@ SIZES = {
     "max_cycles": (1, None),
 }
 OPTIONAL = ("max_cycles",)  # None is valid too
+# The env's public property reading each argument back, where its name differs from the argument's.
+READBACK = {"num_agents": "max_num_agents", "max_cycles": "cycle_limit"}
 NOISES = ("execution_noise", "observation_noise")
 
 
@@ -176,13 +178,12 @@ def test_the_constructor_accepts_exactly_the_valid_arguments(kwargs, parallel):
         assert any(name in str(error) for name in bad), (bad, str(error))
         return
     assert not bad, f"invalid {bad} accepted: {kwargs}"
-    game = env.game
     for name in [*BOOLEANS, *SIZES]:
         if kwargs.get(name) is not None:
-            value = getattr(game, name)
+            value = getattr(env, READBACK.get(name, name))
             assert type(value) is (bool if name in BOOLEANS else int)
             assert value == kwargs[name]
-    assert env.possible_agents == [f"agent_{i}" for i in range(game.num_agents)]
+    assert env.possible_agents == [f"agent_{i}" for i in range(kwargs.get("num_agents", 2))]
 
 
 # -- random call sequences -----------------------------------------------------------------------

@@ -117,7 +117,7 @@ def test_consumers_use_only_the_versioned_environment() -> None:
 
 def test_consumers_do_not_read_the_games_internals() -> None:
     """The env's state is read through its public properties, never through its private game."""
-    internals = re.compile(r"\b(?:unwrapped|raw|raw_env\(\))\." + "game" + r"\b")
+    internals = re.compile(r"\b(?:unwrapped|raw|env|penv|raw_env\(\))\." + "game" + r"\b")
     offenders = [
         f"{path.relative_to(ROOT)}:{number}"
         for folder in ("baselines", "examples", "benchmarks", "tests")

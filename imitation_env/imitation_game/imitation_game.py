@@ -808,6 +808,16 @@ class _Readouts:
         return self.game.arm
 
     @property
+    def feedback(self) -> bool:
+        """Whether the imitator observes the verdict (the game of section 3) or not (section 5.2)."""
+        return self.game.feedback
+
+    @property
+    def calibrated(self) -> bool:
+        """Whether every agent knows its camera's transform (``Body.to_action_frame``)."""
+        return self.game.calibrated
+
+    @property
     def num_samples(self) -> int:
         """T, the number of samples of every trajectory and observation."""
         return self.game.num_samples
@@ -816,6 +826,14 @@ class _Readouts:
     def num_games(self) -> int:
         """The number of games of an episode."""
         return self.game.num_games
+
+    # Not named ``max_cycles``: PettingZoo's ``parallel_api_test`` assigns ``env.max_cycles =
+    # num_cycles`` before it runs, which a read-only property refuses (AttributeError), and a
+    # writable one would let that assignment change the limit of a running episode.
+    @property
+    def cycle_limit(self) -> int | None:
+        """The constructor's ``max_cycles``: the steps after which every agent is truncated, or None."""
+        return self.game.max_cycles
 
     @property
     def games_played(self) -> int:
