@@ -19,8 +19,8 @@ def test_switches_must_be_real_booleans(name, value):
 @pytest.mark.parametrize("value", [True, False, np.bool_(True), np.bool_(False)])
 def test_switches_take_bools_and_numpy_bools(value):
     env = imitation_game_v0.raw_env(feedback=value, calibrated=value)
-    assert env.game.feedback is bool(value)
-    assert env.game.calibrated is bool(value)
+    assert env.feedback is bool(value)
+    assert env.calibrated is bool(value)
 
 
 @pytest.mark.parametrize("name", ["execution_noise", "observation_noise"])
