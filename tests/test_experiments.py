@@ -147,13 +147,15 @@ def test_same_seed_same_summary_with_one_and_two_jobs(tmp_path, monkeypatch):
     # (blocks.csv holds every column but the run's instrument summary, kept in instruments.json)
     rows = read_rows(tmp_path / "two" / "blocks.csv")
     expected = run_once("fig6", seed=run_seed(7, "fig6", 1), games=200, run=1)
+    summary = json.loads(expected[-1]["instruments"])
     assert [
         {name: value for name, value in row.items() if name != "instruments"}
         for row in rows
         if row["experiment"] == "fig6" and row["run"] == 1
     ] == [{name: value for name, value in row.items() if name != "instruments"} for row in expected]
     per_run = json.loads((tmp_path / "two" / "instruments.json").read_text())
-    assert any(entry["run"] == 1 for entry in per_run["fig6"])
+    (run_1,) = [entry for entry in per_run["fig6"] if entry["run"] == 1]
+    assert {name: value for name, value in run_1.items() if name not in ("run", "seed")} == summary
 
     # a restart reuses every finished run and plays nothing
     def fail(parameters, seed):
