@@ -10,6 +10,7 @@ from scipy import stats
 
 from imitation_env.noise import OPTICAL_CENTRE, Noise, NoiseAnchor, perturb_kernel
 from imitation_env.robot import Arm
+from imitation_env.seeding import child_seed
 from imitation_env.vision import Camera
 
 ARM = Arm()
@@ -95,7 +96,7 @@ def test_physical_observation_noise_commutes_with_a_change_of_frame() -> None:
     noise = Noise(0.05, "physical")
     for _ in range(50):
         rotation, translation = random_rigid(rng)
-        seed = int(rng.integers(2**32))
+        seed = child_seed(rng)
         in_world = perturb(noise, POINTS, seed, "observation")
         in_frame = noise.perturb(
             POINTS @ rotation.T + translation,
@@ -157,7 +158,7 @@ def test_physical_observation_noise_size_is_the_same_for_every_random_camera() -
     rms = {"physical": [], "relative": []}
     for _ in range(100):
         camera = Camera.random(rng)
-        seed = int(rng.integers(2**32))
+        seed = child_seed(rng)
         for mode, values in rms.items():
             moved = noise_in_frame(
                 Noise(0.05, mode), "observation", camera.rotation, camera.translation, seed

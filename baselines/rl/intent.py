@@ -33,6 +33,7 @@ from baselines.agents.policy import Policy
 from imitation_env.body import Body
 from imitation_env.flat import RoleCodec
 from imitation_env.imitation_game_v0 import Phase
+from imitation_env.seeding import child_seed
 
 __all__ = ["IntentParallel", "IntentPolicy", "with_intent"]
 
@@ -118,7 +119,7 @@ class IntentPolicy(Policy):
         """Seat the actor: a fresh codec, and an intent stream seeded from ``body.rng``."""
         super().bind(agent, body, action_space)
         self.codec = RoleCodec("any", body.num_samples, action_space, self.frame)
-        self.rng = np.random.default_rng(int(body.rng.integers(2**63)))
+        self.rng = np.random.default_rng(child_seed(body.rng))
 
     def act(self, observation: Mapping[str, Any]) -> np.ndarray:
         """Return the game's action (7,) float32 for this turn."""
