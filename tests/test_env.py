@@ -206,6 +206,47 @@ def test_episode_ends_after_num_games_with_truncation():
     assert infos["agent_0"]["game"] == 3
 
 
+def test_max_cycles_reads_back_as_cycle_limit_and_truncates():
+    for make in (imitation_game_v0.raw_env, imitation_game_v0.parallel_env):
+        assert make().cycle_limit is None
+        assert make(max_cycles=5).cycle_limit == 5
+    env = imitation_game_v0.parallel_env(num_games=100, max_cycles=5)
+    env.reset(seed=0)
+    steps = 0
+    while env.agents:
+        env.step({a: env.action_space(a).sample() for a in env.agents})
+        steps += 1
+    assert steps == env.cycle_limit
+
+
+def test_has_reset_follows_the_first_successful_reset():
+    env = imitation_game_v0.env()
+    assert env.has_reset is False
+    with pytest.raises(ValueError, match="seed"):
+        env.reset(seed=-1)
+    assert env.has_reset is False  # a refused reset is no reset
+    env.reset(seed=0)
+    assert env.has_reset is True
+
+
+def test_cumulative_rewards_are_what_last_reports_and_a_copy():
+    env = imitation_game_v0.env(num_games=3)
+    with pytest.raises(AttributeError, match="before reset"):
+        _ = env.unwrapped.cumulative_rewards
+    env.reset(seed=1)
+    env.action_space(env.agent_selection).seed(0)
+    for _ in env.agent_iter(12):
+        _, reward, termination, truncation, _ = env.last()
+        cumulative = env.unwrapped.cumulative_rewards
+        assert set(cumulative) == set(env.agents)
+        assert cumulative[env.agent_selection] == reward
+        cumulative[env.agent_selection] = 99.0  # a copy: the env's own sums are untouched
+        assert env.unwrapped.cumulative_rewards[env.agent_selection] == reward
+        env.step(
+            None if termination or truncation else env.action_space(env.agent_selection).sample()
+        )
+
+
 def test_same_seed_same_games_and_different_seed_differs():
     def run(seed):
         env = imitation_game_v0.parallel_env(num_agents=5, num_games=20)

@@ -261,10 +261,10 @@ def fingerprint(env: Any) -> str:
     return repr(
         (
             getattr(raw, "agents", None),
-            raw.__dict__.get("agent_selection"),
-            raw.__dict__.get("_cumulative_rewards"),
-            raw.__dict__.get("truncations"),
-            getattr(env, "_has_reset", None),
+            getattr(raw, "agent_selection", None),
+            getattr(raw, "cumulative_rewards", None),
+            getattr(raw, "truncations", None),
+            getattr(env, "has_reset", None),  # the AEC env's order check
             raw.phase,
             raw.games_played,
             raw.np_random.bit_generator.state,
@@ -280,7 +280,7 @@ def in_space(env: Any, agent: str, observation: Any) -> bool:
 def check_observations_aec(env: Any) -> list[Any]:
     """Check the documented state of an AEC env after a successful call; return what it shows."""
     raw = env.unwrapped
-    if not getattr(env, "_has_reset", False):
+    if not env.has_reset:
         return []
     agents = raw.agents
     assert agents == [a for a in raw.possible_agents if a in agents]  # a sublist, in order
@@ -323,7 +323,7 @@ def apply_aec(env: Any, data: DataObject, operations: int, seeded: list[bool]) -
                 ]
             )
         )
-        has_reset = env._has_reset
+        has_reset = env.has_reset
         dead = has_reset and env.agents and env.truncations[env.agent_selection]
         if operation == "reset":
             seed = good_seed(data) if not seeded[0] or data.draw(st.booleans()) else None

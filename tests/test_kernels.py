@@ -8,11 +8,18 @@ values, same random stream state afterwards.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import imitation_env
 from imitation_env.body import Body
 from imitation_env.noise import Noise, NoiseAnchor
 from imitation_env.robot import HAND_PITCH, Arm
@@ -36,9 +43,13 @@ def twins(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
     return np.random.default_rng(seed), np.random.default_rng(seed)
 
 
+def camera(seed: int) -> Camera:
+    """The camera of ``body(noise, seed)``."""
+    return Camera.random(np.random.default_rng(seed))
+
+
 def body(noise: Noise, seed: int) -> Body:
-    camera = Camera.random(np.random.default_rng(seed))
-    return Body(ARM, camera, T, noise, noise, True, np.random.default_rng(seed + 1))
+    return Body(ARM, camera(seed), T, noise, noise, True, np.random.default_rng(seed + 1))
 
 
 def points(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -95,7 +106,8 @@ def reference_solve(arm: Arm, x: float, y: float, z: float) -> tuple[float, ...]
         base = hi[0] if past_high <= before_low else lo[0]
     radius = math.hypot(x, y)
     rise = z + (g.hand - g.base_height)
-    distance = min(max(math.hypot(radius, rise), arm._d_min), arm._d_max)
+    reach_min, reach_max = float(arm.record["reach_min"][0]), float(arm.record["reach_max"][0])
+    distance = min(max(math.hypot(radius, rise), reach_min), reach_max)
     elevation = math.atan2(rise, radius)
     cos_elbow = min(max((distance * distance - (a * a + b * b)) / (2 * a * b), -1.0), 1.0)
     elbow = -math.acos(cos_elbow)
@@ -157,13 +169,12 @@ def test_execute_equals_noise_then_trajectory(noise):
 @pytest.mark.parametrize("noise", NOISES, ids=repr)
 @pytest.mark.parametrize("shape", [(T, 3), (3,), (2, T, 3)])
 def test_observe_equals_camera_noise_clip_cast(noise, shape):
-    b = body(noise, 13)
+    b, its_camera = body(noise, 13), camera(13)
     for seed in range(20):
         r1, r2 = twins(seed)
         world = points(np.random.default_rng(seed + 9), math.prod(shape) // 3).reshape(shape)
-        camera = b._camera
-        anchor = ANCHOR.moved(camera.rotation, camera.translation)
-        seen = noise.perturb(camera.to_camera(world), anchor, r2, role="observation")
+        anchor = ANCHOR.moved(its_camera.rotation, its_camera.translation)
+        seen = noise.perturb(its_camera.to_camera(world), anchor, r2, role="observation")
         expected = np.clip(seen, -OBSERVATION_BOUND, OBSERVATION_BOUND).astype(np.float32)
         np.testing.assert_array_equal(b.observe(world, r1), expected, strict=True)
         assert same_state(r1, r2)
@@ -210,16 +221,64 @@ def test_camera_kernels_are_the_rigid_transform_and_its_inverse():
     np.testing.assert_allclose(camera.to_world(seen), world, atol=1e-15)
 
 
-def test_the_fused_kernels_cache_key_holds_the_called_modules_sources():
-    # numba keys a cached kernel on its bytecode and its closure; the body's kernels close over the
-    # digest of noise, robot and vision (so a change there recompiles them) and over nothing else
-    # (a function in the closure would make the key differ in every process).
-    from imitation_env import body as body_module
+# Plays one fused turn and each of its parts, so that every kernel of the body is compiled (or
+# loaded from numba's cache), from the package copy on PYTHONPATH.
+_PLAY = """
+import numpy as np, os, imitation_env
+from imitation_env.body import Body
+from imitation_env.noise import Noise
+from imitation_env.robot import Arm
+from imitation_env.vision import Camera
 
-    for kernel in (body_module._perturb, body_module._execute, body_module._observe,
-                   body_module._perform):  # fmt: skip
-        cells = [cell.cell_contents for cell in kernel.py_func.__closure__]
-        assert cells == [body_module._SOURCES]
+assert imitation_env.__file__.startswith(os.environ["PACKAGE_COPY"]), imitation_env.__file__
+body = Body(Arm(), Camera.random(np.random.default_rng(0)), 5, Noise(), Noise(), True,
+            np.random.default_rng(1))
+action = body.random_action()[:6]
+body.perform(action, body, np.random.default_rng(2))
+body.observe(body.execute(action))
+"""
+FUSED_KERNELS = ("perturb", "execute", "observe", "perform")
+
+
+def _play_and_read_the_cache(copy: Path, cache: Path) -> dict[str, dict[str, str]]:
+    """Run :data:`_PLAY` on the package copy; return each body kernel's cache files (name: digest)."""
+    env = {**os.environ, "PYTHONPATH": str(copy), "PACKAGE_COPY": str(copy),
+           "NUMBA_CACHE_DIR": str(cache), "NUMBA_NUM_THREADS": "1"}  # fmt: skip
+    env.pop("NUMBA_DISABLE_JIT", None)
+    subprocess.run([sys.executable, "-c", _PLAY], env=env, cwd=copy, check=True)
+    files: dict[str, dict[str, str]] = {kernel: {} for kernel in FUSED_KERNELS}
+    for path in cache.rglob("body.*"):  # body._kernels.locals.NAME-LINE.py311[.k].nb[ic]
+        for kernel in FUSED_KERNELS:
+            if f".{kernel}-" in path.name:
+                files[kernel][path.name] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return files
+
+
+@pytest.mark.slow
+def test_the_fused_kernels_cache_is_reused_and_follows_the_called_modules(tmp_path):
+    """numba's cache of the body's kernels: reused by a second process, renewed when a module changes.
+
+    numba keys a cached kernel on its own file only, so the body's kernels (which inline the
+    kernels of noise, robot and vision) must be recompiled when one of those modules changes; and
+    their key must be the same in every process, or every process would compile them again.
+    """
+    copy, cache = tmp_path / "copy", tmp_path / "cache"
+    shutil.copytree(
+        Path(imitation_env.__file__).parent,
+        copy / "imitation_env",
+        ignore=shutil.ignore_patterns("__pycache__"),
+    )
+    first = _play_and_read_the_cache(copy, cache)
+    assert all(first[kernel] for kernel in FUSED_KERNELS), {k: list(v) for k, v in first.items()}
+    assert _play_and_read_the_cache(copy, cache) == first  # loaded, not compiled again
+    before = first
+    for module in ("noise", "robot", "vision"):
+        with (copy / "imitation_env" / f"{module}.py").open("a") as source:
+            source.write("\n# a change of the source, not of the code\n")
+        after = _play_and_read_the_cache(copy, cache)
+        for kernel in FUSED_KERNELS:
+            assert after[kernel] != before[kernel], f"{module} changed, {kernel} was not recompiled"
+        before = after
 
 
 @pytest.mark.parametrize(

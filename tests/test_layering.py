@@ -126,3 +126,102 @@ def test_consumers_do_not_read_the_games_internals() -> None:
         if internals.search(line)
     ]
     assert offenders == []
+
+
+# Private names a consumer may use: a process's hard exit (the standard library's documented
+# ``os._exit``), and the benchmarks' own helper module, imported only by the scripts beside it.
+PUBLIC_EXCEPTIONS = {"os._exit", "import _machine"}
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def private_reads(source: str, consumer: bool) -> list[str]:
+    """Every place ``source`` reaches into another module's or object's private names.
+
+    A consumer (tests, examples, benchmarks, ``baselines``) reads no ``x._name`` of anything but
+    ``self``/``cls``, neither directly nor through ``getattr``/``__dict__``, and imports no private
+    name or module. Inside ``imitation_env`` (``consumer=False``) an object may read the privates
+    of another of its class, but no module imports another's private names or reads
+    ``module._name``.
+    """
+    tree = ast.parse(source)
+    modules = {
+        (alias.asname or alias.name).split(".")[0]
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Import | ast.ImportFrom)
+        for alias in node.names
+    }
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            path = [*(node.module or "").split("."), *(alias.name for alias in node.names)]
+            found += [f"{node.lineno}: import {name}" for name in path if _private(name)]
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                found += [
+                    f"{node.lineno}: import {n}" for n in alias.name.split(".") if _private(n)
+                ]
+        elif isinstance(node, ast.Attribute) and _private(node.attr):
+            owner = node.value
+            if isinstance(owner, ast.Name) and owner.id in ("self", "cls"):
+                continue
+            if consumer or (isinstance(owner, ast.Name) and owner.id in modules):
+                found.append(f"{node.lineno}: {ast.unparse(owner)}.{node.attr}")
+        elif consumer and isinstance(node, ast.Call):
+            strings = [a.value for a in node.args[1:2] if isinstance(a, ast.Constant)]
+            target = node.func
+            by_name = isinstance(target, ast.Name) and target.id in ("getattr", "hasattr")
+            dict_get = (
+                isinstance(target, ast.Attribute)
+                and target.attr == "get"
+                and isinstance(target.value, ast.Attribute)
+                and target.value.attr == "__dict__"
+            )
+            if dict_get:
+                strings = [a.value for a in node.args[:1] if isinstance(a, ast.Constant)]
+            first = node.args[0] if node.args else None
+            owner_is_self = isinstance(first, ast.Name) and first.id in ("self", "cls")
+            if (by_name and not owner_is_self) or dict_get:
+                found += [
+                    f"{node.lineno}: {ast.unparse(node)}"
+                    for s in strings
+                    if isinstance(s, str) and _private(s)
+                ]
+    return [place for place in found if place.split(": ", 1)[1] not in PUBLIC_EXCEPTIONS]
+
+
+@pytest.mark.parametrize(
+    ("source", "consumer", "expected"),
+    [
+        ("arm._d_min", True, ["1: arm._d_min"]),
+        ("b = body_module._perturb", True, ["1: body_module._perturb"]),
+        ("from imitation_env.robot import Arm, _elevation_bounds", True,
+         ["1: import _elevation_bounds"]),
+        ("has = getattr(env, '_has_reset', None)", True,
+         ["1: getattr(env, '_has_reset', None)"]),
+        ("x = raw.__dict__.get('_cumulative_rewards')", True,
+         ["1: raw.__dict__.get('_cumulative_rewards')"]),
+        ("import imitation_env._x as y", True, ["1: import _x"]),
+        ("self._rng = rng\nold = getattr(self, '_actions', None)", True, []),
+        ("os._exit(3)\nfrom _machine import print_machine", True, []),
+        ("camera = observer._camera", False, []),
+        ("from imitation_env import robot\nrobot._record(g)", False, ["2: robot._record"]),
+        ("from imitation_env.robot import _record", False, ["1: import _record"]),
+        ("x = env.unwrapped.__dict__", True, []),
+    ],
+)  # fmt: skip
+def test_the_private_check_sees_every_way_in(source: str, consumer: bool, expected: list[str]):
+    assert private_reads(source, consumer) == expected
+
+
+def test_nothing_reads_another_modules_privates() -> None:
+    """Consumers and tests use public names only; the environment's modules too, between them."""
+    offenders = [
+        f"{path.relative_to(ROOT)}:{place}"
+        for folder in ("imitation_env", "baselines", "examples", "benchmarks", "tests")
+        for path in sorted((ROOT / folder).rglob("*.py"))
+        for place in private_reads(path.read_text(encoding="utf-8"), folder != "imitation_env")
+    ]
+    assert offenders == []

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from imitation_env.robot import HAND_PITCH, Arm, ArmGeometry, _elevation_bounds
+from imitation_env.robot import HAND_PITCH, Arm, ArmGeometry, elevation_bounds_into
 
 ARM = Arm()
 G = ARM.geometry
@@ -181,7 +181,8 @@ def test_workspace_boundary_agrees_with_the_inverse_kinematics() -> None:
         - [0, 0, G.base_height]
     )
     d = np.linspace(d_min, G.upper_arm + G.forearm, 101)
-    low, high = _elevation_bounds(ARM.record, d)
+    low, high = np.empty_like(d), np.empty_like(d)
+    elevation_bounds_into(ARM.record, d, low, high)
     for base in (G.joint_low[0], 0.0, G.joint_high[0]):
         for elevation, outward in ((low, -1e-4), (high, 1e-4)):
             for di, ei in zip(d, elevation, strict=True):

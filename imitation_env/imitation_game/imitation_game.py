@@ -945,6 +945,14 @@ class raw_env(_Readouts, AECEnv):
     def observe(self, agent: str) -> dict[str, Any] | np.ndarray:
         return self.game.observe(agent)
 
+    @property
+    def cumulative_rewards(self) -> dict[str, float]:
+        """A copy of each agent's reward summed since it last acted (what ``last()`` reports for the
+        acting agent); AttributeError before the first reset, like ``agents``."""
+        if "_cumulative_rewards" not in self.__dict__:
+            raise AttributeError("cumulative_rewards cannot be read before reset")
+        return dict(self._cumulative_rewards)
+
     def step(self, action: Any) -> None:
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
@@ -1082,6 +1090,12 @@ class _OrderEnforcing(OrderEnforcingWrapper):
 
     _has_reset: bool
     _has_updated: bool
+
+    @property
+    def has_reset(self) -> bool:
+        """Whether the env has been reset (successfully) at least once: before, PettingZoo's
+        order checks refuse ``step``, ``observe``, ``render``, ``state`` and the agents' data."""
+        return self._has_reset
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
         has_reset, has_updated = self._has_reset, self._has_updated
