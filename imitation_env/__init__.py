@@ -8,8 +8,11 @@ Modules, in the order data flows (no module imports one further down this list):
 * :mod:`imitation_env.vision`: what a camera reports: a rigid transform of the world.
 * :mod:`imitation_env.dtw`: Dynamic Time Warping, nearest prototype, all-pairs distances.
 * :mod:`imitation_env.body`: one agent's arm, camera, noise and random stream.
+* :mod:`imitation_env.protocol`: the game's vocabulary: phases, verdicts, the layout of an action.
 * :mod:`imitation_env.motions`: ground truth about motions: same-motion threshold, distinct motions,
   the discrimination verdict.
+* :mod:`imitation_env.flat`: flat observations and normalised actions for MARL libraries.
+* :mod:`imitation_env.rendering`: pictures of a game (matplotlib).
 * :mod:`imitation_env.imitation_game_v0`: the game's protocol as PettingZoo AEC and parallel envs.
 * :mod:`imitation_env.wrappers`: action clipping for users who prefer it to errors.
 

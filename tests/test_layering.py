@@ -225,3 +225,41 @@ def test_nothing_reads_another_modules_privates() -> None:
         for place in private_reads(path.read_text(encoding="utf-8"), folder != "imitation_env")
     ]
     assert offenders == []
+
+
+def _design_rows() -> list[str]:
+    """The paths in the first column of the README's Design table, in order."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("\n## Design\n", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"^\| `([^`]+)` \|", section, flags=re.MULTILINE)
+
+
+def test_the_readme_design_table_names_every_module_and_subpackage() -> None:
+    rows = _design_rows()
+    package = ROOT / "imitation_env"
+    tree = [
+        f"imitation_env/{path.name}" + ("/" if path.is_dir() else "")
+        for path in sorted(package.iterdir())
+        if (path.suffix == ".py" and path.name != "__init__.py")
+        or (path.is_dir() and (path / "__init__.py").exists())
+    ]
+    baselines = [f"baselines/{layer}/" for layer in LAYERS[:-1]] + ["baselines/cli.py"]
+    assert sorted(rows) == sorted([*tree, *baselines])
+    assert [row for row in rows if row.startswith("baselines/")] == baselines  # layer order
+
+
+def test_imitation_env_modules_import_only_the_rows_above_them() -> None:
+    """Data flows down the README's Design table: a module imports only modules listed above it."""
+    order = [row.removesuffix("/").removesuffix(".py").replace("/", ".") for row in _design_rows()]
+    order = [name for name in order if name.startswith("imitation_env.")]
+    offenders = []
+    for position, name in enumerate(order):
+        path = ROOT / (name.replace(".", "/") + ".py")
+        files = sorted(path.with_suffix("").rglob("*.py")) if not path.exists() else [path]
+        above = set(order[:position])
+        for file in files:
+            for imported in _imports(file):
+                inside = [m for m in order if imported == m or imported.startswith(m + ".")]
+                if inside and inside[0] != name and inside[0] not in above:
+                    offenders.append(f"{file.relative_to(ROOT)} imports {imported}")
+    assert offenders == []

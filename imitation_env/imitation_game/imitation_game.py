@@ -748,6 +748,8 @@ class _Game:
 
     def render_frame(self) -> np.ndarray:
         """Return an RGB picture (H, W, 3) uint8 of the arm and of the latest game's trajectories."""
+        # Imported here, not at the top: it loads matplotlib, which an env that never renders
+        # (every training and reproduction run) does not need.
         from imitation_env.rendering import render_game
 
         record = self.record
