@@ -1,9 +1,40 @@
-"""Live processes read from Linux's /proc, for the tests that kill sweeps and check what is left."""
+"""Sweeps run as processes of their own, and live processes read from Linux's /proc, for the tests
+that kill sweeps and check what is left."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@contextlib.contextmanager
+def sweep_process(arguments: list[str]) -> Iterator[subprocess.Popen]:
+    """Run ``imitation-game sweep ARGUMENTS`` (this tree's code) in a session of its own.
+
+    Yields the driver's ``Popen`` (stderr piped, stdout discarded); on exit kills the whole
+    session (driver and workers) with SIGKILL, reaps the driver and closes its stderr.
+    """
+    command = [sys.executable, "-m", "baselines.cli", "sweep", *arguments]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *sys.path])}
+    process = subprocess.Popen(
+        command, cwd=ROOT, env=env, start_new_session=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    try:
+        yield process
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+        assert process.stderr is not None
+        process.stderr.close()
 
 
 def _live() -> Iterator[tuple[int, list[str], Path]]:

@@ -23,7 +23,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from processes import children, live_members
+from processes import children, live_members, sweep_process
 
 from baselines.cli import main
 from baselines.reproduction import runs
@@ -69,22 +69,9 @@ def temporary_files(directory: Path) -> list[Path]:
     return list(directory.rglob(".tmp-*"))
 
 
-@contextlib.contextmanager
-def sweep_process(out: Path) -> Iterator[subprocess.Popen]:
-    command = [sys.executable, "-m", "baselines.cli", "sweep", "--out", str(out), "--jobs", "2",
-               "--no-progress", *FLAGS]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *sys.path])}
-    process = subprocess.Popen(
-        command, cwd=ROOT, env=env, start_new_session=True,
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-    )  # fmt: skip
-    try:
-        yield process
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGKILL)
-        process.wait()
-        process.stderr.close()
+def faults_sweep(out: Path) -> contextlib.AbstractContextManager[subprocess.Popen]:
+    """The faults sweep (``FLAGS``) in a process of its own, two workers, writing to ``out``."""
+    return sweep_process(["--out", str(out), "--jobs", "2", "--no-progress", *FLAGS])
 
 
 def random_moment(process: subprocess.Popen, out: Path) -> bool:
@@ -130,7 +117,7 @@ def test_a_sweep_interrupted_at_a_random_moment_resumes_to_the_same_runs(
     fault, reference, tmp_path, capsys
 ):
     out = tmp_path / "sweep"
-    with sweep_process(out) as process:
+    with faults_sweep(out) as process:
         if random_moment(process, out):
             if fault == "kill worker":
                 workers = []

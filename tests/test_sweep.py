@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import os
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from processes import live_members
+from processes import live_members, sweep_process
 
 from baselines.agents.parameters import GameParameters
 from baselines.cli import main as sweep_main
@@ -338,17 +335,12 @@ def records(directory: Path) -> list[Path]:
 
 def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
     out = tmp_path / "sweep"
-    command = [
-        sys.executable, "-m", "baselines.cli", "sweep", "--out", str(out), "--jobs", "2",
-        "--no-progress", "--seeds", "2", "--set", "experiment=fig2", "--set", "games=200",
+    arguments = [
+        "--out", str(out), "--jobs", "2", "--no-progress", "--seeds", "2",
+        "--set", "experiment=fig2", "--set", "games=200",
         "--grid", "noise=0.0,0.1", "--grid", "num_agents=2,3", "--name", "small",
     ]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), *sys.path])}
-    process = subprocess.Popen(
-        command, cwd=ROOT, env=env, start_new_session=True,
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-    )  # fmt: skip
-    try:
+    with sweep_process(arguments) as process:
         deadline = time.monotonic() + 60
         while len(records(out)) < 2:
             assert process.poll() is None, process.stderr.read().decode()
@@ -362,10 +354,6 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
             time.sleep(0.05)
         else:
             pytest.fail(f"worker processes {live_members(process.pid)} outlived the killed sweep")
-    finally:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(process.pid, signal.SIGKILL)
-        process.stderr.close()
     stored = records(out)
     assert 2 <= len(stored) < 8, "the sweep was killed before it finished"
     # what a kill between write and rename, or a damaged file, leaves behind
@@ -373,7 +361,7 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
     (out / "runs" / "0123456789abcdef01234567.json").write_text("not json")
 
     # restart: the same command line, in this process and serially (spawning is slow on 2 cores)
-    assert sweep_main([*command[3:], "--backend", "serial"]) == 0
+    assert sweep_main(["sweep", *arguments, "--backend", "serial"]) == 0
     printed = capsys.readouterr().out
     assert f"({8 - len(stored)} now, {len(stored)} already)" in printed
     assert "cleaned 1 temporary file(s); moved 1 invalid record(s)" in printed
