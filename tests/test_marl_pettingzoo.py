@@ -1,7 +1,9 @@
 """PettingZoo's own tests over every obs_type x action_type x N x feedback x calibrated.
 
-The full matrix (32 configurations x 8 checks) is the slow tier; the default run takes a slice that
-covers every value of every axis at least once, the flat and normalised modes in both APIs.
+The full matrix (32 configurations; 24 for the api, parallel api, seed and render checks, which
+tests/test_env.py runs on the 8 Dict-and-metres ones) is the slow tier; the default run takes a
+slice that covers every value of every axis at least once, the flat and normalised modes in both
+APIs.
 """
 
 from __future__ import annotations
@@ -57,26 +59,27 @@ def _matrix(default_slice: set) -> list:
 
 
 MATRIX = _matrix(SLICE)
-# tests/test_env.py renders every Dict-and-metres variant already (the picture is of the game,
-# whatever the encodings): the render matrix is the other 24.
-RENDER_MATRIX = [
+# tests/test_env.py runs PettingZoo's api, parallel api, seed and render tests on every
+# Dict-and-metres variant already (longer episodes, in the default run): those tests take the
+# other 24 here. (The picture rendered is of the game, whatever the encodings.)
+OTHER_ENCODINGS = [
     p for p in MATRIX if (p.values[0]["obs_type"], p.values[0]["action_type"]) != ("dict", "metres")
 ]
 # The benchmark runs 5 s whatever the configuration: one in the default run.
 BENCHMARK_MATRIX = _matrix({("flat", "normalized", 2, True, True)})
 
 
-@pytest.mark.parametrize("kwargs", MATRIX)
+@pytest.mark.parametrize("kwargs", OTHER_ENCODINGS)
 def test_api(kwargs):
     api_test(imitation_game_v0.env(num_games=120, **kwargs), num_cycles=600)
 
 
-@pytest.mark.parametrize("kwargs", MATRIX)
+@pytest.mark.parametrize("kwargs", OTHER_ENCODINGS)
 def test_parallel_api(kwargs):
     parallel_api_test(imitation_game_v0.parallel_env(num_games=120, **kwargs), num_cycles=600)
 
 
-@pytest.mark.parametrize("kwargs", MATRIX)
+@pytest.mark.parametrize("kwargs", OTHER_ENCODINGS)
 def test_seed(kwargs):
     seed_test(lambda: imitation_game_v0.env(num_games=60, **kwargs), num_cycles=150)
     parallel_seed_test(
@@ -124,7 +127,7 @@ def test_max_cycles(kwargs):
     assert dead.tolist() == [1] * len(env.possible_agents)
 
 
-@pytest.mark.parametrize("kwargs", RENDER_MATRIX)
+@pytest.mark.parametrize("kwargs", OTHER_ENCODINGS)
 def test_render(kwargs):
     render_test(
         lambda render_mode: imitation_game_v0.env(num_games=5, render_mode=render_mode, **kwargs)
