@@ -263,3 +263,42 @@ def test_imitation_env_modules_import_only_the_rows_above_them() -> None:
                 if inside and inside[0] != name and inside[0] not in above:
                     offenders.append(f"{file.relative_to(ROOT)} imports {imported}")
     assert offenders == []
+
+
+# Written in two halves so that this file does not match itself.
+OUTSIDE = re.compile(
+    "(?:" + r"\.\./" + "shared" + "|(?<![\\w.])/" + "work/" + r"|\bissues? ?#?\d" + ")",
+    re.IGNORECASE,
+)
+SHIPPED = ("*.py", "*.md", "*.toml", "*.yaml", "*.yml", "*.json", "*.cfg", "*.txt", "run")
+
+
+def test_the_repository_stands_alone() -> None:
+    """No shipped file points outside the repository: no sibling folder, no machine path, no tracker."""
+    skip = {".git", ".venv", ".venv-agilerl", "results", "build", "dist", "node_modules"}
+    offenders = [
+        f"{path.relative_to(ROOT)}:{number}"
+        for pattern in SHIPPED
+        for path in sorted(ROOT.rglob(pattern))
+        if not skip.intersection(path.relative_to(ROOT).parts)
+        and not any(part.startswith(".") and part != ".ci" for part in path.relative_to(ROOT).parts)
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if OUTSIDE.search(line)
+    ]
+    assert offenders == []
+
+
+@pytest.mark.parametrize(
+    ("line", "found"),
+    [
+        ("see ../" + "shared/DESIGN.md", True),
+        ("/" + "work/venvs/aeon/lib/python3.11/site-packages/x.py:564: Warning", True),
+        ("fixed in iss" + "ue 4", True),
+        ("as Iss" + "ue #12 asks", True),
+        ("a known issue of numpy", False),
+        ("results/quick/summary.json", False),
+        ("the network/work/ split", False),
+    ],
+)
+def test_the_outside_pattern(line: str, found: bool) -> None:
+    assert bool(OUTSIDE.search(line)) is found
