@@ -7,6 +7,7 @@ Run by hand, not in CI (it wants a quiet machine)::
     python benchmarks/bench_end_to_end.py --baseline OLD        # before/after against a checkout
     python benchmarks/bench_end_to_end.py --profile             # the profile split (needs py-spy)
     python benchmarks/bench_end_to_end.py --reproduce quick     # also time `imitation-game reproduce`
+    python benchmarks/bench_end_to_end.py --run-times-only --baseline OLD --rounds 4   # section 4
 
 Sections:
 
@@ -31,7 +32,8 @@ Sections:
 4. **Per-experiment run times**: ``run_once(name, seed=run_seed(0, name, 0))`` of 10000 games for
    each played experiment, category variance every 100 games included (what ``imitation-game
    reproduce`` runs), median of the repeats, wall clock and CPU time (``time.process_time``: what
-   the process used, which other processes on a shared machine do not inflate).
+   the process used, which other processes on a shared machine do not inflate). With
+   ``--baseline``, both trees' runs in alternating child processes and the ratio per pair.
 5. **Full reproduction.** An *estimate* from section 4 (runs x median CPU s per run / cores), and
    with ``--reproduce quick`` or ``--reproduce full`` the real command timed.
 
@@ -300,29 +302,75 @@ def print_profiles(profiles: dict[str, dict[str, float]]) -> None:
         )
 
 
-def run_times(names: list[str], repeats: int) -> dict[str, float]:
-    """Section 2: per-experiment times of 10000-game runs; returns median CPU s per run."""
+def _time_run(name: str) -> tuple[float, float]:
+    # One run as `imitation-game reproduce` plays it: (wall s, CPU s of this process).
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    run_once(name, seed=run_seed(0, name, 0), games=GAMES)
+    return time.perf_counter() - wall0, time.process_time() - cpu0
+
+
+def child_run(name: str) -> None:
+    """--child-run NAME: print, as JSON, the wall and CPU s of one run (after a warm-up block)."""
+    run_once(name, seed=1, games=100)  # numba kernels from the cache, first calls paid
+    wall, cpu = _time_run(name)
+    tree = str(Path(imitation_env.__file__).resolve().parents[1])
+    print(json.dumps({"tree": tree, "wall": wall, "cpu": cpu}))
+
+
+def run_times(names: list[str], repeats: int, baseline: Path | None = None) -> dict[str, float]:
+    """Section 4: per-experiment times of 10000-game runs; returns median CPU s per run.
+
+    With ``baseline``, each repeat times one run of the old tree and one of this one in child
+    processes, alternating which goes first, and reports both and their ratio.
+    """
     print(f"\n## run times: run_once of {GAMES:,} games, median of {repeats}\n")
     print(
         "`run_once(name, seed=run_seed(0, name, 0))`, category variance every 100 games "
         "included (what `imitation-game reproduce` plays per run).\n"
     )
-    print("| experiment | agents | feedback | s per run, wall | s per run, CPU | games/s, CPU |")
-    print("|---|---|---|---|---|---|")
+    if baseline is not None:
+        print(
+            "Child processes of the two trees, alternating (before first in even repeats); "
+            "CPU s per run, median (minimum).\n"
+        )
+        print(
+            "| experiment | agents | feedback | before: CPU s | after: CPU s "
+            "| before / after, median (min-max) | after: games/s, CPU |"
+        )
+        print("|---|---|---|---|---|---|---|")
+    else:
+        print(
+            "| experiment | agents | feedback | s per run, wall | s per run, CPU | games/s, CPU |"
+        )
+        print("|---|---|---|---|---|---|")
     medians = {}
     for name in names:
         experiment = EXPERIMENTS[name]
-        walls, cpus = [], []
-        for _ in range(repeats):
-            wall0, cpu0 = time.perf_counter(), time.process_time()
-            run_once(name, seed=run_seed(0, name, 0), games=GAMES)
-            walls.append(time.perf_counter() - wall0)
-            cpus.append(time.process_time() - cpu0)
-        wall, cpu = statistics.median(walls), statistics.median(cpus)
-        medians[name] = cpu
+        flags = f"| {name} | {experiment.num_agents} | {'yes' if experiment.feedback else 'no'} "
+        if baseline is None:
+            walls, cpus = zip(*(_time_run(name) for _ in range(repeats)), strict=True)
+            wall, cpu = statistics.median(walls), statistics.median(cpus)
+            medians[name] = cpu
+            print(f"{flags}| {wall:.2f} | {cpu:.2f} | {GAMES / cpu:,.0f} |", flush=True)
+            continue
+        trees = {"before": baseline.resolve(), "after": ROOT}
+        cpus_of: dict[str, list[float]] = {"before": [], "after": []}
+        for r in range(repeats):
+            for which in ("before", "after") if r % 2 == 0 else ("after", "before"):
+                environment = dict(os.environ, BENCH_END_TO_END_TREE=str(trees[which]))
+                result = subprocess.run(
+                    [sys.executable, __file__, "--child-run", name],
+                    env=environment, cwd=trees[which], check=True, capture_output=True, text=True,
+                )  # fmt: skip
+                cpus_of[which].append(json.loads(result.stdout.strip().splitlines()[-1])["cpu"])
+        before, after = cpus_of["before"], cpus_of["after"]
+        ratios = sorted(b / a for b, a in zip(before, after, strict=True))
+        medians[name] = statistics.median(after)
         print(
-            f"| {name} | {experiment.num_agents} | {'yes' if experiment.feedback else 'no'} "
-            f"| {wall:.2f} | {cpu:.2f} | {GAMES / cpu:,.0f} |",
+            f"{flags}| {statistics.median(before):.2f} ({min(before):.2f}) "
+            f"| {statistics.median(after):.2f} ({min(after):.2f}) "
+            f"| {statistics.median(ratios):.2f} ({ratios[0]:.2f}-{ratios[-1]:.2f}) "
+            f"| {GAMES / statistics.median(after):,.0f} |",
             flush=True,
         )
     return medians
@@ -390,9 +438,24 @@ def main() -> None:
     )
     parser.add_argument("--child-rate", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--child-play", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--child-run", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--run-times-only",
+        action="store_true",
+        help="only section 4 (with --baseline: before and after) and the estimate",
+    )
     args = parser.parse_args()
     if args.child_rate:
         child_rate(args.games, args.seed)
+        return
+    if args.child_run:
+        child_run(args.child_run)
+        return
+    if args.run_times_only:
+        machine()
+        names = ["fig2", "fig6"] if args.quick else list(EXPERIMENTS)
+        reproduction_estimate(run_times(names, args.rounds, args.baseline))
+        print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
         return
     if args.child_play:
         run_once("fig2", seed=1, games=200)
@@ -416,7 +479,7 @@ def main() -> None:
     if args.quick:
         medians = run_times(["fig2", "fig6"], repeats=1)
     else:
-        medians = run_times(list(EXPERIMENTS), repeats=3)
+        medians = run_times(list(EXPERIMENTS), repeats=3, baseline=args.baseline)
     reproduction_estimate(medians)
     if args.reproduce:
         reproduce(args.reproduce)

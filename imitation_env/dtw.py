@@ -37,6 +37,9 @@ float64 (any real dtype); all arithmetic is float64.
 
 * Ties: the nearest prototype is the one with the smallest distance and, among equal distances, the
   *lowest index*. ``K == 0`` gives ``(-1, inf)``.
+* ``nearest`` and ``nearest_many`` take ``bound=`` (a distance, per query for ``nearest_many``): only
+  prototypes at a distance ``<= bound`` count, ``(-1, inf)`` when none does; otherwise the result
+  is exactly the unbounded one.
 * Bad input raises ``ValueError`` naming the argument: wrong number of dimensions, last axis not 3,
   no points, non-real dtype, NaN or infinite values, ragged sets (a set of trajectories must be one
   regular array: all prototypes of a repertoire have the same length).
@@ -52,6 +55,9 @@ cost of query point i against prototype point j.
 1. LB_Kim, for all K prototypes: every path contains ``(0, 0)`` and ``(n-1, m-1)``, so
    ``D^2 >= c(0, 0) + c(n-1, m-1)`` (only ``c(0, 0)`` when n = m = 1). The prototype with the
    smallest LB_Kim (lowest index among equal ones) gets a full DTW: the first best-so-far ``best``.
+   With a finite ``bound`` (the caller knows a distance the result cannot exceed, e.g. from an
+   earlier search) ``best`` starts instead at the largest squared distance whose square root is
+   ``<= bound``, held by no prototype yet, and every candidate, that one included, goes to step 2.
 2. The others whose LB_Kim can still beat or tie ``best`` are visited in increasing LB_Kim order
    (a binary heap); the visit stops at the first bound above ``best``.
 3. Corner layers: layer ``l`` is the set of cells with ``max(i, j) = l``. A step raises ``max(i, j)``
@@ -101,6 +107,7 @@ same object, since ``D`` is exactly symmetric). Kernels are compiled on first us
 from __future__ import annotations
 
 import math
+import numbers
 
 import numba
 import numpy as np
@@ -350,9 +357,27 @@ def _sift_down(heap, keys, pos, size):
     heap[pos] = item
 
 
+@numba.njit(cache=True, inline="always")
+def _limit_sq(bound):
+    # The largest squared distance whose square root (correctly rounded, as math.sqrt) is <= bound,
+    # for a finite bound >= 0: fl(bound * bound) is within an ulp of it, and sqrt is monotone, so a
+    # few steps find the exact edge. acc <= limit is then the same test as sqrt(acc) <= bound.
+    limit = bound * bound
+    while limit > 0.0 and math.sqrt(limit) > bound:
+        limit = np.nextafter(limit, -np.inf)
+    while math.sqrt(np.nextafter(limit, np.inf)) <= bound:
+        limit = np.nextafter(limit, np.inf)
+    return limit
+
+
 @numba.njit(cache=True)
-def _nearest_sq(q, protos):
-    """(index, squared distance) of the nearest prototype; inputs already checked finite, K >= 1."""
+def _nearest_sq(q, protos, bound):
+    """(index, squared distance) of the nearest prototype; inputs already checked finite, K >= 1.
+
+    ``bound`` (a distance, >= 0 or inf): only prototypes at a distance <= bound count; (-1, inf)
+    when none does. An infinite bound seeds the search with the DTW of the smallest LB_Kim; a
+    finite one seeds it with the bound itself (no prototype yet), which prunes from the start.
+    """
     n = q.shape[0]
     num = protos.shape[0]
     m = protos.shape[1]
@@ -389,9 +414,15 @@ def _nearest_sq(q, protos):
     d0 = diagonals[0]
     d1 = diagonals[1]
     d2 = diagonals[2]
-    _reversed_padded(protos[first], n, rb)
-    best = _dtw_diag(qs, n, rb, m, np.inf, True, d0, d1, d2)
-    best_k = first
+    if bound == np.inf:
+        _reversed_padded(protos[first], n, rb)
+        best = _dtw_diag(qs, n, rb, m, np.inf, True, d0, d1, d2)
+        best_k = first
+    else:
+        # No prototype yet: index num loses every tie, so a prototype exactly at the limit counts.
+        best = _limit_sq(bound)
+        best_k = num
+        first = num
 
     # The others that might beat or tie the seed, visited in increasing LB_Kim (a heap: the visit
     # usually stops long before the last candidate). The order of equal bounds does not matter: the
@@ -453,23 +484,25 @@ def _nearest_sq(q, protos):
         if d < best or (d == best and k < best_k):
             best = d
             best_k = k
+    if best_k == num:
+        return -1, np.inf
     return best_k, best
 
 
 @numba.njit(cache=True)
-def _nearest_checked(q, protos, check_protos):
+def _nearest_checked(q, protos, check_protos, bound):
     if not (_all_finite(q) and (not check_protos or _all_finite(protos))):
         return _NOT_FINITE, np.nan
-    k, d = _nearest_sq(q, protos)
+    k, d = _nearest_sq(q, protos, bound)
     return k, math.sqrt(d)
 
 
 @numba.njit(cache=True, parallel=True)
-def _nearest_many(qs, protos, check_protos, out_idx, out_dist):
+def _nearest_many(qs, protos, check_protos, bounds, out_idx, out_dist):
     if not (_all_finite(qs) and (not check_protos or _all_finite(protos))):
         return False
     for i in numba.prange(qs.shape[0]):
-        k, d = _nearest_sq(qs[i], protos)
+        k, d = _nearest_sq(qs[i], protos, bounds[i])
         out_idx[i] = k
         out_dist[i] = math.sqrt(d)
     return True
@@ -594,8 +627,27 @@ def distance(a: ArrayLike, b: ArrayLike) -> float:
     return float(d)
 
 
+def _as_bounds(bound: ArrayLike, count: int) -> np.ndarray:
+    # bound: one distance for every query, or one per query; each >= 0 (inf: no bound).
+    if isinstance(bound, numbers.Real) and not isinstance(bound, bool):
+        arr = np.full(count, float(bound))
+    elif isinstance(bound, list | tuple | np.ndarray) and np.asarray(bound).dtype.kind in "iuf":
+        arr = np.asarray(bound, dtype=np.float64)
+        if arr.shape != (count,):
+            raise ValueError(f"bound: expected a number or shape ({count},), got shape {arr.shape}")
+    else:
+        raise TypeError(f"bound must be a number or an array of numbers, got {bound!r}")
+    if not (arr >= 0.0).all():  # also refuses NaN
+        raise ValueError("bound: every bound must be a distance >= 0 (inf for none), not NaN")
+    return arr
+
+
 def nearest(
-    query: ArrayLike, prototypes: ArrayLike, *, check_finite: bool = True
+    query: ArrayLike,
+    prototypes: ArrayLike,
+    *,
+    check_finite: bool = True,
+    bound: float = math.inf,
 ) -> tuple[int, float]:
     """The prototype nearest to ``query`` under DTW: ``(index, distance)``.
 
@@ -606,37 +658,56 @@ def nearest(
     ``check_finite=False`` skips the NaN/inf check of ``prototypes`` (as in scipy), a pass over all
     K T points that costs about as much as the search itself at K = 1000; use it only for
     repertoires known to be finite (the result is unspecified otherwise). The query is always checked.
+
+    ``bound`` (a distance >= 0, units of the input; default inf: none): only prototypes at a distance
+    ``<= bound`` count, ``(-1, inf)`` when none does. When the nearest prototype is within the bound
+    the result is exactly the unbounded one; a known upper bound (e.g. the distance to a prototype
+    found earlier) lets the search prune from its first candidate on.
     """
     q = _as_array(query, "query", 2, keep_float32=False)
     p = _as_array(prototypes, "prototypes", 3, keep_float32=True)
+    if bound is math.inf:  # the default, without the checks below (the game's hot path)
+        limit = math.inf
+    elif isinstance(bound, numbers.Real) and not isinstance(bound, bool):
+        limit = float(bound)
+        if not limit >= 0.0:
+            raise ValueError(f"bound must be a distance >= 0 (inf for none), got {bound!r}")
+    else:
+        raise TypeError(f"bound must be a number, got {type(bound).__name__}")
     if p.shape[0] == 0:
         if not _all_finite(q):
             _raise_not_finite(query=q)
         return -1, math.inf
-    k, d = _nearest_checked(q, p, bool(check_finite))
+    k, d = _nearest_checked(q, p, bool(check_finite), limit)
     if k == _NOT_FINITE:
         _raise_not_finite(query=q, prototypes=p)
     return int(k), float(d)
 
 
 def nearest_many(
-    queries: ArrayLike, prototypes: ArrayLike, *, check_finite: bool = True
+    queries: ArrayLike,
+    prototypes: ArrayLike,
+    *,
+    check_finite: bool = True,
+    bound: ArrayLike = math.inf,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``nearest`` for each of ``queries`` (Q, U, 3) against ``prototypes`` (K, T, 3), in parallel.
 
     Returns ``(indices, distances)``: int64 (Q,) and float64 (Q,), each as ``nearest`` would return
-    it (-1 and inf when ``K == 0``). ``check_finite`` as in :func:`nearest`.
+    it (-1 and inf when ``K == 0``). ``check_finite`` as in :func:`nearest`; ``bound`` as there,
+    one number for every query or one per query (shape (Q,)).
     """
     qs = _as_array(queries, "queries", 3, keep_float32=False)
     p = _as_array(prototypes, "prototypes", 3, keep_float32=True)
     num_q = qs.shape[0]
+    bounds = _as_bounds(bound, num_q)
     idx = np.full(num_q, -1, dtype=np.int64)
     dist = np.full(num_q, np.inf)
     if p.shape[0] == 0 or num_q == 0:
         if not (_all_finite(qs) and (not check_finite or _all_finite(p))):
             _raise_not_finite(queries=qs, prototypes=p)
         return idx, dist
-    if not _nearest_many(qs, p, bool(check_finite), idx, dist):
+    if not _nearest_many(qs, p, bool(check_finite), bounds, idx, dist):
         _raise_not_finite(queries=qs, prototypes=p)
     return idx, dist
 

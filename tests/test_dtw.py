@@ -252,6 +252,86 @@ def test_nearest_many_equals_nearest(queries, protos, dtype):
         assert dist[i] == d
 
 
+def _bounded_expected(query: np.ndarray, protos: np.ndarray, bound: float) -> tuple[int, float]:
+    # The documented meaning of bound: only prototypes at a distance <= bound count.
+    k, d = dtw.nearest(query, protos)
+    return (k, d) if d <= bound else (-1, math.inf)
+
+
+@SETTINGS
+@given(
+    case=st.one_of(
+        adversarial_set(),
+        st.tuples(trajectory(8), trajectory_set(min_num=1, max_length=8)),
+        st.tuples(trajectory(6, dyadic), trajectory_set(min_num=1, max_length=6, elements=dyadic)),
+    ),
+    scale=st.sampled_from([0.0, 0.5, 0.999, 1.0, 1.001, 2.0]),
+)
+def test_bound_gives_the_unbounded_result_or_none(case, scale):
+    query, protos = case
+    k, d = dtw.nearest(query, protos)
+    # The nearest distance itself and the floats next to it are the edges of "<= bound".
+    bounds = [d * scale, d, np.nextafter(d, -np.inf) if d > 0 else 0.0, np.nextafter(d, np.inf)]
+    for bound in bounds:
+        expected = _bounded_expected(query, protos, bound)
+        assert dtw.nearest(query, protos, bound=bound) == expected
+        idx, dist = dtw.nearest_many(query[None], protos, bound=bound)
+        assert (int(idx[0]), float(dist[0])) == expected
+    assert dtw.nearest(query, protos, bound=d) == (k, d)
+    if d > 0:
+        assert dtw.nearest(query, protos, bound=np.nextafter(d, -np.inf)) == (-1, math.inf)
+
+
+@SETTINGS
+@given(
+    queries=trajectory_set(max_num=6, min_num=1), protos=trajectory_set(min_num=1), data=st.data()
+)
+def test_nearest_many_bounds_per_query(queries, protos, data):
+    bounds = np.array(
+        data.draw(
+            st.lists(
+                st.floats(0.0, 4.0) | st.just(math.inf),
+                min_size=len(queries),
+                max_size=len(queries),
+            )
+        )
+    )
+    idx, dist = dtw.nearest_many(queries, protos, bound=bounds)
+    for i, query in enumerate(queries):
+        assert (int(idx[i]), float(dist[i])) == _bounded_expected(query, protos, bounds[i])
+
+
+def test_bound_at_the_ends_of_the_float_range():
+    # Squared distances below the smallest normal float, and bounds whose square overflows.
+    query = np.zeros((3, 3))
+    for offset in (1e-160, 3e-155, 1e-100, 1.0, 1e100, 1e150):
+        protos = np.stack([query + offset, query + 2 * offset])
+        k, d = dtw.nearest(query, protos)
+        assert k == 0
+        assert dtw.nearest(query, protos, bound=d) == (0, d)
+        assert dtw.nearest(query, protos, bound=np.nextafter(d, -np.inf)) == (-1, math.inf)
+        assert dtw.nearest(query, protos, bound=1e300) == (0, d)
+    assert dtw.nearest(query, np.zeros((2, 3, 3)), bound=0.0) == (0, 0.0)
+
+
+def test_bound_validation():
+    for bad in (-1.0, math.nan, -math.inf):
+        with pytest.raises(ValueError, match="bound"):
+            dtw.nearest(GOOD, GOOD_SET, bound=bad)
+        with pytest.raises(ValueError, match="bound"):
+            dtw.nearest_many(GOOD_SET, GOOD_SET, bound=bad)
+    with pytest.raises(ValueError, match="bound"):
+        dtw.nearest_many(GOOD_SET, GOOD_SET, bound=[1.0, math.nan])
+    with pytest.raises(ValueError, match=r"bound: expected .*shape \(2,\)"):
+        dtw.nearest_many(GOOD_SET, GOOD_SET, bound=[1.0, 2.0, 3.0])
+    for bad in (True, "1.0", None):
+        with pytest.raises(TypeError, match="bound"):
+            dtw.nearest(GOOD, GOOD_SET, bound=bad)
+    for bad in (True, "x", None):
+        with pytest.raises(TypeError, match="bound"):
+            dtw.nearest_many(GOOD_SET, GOOD_SET, bound=bad)
+
+
 # ----------------------------------------------------------------------------------------------------
 # pairwise
 

@@ -8,6 +8,7 @@ import pytest
 from baselines.agents.random_policy import random_category_sets
 from baselines.reproduction.metrics import (
     ActionDistance,
+    CategoryVariance,
     TrajectoryDistance,
     category_distance,
     category_variance,
@@ -125,3 +126,51 @@ def test_trajectory_cache_changes_nothing():
         assert category_distance(a, b, cached) == category_distance(a, b, plain)
     assert 0 < cached.cached <= 8
     assert plain.cached == 0
+
+
+def _evolve(sets: list[np.ndarray], rng: np.random.Generator) -> list[np.ndarray]:
+    # What a block does to repertoires: some categories shift, some go, some come, or stay put.
+    out = []
+    for s in sets:
+        s = s.copy()
+        if len(s) and rng.random() < 0.5:
+            moved = rng.random(len(s)) < 0.3
+            s[moved] += rng.uniform(-0.01, 0.01, (int(moved.sum()), 6))
+        if len(s) > 1 and rng.random() < 0.4:
+            s = np.delete(s, rng.integers(len(s)), axis=0)
+        if rng.random() < 0.4:
+            (new,) = random_category_sets([int(rng.integers(1, 4))], rng, ARM)
+            s = np.concatenate([s, new])
+        if rng.random() < 0.2:
+            s = s[rng.permutation(len(s))]
+        out.append(s)
+    return out
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_tracked_category_variance_equals_the_plain_one_bit_for_bit(seed):
+    rng = np.random.default_rng(seed)
+    d = TrajectoryDistance(ARM, 12)
+    tracker = CategoryVariance(d)
+    sets = random_category_sets([int(k) for k in rng.integers(1, 12, 4)], rng, ARM)
+    sets[1] = np.concatenate([sets[1], sets[0][:2]])  # categories two agents share exactly
+    for step in range(12):
+        population = sets[: 2 + step % 3]  # the population changes size too
+        if step == 7:
+            population = population[::-1]  # and order: positions only decide what is reused
+        assert tracker(population) == category_variance(population, d)
+        sets = _evolve(sets, rng)
+
+
+def test_tracked_category_variance_checks_its_input():
+    with pytest.raises(TypeError, match="TrajectoryDistance"):
+        CategoryVariance(EUCLID)  # type: ignore[arg-type]
+    tracker = CategoryVariance(TrajectoryDistance(ARM, 10))
+    a, b = random_category_sets([3, 2], np.random.default_rng(1), ARM)
+    with pytest.raises(ValueError, match="at least 2 agents"):
+        tracker([a])
+    with pytest.raises(ValueError, match="non-empty"):
+        tracker([a, b[:0]])
+    with pytest.raises(ValueError, match=r"shape \(K, 6\)"):
+        tracker([a, b[:, :3]])
+    assert tracker([a, b]) == category_variance([a, b], TrajectoryDistance(ARM, 10))

@@ -37,12 +37,13 @@ shorter when ``games`` is not a multiple of 100):
   imitation over the block;
 * ``cv``: the category variance of the agents' repertoires at the block's end
   (:func:`baselines.reproduction.metrics.category_variance`, default d: DTW of noise-free world
-  trajectories of the actions); ``ecv``: the CV of agents with as many random categories
-  (:class:`~baselines.agents.random_policy.RandomPopulation`, resized to the agents' repertoire sizes at
-  every block end, from a Generator of the run's own, independent of the game). Agents with an
-  empty repertoire are
-  left out of both; fewer than two left (or ``category_variance_every_block=False``): both are
-  ``None``;
+  trajectories of the actions; measured by one
+  :class:`~baselines.reproduction.metrics.CategoryVariance` per run, which gives the same values
+  and reuses the previous block's searches); ``ecv``: the CV of agents with as many random
+  categories (:class:`~baselines.agents.random_policy.RandomPopulation`, resized to the agents'
+  repertoire sizes at every block end, from a Generator of the run's own, independent of the
+  game). Agents with an empty repertoire are left out of both; fewer than two left (or
+  ``category_variance_every_block=False``): both are ``None``;
 * with ``instruments=True`` (default; :mod:`baselines.reproduction.instruments`, from a stream of
   the run's own, so the game is the same with or without them): ``adds_empty``, ``adds_random``,
   ``adds_failure``, ``adds_other`` and ``removals`` (categories added by origin and removed in the
@@ -84,8 +85,8 @@ from baselines.agents.rollout import play
 from baselines.reproduction.instruments import COLUMNS as INSTRUMENT_COLUMNS
 from baselines.reproduction.instruments import RunInstruments, noise_radius
 from baselines.reproduction.metrics import (
+    CategoryVariance,
     TrajectoryDistance,
-    category_variance,
     imitative_success,
     number_of_categories,
 )
@@ -344,6 +345,8 @@ def _play(
     arm = env.unwrapped.arm
     # Repertoires (learned and random) change little between blocks: memoise their trajectories.
     distance = TrajectoryDistance(arm, parameters.num_samples, cache_size=20_000)
+    # CV and ECV are measured every block on sets that change little: reuse last block's searches.
+    variances = (CategoryVariance(distance), CategoryVariance(distance))
     # The random agents of the ECV get their own stream: never the game's.
     ecv_rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(0xEC5,)))
     random_agents = RandomPopulation(experiment.num_agents, ecv_rng, arm)
@@ -373,7 +376,8 @@ def _play(
             rows.append(
                 _block_row(
                     experiment.name, run, seed, len(rows), finished, verdicts, distances,
-                    policies, distance, random_agents, with_cv, instruments, finished == games,
+                    policies, distance, variances, random_agents, with_cv, instruments,
+                    finished == games,
                 )
             )  # fmt: skip
             verdicts.clear()
@@ -397,6 +401,7 @@ def _block_row(
     distances: list[float],
     policies: dict[str, Policy],
     distance: TrajectoryDistance,
+    variances: tuple[CategoryVariance, CategoryVariance],
     random_agents: RandomPopulation,
     with_cv: bool,
     instruments: RunInstruments | None,
@@ -408,9 +413,9 @@ def _block_row(
     cv = ecv = None
     resized = None
     if with_cv and len(present) >= 2:
-        cv = category_variance(present, distance)
+        cv = variances[0](present)
         resized = random_agents.resize(sizes)
-        ecv = category_variance([s for s in resized if len(s) > 0], distance)
+        ecv = variances[1]([s for s in resized if len(s) > 0])
     row = {
         "experiment": name,
         "run": int(run),

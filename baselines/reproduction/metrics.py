@@ -35,7 +35,7 @@ A CD between an empty set and anything is undefined (a min over nothing): ``Valu
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -48,6 +48,7 @@ from imitation_env.robot import Arm
 
 __all__ = [
     "ActionDistance",
+    "CategoryVariance",
     "Distance",
     "TrajectoryDistance",
     "category_distance",
@@ -155,12 +156,32 @@ def _default(distance: Distance | None) -> Distance:
 
 
 def _cd_prepared(a: np.ndarray, b: np.ndarray, distance: Distance) -> float:
-    if len(a) == 0 or len(b) == 0:
+    _check_pair(len(a), len(b))
+    return _cd_from(distance.nearest(a, b), distance.nearest(b, a))
+
+
+def _check_pair(size_a: int, size_b: int) -> None:
+    if size_a == 0 or size_b == 0:
         raise ValueError(
-            f"category distance needs two non-empty category sets, got sizes {len(a)} and {len(b)}"
+            f"category distance needs two non-empty category sets, got sizes {size_a} and {size_b}"
         )
-    total = float(np.sum(distance.nearest(a, b))) + float(np.sum(distance.nearest(b, a)))
-    return total / (len(a) + len(b))
+
+
+def _cd_from(a_to_b: np.ndarray, b_to_a: np.ndarray) -> float:
+    # Equation 1 from the two directions' nearest distances (A's to B, B's to A).
+    total = float(np.sum(a_to_b)) + float(np.sum(b_to_a))
+    return total / (len(a_to_b) + len(b_to_a))
+
+
+def _cv_from(n: int, cd: Callable[[int, int], float]) -> float:
+    # Equation 2 from cd(i, j) of the unordered pairs, summed in a fixed order.
+    if n < 2:
+        raise ValueError(f"category variance needs at least 2 agents, got {n}")
+    total = 0.0
+    for i in range(n - 1):
+        for j in range(i + 1, n):
+            total += cd(i, j)
+    return 2.0 * total / (n * (n - 1))
 
 
 def category_distance(a: ArrayLike, b: ArrayLike, distance: Distance | None = None) -> float:
@@ -181,12 +202,119 @@ def category_variance(population: Sequence[ArrayLike], distance: Distance | None
     if len(population) < 2:
         raise ValueError(f"category variance needs at least 2 agents, got {len(population)}")
     prepared = [d.prepare(np.asarray(categories)) for categories in population]
-    n = len(prepared)
-    total = 0.0
-    for i in range(n - 1):
-        for j in range(i + 1, n):
-            total += _cd_prepared(prepared[i], prepared[j], d)
-    return 2.0 * total / (n * (n - 1))
+    return _cv_from(len(prepared), lambda i, j: _cd_prepared(prepared[i], prepared[j], d))
+
+
+_MAX_IDS = 100_000
+
+
+class CategoryVariance:
+    """The CV (equation 2) of a population measured again and again, e.g. after every block.
+
+    ``tracker(population)`` returns exactly (bit for bit) ``category_variance(population,
+    distance)``, faster when the sets change little from one call to the next: it keeps, for every
+    ordered pair of positions (i, j) in the population, each of i's categories' nearest category in
+    j's set and its distance. At the next call, a category whose action is unchanged and whose
+    nearest is still in j's set is searched only among j's categories added since, with its old
+    distance as the bound (:func:`imitation_env.dtw.nearest_many`'s ``bound``); the others get a
+    full search. This is exact because the DTW of two trajectories does not depend on the other
+    prototypes of a search, and the min over a set is the min of the mins over its parts.
+
+    Categories are identified by the exact bytes of their action (float64, world frame), as the
+    trajectory is a function of the action. Positions matter only for how much is reused, never for
+    the result, so a population may change size or order between calls.
+    """
+
+    def __init__(self, distance: TrajectoryDistance | None = None) -> None:
+        """Measure with ``distance`` (default: a :class:`TrajectoryDistance` of the default arm)."""
+        if distance is None:
+            distance = TrajectoryDistance()
+        if not isinstance(distance, TrajectoryDistance):
+            raise TypeError(
+                "CategoryVariance reuses DTW searches and needs a TrajectoryDistance, "
+                f"got {type(distance).__name__}"
+            )
+        self.distance = distance
+        self._ids: dict[bytes, int] = {}
+        # (i, j) -> the last call's (ids of i's categories, ids of their nearest in j, distances,
+        # ids of j's categories); ids index one table of all actions seen.
+        self._pairs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+
+    def __call__(self, population: Sequence[ArrayLike]) -> float:
+        """Return CV (equation 2) of ``population``: N >= 2 non-empty sets of actions ``(K_i, 6)``."""
+        if len(population) < 2:
+            raise ValueError(f"category variance needs at least 2 agents, got {len(population)}")
+        actions = [_as_actions(np.asarray(categories)) for categories in population]
+        if len(self._ids) > _MAX_IDS:  # forget, to bound the memory of long runs (still exact)
+            self._ids.clear()
+            self._pairs.clear()
+        prepared = [self.distance.prepare(a) for a in actions]
+        ids = [self._identify(a) for a in actions]
+        seen = len(self._ids)
+        members = []
+        for set_ids in ids:
+            member = np.zeros(seen, dtype=bool)
+            member[set_ids] = True
+            members.append(member)
+        pairs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+
+        def nearest(i: int, j: int) -> np.ndarray:
+            _check_pair(len(ids[i]), len(ids[j]))
+            result = self._nearest(i, j, prepared, ids, members[j], seen)
+            pairs[(i, j)] = result
+            return result[2]
+
+        value = _cv_from(len(actions), lambda i, j: _cd_from(nearest(i, j), nearest(j, i)))
+        self._pairs = pairs
+        return value
+
+    def _identify(self, actions: np.ndarray) -> np.ndarray:
+        ids = self._ids
+        out = np.empty(len(actions), dtype=np.int64)
+        for k, action in enumerate(actions):
+            out[k] = ids.setdefault(action.tobytes(), len(ids))
+        return out
+
+    def _nearest(
+        self,
+        i: int,
+        j: int,
+        prepared: list[np.ndarray],
+        ids: list[np.ndarray],
+        member_j: np.ndarray,
+        seen: int,
+    ) -> tuple[np.ndarray, ...]:
+        queries, prototypes = prepared[i], prepared[j]
+        q_ids, p_ids = ids[i], ids[j]
+        near = np.full(len(q_ids), -1, dtype=np.int64)
+        dist = np.full(len(q_ids), np.inf)
+        known = np.zeros(len(q_ids), dtype=bool)
+        last = self._pairs.get((i, j))
+        if last is not None:
+            old_q, old_near, old_dist, old_p = last
+            # Where each query stood at the last call (-1: not a query then).
+            at = np.full(seen, -1, dtype=np.int64)
+            at[old_q] = np.arange(len(old_q))
+            where = at[q_ids]
+            known = where >= 0
+            known[known] = member_j[old_near[where[known]]]
+            near[known] = old_near[where[known]]
+            dist[known] = old_dist[where[known]]
+            was_member = np.zeros(seen, dtype=bool)
+            was_member[old_p] = True
+            added = ~was_member[p_ids]
+            if known.any() and added.any():
+                idx, d = dtw.nearest_many(queries[known], prototypes[added], bound=dist[known])
+                closer = d < dist[known]
+                rows = np.flatnonzero(known)[closer]
+                near[rows] = p_ids[added][idx[closer]]
+                dist[rows] = d[closer]
+        search = ~known
+        if search.any():
+            idx, d = dtw.nearest_many(queries[search], prototypes)
+            near[search] = p_ids[idx]
+            dist[search] = d
+        return q_ids, near, dist, p_ids
 
 
 def expected_category_variance(
