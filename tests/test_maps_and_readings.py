@@ -8,7 +8,7 @@ import pytest
 from baselines.cli import main
 from baselines.reproduction.experiments import run_once
 from baselines.reproduction.maps import animate, draw, record
-from baselines.reproduction.readings import READINGS, SWITCHES, tabulate
+from baselines.reproduction.readings import READINGS, SWITCHES, growth, tabulate
 
 
 def test_record_keeps_the_categories_the_run_has() -> None:
@@ -54,3 +54,39 @@ def test_tabulate_groups_a_sweep_by_reading(tmp_path) -> None:
     assert len(entries[0]["curve"]["games"]) == 2
     assert main(["fig6-readings", str(out), "--out", str(tmp_path / "r")]) == 0
     assert (tmp_path / "r" / "fig6_readings.png").exists()
+
+
+def _rows(categories_at: dict[int, float]) -> list[dict[str, float]]:
+    return [{"games": games, "categories": value} for games, value in sorted(categories_at.items())]
+
+
+def test_growth_is_the_rate_over_the_last_span_with_its_z_against_none() -> None:
+    runs = [
+        _rows({10: 1.0, 20: 3.0, 30: 5.0, 40: 7.0}),  # 4 categories in the last 20 games
+        _rows({10: 1.0, 20: 2.0, 30: 2.0, 40: 8.0}),  # 6
+        _rows({10: 0.0, 20: 0.0, 30: 4.0, 40: 5.0}),  # 5
+    ]
+    rate = growth(runs, span=20)
+    # per 1000 games: 4, 6, 5 categories per 20 games -> 200, 300, 250
+    assert (rate["from"], rate["to"], rate["runs"]) == (20, 40, 3)
+    assert rate["mean"] == pytest.approx(250.0)
+    assert rate["sd"] == pytest.approx(50.0)
+    assert rate["z"] == pytest.approx(250.0 / (50.0 / np.sqrt(3)))
+
+
+def test_growth_of_a_settled_repertoire_is_zero_and_short_runs_give_none() -> None:
+    settled = [_rows({10: 4.0, 20: 4.0, 30: 4.0}), _rows({10: 7.0, 20: 7.0, 30: 7.0})]
+    rate = growth(settled, span=10)
+    assert rate["mean"] == 0.0
+    assert rate["z"] is None  # no spread: no z
+    assert growth(settled, span=20) is None  # 30 games are shorter than twice the span
+    assert growth([], span=10) is None
+
+
+def test_growth_refuses_runs_of_different_lengths_and_a_bad_span() -> None:
+    with pytest.raises(ValueError, match="different lengths"):
+        growth([_rows({10: 1.0, 20: 2.0}), _rows({10: 1.0})], span=10)
+    with pytest.raises(ValueError, match="span"):
+        growth([_rows({10: 1.0, 20: 2.0})], span=0)
+    with pytest.raises(ValueError, match="no block ending"):
+        growth([_rows({10: 1.0, 30: 2.0, 40: 3.0})], span=20)

@@ -5,7 +5,9 @@ open. :data:`READINGS` names each choice, its values and the sentences that supp
 :func:`tabulate` reads the runs of sweeps over these switches (``sweeps/fig6_readings.toml``,
 ``sweeps/fig6_long.toml``; any sweep directory of the ``fig6`` experiment) and gives, per reading
 (one combination of the switches), the number of categories over time (mean, sd, SEM across runs
-every 5000 games), the success over the first 10000 games, and the z-scores against the paper's
+at 5000 games and every 10000 games), the growth of the repertoire over the last 10000 games of the
+longest runs (:func:`growth`, with its z-score against no growth), the success over the first 10000
+games, and the z-scores against the paper's
 9.04 +- 0.89 categories and 0.82 +- 0.01 success at 10000 games under both readings of its "+-"
 (:func:`baselines.reproduction.summary.compare_to_paper`, 100 runs).
 
@@ -28,7 +30,7 @@ from baselines.reproduction.experiments import PAPER, PAPER_RUNS
 from baselines.reproduction.summary import compare_to_paper
 from baselines.sweep.store import RunStore
 
-__all__ = ["READINGS", "SWITCHES", "main", "markdown", "tabulate", "write"]
+__all__ = ["READINGS", "SWITCHES", "growth", "main", "markdown", "tabulate", "write"]
 
 SWITCHES = ("success_rule", "imitator_random_add", "failure_rule", "high_success")
 """The run parameters that make a reading (the rest are the reproduction's defaults)."""
@@ -105,14 +107,47 @@ def _stats(values: Sequence[float]) -> dict[str, float | None]:
     }
 
 
+def growth(runs: Sequence[Sequence[dict[str, Any]]], span: int = 10000) -> dict[str, Any] | None:
+    """Return how fast the repertoire still grows at the end of ``runs`` (categories per 1000 games).
+
+    Per run: (categories at its last block - categories ``span`` games earlier) / (span / 1000);
+    the runs must all have the same length, at least ``2 * span`` games (so the measured stretch is
+    past the first ``span`` games), else None. Returns ``from``/``to`` (games), ``mean``, ``sd``,
+    ``sem``, ``runs`` of the per-run rates and ``z`` = mean / SEM (against a repertoire that no
+    longer grows; None for one run or no spread).
+    """
+    if isinstance(span, bool) or not isinstance(span, int) or span < 1:
+        raise ValueError(f"span must be a positive integer of games, got {span!r}")
+    if not runs:
+        return None
+    lengths = {rows[-1]["games"] for rows in runs}
+    if len(lengths) != 1:
+        raise ValueError(f"runs of different lengths {sorted(lengths)}: pass runs of one length")
+    end = lengths.pop()
+    if end < 2 * span:
+        return None
+    start = end - span
+    rates = []
+    for rows in runs:
+        at = {row["games"]: row["categories"] for row in rows}
+        if start not in at:
+            raise ValueError(f"a run has no block ending at game {start}")
+        rates.append((at[end] - at[start]) / (span / 1000))
+    stats = _stats(rates)
+    mean, sem = stats["mean"], stats["sem"]
+    z = float(mean / sem) if mean is not None and sem else None
+    return {"from": start, "to": end, **stats, "z": z}
+
+
 def tabulate(directories: Sequence[str | Path]) -> list[dict[str, Any]]:
     """Return one entry per reading found in the sweep ``directories`` (fig6 runs only).
 
     Each entry: ``reading`` (the switches' values), ``label``, ``runs`` per games length,
     ``categories`` ``{games: {mean, sd, sem, runs}}`` over every run that reached those games,
     ``curve`` (games, mean, sd of the categories per 100-game block, over the runs of the longest
-    length), and ``at_10000``: :func:`compare_to_paper` of the categories and of the success over
-    the first 10000 games, for the runs that reached 10000 games.
+    length), ``growth`` (:func:`growth` of the runs of the longest length), and ``at_10000``:
+    :func:`compare_to_paper` of the categories and of the success over the first 10000 games, for
+    the runs that reached 10000 games.
     """
     groups: dict[tuple[Any, ...], list[list[dict[str, Any]]]] = {}
     for directory in directories:
@@ -162,6 +197,7 @@ def tabulate(directories: Sequence[str | Path]) -> list[dict[str, Any]]:
                 "runs": {str(n): sum(rows[-1]["games"] == n for rows in runs) for n in lengths},
                 "categories": categories,
                 "curve": curve,
+                "growth": growth(longest),
                 "at_10000": at_10000,
             }
         )
@@ -180,12 +216,20 @@ def _z(comparison: dict[str, Any]) -> str:
     return "-" if sd is None else f"{sd:+.1f} / {sem:+.1f}"
 
 
+def _growth_text(rate: dict[str, Any] | None) -> str:
+    if rate is None:
+        return "-"
+    sd = "" if rate["sd"] is None else f" +- {rate['sd']:.2f}"
+    z = "" if rate["z"] is None else f" (z = {rate['z']:+.1f})"
+    return f"{rate['mean']:.2f}{sd}{z}"
+
+
 def markdown(entries: Sequence[dict[str, Any]]) -> str:
     """Return the table of :func:`tabulate`'s entries as markdown."""
     lines = [
         "| reading | categories at 5000 | at 10000 | z (sd / SEM) | success (first 10000) "
-        "| z (sd / SEM) | at 20000 | at 50000 |",
-        "|---|---|---|---|---|---|---|---|",
+        "| z (sd / SEM) | at 20000 | at 30000 | at 40000 | at 50000 | growth at the end (z) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for entry in entries:
         c, at = entry["categories"], entry["at_10000"]
@@ -196,13 +240,16 @@ def markdown(entries: Sequence[dict[str, Any]]) -> str:
             f"| {entry['label']} | {_fmt(c.get('5000'))} | {_fmt(c.get('10000'))} | "
             f"{'-' if at is None else _z(at['categories'])} | {success} | "
             f"{'-' if at is None else _z(at['success'])} | {_fmt(c.get('20000'))} | "
-            f"{_fmt(c.get('50000'))} |"
+            f"{_fmt(c.get('30000'))} | {_fmt(c.get('40000'))} | {_fmt(c.get('50000'))} | "
+            f"{_growth_text(entry['growth'])} |"
         )
     lines.append("")
     lines.append(
         "Categories: mean +- sd (runs) across runs at that game; paper at 10000: 9.04 +- 0.89 "
         "categories, success 0.82 +- 0.01 (100 runs); z: (ours - paper) / standard error of the "
-        "difference, the paper's +- read as a standard deviation / as a standard error."
+        "difference, the paper's +- read as a standard deviation / as a standard error; growth: "
+        "categories per 1000 games over the last 10000 games of the longest runs, mean +- sd, and "
+        "its z-score against no growth (mean / SEM)."
     )
     return "\n".join(lines)
 
