@@ -206,17 +206,11 @@ def test_episode_ends_after_num_games_with_truncation():
     assert infos["agent_0"]["game"] == 3
 
 
-def test_max_cycles_reads_back_as_cycle_limit_and_truncates():
-    for make in (imitation_game_v0.raw_env, imitation_game_v0.parallel_env):
+def test_max_cycles_reads_back_as_cycle_limit():
+    # (the truncation itself: tests/test_marl_env.py)
+    for make in (imitation_game_v0.raw_env, imitation_game_v0.env, imitation_game_v0.parallel_env):
         assert make().cycle_limit is None
         assert make(max_cycles=5).cycle_limit == 5
-    env = imitation_game_v0.parallel_env(num_games=100, max_cycles=5)
-    env.reset(seed=0)
-    steps = 0
-    while env.agents:
-        env.step({a: env.action_space(a).sample() for a in env.agents})
-        steps += 1
-    assert steps == env.cycle_limit
 
 
 def test_has_reset_follows_the_first_successful_reset():
