@@ -568,18 +568,22 @@ def _describe_shape(ndim: int) -> str:
     return "(T, 3)" if ndim == 2 else "(N, T, 3)"
 
 
+_FLOAT64 = np.dtype(np.float64)
+_FLOAT32 = np.dtype(np.float32)
+
+
 def _as_array(x: ArrayLike, name: str, ndim: int, keep_float32: bool) -> np.ndarray:
-    if (
-        type(x) is np.ndarray
-        and x.ndim == ndim
-        and x.shape[-1] == 3
-        and x.shape[-2] >= 1
-        and (x.dtype == np.float64 or x.dtype == np.float32)
-    ):
+    if type(x) is np.ndarray and x.ndim == ndim:
         # What the checks below return, without them: the array itself, or its float64 copy.
-        if x.flags.c_contiguous and (x.dtype == np.float64 or keep_float32):
-            return x
-        return np.ascontiguousarray(x, dtype=np.float64)
+        # (Identity with numpy's dtype singletons is the cheap test; an equal dtype object that is
+        # not the singleton takes the copy.)
+        shape = x.shape
+        dtype = x.dtype
+        if shape[-1] == 3 and shape[-2] >= 1:
+            if (dtype is _FLOAT64 or (keep_float32 and dtype is _FLOAT32)) and x.flags.c_contiguous:
+                return x
+            if dtype in (_FLOAT64, _FLOAT32):  # e.g. a float32 query: its float64 copy
+                return np.ascontiguousarray(x, dtype=np.float64)
     try:
         arr = np.asarray(x)
     except ValueError as exc:  # ragged nested sequences

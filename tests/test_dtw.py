@@ -428,3 +428,11 @@ def test_accepts_views_ints_and_mixed_dtypes():
     assert dtw.nearest(query, frozen) == dtw.nearest(query, frozen.copy())
     ints = np.arange(12).reshape(4, 3)
     assert dtw.distance(ints, ints[::-1]) == pytest.approx(reference(ints, ints[::-1]), rel=RTOL)
+    # float dtype objects other than numpy's own (here: with metadata) take the general path.
+    for base in (np.float64, np.float32):
+        tagged = protos.astype(np.dtype(base, metadata={"unit": "m"}))
+        assert tagged.dtype is not np.dtype(base)
+        assert dtw.nearest(query, tagged) == dtw.nearest(query, protos.astype(base))
+        assert dtw.distance(tagged[0], tagged[1]) == dtw.distance(
+            protos.astype(base)[0], protos.astype(base)[1]
+        )
