@@ -45,6 +45,20 @@ def test_run_once_plays_raw_env_as_the_wrapped_env_would(monkeypatch):
     assert run_once("fig2", seed=3, games=300) == raw
 
 
+def test_run_once_cv_and_ecv_equal_the_plain_category_variance(monkeypatch):
+    """The rows' CV and ECV, measured by CategoryVariance, are exactly category_variance's."""
+    from baselines.reproduction import metrics
+
+    tracked = run_once("fig3", seed=4, games=1500, instruments=False)
+    assert all(row["cv"] is not None and row["ecv"] is not None for row in tracked[1:])
+
+    def plain(self, population):
+        return metrics.category_variance(population, self.distance)
+
+    monkeypatch.setattr(metrics.CategoryVariance, "__call__", plain)
+    assert run_once("fig3", seed=4, games=1500, instruments=False) == tracked
+
+
 def test_run_once_variant_uncalibrated_and_five_agents():
     rows = run_once("fig6_5agents", seed=1, games=200)
     assert len(rows) == 2
