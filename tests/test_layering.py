@@ -58,6 +58,20 @@ def test_each_subpackage_imports_alone_in_a_fresh_interpreter(name: str) -> None
     assert result.returncode == 0, result.stderr
 
 
+def test_the_command_line_imports_no_plotting_or_statistics_library() -> None:
+    # every spawned sweep worker re-imports the command line (the driver's main module) and
+    # draws nothing: matplotlib and scipy.stats cost it about a second of start-up each time
+    code = (
+        "import sys, baselines.cli\n"
+        "print(' '.join(m for m in ('matplotlib', 'scipy.stats') if m in sys.modules))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=False
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == ""
+
+
 def test_the_layers_list_every_subpackage() -> None:
     found = {
         p.stem if p.suffix == ".py" else p.name

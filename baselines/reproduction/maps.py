@@ -20,13 +20,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
 
 from baselines.agents.parameters import GameParameters
 from baselines.agents.policy import Policy
@@ -35,7 +31,21 @@ from imitation_env.robot import Arm
 
 __all__ = ["animate", "draw", "record"]
 
+if TYPE_CHECKING:
+    import matplotlib.pyplot as plt
+
 Snapshot = list[np.ndarray]  # one (K_i, 6) action set per agent, world frame, m
+
+
+def _pyplot() -> Any:
+    # matplotlib only where a map is drawn: the command line imports this module, and every
+    # spawned sweep worker re-imports the command line without drawing anything
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def record(
@@ -77,7 +87,7 @@ def _box(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
 
 def _draw_into(axes: Sequence[plt.Axes], snapshot: Snapshot, title: str, arm: Arm) -> None:
     low, high = _box(arm)
-    colours = plt.get_cmap("tab10")
+    colours = _pyplot().get_cmap("tab10")
     for ax, (i, j), name in zip(
         axes, ((0, 1), (0, 2)), ("from above (x, y)", "from the side (x, z)"), strict=True
     ):
@@ -113,6 +123,7 @@ def _draw_into(axes: Sequence[plt.Axes], snapshot: Snapshot, title: str, arm: Ar
 def draw(snapshot: Snapshot, path: str | Path, title: str = "", arm: Arm | None = None) -> Path:
     """Write the map of one ``snapshot`` (agents' action sets) to the PNG ``path``; return it."""
     arm = Arm() if arm is None else arm
+    plt = _pyplot()
     figure, axes = plt.subplots(1, 2, figsize=(10, 4.5))
     _draw_into(axes, snapshot, title, arm)
     figure.tight_layout()
@@ -134,6 +145,9 @@ def animate(
     if not snapshots:
         raise ValueError("animate needs at least one snapshot")
     arm = Arm() if arm is None else arm
+    plt = _pyplot()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
     figure, axes = plt.subplots(1, 2, figsize=(10, 4.5))
     order = sorted(snapshots)
 

@@ -33,7 +33,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from baselines.reproduction.experiments import DERIVED, PAPER, PAPER_RUNS
 from baselines.reproduction.instruments import summarise_instruments
@@ -54,6 +53,8 @@ def _z(difference: float, *errors: float | None) -> tuple[float | None, float | 
     if scale == 0:
         return None, None
     z = difference / scale
+    from scipy import stats  # here, not at the top: sweep workers import this module unused
+
     return z, float(2 * stats.norm.sf(abs(z)))
 
 
@@ -77,6 +78,8 @@ def compare_to_paper(
     if isinstance(paper_runs, bool) or not isinstance(paper_runs, int) or paper_runs < 1:
         raise ValueError(f"paper_runs must be a positive integer, got {paper_runs!r}")
     sd = _std(array)
+    from scipy import stats
+
     sem = float(stats.sem(array)) if array.size > 1 else None
     mean = float(np.mean(array))
     difference = mean - float(paper_mean)
