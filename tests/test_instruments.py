@@ -18,6 +18,8 @@ from baselines.reproduction.instruments import (
     role_success,
     summarise_instruments,
 )
+from baselines.reproduction.metrics import TrajectoryDistance
+from imitation_env import dtw
 from imitation_env.body import Body
 from imitation_env.noise import Noise
 from imitation_env.robot import Arm
@@ -61,6 +63,31 @@ def test_alignment_counts_counterparts_within_the_radius_and_mutual_neighbours()
     assert tiny["aligned"] == 0.5  # only the shared category 0, both ways
     assert tiny["mutual"] == 1.0  # 0 <-> 0 and 1 <-> near
     assert alignment([a, b], radius=10.0)["aligned"] == 1.0
+
+
+def test_alignment_equals_both_searches_of_every_ordered_pair() -> None:
+    # the definition searched A -> B and B -> A for every ordered pair (each search twice);
+    # alignment searches each once: the same values, bit for bit
+    rng = np.random.default_rng(3)
+    sets = [ARM.sample_reachable(rng, 2 * k).reshape(k, 6) for k in (7, 1, 12, 5)]
+    distance = TrajectoryDistance(ARM, 20)
+    prepared = [distance.prepare(s) for s in sets]
+    searched = {
+        (i, j): (dtw.nearest_many(a, b), dtw.nearest_many(b, a))
+        for i, a in enumerate(prepared)
+        for j, b in enumerate(prepared)
+        if i != j
+    }
+    # a radius that separates the pairs' nearest distances into two halves
+    radius = float(np.median(np.concatenate([ab[1] for ab, _ in searched.values()])))
+    aligned, mutual = [], []
+    for (i, _), ((a_to_b, d_ab), (b_to_a, _)) in searched.items():
+        aligned.append(float(np.mean(d_ab <= radius)))
+        mutual.append(float(np.mean(b_to_a[a_to_b] == np.arange(len(prepared[i])))))
+    expected = {"aligned": float(np.mean(aligned)), "mutual": float(np.mean(mutual))}
+    assert 0 < expected["aligned"] < 1
+    assert 0 < expected["mutual"] < 1
+    assert alignment(sets, radius, distance) == expected
 
 
 def test_alignment_needs_two_non_empty_sets() -> None:
@@ -125,6 +152,36 @@ def test_random_repertoire_success_of_shared_noise_free_categories_is_one() -> N
     rng = np.random.default_rng(0)
     assert random_repertoire_success(bodies(0.0), [ACTIONS, ACTIONS], rng, 50) == 1.0
     assert random_repertoire_success(bodies(0.0), [ACTIONS, np.empty((0, 6))], rng) is None
+
+
+def test_random_repertoire_success_equals_its_games_played_step_by_step() -> None:
+    # the games as section 3 describes them, with the bodies' separate execute and observe and
+    # the searches' default checks: the same wins and the same draws from the stream
+    rng = np.random.default_rng(5)
+    population = [
+        Body(ARM, Camera.random(rng), 20, Noise(0.05), Noise(0.05), True, np.random.default_rng(i))
+        for i in range(3)
+    ]
+    sets = [ARM.sample_reachable(rng, 2 * k).reshape(k, 6) for k in (6, 0, 9)]
+    reference, stream = np.random.default_rng(11), np.random.default_rng(11)
+    agents = [0, 2]
+    prototypes = {
+        i: np.stack([population[i].observe(population[i].execute(a, reference), reference)
+                     for a in sets[i]])
+        for i in agents
+    }  # fmt: skip
+    wins = 0
+    for _ in range(200):
+        initiator, imitator = reference.choice(agents, size=2, replace=False)
+        a = int(reference.integers(len(sets[initiator])))
+        seen = population[initiator].execute(sets[initiator][a], reference)
+        a_rec, _ = dtw.nearest(population[imitator].observe(seen, reference), prototypes[imitator])
+        seen = population[imitator].execute(sets[imitator][a_rec], reference)
+        back, _ = dtw.nearest(population[initiator].observe(seen, reference), prototypes[initiator])
+        wins += int(back == a)
+    assert 0 < wins < 200  # noisy enough that the games are not all won
+    assert random_repertoire_success(population, sets, stream, 200) == wins / 200
+    assert stream.random() == reference.random()
 
 
 def test_noise_radius_grows_with_the_noise_and_is_zero_without() -> None:

@@ -146,15 +146,18 @@ def alignment(
     sets = [s for s in sets if len(s) > 0]
     if len(sets) < 2:
         raise ValueError(f"alignment needs at least two non-empty category sets, got {len(sets)}")
+    # Each ordered pair's search once: the pair (A, B) reads both A -> B and B -> A.
+    searches = {
+        (i, j): dtw.nearest_many(a, b)
+        for i, a in enumerate(sets)
+        for j, b in enumerate(sets)
+        if i != j
+    }
     aligned, mutual = [], []
-    for i, a in enumerate(sets):
-        for j, b in enumerate(sets):
-            if i == j:
-                continue
-            a_to_b, d_ab = dtw.nearest_many(a, b)
-            b_to_a, _ = dtw.nearest_many(b, a)
-            aligned.append(float(np.mean(d_ab <= radius)))
-            mutual.append(float(np.mean(b_to_a[a_to_b] == np.arange(len(a)))))
+    for (i, j), (a_to_b, d_ab) in searches.items():
+        b_to_a, _ = searches[(j, i)]
+        aligned.append(float(np.mean(d_ab <= radius)))
+        mutual.append(float(np.mean(b_to_a[a_to_b] == np.arange(len(sets[i])))))
     return {"aligned": float(np.mean(aligned)), "mutual": float(np.mean(mutual))}
 
 
@@ -293,18 +296,19 @@ def random_repertoire_success(
     actions = {
         i: np.asarray(category_sets[i], dtype=np.float64).reshape(-1, ACTION_SIZE) for i in agents
     }
+    # Body.perform: the values (and draws) of observe(execute(...)) in one compiled call; its
+    # observations are finite, so the searches skip nearest's finiteness pass over them.
     prototypes = {
-        i: np.stack([bodies[i].observe(bodies[i].execute(a, rng), rng) for a in actions[i]])
-        for i in agents
+        i: np.stack([bodies[i].perform(a, bodies[i], rng)[1] for a in actions[i]]) for i in agents
     }
     wins = 0
     for _ in range(games):
         initiator, imitator = rng.choice(agents, size=2, replace=False)
         a = int(rng.integers(len(actions[initiator])))
-        o1 = bodies[imitator].observe(bodies[initiator].execute(actions[initiator][a], rng), rng)
-        a_rec, _ = dtw.nearest(o1, prototypes[imitator])
-        o2 = bodies[initiator].observe(bodies[imitator].execute(actions[imitator][a_rec], rng), rng)
-        a_rec2, _ = dtw.nearest(o2, prototypes[initiator])
+        o1 = bodies[initiator].perform(actions[initiator][a], bodies[imitator], rng)[1]
+        a_rec, _ = dtw.nearest(o1, prototypes[imitator], check_finite=False)
+        o2 = bodies[imitator].perform(actions[imitator][a_rec], bodies[initiator], rng)[1]
+        a_rec2, _ = dtw.nearest(o2, prototypes[initiator], check_finite=False)
         wins += int(a_rec2 == a)
     return wins / games
 
