@@ -39,13 +39,25 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--library", choices=["torchrl", "sb3"], default="sb3")
     parser.add_argument("--agents", type=int, default=2)
-    parser.add_argument("--critic", choices=["ippo", "mappo"], default="ippo")
+    parser.add_argument(
+        "--critic",
+        choices=["ippo", "mappo", "mappo-obs"],
+        default="ippo",
+        help="mappo: centralised critic on the env's state(); mappo-obs: on all observations",
+    )
     parser.add_argument("--params", choices=["shared", "per-agent"], default="shared")
     parser.add_argument("--intents", type=int, default=4)
     parser.add_argument("--frames", type=int, default=100_000, help="environment steps per run")
     parser.add_argument("--num-samples", type=int, default=10, help="T, for training and tests")
     parser.add_argument("--similarity", type=float, default=1.0, help="training shaping weight")
     parser.add_argument("--initial-scale", type=float, default=0.05, help="initial action std")
+    parser.add_argument(
+        "--intent-init",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="start with intent k demonstrating a random reachable motion (default: off)",
+    )
+    parser.add_argument("--entropy", type=float, default=1e-3, help="entropy coefficient")
     parser.add_argument("--train-seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--eval-seeds", type=int, nargs="+", default=list(HELD_OUT_SEEDS))
     parser.add_argument("--eval-games", type=int, default=500, help="games per held-out seed")
@@ -71,6 +83,8 @@ def main() -> None:
             num_samples=args.num_samples,
             similarity=args.similarity,
             initial_scale=args.initial_scale,
+            intent_init=args.intent_init,
+            entropy=args.entropy,
             seed=seed,
             log_dir=str(args.out / "tensorboard" / f"seed{seed}"),
         )
@@ -154,7 +168,7 @@ def plot(results: dict, path: Path) -> None:
         axis.set_xlabel("environment steps (frames)")
         axis.legend()
     c = results["command"]
-    name = "MAPPO" if c["critic"] == "mappo" else "IPPO"
+    name = {"mappo": "MAPPO (state)", "mappo-obs": "MAPPO (observations)"}.get(c["critic"], "IPPO")
     figure.suptitle(
         f"{name} ({c['library']}, {c['params']}), {c['agents']} agents, {c['intents']} intents"
     )

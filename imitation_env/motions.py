@@ -14,9 +14,10 @@ policies) is judged the same way. Everything here is in the world frame, metres.
     ``theta = 0``. Deterministic: the same arguments give the same float in every process.
 
 *Distinct motions* (:func:`cluster_motions`)
-    Complete-linkage clustering (:func:`scipy.cluster.hierarchy.linkage`) cut at ``theta``: every
-    two trajectories of one cluster are the same motion. Labels are numbered in order of first
-    appearance, so they do not depend on scipy's internal order.
+    Single-linkage clustering (:func:`scipy.cluster.hierarchy.linkage`) cut at ``theta``: two
+    trajectories share a cluster when a chain of trajectories, each within ``theta`` of the next,
+    joins them (the connected components of the same-motion relation). Labels are numbered in
+    order of first appearance, so they do not depend on scipy's internal order.
 
 *Discrimination* (:class:`RecentDemonstrations`)
     An initiator's repertoire, seen from outside, is what it has recently demonstrated. Of the
@@ -106,9 +107,9 @@ def _threshold(noise: Noise, num_samples: int, quantile: float, samples: int) ->
 def cluster_motions(distances: ArrayLike, threshold: float) -> np.ndarray:
     """Return the distinct-motion labels ``(n,)`` int64 of ``n`` trajectories, numbered from 0.
 
-    ``distances``: their symmetric ``(n, n)`` DTW matrix (m); complete linkage cut at
-    ``threshold`` (m), so two trajectories share a label only if their whole cluster lies within
-    it. Labels are numbered in order of first appearance.
+    ``distances``: their symmetric ``(n, n)`` DTW matrix (m); single linkage cut at
+    ``threshold`` (m), so two trajectories share a label when a chain of members, each within
+    ``threshold`` of the next, joins them. Labels are numbered in order of first appearance.
     """
     matrix = np.asarray(distances, dtype=np.float64)
     if matrix.ndim != 2 or matrix.shape[0] != matrix.shape[1]:

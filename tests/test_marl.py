@@ -16,6 +16,7 @@ from baselines.rl.marl import MarlConfig, parallel_game
     "kwargs",
     [
         {"critic": "qmix"},
+        {"library": "sb3", "critic": "mappo-obs"},
         {"library": "rllib"},
         {"library": "sb3", "critic": "mappo"},
         {"library": "sb3", "shared": False},
@@ -51,6 +52,91 @@ def test_similarity_bonus_subtracts_the_weighted_distance_from_both_players():
             assert r1[agent] == pytest.approx(expected)
 
 
+def test_mappo_critic_reads_the_environments_state_and_nothing_else():
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("torchrl")
+    from baselines.rl.marl import build_modules, make_env, spec_sizes
+
+    config = MarlConfig(critic="mappo", agents=3, num_samples=10, games_per_episode=4)
+    env, bonus = make_env(config, 0)
+    observation_size, state_size = spec_sizes(env)
+    assert state_size == bonus.unwrapped.state_space.shape[0] == 15 + 2 * 3 + 6 * 10
+    actor, critic = build_modules(config, observation_size, state_size=state_size)
+    assert critic.in_keys == ["state"]
+    td = env.reset()
+    for _ in range(3):  # into the game: the state holds the demonstration
+        td = env.step(actor(td))["next"]
+        np.testing.assert_array_equal(td["state"].numpy(), bonus.state())
+    values = critic(td.clone())["agent", "state_value"]
+    assert values.shape == (3, 1)
+    blind = td.clone()
+    blind["agent", "observation"] = torch.randn_like(blind["agent", "observation"])
+    torch.testing.assert_close(critic(blind)["agent", "state_value"], values)
+    moved = td.clone()
+    moved["state"] = moved["state"] + 1.0
+    assert not torch.allclose(critic(moved)["agent", "state_value"], values)
+    with pytest.raises(ValueError, match="state"):
+        build_modules(config, observation_size)
+    _, by_observations = build_modules(MarlConfig(critic="mappo-obs"), observation_size)
+    assert by_observations.in_keys == [("agent", "observation")]
+
+
+def test_intent_motions_are_seeded_distinct_and_inside_the_margin():
+    from baselines.rl.marl import INTENT_MARGIN, intent_motions
+    from imitation_env.motions import same_motion_threshold
+    from imitation_env.noise import Noise
+
+    config = MarlConfig(intents=8, num_samples=10, seed=3)
+    motions = intent_motions(config, groups=2)
+    assert motions.shape == (2, 8, 6)
+    assert np.abs(motions).max() <= INTENT_MARGIN
+    np.testing.assert_array_equal(motions, intent_motions(config, groups=2))
+    assert not np.array_equal(motions, intent_motions(MarlConfig(intents=8, seed=4), groups=2))
+    assert not np.array_equal(motions[0], motions[1])  # each group invents its own
+    # normalised units: the box spans about 2 m, so distinct draws lie far beyond theta
+    gaps = np.linalg.norm(motions[0][:, None] - motions[0][None], axis=-1)
+    assert gaps[np.triu_indices(8, 1)].min() > 0.2
+    assert same_motion_threshold(Noise(), num_samples=10) < 0.2
+    with pytest.raises(ValueError, match="intent_init"):
+        MarlConfig(intents=1, intent_init=True)
+    with pytest.raises(TypeError, match="intent_init"):
+        MarlConfig(intent_init=1)
+
+
+def test_intent_init_makes_each_intent_demonstrate_its_motion():
+    pytest.importorskip("torch")
+    pytest.importorskip("torchrl")
+    from baselines.rl.intent import IntentPolicy
+    from baselines.rl.marl import (
+        build_modules,
+        fit_intents,
+        intent_motions,
+        intent_observations,
+        population,
+    )
+
+    config = MarlConfig(intents=4, num_samples=10, games_per_episode=10, shared=False)
+    observations, intents = intent_observations(config)
+    assert set(intents.tolist()) == {-1, 0, 1, 2, 3}
+    actor, _ = build_modules(config, observations.shape[1])
+    net = actor.module[0].module
+    targets = intent_motions(config, config.agents)
+
+    import torch
+
+    def mean(obs):
+        return torch.tanh(net(obs.unsqueeze(1).expand(-1, config.agents, -1))[0])
+
+    residual = fit_intents(mean, net.parameters(), observations, intents, targets)
+    assert residual < 0.02
+    seats = population(actor, config)
+    for index, seat in enumerate(seats.values()):
+        assert isinstance(seat, IntentPolicy)
+        for k in range(config.intents):
+            demo = observations[intents == k][0]
+            np.testing.assert_allclose(seat.actor(demo)[:6], targets[index, k], atol=0.05)
+
+
 @pytest.mark.slow
 def test_short_sb3_ippo_beats_random_on_held_out_seeds():
     pytest.importorskip("stable_baselines3")
@@ -64,6 +150,33 @@ def test_short_sb3_ippo_beats_random_on_held_out_seeds():
     random = measure({f"agent_{i}": RandomPolicy() for i in range(2)}, 1000, 100, num_samples=10)
     assert learned["ground_truth_success"] > random["ground_truth_success"] + 0.3
     assert learned["distance"] < random["distance"] / 2
+
+
+@pytest.mark.slow
+def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire():
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("supersuit")
+    from baselines.rl.marl import sb3_population, train_sb3
+
+    config = MarlConfig(
+        library="sb3",
+        frames=20_480,
+        intents=8,
+        intent_init=True,
+        similarity=1.0,
+        num_samples=10,
+        initial_scale=0.05,
+    )
+    model, stats = train_sb3(config)
+    assert stats["intent_fit_residual"] < 0.02
+    learned = measure(sb3_population(model, config), 1000, 300, last=150, num_samples=10)
+    random_play = {f"agent_{i}": RandomPolicy() for i in range(2)}
+    random = measure(random_play, 1000, 300, last=150, num_samples=10)
+    # measured by hand with the same arguments: 1.37 bits, 8 motions, CV 0.000 against ECV 0.74;
+    # random play 0 bits
+    assert learned["bits"] > random["bits"] + 0.5
+    assert learned["motions"] > 1
+    assert learned["cv"] < learned["ecv"]
 
 
 @pytest.mark.slow

@@ -9,10 +9,21 @@ one group ``"agent"`` of ``N`` agents. The networks are TorchRL's ``MultiAgentML
 * the actor: per-agent input (its own observation), a ``TanhNormal`` head on the ``[-1, 1]^7``
   flat action; ``shared=True`` one set of parameters for every agent (parameter sharing), else
   one per agent;
-* the critic: ``critic="ippo"`` (independent: each agent's value from its own observation) or
-  ``"mappo"`` (centralised: every agent's value from all agents' observations, TorchRL's
-  ``centralised=True``, which is MAPPO's critic in TorchRL and BenchMARL), shared or not as the
-  actor.
+* the critic: ``critic="ippo"`` (independent: each agent's value from its own observation, shared
+  or not as the actor); ``"mappo"`` (centralised on the environment's global ``state()``, which
+  TorchRL's ``PettingZooWrapper(return_state=True)`` puts at the root key ``"state"``: one MLP
+  from the state to every agent's value, as BenchMARL's MAPPO does when a task has a state); or
+  ``"mappo-obs"`` (centralised on all agents' observations concatenated, TorchRL's
+  ``MultiAgentMLP(centralised=True)``, shared or not as the actor).
+
+``intent_init=True`` (both libraries): before training, the actor is fitted so that each intent
+demonstrates a random reachable motion of its own (:func:`intent_motions`, :func:`fit_intents`
+on observations of the training game, :func:`intent_observations`), and every other turn keeps
+its initial action. It supplies what the paper's agents get from random category invention: a
+repertoire of distinct motions to start from. What is then learned is imitating them and keeping
+them apart. Under shared parameters every agent maps an intent to the same motion (one network,
+no agent identity in the observation), so the starting repertoire is shared; with per-agent
+parameters each agent draws its own motions.
 
 :func:`train` runs clipped PPO with GAE (TorchRL's ``ClipPPOLoss``), one process, CPU.
 :func:`population` turns a trained actor into :class:`~baselines.rl.intent.IntentPolicy` seats of
@@ -50,6 +61,9 @@ __all__ = [
     "MarlConfig",
     "SimilarityBonus",
     "build_modules",
+    "fit_intents",
+    "intent_motions",
+    "intent_observations",
     "load_population",
     "make_env",
     "parallel_game",
@@ -57,11 +71,12 @@ __all__ = [
     "save",
     "sb3_population",
     "seeded_vec_env",
+    "spec_sizes",
     "train",
     "train_sb3",
 ]
 
-CRITICS = ("ippo", "mappo")
+CRITICS = ("ippo", "mappo", "mappo-obs")
 LIBRARIES = ("torchrl", "sb3")
 
 
@@ -87,6 +102,7 @@ class MarlConfig:
     initial_scale: float = 0.3
     cells: int = 128
     similarity: float = 0.5
+    intent_init: bool = False
     num_samples: int = 50
     seed: int = 0
     log_dir: str | None = None
@@ -108,6 +124,10 @@ class MarlConfig:
             raise ValueError(f"similarity must be a finite number >= 0, got {self.similarity!r}")
         if self.frames_per_batch % self.minibatch:
             raise ValueError("frames_per_batch must be a multiple of minibatch")
+        if not isinstance(self.intent_init, bool):
+            raise TypeError(f"intent_init must be a bool, got {self.intent_init!r}")
+        if self.intent_init and self.intents < 2:
+            raise ValueError("intent_init needs at least 2 intents")
 
 
 class SimilarityBonus(BaseParallelWrapper):
@@ -153,23 +173,141 @@ def parallel_game(config: MarlConfig) -> SimilarityBonus:
     )
 
 
+INTENT_MARGIN = 0.9
+"""Initial intent motions keep their points inside ``[-0.9, 0.9]^3`` (normalised): a ``TanhNormal``
+actor cannot reach the box's faces, and a Gaussian one is clipped there."""
+
+
+def intent_motions(config: MarlConfig, groups: int = 1) -> np.ndarray:
+    """Return ``(groups, intents, 6)`` float32 initial motions (normalised units, action frame).
+
+    The learned analogue of the paper's random category invention (``intent_init``): each motion is
+    a start and an end gripper point drawn uniformly from the default arm's reachable volume
+    (:meth:`imitation_env.robot.Arm.sample_reachable`, world frame = action frame), normalised as
+    the flat actions are (:func:`imitation_env.flat.normalise_points`); points outside
+    ``INTENT_MARGIN`` are drawn again. One set per group (a group: every agent under shared
+    parameters, else each agent), from a stream seeded by ``config.seed`` alone.
+    """
+    from imitation_env.flat import normalise_points
+    from imitation_env.robot import Arm
+
+    if isinstance(groups, bool) or not isinstance(groups, int) or groups < 1:
+        raise ValueError(f"groups must be a positive integer, got {groups!r}")
+    space = imitation_game_v0.parallel_env(
+        num_agents=config.agents, num_samples=config.num_samples
+    ).action_space("agent_0")
+    rng = np.random.default_rng([config.seed, 0x1E7])  # not the training game's streams
+    arm = Arm()
+    wanted = groups * config.intents * 2
+    points = np.empty((0, 3))
+    while len(points) < wanted:
+        unit = normalise_points(arm.sample_reachable(rng, wanted), space)
+        points = np.concatenate([points, unit[np.abs(unit).max(axis=1) <= INTENT_MARGIN]])
+    return points[:wanted].reshape(groups, config.intents, 6).astype(np.float32)
+
+
+def intent_observations(config: MarlConfig, episodes: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(observations (n, D) float32, intents (n,) int64)`` of the training game.
+
+    Every agent's flat observation (with its intent) at every step of ``episodes`` episodes played
+    with uniform random actions, seeded by ``config.seed``; ``intents`` is the intent drawn in
+    ``DEMONSTRATE``, -1 at the other turns.
+    """
+    from imitation_env.imitation_game_v0 import Phase
+
+    env = parallel_game(config)
+    rng = np.random.default_rng([config.seed, 0x0B5])
+    observations, intents = [], []
+    for episode in range(episodes):
+        obs, _ = env.reset(seed=int(rng.integers(2**62)) + episode)
+        while env.agents:
+            for agent in env.agents:
+                observations.append(obs[agent])
+                demonstrating = int(np.argmax(obs[agent][: len(Phase)])) == Phase.DEMONSTRATE
+                tail = obs[agent][len(obs[agent]) - config.intents :]
+                intents.append(int(np.argmax(tail)) if demonstrating and config.intents else -1)
+            actions = {a: rng.uniform(-1, 1, 7).astype(np.float32) for a in env.agents}
+            obs, *_ = env.step(actions)
+    return np.asarray(observations, np.float32), np.asarray(intents, np.int64)
+
+
+def fit_intents(
+    mean: Callable[[Any], Any],
+    parameters: Any,
+    observations: np.ndarray,
+    intents: np.ndarray,
+    targets: np.ndarray,
+    steps: int = 400,
+    learning_rate: float = 3e-3,
+) -> float:
+    """Initialise a policy so that intent k demonstrates ``targets[:, k]``; return the residual.
+
+    ``mean(observations)`` is the policy's deterministic action ``(n, groups, 7)`` (torch, with
+    gradients to ``parameters``); ``targets`` ``(groups, intents, 6)`` (:func:`intent_motions`).
+    Adam on the mean squared error: at ``DEMONSTRATE`` observations (``intents >= 0``) the motion
+    part towards the intent's target, at every other observation the whole action towards its
+    value before the fit (so the other turns start where they would have). Returns the root mean
+    square error (normalised units) of the motions left at the end.
+    """
+    import torch
+
+    obs = torch.as_tensor(observations)
+    index = torch.as_tensor(intents)
+    demo = index >= 0
+    goal_motions = torch.as_tensor(targets).permute(1, 0, 2)[index[demo]]  # (d, groups, 6)
+    with torch.no_grad():
+        goal = mean(obs).clone()
+        goal[demo, :, :6] = goal_motions
+    optimiser = torch.optim.Adam(parameters, learning_rate)
+    for _ in range(steps):
+        optimiser.zero_grad()
+        loss = ((mean(obs) - goal) ** 2).mean()
+        loss.backward()
+        optimiser.step()
+    with torch.no_grad():
+        residual = mean(obs)[demo, :, :6] - goal_motions
+    return float(residual.pow(2).mean().sqrt())
+
+
 def make_env(config: MarlConfig, seed: int):
     """Return ``(env, bonus)``: the TorchRL env of the training game and its
     :class:`SimilarityBonus` (whose ``totals`` count the games played, their bits and distances)."""
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
     bonus = parallel_game(config)
-    env = PettingZooWrapper(env=bonus, categorical_actions=False, use_mask=False, seed=seed)
+    env = PettingZooWrapper(
+        env=bonus,
+        categorical_actions=False,
+        use_mask=False,
+        return_state=config.critic == "mappo",
+        seed=seed,
+    )
     return env, bonus
 
 
-def build_modules(config: MarlConfig, observation_size: int, action_size: int = 7):
-    """Return ``(actor, critic)`` TensorDict modules over the group ``"agent"``."""
+def spec_sizes(env: Any) -> tuple[int, int | None]:
+    """Return ``(observation size, state size or None)`` of a :func:`make_env` TorchRL env."""
+    observation = int(env.observation_spec["agent", "observation"].shape[-1])
+    state = env.observation_spec.get("state", None)
+    return observation, None if state is None else int(state.shape[-1])
+
+
+def build_modules(
+    config: MarlConfig,
+    observation_size: int,
+    action_size: int = 7,
+    state_size: int | None = None,
+):
+    """Return ``(actor, critic)`` TensorDict modules over the group ``"agent"``.
+
+    ``state_size``: the length of the environment's ``state()``, needed by ``critic="mappo"``
+    (whose critic reads the root key ``"state"`` and writes ``("agent", "state_value")``).
+    """
     import torch
     from tensordict.nn import TensorDictModule
     from tensordict.nn.distributions import NormalParamExtractor
     from torchrl.data import Bounded
-    from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal
+    from torchrl.modules import MLP, MultiAgentMLP, ProbabilisticActor, TanhNormal
 
     actor_net = torch.nn.Sequential(
         MultiAgentMLP(
@@ -199,12 +337,27 @@ def build_modules(config: MarlConfig, observation_size: int, action_size: int = 
         return_log_prob=True,
         log_prob_key=("agent", "sample_log_prob"),
     )
+    if config.critic == "mappo":
+        if isinstance(state_size, bool) or not isinstance(state_size, int) or state_size < 1:
+            raise ValueError(f"critic='mappo' needs the state's size, got {state_size!r}")
+        net = torch.nn.Sequential(
+            MLP(
+                in_features=state_size,
+                out_features=config.agents,
+                depth=2,
+                num_cells=config.cells,
+                activation_class=torch.nn.Tanh,
+            ),
+            torch.nn.Unflatten(-1, (config.agents, 1)),  # (..., N) -> (..., N, 1), per agent
+        )
+        critic = TensorDictModule(net, in_keys=["state"], out_keys=[("agent", "state_value")])
+        return actor, critic
     critic = TensorDictModule(
         MultiAgentMLP(
             n_agent_inputs=observation_size,
             n_agent_outputs=1,
             n_agents=config.agents,
-            centralised=config.critic == "mappo",
+            centralised=config.critic == "mappo-obs",
             share_params=config.shared,
             depth=2,
             num_cells=config.cells,
@@ -240,8 +393,22 @@ def train(
     torch.manual_seed(config.seed)
     env, bonus = make_env(config, config.seed)
     seen = dict(bonus.totals)
-    observation_size = env.observation_spec["agent", "observation"].shape[-1]
-    actor, critic = build_modules(config, observation_size)
+    observation_size, state_size = spec_sizes(env)
+    actor, critic = build_modules(config, observation_size, state_size=state_size)
+    residual = None
+    if config.intent_init:
+        net = actor.module[0].module  # the MultiAgentMLP and the normal parameter extractor
+
+        def mean(observations: Any) -> Any:
+            seats = observations.unsqueeze(1).expand(-1, config.agents, -1)
+            return torch.tanh(net(seats)[0])  # TanhNormal's deterministic action, low -1, high 1
+
+        residual = fit_intents(
+            mean,
+            net.parameters(),
+            *intent_observations(config),
+            intent_motions(config, 1 if config.shared else config.agents),
+        )
     collector = SyncDataCollector(
         env,
         actor,
@@ -320,6 +487,7 @@ def train(
         "frames": frames,
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
+        "intent_fit_residual": residual,
     }
     return actor, critic, stats
 
@@ -362,8 +530,8 @@ def load_population(path: str | Path) -> tuple[dict[str, IntentPolicy], MarlConf
 
     saved = torch.load(path, weights_only=False)
     config = MarlConfig(**saved["config"])
-    size = make_env(config, 0)[0].observation_spec["agent", "observation"].shape[-1]
-    actor, _ = build_modules(config, size)
+    observation_size, state_size = spec_sizes(make_env(config, 0)[0])
+    actor, _ = build_modules(config, observation_size, state_size=state_size)
     actor.load_state_dict(saved["actor"])
     return population(actor, config), config
 
@@ -441,6 +609,21 @@ def train_sb3(
         tensorboard_log=config.log_dir,
         verbose=0,
     )
+    residual = None
+    if config.intent_init:
+        policy = model.policy
+
+        def mean(observations: Any) -> Any:
+            # the Gaussian's mean: what predict(deterministic=True) returns, before clipping
+            distribution: Any = policy.get_distribution(observations)
+            return distribution.distribution.mean.unsqueeze(1)
+
+        residual = fit_intents(
+            mean,
+            policy.parameters(),
+            *intent_observations(config),
+            intent_motions(config),
+        )
     totals = {"games": 0.0, "bits": 0.0, "distance": 0.0}
 
     class Count(BaseCallback):
@@ -478,6 +661,7 @@ def train_sb3(
         "frames": model.num_timesteps // config.agents,
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
+        "intent_fit_residual": residual,
     }
     return model, stats
 
