@@ -8,9 +8,15 @@ motions, CV / ECV, distance), deterministic actions, in the AEC loop, as ``examp
 measures the paper's agents and the degenerate populations. The spread is over training seeds.
 
     python examples/train_marl_discrimination.py --library sb3 --agents 2 --out results/ippo_sb3_2
+    python examples/train_marl_discrimination.py --intents 8 --intent-init --frames 204800 ...
     python examples/train_marl_discrimination.py --library torchrl --critic mappo --out results/mappo_2
     python examples/train_marl_discrimination.py --library torchrl --params per-agent --agents 5 ...
     python examples/train_marl_discrimination.py --intents 0 ...      # without intents (ablation)
+
+``--intent-init`` (default off) fits each intent's initial demonstration to a random reachable
+motion of its own before training (:func:`baselines.rl.marl.fit_intents`): the learned analogue of
+the paper's random category invention. ``--critic mappo`` is centralised on the environment's
+global ``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only).
 
 Writes into ``--out``: ``results.json`` (configuration; per training seed the curve, training time
 and held-out measures; their mean and spread over the training seeds), ``learning_curve.png``
@@ -169,8 +175,9 @@ def plot(results: dict, path: Path) -> None:
         axis.legend()
     c = results["command"]
     name = {"mappo": "MAPPO (state)", "mappo-obs": "MAPPO (observations)"}.get(c["critic"], "IPPO")
+    init = ", intent init" if c.get("intent_init") else ""
     figure.suptitle(
-        f"{name} ({c['library']}, {c['params']}), {c['agents']} agents, {c['intents']} intents"
+        f"{name} ({c['library']}, {c['params']}), {c['agents']} agents, {c['intents']} intents{init}"
     )
     figure.tight_layout()
     figure.savefig(path, dpi=100)

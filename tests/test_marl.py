@@ -153,9 +153,11 @@ def test_short_sb3_ippo_beats_random_on_held_out_seeds():
 
 
 @pytest.mark.slow
-def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire():
+def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire(tmp_path):
     pytest.importorskip("stable_baselines3")
     pytest.importorskip("supersuit")
+    from stable_baselines3 import PPO
+
     from baselines.rl.marl import sb3_population, train_sb3
 
     config = MarlConfig(
@@ -177,6 +179,13 @@ def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire():
     assert learned["bits"] > random["bits"] + 0.5
     assert learned["motions"] > 1
     assert learned["cv"] < learned["ecv"]
+    model.save(tmp_path / "model")
+    loaded = sb3_population(PPO.load(tmp_path / "model", device="cpu"), config)
+    again = measure(loaded, 1000, 300, last=150, num_samples=10)
+    assert again["bits"] == learned["bits"]
+    beside_the_papers = {"agent_0": loaded["agent_0"], "agent_1": make_learner("imitator")}
+    mixed = rollout(beside_the_papers, 1001, 20, num_samples=10)
+    assert mixed["games"] == 20
 
 
 @pytest.mark.slow

@@ -69,6 +69,7 @@ __all__ = [
     "parallel_game",
     "population",
     "save",
+    "sb3_model",
     "sb3_population",
     "seeded_vec_env",
     "spec_sizes",
@@ -566,23 +567,16 @@ def seeded_vec_env(venv: Any) -> Any:
     return Seeded(venv)
 
 
-def train_sb3(
-    config: MarlConfig,
-    on_batch: Callable[[dict[str, float], Any], None] | None = None,
-    copies: int = 4,
-    chunk: int = 20_480,
-) -> tuple[Any, dict[str, Any]]:
-    """Train shared-parameter IPPO with SB3 + SuperSuit; return ``(model, stats)``.
+def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
+    """Return ``(model, residual)``: the untrained SB3 PPO model that :func:`train_sb3` trains.
 
-    TensorBoard logs go to ``config.log_dir`` when it is set (SB3 writes them itself).
-    ``on_batch(point, model)`` after every ``chunk`` steps (all vector slots) with ``{"frames"``
-    (environment steps, one phase of one game each, summed over the copies), ``"bits_per_game"``,
-    ``"distance"`` (m), ``"seconds"}``; ``stats`` as :func:`train`'s.
+    One shared ``MlpPolicy`` over ``copies`` SuperSuit copies of the training game, seeded by
+    ``config.seed``; with ``config.intent_init`` it is first fitted by :func:`fit_intents`, whose
+    residual (normalised units) is returned, else ``None``.
     """
     import supersuit as ss
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecMonitor
 
     torch.manual_seed(config.seed)
@@ -609,21 +603,38 @@ def train_sb3(
         tensorboard_log=config.log_dir,
         verbose=0,
     )
-    residual = None
-    if config.intent_init:
-        policy = model.policy
+    if not config.intent_init:
+        return model, None
+    policy = model.policy
 
-        def mean(observations: Any) -> Any:
-            # the Gaussian's mean: what predict(deterministic=True) returns, before clipping
-            distribution: Any = policy.get_distribution(observations)
-            return distribution.distribution.mean.unsqueeze(1)
+    def mean(observations: Any) -> Any:
+        # the Gaussian's mean: what predict(deterministic=True) returns, before clipping
+        distribution: Any = policy.get_distribution(observations)
+        return distribution.distribution.mean.unsqueeze(1)
 
-        residual = fit_intents(
-            mean,
-            policy.parameters(),
-            *intent_observations(config),
-            intent_motions(config),
-        )
+    residual = fit_intents(
+        mean, policy.parameters(), *intent_observations(config), intent_motions(config)
+    )
+    return model, residual
+
+
+def train_sb3(
+    config: MarlConfig,
+    on_batch: Callable[[dict[str, float], Any], None] | None = None,
+    copies: int = 4,
+    chunk: int = 20_480,
+) -> tuple[Any, dict[str, Any]]:
+    """Train shared-parameter IPPO with SB3 + SuperSuit (:func:`sb3_model`); return ``(model, stats)``.
+
+    TensorBoard logs go to ``config.log_dir`` when it is set (SB3 writes them itself).
+    ``on_batch(point, model)`` after every ``chunk`` steps (all vector slots) with ``{"frames"``
+    (environment steps, one phase of one game each, summed over the copies), ``"bits_per_game"``,
+    ``"distance"`` (m), ``"seconds"}``; ``stats`` as :func:`train`'s.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    model, residual = sb3_model(config, copies)
+    vec = model.get_env()
     totals = {"games": 0.0, "bits": 0.0, "distance": 0.0}
 
     class Count(BaseCallback):
