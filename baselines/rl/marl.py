@@ -197,7 +197,8 @@ def intent_motions(config: MarlConfig, groups: int = 1) -> np.ndarray:
     space = imitation_game_v0.parallel_env(
         num_agents=config.agents, num_samples=config.num_samples
     ).action_space("agent_0")
-    rng = np.random.default_rng([config.seed, 0x1E7])  # not the training game's streams
+    # named after the training seed, apart from the training game's streams
+    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(0x1E7,)))
     arm = Arm()
     wanted = groups * config.intents * 2
     points = np.empty((0, 3))
@@ -215,12 +216,13 @@ def intent_observations(config: MarlConfig, episodes: int = 1) -> tuple[np.ndarr
     ``DEMONSTRATE``, -1 at the other turns.
     """
     from imitation_env.imitation_game_v0 import Phase
+    from imitation_env.seeding import child_seed
 
     env = parallel_game(config)
-    rng = np.random.default_rng([config.seed, 0x0B5])
+    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(0x0B5,)))
     observations, intents = [], []
-    for episode in range(episodes):
-        obs, _ = env.reset(seed=int(rng.integers(2**62)) + episode)
+    for _ in range(episodes):
+        obs, _ = env.reset(seed=child_seed(rng))
         while env.agents:
             for agent in env.agents:
                 observations.append(obs[agent])
