@@ -174,7 +174,7 @@ def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire(tmp
     learned = measure(sb3_population(model, config), 1000, 300, last=150, num_samples=10)
     random_play = {f"agent_{i}": RandomPolicy() for i in range(2)}
     random = measure(random_play, 1000, 300, last=150, num_samples=10)
-    # measured by hand with the same arguments: 1.37 bits, 8 motions, CV 0.000 against ECV 0.74;
+    # measured by hand with the same arguments: 1.94 bits, 8 motions, CV 0.000 against ECV 0.74;
     # random play 0 bits
     assert learned["bits"] > random["bits"] + 0.5
     assert learned["motions"] > 1
