@@ -359,12 +359,14 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
     # what a kill between write and rename, or a damaged file, leaves behind
     (out / "runs" / ".tmp-halfway.json").write_text('{"key": "trunc')
     (out / "runs" / "0123456789abcdef01234567.json").write_text("not json")
+    # The kill itself may land between a record's write and its rename: count what is there.
+    temporary = len(list((out / "runs").glob(".tmp-*")))
 
     # restart: the same command line, in this process and serially (spawning is slow on 2 cores)
     assert sweep_main(["sweep", *arguments, "--backend", "serial"]) == 0
     printed = capsys.readouterr().out
     assert f"({8 - len(stored)} now, {len(stored)} already)" in printed
-    assert "cleaned 1 temporary file(s); moved 1 invalid record(s)" in printed
+    assert f"cleaned {temporary} temporary file(s); moved 1 invalid record(s)" in printed
     assert [p.name for p in (out / "invalid").iterdir()] == ["0123456789abcdef01234567.json"]
     files = sorted(p.name for p in (out / "runs").iterdir())
     assert len(files) == 8
