@@ -16,6 +16,7 @@ from pettingzoo.test import (
     render_test,
     seed_test,
 )
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 import imitation_env
 from imitation_env import dtw, imitation_game_v0
@@ -221,6 +222,48 @@ def test_has_reset_follows_the_first_successful_reset():
     assert env.has_reset is False  # a refused reset is no reset
     env.reset(seed=0)
     assert env.has_reset is True
+
+
+@pytest.mark.parametrize("name", ["agents", "agent_selection", "rewards", "terminations",
+                                  "truncations", "infos", "num_agents"])  # fmt: skip
+def test_env_refuses_the_agents_data_before_reset_as_pettingzoo_does(name):
+    ours = imitation_game_v0.env()
+    theirs = OrderEnforcingWrapper(imitation_game_v0.raw_env())
+    for env in (ours, theirs):
+        with pytest.raises(AttributeError, match=f"{name} cannot be accessed before reset"):
+            getattr(env, name)
+    with pytest.raises(AttributeError, match="before reset"):
+        ours.last()
+    ours.reset(seed=0)
+    assert getattr(ours, name) == getattr(ours.unwrapped, name)
+
+
+@pytest.mark.parametrize(("num_agents", "feedback"), [(2, True), (5, False)])
+def test_env_plays_as_pettingzoos_order_enforcing_wrapper(num_agents, feedback):
+    # The same games, step by step, through env() and PettingZoo's own wrapper of raw_env().
+    kwargs = {"num_agents": num_agents, "feedback": feedback, "num_games": 6}
+    ours = imitation_game_v0.env(**kwargs)
+    theirs = OrderEnforcingWrapper(imitation_game_v0.raw_env(**kwargs))
+    for env in (ours, theirs):
+        env.reset(seed=3)
+    space = ours.action_space("agent_0")
+    space.seed(4)
+    steps = 0
+    for agent, other in zip(ours.agent_iter(), theirs.agent_iter(), strict=True):
+        assert agent == other
+        mine, reference = ours.last(), theirs.last()
+        assert mine[1:] == reference[1:]
+        for key in ("phase", "verdict"):
+            assert mine[0][key] == reference[0][key]
+        np.testing.assert_array_equal(mine[0]["trajectory"], reference[0]["trajectory"])
+        for read in ("agents", "rewards", "terminations", "truncations", "infos"):
+            assert getattr(ours, read) == getattr(theirs, read)
+        action = None if mine[2] or mine[3] else space.sample()
+        ours.step(action)
+        theirs.step(action)
+        steps += 1
+    assert steps == 6 * (4 if feedback else 3) + num_agents  # then one dead step per agent
+    assert ours.agents == theirs.agents == []
 
 
 def test_cumulative_rewards_are_what_last_reports_and_a_copy():

@@ -1083,15 +1083,48 @@ def env(**kwargs: Any) -> AECEnv:
     return _OrderEnforcing(raw_env(**kwargs))
 
 
-class _OrderEnforcing(OrderEnforcingWrapper):
-    """PettingZoo's order-enforcing wrapper, but a refused ``reset`` leaves it as it was.
+def _checked_read(name: str) -> property:
+    """A read of the wrapped env's ``name`` with the order check of PettingZoo's ``__getattr__``."""
 
-    PettingZoo's marks the env as reset before resetting it, so after a refused reset (a bad seed)
-    the next ``step`` would reach an env that was never reset.
+    def read(self: _OrderEnforcing) -> Any:
+        if not self._has_reset:
+            raise AttributeError(f"{name} cannot be accessed before reset")
+        return getattr(self.env, name)
+
+    read.__name__ = name
+    read.__doc__ = f"The wrapped env's ``{name}``; AttributeError before the first reset."
+    return property(read)
+
+
+class _OrderEnforcing(OrderEnforcingWrapper):
+    """PettingZoo's order-enforcing wrapper, with the same checks, at a fraction of its cost.
+
+    * A refused ``reset`` leaves it as it was: PettingZoo's marks the env as reset before resetting
+      it, so after a refused reset (a bad seed) the next ``step`` would reach an env never reset.
+    * The data the AEC loop reads at every step (``agents``, ``agent_selection``, the agents'
+      dicts) are properties, and ``last`` asks the wrapped env once: PettingZoo's wrapper reaches
+      each of them through two ``__getattr__`` calls (its order check, then the base wrapper's
+      forward), which cost 40 % of a step of this env. The checks and errors are its own.
     """
 
     _has_reset: bool
     _has_updated: bool
+
+    agents = _checked_read("agents")
+    agent_selection = _checked_read("agent_selection")
+    rewards = _checked_read("rewards")
+    terminations = _checked_read("terminations")
+    truncations = _checked_read("truncations")
+    infos = _checked_read("infos")
+
+    def last(
+        self, observe: bool = True
+    ) -> tuple[dict[str, Any] | np.ndarray | None, float, bool, bool, dict[str, Any]]:
+        """Return the acting agent's observation, cumulative reward, termination, truncation and
+        info, as PettingZoo's ``last``; AttributeError before the first reset."""
+        if not self._has_reset:
+            raise AttributeError("agent_selection cannot be accessed before reset")
+        return self.env.last(observe)
 
     @property
     def has_reset(self) -> bool:
