@@ -99,6 +99,7 @@ class CategoryLearner(Policy):
         """Seat the learner as ``agent`` with an empty repertoire (the paper's agents start empty)."""
         super().bind(agent, body, action_space)
         self._repertoire = Repertoire(body.num_samples)
+        self._rng = body.rng  # the body's own stream, at hand: the turns read it at every step
         self._low = np.asarray(action_space.low[:ACTION_SIZE], dtype=np.float64)
         self._high = np.asarray(action_space.high[:ACTION_SIZE], dtype=np.float64)
         self._reset_game()
@@ -106,7 +107,8 @@ class CategoryLearner(Policy):
     @property
     def repertoire(self) -> Repertoire:
         """Return the bound learner's action category memory; ``ValueError`` if it is not bound."""
-        return self._require_bound()
+        rep = self._repertoire
+        return rep if rep is not None else self._require_bound()
 
     @property
     def demonstrated_category(self) -> int | None:
@@ -126,7 +128,8 @@ class CategoryLearner(Policy):
 
     def act(self, observation: Mapping[str, Any]) -> np.ndarray:
         """Play this agent's turn: a motion (DEMONSTRATE, IMITATE), a verdict (JUDGE), or nothing."""
-        self._require_bound()
+        if self._repertoire is None:
+            self._require_bound()  # raises
         phase = int(observation["phase"])
         if phase == _DEMONSTRATE:
             return make_action(self.demonstrate())
@@ -140,16 +143,16 @@ class CategoryLearner(Policy):
 
     def demonstrate(self) -> np.ndarray:
         """Initiator: choose category a (the selection strategy) and return its action (6,), m."""
-        self._ensure_category()
-        self._demonstrated = select_category(self.repertoire, self.selection, self.body.rng)
-        return self.repertoire.actions[self._demonstrated]
+        rep = self._ensured()
+        self._demonstrated = select_category(rep, self.selection, self._rng)
+        return rep.actions[self._demonstrated]
 
     def imitate(self, o1: np.ndarray) -> np.ndarray:
         """Imitator: categorise O1 (camera frame) as a_rec and return a_rec's action (6,), m."""
-        self._ensure_category()
-        self._recognised = self.repertoire.categorise(o1)
+        rep = self._ensured()
+        self._recognised = rep.categorise(o1)
         self._o1 = o1
-        return self.repertoire.actions[self._recognised]
+        return rep.actions[self._recognised]
 
     def judge(self, o2: np.ndarray) -> bool:
         """Initiator: categorise O2 as a'_rec; learn (subclass); return the verdict a'_rec == a."""
@@ -178,13 +181,16 @@ class CategoryLearner(Policy):
         """This participant's last step of a game: removal, then maybe one random category."""
         p = self.parameters
         self.repertoire.remove_failing(p.removal_uses, p.removal_success)
-        if self.body.rng.random() < p.random_add_probability:
+        if self._rng.random() < p.random_add_probability:
             self.add_random_category()
         self._reset_game()
 
-    def _ensure_category(self) -> None:
-        if len(self.repertoire) == 0:
+    def _ensured(self) -> Repertoire:
+        """The repertoire, with a random category added first if it is empty (section 3)."""
+        rep = self.repertoire
+        if len(rep) == 0:
             self.add_random_category("empty")
+        return rep
 
     def _pending(self, value: _T | None, role: str) -> _T:
         """Return ``value``, what this game has shown of the category ``role``, once it is set."""

@@ -56,8 +56,9 @@ class ImitatorLearner(CategoryLearner):
     def judge(self, o2: np.ndarray) -> bool:
         """Initiator: verdict ``a'_rec == a`` for O2 (camera frame); count the use; end the game."""
         demonstrated = self._pending(self._demonstrated, "demonstrated")
-        success = self.repertoire.categorise(o2) == demonstrated
-        self.repertoire.record(demonstrated, success)
+        rep = self.repertoire
+        success = rep.categorise(o2) == demonstrated
+        rep.record(demonstrated, success)
         self.end_game()
         return success
 

@@ -477,6 +477,11 @@ class _Game:
         self.record: GameRecord | None = None
         self.last_record: GameRecord | None = None
         self.games_played = 0
+        # The agent whose action the current phase reads (the imitator in FEEDBACK); None when
+        # nobody acts (before the first reset, once the episode is over). Kept up to date by
+        # reset and advance, the only places that change the phase, the game or the counts: it is
+        # read several times a step.
+        self.acting_agent: str | None = None
 
     # -- episode ---------------------------------------------------------------------------------
 
@@ -510,6 +515,7 @@ class _Game:
         self.steps = 0
         self.record = self.last_record = None
         self._start_game()
+        self._update_turn()
 
     @property
     def over(self) -> bool:
@@ -538,16 +544,14 @@ class _Game:
             raise RuntimeError("no game is being played: call reset() first")
         return self.record
 
-    @property
-    def acting_agent(self) -> str | None:
-        """The agent whose action the current phase reads (the imitator in FEEDBACK)."""
+    def _update_turn(self) -> None:
         record = self.record
         if record is None or self.games_played >= self.num_games or self.steps >= self.step_limit:
-            return None
-        phase = self.phase
-        if phase is _DEMONSTRATE or phase is _JUDGE:
-            return record.initiator
-        return record.imitator
+            self.acting_agent = None
+        elif self.phase is _DEMONSTRATE or self.phase is _JUDGE:
+            self.acting_agent = record.initiator
+        else:
+            self.acting_agent = record.imitator
 
     @property
     def actor(self) -> str:
@@ -696,7 +700,9 @@ class _Game:
 
         The info is ``None`` unless this action ended a game.
         """
-        record = self.playing()
+        record = self.record
+        if record is None:
+            record = self.playing()  # raises: no game before the first reset
         rewards = dict.fromkeys(self.agents, 0.0)
         phase = self.phase
         finished = None
@@ -728,13 +734,13 @@ class _Game:
             if self.feedback:
                 self.phase = _FEEDBACK
             else:
-                finished = self._end_game()
+                finished = self._end_game(record)
         else:  # FEEDBACK: the imitator has observed the verdict; its action is ignored
-            finished = self._end_game()
+            finished = self._end_game(record)
+        self._update_turn()
         return rewards, finished
 
-    def _end_game(self) -> dict[str, Any]:
-        record = self.playing()
+    def _end_game(self, record: GameRecord) -> dict[str, Any]:
         info = record.info()
         self.last_record = record
         self.games_played += 1
