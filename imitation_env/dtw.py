@@ -127,11 +127,14 @@ _NOT_FINITE = -2  # index returned by the kernels when an input holds NaN or inf
 def _all_finite(x):
     # x * 0 is 0 for a finite x and NaN for NaN or inf; a sum of zeros and NaNs is NaN iff any NaN is
     # present, whatever the order, so reassociation (which vectorises the loop) cannot change it.
+    # In the array's own precision: float32 prototypes are checked 16 lanes at a time, not 8
+    # (13.1 -> 8.7 us for K = 1000, T = 50: the speed of one read of the array).
     flat = x.reshape(-1)
-    s = 0.0
+    zero = flat.dtype.type(0)
+    s = zero
     for i in range(flat.size):
-        s += np.float64(flat[i]) * 0.0
-    return s == 0.0
+        s += flat[i] * zero
+    return s == zero
 
 
 @numba.njit(cache=True, inline="always")

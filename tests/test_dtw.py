@@ -406,6 +406,22 @@ def test_validation_errors_name_the_argument():
             call()
 
 
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_the_finiteness_check_finds_every_non_finite_value_and_only_those(dtype):
+    # The check runs vectorised in the prototypes' own precision: a NaN or an infinity anywhere
+    # (start, lanes, remainder) is found; the largest and the smallest finite values are not.
+    rng = np.random.default_rng(8)
+    protos = rng.random((37, 13, 3)).astype(dtype)
+    query = rng.random((13, 3))
+    for index in [(0, 0, 0), (5, 7, 1), (20, 12, 2), (36, 12, 2), (36, 11, 0)]:
+        for bad in (np.nan, np.inf, -np.inf):
+            with pytest.raises(ValueError, match="^prototypes: contains NaN or infinite"):
+                dtw.nearest(query, _with(protos, index, bad))
+        info = np.finfo(dtype)
+        for extreme in (info.max, -info.max, info.smallest_subnormal):
+            dtw.nearest(query, _with(protos, index, extreme))  # finite: no error
+
+
 def _with(arr: np.ndarray, index: tuple[int, ...], value: float) -> np.ndarray:
     out = arr.copy()
     out[index] = value
