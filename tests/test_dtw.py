@@ -415,7 +415,7 @@ def test_the_finiteness_check_finds_every_non_finite_value_and_only_those(dtype)
     query = rng.random((13, 3))
     for index in [(0, 0, 0), (5, 7, 1), (20, 12, 2), (36, 12, 2), (36, 11, 0)]:
         for bad in (np.nan, np.inf, -np.inf):
-            with pytest.raises(ValueError, match="^prototypes: contains NaN or infinite"):
+            with pytest.raises(ValueError, match=r"^prototypes: contains NaN or infinite"):
                 dtw.nearest(query, _with(protos, index, bad))
         info = np.finfo(dtype)
         for extreme in (info.max, -info.max, info.smallest_subnormal):
