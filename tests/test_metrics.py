@@ -126,6 +126,10 @@ def test_trajectory_cache_changes_nothing():
         assert category_distance(a, b, cached) == category_distance(a, b, plain)
     assert 0 < cached.cached <= 8
     assert plain.cached == 0
+    both = np.concatenate([a, b, a[:2]])  # one set larger than the cache, with a repeat
+    np.testing.assert_array_equal(cached.prepare(both), plain.prepare(both))
+    np.testing.assert_array_equal(cached.prepare(a[:0]), plain.prepare(a[:0]))
+    assert cached.prepare(a[:0]).shape == (0, 15, 3)
 
 
 def _evolve(sets: list[np.ndarray], rng: np.random.Generator) -> list[np.ndarray]:
@@ -154,11 +158,14 @@ def test_tracked_category_variance_equals_the_plain_one_bit_for_bit(seed):
     tracker = CategoryVariance(d)
     sets = random_category_sets([int(k) for k in rng.integers(1, 12, 4)], rng, ARM)
     sets[1] = np.concatenate([sets[1], sets[0][:2]])  # categories two agents share exactly
+    sets[2] = np.concatenate([sets[2][:1], sets[2]])  # and one agent holds twice
     for step in range(12):
         population = sets[: 2 + step % 3]  # the population changes size too
         if step == 7:
             population = population[::-1]  # and order: positions only decide what is reused
         assert tracker(population) == category_variance(population, d)
+        if step % 4 == 0:  # the same sets again: every search is reused
+            assert tracker(population) == category_variance(population, d)
         sets = _evolve(sets, rng)
 
 

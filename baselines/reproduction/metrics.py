@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike
 from baselines.agents.random_policy import random_category_sets
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE
-from imitation_env.robot import Arm
+from imitation_env.robot import Arm, trajectory_into
 
 __all__ = [
     "ActionDistance",
@@ -88,29 +88,53 @@ class TrajectoryDistance:
         self.arm = Arm() if arm is None else arm
         self.num_samples = num_samples
         self.cache_size = cache_size
-        self._cache: dict[bytes, np.ndarray] = {}
+        # The memoised trajectories are rows of one table, so that a set is gathered in one
+        # indexing operation; _rows maps an action's bytes to its row.
+        self._rows: dict[bytes, int] = {}
+        self._table = np.empty((0, num_samples, 3))
 
     @property
     def cached(self) -> int:
         """The number of trajectories memoised now (at most ``cache_size``)."""
-        return len(self._cache)
+        return len(self._rows)
 
     def prepare(self, categories: np.ndarray) -> np.ndarray:
         """Return the trajectories ``(K, T, 3)`` float64, world frame, m, of actions ``(K, 6)``."""
         actions = _as_actions(categories)
+        return self._trajectories(actions, _keys(actions))
+
+    def _trajectories(self, actions: np.ndarray, keys: list[bytes]) -> np.ndarray:
+        # prepare() of checked actions and their _keys (CategoryVariance has them already).
+        rows = self._rows
+        found = [rows.get(key, -1) for key in keys]
+        if -1 not in found:
+            return self._table[found]
+        missing = {key: k for k, (key, row) in enumerate(zip(keys, found, strict=True)) if row < 0}
+        if len(rows) + len(missing) > self.cache_size:
+            rows.clear()  # full: start again
+            missing = dict(zip(keys, range(len(keys)), strict=True))
+            if len(missing) > self.cache_size:  # this one set does not fit
+                return self._compute(actions)
+        size = len(rows) + len(missing)
+        if size > len(self._table):
+            grown = np.empty((min(self.cache_size, 2 * size), self.num_samples, 3))
+            grown[: len(rows)] = self._table[: len(rows)]
+            self._table = grown
+        for key, k in missing.items():
+            self._trajectory(actions[k], self._table[len(rows)])
+            rows[key] = len(rows)
+        return self._table[[rows[key] for key in keys]]
+
+    def _compute(self, actions: np.ndarray) -> np.ndarray:
         out = np.empty((actions.shape[0], self.num_samples, 3))
-        cache = self._cache if self.cache_size else None
-        for k, action in enumerate(actions):
-            key = action.tobytes() if cache is not None else b""
-            trajectory = cache.get(key) if cache is not None else None
-            if trajectory is None:
-                trajectory = self.arm.trajectory(action[:3], action[3:], self.num_samples)
-                if cache is not None:
-                    if len(cache) >= self.cache_size:
-                        cache.clear()
-                    cache[key] = trajectory
-            out[k] = trajectory
+        for k in range(actions.shape[0]):
+            self._trajectory(actions[k], out[k])
         return out
+
+    def _trajectory(self, action: np.ndarray, out: np.ndarray) -> None:
+        # Arm.trajectory's kernel, without its checks: the action is checked finite, (6,) float64.
+        x0, y0, z0, x1, y1, z1 = action.tolist()
+        trajectory_into(self.arm.record, x0, y0, z0, x1, y1, z1, out)
 
     def nearest(self, queries: np.ndarray, prototypes: np.ndarray) -> np.ndarray:
         """Return the DTW distance (m) of each query trajectory to its nearest prototype."""
@@ -134,6 +158,13 @@ class ActionDistance:
         """Return the Euclidean distance of each query point to its nearest prototype point."""
         difference = queries[:, None, :] - prototypes[None, :, :]
         return np.sqrt(np.einsum("qpd,qpd->qp", difference, difference)).min(axis=1)
+
+
+def _keys(actions: np.ndarray) -> list[bytes]:
+    # The exact bytes of each action (K, 6) float64 (a category's identity), from one copy.
+    raw = actions.tobytes()
+    size = ACTION_SIZE * actions.itemsize
+    return [raw[start : start + size] for start in range(0, len(raw), size)]
 
 
 def _as_actions(categories: ArrayLike) -> np.ndarray:
@@ -169,8 +200,12 @@ def _check_pair(size_a: int, size_b: int) -> None:
 
 def _cd_from(a_to_b: np.ndarray, b_to_a: np.ndarray) -> float:
     # Equation 1 from the two directions' nearest distances (A's to B, B's to A).
-    total = float(np.sum(a_to_b)) + float(np.sum(b_to_a))
-    return total / (len(a_to_b) + len(b_to_a))
+    return _cd_of_sums(float(np.sum(a_to_b)), len(a_to_b), float(np.sum(b_to_a)), len(b_to_a))
+
+
+def _cd_of_sums(a_to_b: float, size_a: int, b_to_a: float, size_b: int) -> float:
+    # Equation 1 from the sums of the two directions' nearest distances and the set sizes.
+    return (a_to_b + b_to_a) / (size_a + size_b)
 
 
 def _cv_from(n: int, cd: Callable[[int, int], float]) -> float:
@@ -205,9 +240,6 @@ def category_variance(population: Sequence[ArrayLike], distance: Distance | None
     return _cv_from(len(prepared), lambda i, j: _cd_prepared(prepared[i], prepared[j], d))
 
 
-_MAX_IDS = 100_000
-
-
 class CategoryVariance:
     """The CV (equation 2) of a population measured again and again, e.g. after every block.
 
@@ -222,7 +254,8 @@ class CategoryVariance:
 
     Categories are identified by the exact bytes of their action (float64, world frame), as the
     trajectory is a function of the action. Positions matter only for how much is reused, never for
-    the result, so a population may change size or order between calls.
+    the result, so a population may change size or order between calls. Only the last call's sets
+    are remembered, so the memory does not grow with the length of a run.
     """
 
     def __init__(self, distance: TrajectoryDistance | None = None) -> None:
@@ -235,86 +268,113 @@ class CategoryVariance:
                 f"got {type(distance).__name__}"
             )
         self.distance = distance
-        self._ids: dict[bytes, int] = {}
-        # (i, j) -> the last call's (ids of i's categories, ids of their nearest in j, distances,
-        # ids of j's categories); ids index one table of all actions seen.
-        self._pairs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+        # The last call's sets (their categories' action bytes, in order), and for each ordered
+        # pair of positions (i, j): for each of i's categories, the position of its nearest
+        # category in j's set and their distance, and the sum of those distances.
+        self._keys: list[list[bytes]] = []
+        self._pairs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, float]] = {}
 
     def __call__(self, population: Sequence[ArrayLike]) -> float:
         """Return CV (equation 2) of ``population``: N >= 2 non-empty sets of actions ``(K_i, 6)``."""
         if len(population) < 2:
             raise ValueError(f"category variance needs at least 2 agents, got {len(population)}")
         actions = [_as_actions(np.asarray(categories)) for categories in population]
-        if len(self._ids) > _MAX_IDS:  # forget, to bound the memory of long runs (still exact)
-            self._ids.clear()
-            self._pairs.clear()
-        prepared = [self.distance.prepare(a) for a in actions]
-        ids = [self._identify(a) for a in actions]
-        seen = len(self._ids)
-        members = []
-        for set_ids in ids:
-            member = np.zeros(seen, dtype=bool)
-            member[set_ids] = True
-            members.append(member)
-        pairs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+        keys = [_keys(a) for a in actions]
+        last_keys = self._keys
+        same = [j < len(last_keys) and k == last_keys[j] for j, k in enumerate(keys)]
+        # Made when first needed: a pair of unchanged sets needs neither.
+        prepared: list[np.ndarray | None] = [None] * len(keys)
+        moves: list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]] | None] = [None] * len(keys)
 
-        def nearest(i: int, j: int) -> np.ndarray:
-            _check_pair(len(ids[i]), len(ids[j]))
-            result = self._nearest(i, j, prepared, ids, members[j], seen)
-            pairs[(i, j)] = result
-            return result[2]
+        def trajectories(j: int) -> np.ndarray:
+            out = prepared[j]
+            if out is None:
+                out = prepared[j] = self.distance._trajectories(actions[j], keys[j])
+            return out
 
-        value = _cv_from(len(actions), lambda i, j: _cd_from(nearest(i, j), nearest(j, i)))
+        def moved(j: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+            out = moves[j]
+            if out is None:
+                out = moves[j] = _moves(keys[j], last_keys[j])
+            return out
+
+        pairs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, float]] = {}
+
+        def nearest(i: int, j: int) -> float:
+            # The sum of the distances of i's categories to their nearest in j's set.
+            _check_pair(len(keys[i]), len(keys[j]))
+            last = self._pairs.get((i, j))  # only positions of the last call have one
+            if last is not None and same[i] and same[j]:
+                pairs[(i, j)] = last
+                return last[2]
+            if last is None:
+                near, dist = _nearest_reusing(trajectories(i), trajectories(j))
+            else:
+                near, dist = _nearest_reusing(
+                    trajectories(i), trajectories(j), moved(i)[0], moved(j)[1], last[:2]
+                )
+            pairs[(i, j)] = (near, dist, float(np.sum(dist)))
+            return pairs[(i, j)][2]
+
+        value = _cv_from(
+            len(keys),
+            lambda i, j: _cd_of_sums(nearest(i, j), len(keys[i]), nearest(j, i), len(keys[j])),
+        )
+        self._keys = keys
         self._pairs = pairs
         return value
 
-    def _identify(self, actions: np.ndarray) -> np.ndarray:
-        ids = self._ids
-        out = np.empty(len(actions), dtype=np.int64)
-        for k, action in enumerate(actions):
-            out[k] = ids.setdefault(action.tobytes(), len(ids))
-        return out
 
-    def _nearest(
-        self,
-        i: int,
-        j: int,
-        prepared: list[np.ndarray],
-        ids: list[np.ndarray],
-        member_j: np.ndarray,
-        seen: int,
-    ) -> tuple[np.ndarray, ...]:
-        queries, prototypes = prepared[i], prepared[j]
-        q_ids, p_ids = ids[i], ids[j]
-        near = np.full(len(q_ids), -1, dtype=np.int64)
-        dist = np.full(len(q_ids), np.inf)
-        known = np.zeros(len(q_ids), dtype=bool)
-        last = self._pairs.get((i, j))
-        if last is not None:
-            old_q, old_near, old_dist, old_p = last
-            # Where each query stood at the last call (-1: not a query then).
-            at = np.full(seen, -1, dtype=np.int64)
-            at[old_q] = np.arange(len(old_q))
-            where = at[q_ids]
-            known = where >= 0
-            known[known] = member_j[old_near[where[known]]]
-            near[known] = old_near[where[known]]
-            dist[known] = old_dist[where[known]]
-            was_member = np.zeros(seen, dtype=bool)
-            was_member[old_p] = True
-            added = ~was_member[p_ids]
-            if known.any() and added.any():
-                idx, d = dtw.nearest_many(queries[known], prototypes[added], bound=dist[known])
-                closer = d < dist[known]
-                rows = np.flatnonzero(known)[closer]
-                near[rows] = p_ids[added][idx[closer]]
-                dist[rows] = d[closer]
+def _moves(
+    keys: list[bytes], last: list[bytes]
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    # How a set moved since the last call: where each category of now was then (-1: it was not
+    # there), and (where each category of then is now (-1: gone), the positions now of those
+    # that were not there then). A category held twice is found at its first position.
+    positions = dict(zip(reversed(last), range(len(last) - 1, -1, -1), strict=True))
+    then = np.array([positions.get(key, -1) for key in keys], dtype=np.int64)
+    present = then >= 0
+    now = np.full(len(last), -1, dtype=np.int64)
+    now[then[present]] = np.flatnonzero(present)
+    return then, (now, np.flatnonzero(~present))
+
+
+def _nearest_reusing(
+    queries: np.ndarray,
+    prototypes: np.ndarray,
+    q_then: np.ndarray | None = None,
+    p_moves: tuple[np.ndarray, np.ndarray] | None = None,
+    last: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    # (Position of each query's nearest prototype, its distance), reusing the last call's (near,
+    # dist) of these two positions when given, with the moves of both sets since (_moves). The
+    # prototypes are trajectories of the arm, finite by construction: no finiteness pass.
+    count = len(queries)
+    near = np.full(count, -1, dtype=np.int64)
+    dist = np.full(count, np.inf)
+    known = np.zeros(count, dtype=bool)
+    if q_then is not None and p_moves is not None and last is not None:
+        (p_now, added), (old_near, old_dist) = p_moves, last
+        was = q_then >= 0
+        near[was] = p_now[old_near[q_then[was]]]  # -1 where that nearest is gone
+        known = near >= 0
+        dist[known] = old_dist[q_then[known]]
+        if added.size and known.any():
+            bound = dist[known]
+            idx, d = dtw.nearest_many(
+                queries[known], prototypes[added], check_finite=False, bound=bound
+            )
+            closer = d < bound
+            rows = np.flatnonzero(known)[closer]
+            near[rows] = added[idx[closer]]
+            dist[rows] = d[closer]
+    if not known.all():
         search = ~known
-        if search.any():
-            idx, d = dtw.nearest_many(queries[search], prototypes)
-            near[search] = p_ids[idx]
-            dist[search] = d
-        return q_ids, near, dist, p_ids
+        subset = queries[search] if known.any() else queries
+        idx, d = dtw.nearest_many(subset, prototypes, check_finite=False)
+        near[search] = idx
+        dist[search] = d
+    return near, dist
 
 
 def expected_category_variance(
