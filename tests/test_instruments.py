@@ -18,7 +18,7 @@ from baselines.reproduction.instruments import (
     role_success,
     summarise_instruments,
 )
-from baselines.reproduction.metrics import TrajectoryDistance
+from baselines.reproduction.metrics import CategoryVariance, TrajectoryDistance
 from imitation_env import dtw
 from imitation_env.body import Body
 from imitation_env.noise import Noise
@@ -88,6 +88,25 @@ def test_alignment_equals_both_searches_of_every_ordered_pair() -> None:
     assert 0 < expected["aligned"] < 1
     assert 0 < expected["mutual"] < 1
     assert alignment(sets, radius, distance) == expected
+
+
+def test_alignment_reuses_the_searches_of_the_cv_tracker() -> None:
+    rng = np.random.default_rng(5)
+    sets = [ARM.sample_reachable(rng, 2 * k).reshape(k, 6) for k in (6, 9, 4)]
+    distance = TrajectoryDistance(ARM, 20)
+    tracker = CategoryVariance(distance)
+    tracker(sets)
+    searches = tracker.searches(sets)
+    assert len(searches) == 6
+    radius = 0.05
+    assert alignment(sets, radius, distance, searches) == alignment(sets, radius, distance)
+    some = dict(list(searches.items())[:2])  # the others are searched
+    assert alignment(sets, radius, distance, some) == alignment(sets, radius, distance)
+    wrong = {(0, 1): (np.zeros(5, dtype=np.int64), np.zeros(5))}
+    with pytest.raises(ValueError, match="not searches of set 0"):
+        alignment(sets, radius, distance, wrong)
+    with pytest.raises(ValueError, match="NaN"):
+        alignment([sets[0], np.full((2, 6), np.nan)], radius, distance, searches)
 
 
 def test_alignment_needs_two_non_empty_sets() -> None:

@@ -159,6 +159,7 @@ def test_tracked_category_variance_equals_the_plain_one_bit_for_bit(seed):
     sets = random_category_sets([int(k) for k in rng.integers(1, 12, 4)], rng, ARM)
     sets[1] = np.concatenate([sets[1], sets[0][:2]])  # categories two agents share exactly
     sets[2] = np.concatenate([sets[2][:1], sets[2]])  # and one agent holds twice
+    given = 0
     for step in range(12):
         population = sets[: 2 + step % 3]  # the population changes size too
         if step == 7:
@@ -166,7 +167,73 @@ def test_tracked_category_variance_equals_the_plain_one_bit_for_bit(seed):
         assert tracker(population) == category_variance(population, d)
         if step % 4 == 0:  # the same sets again: every search is reused
             assert tracker(population) == category_variance(population, d)
+        given += _check_searches(tracker, population, d)
         sets = _evolve(sets, rng)
+    assert given > 0
+
+
+def _check_searches(tracker: CategoryVariance, population: list, d: TrajectoryDistance) -> int:
+    # What the tracker gives of its searches is what fresh searches give, indices included;
+    # returns how many pairs it gives.
+    searches = tracker.searches(population)
+    prepared = [d.prepare(s) for s in population]
+    for (i, j), (indices, distances) in searches.items():
+        expected = dtw.nearest_many(prepared[i], prepared[j])
+        np.testing.assert_array_equal(indices, expected[0])
+        np.testing.assert_array_equal(distances, expected[1])
+    assert tracker.searches(population[::-1]) == {}  # not the last call's population
+    return len(searches)
+
+
+def test_tracked_searches_are_exact_where_equal_distances_meet_and_order_changes():
+    # Two categories with the same trajectory (the second a copy of the first): every query is at
+    # equal distances from both, and the lowest index must win as in a fresh search.
+    rng = np.random.default_rng(11)
+    d = TrajectoryDistance(ARM, 12)
+    tracker = CategoryVariance(d)
+    a, b = random_category_sets([5, 4], rng, ARM)
+    population = [a, b]
+    tracker(population)
+    assert _check_searches(tracker, population, d) == 2
+    moved_b = np.concatenate([b[:1], b[:1] + 1e-3, b[1:]])  # a new category at a low position
+    population = [a, moved_b]
+    tracker(population)
+    assert _check_searches(tracker, population, d) == 2
+    population = [a, np.concatenate([moved_b[:1], moved_b])]  # a repeat in front: a tie
+    assert tracker(population) == category_variance(population, d)
+    assert _check_searches(tracker, population, d) == 2
+    population = [a, population[1][::-1].copy()]  # order changed: its pairs are searched again
+    assert tracker(population) == category_variance(population, d)
+    _check_searches(tracker, population, d)
+    population = [a + 1e-3, population[1]]  # new queries: searched afresh, exact again
+    assert tracker(population) == category_variance(population, d)
+    assert _check_searches(tracker, population, d) == 2
+
+
+def test_tracked_searches_leave_out_a_tie_with_an_added_category():
+    # b's first action with a coordinate 0.0, and the same action with -0.0: other bytes (a new
+    # category), the same trajectory. Added in front, it ties with the one a's categories found.
+    rng = np.random.default_rng(11)
+    d = TrajectoryDistance(ARM, 12)
+    tracker = CategoryVariance(d)
+    a, b = random_category_sets([5, 4], rng, ARM)
+    b[0, 1] = 0.0
+    twin = b[:1].copy()
+    twin[0, 1] = -0.0
+    assert twin.tobytes() != b[:1].tobytes()
+    tracker([a, b])
+    population = [a, np.concatenate([twin, b])]
+    assert tracker(population) == category_variance(population, d)
+    prepared = [d.prepare(s) for s in population]
+    assert 0 in dtw.nearest_many(prepared[0], prepared[1])[0]  # the twin wins those ties
+    assert _check_searches(tracker, population, d) == 1  # (0, 1) is left out
+    population = [a + 1e-3, population[1]]  # searched afresh: the twin (position 0) wins
+    tracker(population)
+    assert _check_searches(tracker, population, d) == 2
+    swapped = population[1][[1, 0, 2, 3, 4]]  # the tied two swap places
+    population = [population[0], swapped]
+    assert tracker(population) == category_variance(population, d)
+    assert _check_searches(tracker, population, d) == 1  # (0, 1) is left out again
 
 
 def test_tracked_category_variance_checks_its_input():

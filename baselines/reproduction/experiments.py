@@ -432,7 +432,9 @@ def _block_row(
     if instruments is not None:
         repertoires = [getattr(policy, "repertoire", None) for policy in policies.values()]
         row.update(
-            instruments.block(games, repertoires, sets if with_cv else [], resized, distance, last)
+            instruments.block(
+                games, repertoires, sets if with_cv else [], resized, distance, last, variances[0]
+            )
         )
         if last:
             row["instruments"] = json.dumps(instruments.summary())

@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from baselines.agents.repertoire import ORIGINS, Repertoire
-from baselines.reproduction.metrics import TrajectoryDistance
+from baselines.reproduction.metrics import CategoryVariance, TrajectoryDistance
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.noise import Noise, NoiseAnchor
@@ -128,36 +128,56 @@ def role_success(
 
 
 def alignment(
-    population: Sequence[np.ndarray], radius: float, distance: TrajectoryDistance | None = None
+    population: Sequence[np.ndarray],
+    radius: float,
+    distance: TrajectoryDistance | None = None,
+    searches: Mapping[tuple[int, int], tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> dict[str, float]:
     """Return ``{"aligned": ..., "mutual": ...}`` over the ordered pairs of non-empty sets.
 
     ``population``: category sets, actions ``(K_i, 6)``, world frame; ``radius``: the noise radius
     (m, :func:`noise_radius`). Both fractions are averaged over the ordered pairs (A, B), each
     pair's fraction taken over A's categories. Needs at least two non-empty sets.
+
+    ``searches`` (e.g. :meth:`~baselines.reproduction.metrics.CategoryVariance.searches` of the
+    tracker that has just measured the CV of these sets): ``(i, j) -> (indices, distances)``, as
+    ``dtw.nearest_many`` gives them from set i's trajectories to set j's, i and j counting the
+    non-empty sets only; the pairs it holds are not searched again.
     """
     if not (isinstance(radius, int | float) and math.isfinite(radius) and radius >= 0):
         raise ValueError(f"radius must be a finite number >= 0 (m), got {radius!r}")
     distance = TrajectoryDistance() if distance is None else distance
-    sets = [
-        distance.prepare(np.asarray(s, dtype=np.float64).reshape(-1, ACTION_SIZE))
-        for s in population
-    ]
+    sets = [np.asarray(s, dtype=np.float64).reshape(-1, ACTION_SIZE) for s in population]
     sets = [s for s in sets if len(s) > 0]
     if len(sets) < 2:
         raise ValueError(f"alignment needs at least two non-empty category sets, got {len(sets)}")
+    if not all(np.isfinite(s).all() for s in sets):
+        raise ValueError("a category set contains NaN or infinite actions")
+    pairs = [(i, j) for i in range(len(sets)) for j in range(len(sets)) if i != j]
+    known = dict(searches or {})
+    for (i, j), (indices, distances) in known.items():
+        if (i, j) in pairs and not (
+            np.shape(indices) == np.shape(distances) == (len(sets[i]),)
+            and np.all((np.asarray(indices) >= 0) & (np.asarray(indices) < len(sets[j])))
+        ):
+            raise ValueError(
+                f"searches[{(i, j)}] are not searches of set {i}'s {len(sets[i])} categories "
+                f"among set {j}'s {len(sets[j])}"
+            )
     # Each ordered pair's search once: the pair (A, B) reads both A -> B and B -> A.
-    searches = {
-        (i, j): dtw.nearest_many(a, b)
-        for i, a in enumerate(sets)
-        for j, b in enumerate(sets)
-        if i != j
-    }
+    prepared: dict[int, np.ndarray] = {}
+    for i, j in pairs:
+        if (i, j) not in known:
+            for k in (i, j):
+                if k not in prepared:
+                    prepared[k] = distance.prepare(sets[k])
+            known[(i, j)] = dtw.nearest_many(prepared[i], prepared[j])
     aligned, mutual = [], []
-    for (i, j), (a_to_b, d_ab) in searches.items():
-        b_to_a, _ = searches[(j, i)]
-        aligned.append(float(np.mean(d_ab <= radius)))
-        mutual.append(float(np.mean(b_to_a[a_to_b] == np.arange(len(sets[i])))))
+    for i, j in pairs:
+        a_to_b, d_ab = known[(i, j)]
+        b_to_a, _ = known[(j, i)]
+        aligned.append(float(np.mean(np.asarray(d_ab) <= radius)))
+        mutual.append(float(np.mean(np.asarray(b_to_a)[a_to_b] == np.arange(len(sets[i])))))
     return {"aligned": float(np.mean(aligned)), "mutual": float(np.mean(mutual))}
 
 
@@ -358,12 +378,15 @@ class RunInstruments:
         random_sets: Sequence[np.ndarray] | None,
         distance: TrajectoryDistance,
         last: bool,
+        variance: CategoryVariance | None = None,
     ) -> dict[str, Any]:
         """Return this block's instrument columns (module docstring); ``None`` where not measured.
 
         ``repertoires``: the learners' (None for a policy without one: no turnover);
         ``sets``: the category sets of the CV (None or empty: left out); ``random_sets``: the
-        random agents' sets of the ECV, or None to skip the random-repertoire baseline.
+        random agents' sets of the ECV, or None to skip the random-repertoire baseline;
+        ``variance``: the tracker that has just measured the CV of ``sets``, whose searches the
+        alignment reuses (the same values as without it).
         """
         self._blocks += 1
         row: dict[str, Any] = {f"adds_{o}": None for o in ORIGINS} | {"removals": None}
@@ -378,7 +401,8 @@ class RunInstruments:
         present = [s for s in sets if s is not None and len(s) > 0]
         row["aligned"] = row["mutual"] = None
         if measured and len(present) >= 2:
-            row.update(alignment(present, self.radius, distance))
+            searches = None if variance is None else variance.searches(present)
+            row.update(alignment(present, self.radius, distance, searches))
         row["random_success"] = None
         if random_sets is not None and measured:
             row["random_success"] = random_repertoire_success(

@@ -36,7 +36,7 @@ A CD between an empty set and anything is undefined (a min over nothing): ``Valu
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -240,6 +240,26 @@ def category_variance(population: Sequence[ArrayLike], distance: Distance | None
     return _cv_from(len(prepared), lambda i, j: _cd_prepared(prepared[i], prepared[j], d))
 
 
+class _Search(NamedTuple):
+    # One ordered pair's searches: for each query, the position of its nearest prototype, its
+    # distance, whether that position is surely the lowest among equal distances (as a fresh
+    # dtw.nearest_many gives it), and the sum of the distances.
+    near: np.ndarray
+    dist: np.ndarray
+    exact: np.ndarray
+    total: float
+
+
+class _Moves(NamedTuple):
+    # How a set moved since the last call: where each category of now was then (-1: it was not
+    # there), where each category of then is now (-1: gone), the positions now of the categories
+    # that were not there then, and whether those that stayed kept their order.
+    then: np.ndarray
+    now: np.ndarray
+    added: np.ndarray
+    kept_order: bool
+
+
 class CategoryVariance:
     """The CV (equation 2) of a population measured again and again, e.g. after every block.
 
@@ -249,13 +269,17 @@ class CategoryVariance:
     j's set and its distance. At the next call, a category whose action is unchanged and whose
     nearest is still in j's set is searched only among j's categories added since, with its old
     distance as the bound (:func:`imitation_env.dtw.nearest_many`'s ``bound``); the others get a
-    full search. This is exact because the DTW of two trajectories does not depend on the other
-    prototypes of a search, and the min over a set is the min of the mins over its parts.
+    full search; a pair of unchanged sets is not searched at all. This is exact because the DTW of
+    two trajectories does not depend on the other prototypes of a search, and the min over a set is
+    the min of the mins over its parts.
 
     Categories are identified by the exact bytes of their action (float64, world frame), as the
     trajectory is a function of the action. Positions matter only for how much is reused, never for
     the result, so a population may change size or order between calls. Only the last call's sets
     are remembered, so the memory does not grow with the length of a run.
+
+    :meth:`searches` gives the last call's searches to other measures of the same population
+    (:func:`baselines.reproduction.instruments.alignment`).
     """
 
     def __init__(self, distance: TrajectoryDistance | None = None) -> None:
@@ -268,11 +292,10 @@ class CategoryVariance:
                 f"got {type(distance).__name__}"
             )
         self.distance = distance
-        # The last call's sets (their categories' action bytes, in order), and for each ordered
-        # pair of positions (i, j): for each of i's categories, the position of its nearest
-        # category in j's set and their distance, and the sum of those distances.
+        # The last call's sets (their categories' action bytes, in order) and the searches of
+        # each ordered pair of its positions.
         self._keys: list[list[bytes]] = []
-        self._pairs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, float]] = {}
+        self._pairs: dict[tuple[int, int], _Search] = {}
 
     def __call__(self, population: Sequence[ArrayLike]) -> float:
         """Return CV (equation 2) of ``population``: N >= 2 non-empty sets of actions ``(K_i, 6)``."""
@@ -284,7 +307,7 @@ class CategoryVariance:
         same = [j < len(last_keys) and k == last_keys[j] for j, k in enumerate(keys)]
         # Made when first needed: a pair of unchanged sets needs neither.
         prepared: list[np.ndarray | None] = [None] * len(keys)
-        moves: list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]] | None] = [None] * len(keys)
+        moves: list[_Moves | None] = [None] * len(keys)
 
         def trajectories(j: int) -> np.ndarray:
             out = prepared[j]
@@ -292,29 +315,26 @@ class CategoryVariance:
                 out = prepared[j] = self.distance._trajectories(actions[j], keys[j])
             return out
 
-        def moved(j: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        def moved(j: int) -> _Moves:
             out = moves[j]
             if out is None:
                 out = moves[j] = _moves(keys[j], last_keys[j])
             return out
 
-        pairs: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, float]] = {}
+        pairs: dict[tuple[int, int], _Search] = {}
 
         def nearest(i: int, j: int) -> float:
             # The sum of the distances of i's categories to their nearest in j's set.
             _check_pair(len(keys[i]), len(keys[j]))
             last = self._pairs.get((i, j))  # only positions of the last call have one
-            if last is not None and same[i] and same[j]:
-                pairs[(i, j)] = last
-                return last[2]
             if last is None:
-                near, dist = _nearest_reusing(trajectories(i), trajectories(j))
+                search = _search(trajectories(i), trajectories(j))
+            elif same[i] and same[j]:
+                search = last
             else:
-                near, dist = _nearest_reusing(
-                    trajectories(i), trajectories(j), moved(i)[0], moved(j)[1], last[:2]
-                )
-            pairs[(i, j)] = (near, dist, float(np.sum(dist)))
-            return pairs[(i, j)][2]
+                search = _search(trajectories(i), trajectories(j), moved(i).then, moved(j), last)
+            pairs[(i, j)] = search
+            return search.total
 
         value = _cv_from(
             len(keys),
@@ -324,57 +344,88 @@ class CategoryVariance:
         self._pairs = pairs
         return value
 
+    def searches(
+        self, population: Sequence[ArrayLike]
+    ) -> dict[tuple[int, int], tuple[np.ndarray, np.ndarray]]:
+        """Return the last call's searches, if ``population`` holds that call's sets.
 
-def _moves(
-    keys: list[bytes], last: list[bytes]
-) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    # How a set moved since the last call: where each category of now was then (-1: it was not
-    # there), and (where each category of then is now (-1: gone), the positions now of those
-    # that were not there then). A category held twice is found at its first position.
+        For each ordered pair (i, j) of positions whose searches are known to be exactly
+        ``dtw.nearest_many(prepare(population[i]), prepare(population[j]))``, that pair: the index
+        of each of i's categories' nearest category in j's set (int64 ``(K_i,)``, the lowest among
+        equal distances) and the distance (float64 ``(K_i,)``, m). Pairs not known exactly (after
+        a set changed the order of its categories) are left out; the dict is empty if
+        ``population`` is not the last call's population.
+        """
+        keys = [_keys(_as_actions(np.asarray(categories))) for categories in population]
+        if keys != self._keys:
+            return {}
+        return {
+            pair: (search.near.copy(), search.dist.copy())
+            for pair, search in self._pairs.items()
+            if search.exact.all()
+        }
+
+
+def _moves(keys: list[bytes], last: list[bytes]) -> _Moves:
+    # A category held twice counts at its first position: the later ones have the same
+    # trajectory, so a search never picks them (equal distances go to the lowest index).
     positions = dict(zip(reversed(last), range(len(last) - 1, -1, -1), strict=True))
     then = np.array([positions.get(key, -1) for key in keys], dtype=np.int64)
-    present = then >= 0
+    first = then >= 0
+    if len(set(keys)) < len(keys):
+        firsts = dict(zip(reversed(keys), range(len(keys) - 1, -1, -1), strict=True))
+        first &= np.array([firsts[key] == k for k, key in enumerate(keys)])
     now = np.full(len(last), -1, dtype=np.int64)
-    now[then[present]] = np.flatnonzero(present)
-    return then, (now, np.flatnonzero(~present))
+    now[then[first]] = np.flatnonzero(first)
+    stayed = then[first]
+    kept_order = bool(np.all(stayed[1:] > stayed[:-1]))
+    return _Moves(then, now, np.flatnonzero(then < 0), kept_order)
 
 
-def _nearest_reusing(
+def _search(
     queries: np.ndarray,
     prototypes: np.ndarray,
     q_then: np.ndarray | None = None,
-    p_moves: tuple[np.ndarray, np.ndarray] | None = None,
-    last: tuple[np.ndarray, np.ndarray] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    # (Position of each query's nearest prototype, its distance), reusing the last call's (near,
-    # dist) of these two positions when given, with the moves of both sets since (_moves). The
-    # prototypes are trajectories of the arm, finite by construction: no finiteness pass.
+    p_moves: _Moves | None = None,
+    last: _Search | None = None,
+) -> _Search:
+    # Each query's nearest prototype, reusing the last call's searches of these two positions when
+    # given, with the moves of both sets since. The prototypes are trajectories of the arm, finite
+    # by construction: no finiteness pass.
     count = len(queries)
     near = np.full(count, -1, dtype=np.int64)
     dist = np.full(count, np.inf)
+    exact = np.zeros(count, dtype=bool)
     known = np.zeros(count, dtype=bool)
     if q_then is not None and p_moves is not None and last is not None:
-        (p_now, added), (old_near, old_dist) = p_moves, last
         was = q_then >= 0
-        near[was] = p_now[old_near[q_then[was]]]  # -1 where that nearest is gone
+        near[was] = p_moves.now[last.near[q_then[was]]]  # -1 where that nearest is gone
         known = near >= 0
-        dist[known] = old_dist[q_then[known]]
+        dist[known] = last.dist[q_then[known]]
+        if p_moves.kept_order:  # then still the first of the stayers at its distance
+            exact[known] = last.exact[q_then[known]]
+        added = p_moves.added
         if added.size and known.any():
-            bound = dist[known]
+            rows = np.flatnonzero(known)
+            bound = dist[rows]
             idx, d = dtw.nearest_many(
-                queries[known], prototypes[added], check_finite=False, bound=bound
+                queries[rows], prototypes[added], check_finite=False, bound=bound
             )
             closer = d < bound
-            rows = np.flatnonzero(known)[closer]
-            near[rows] = added[idx[closer]]
-            dist[rows] = d[closer]
+            near[rows[closer]] = added[idx[closer]]
+            dist[rows[closer]] = d[closer]
+            # Closer than every stayer: the search's pick among the added is the full search's.
+            # At the bound's distance which of the two a full search picks is not known here.
+            exact[rows[closer]] = True
+            exact[rows[d == bound]] = False
     if not known.all():
         search = ~known
         subset = queries[search] if known.any() else queries
         idx, d = dtw.nearest_many(subset, prototypes, check_finite=False)
         near[search] = idx
         dist[search] = d
-    return near, dist
+        exact[search] = True
+    return _Search(near, dist, exact, float(np.sum(dist)))
 
 
 def expected_category_variance(
