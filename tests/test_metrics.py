@@ -126,6 +126,9 @@ def test_trajectory_cache_changes_nothing():
         assert category_distance(a, b, cached) == category_distance(a, b, plain)
     assert 0 < cached.cached <= 8
     assert plain.cached == 0
+    partly = np.concatenate([b, a[:2]])
+    np.testing.assert_array_equal(cached.prepare(a), plain.prepare(a))
+    np.testing.assert_array_equal(cached.prepare(partly), plain.prepare(partly))  # 2 hits, full
     both = np.concatenate([a, b, a[:2]])  # one set larger than the cache, with a repeat
     np.testing.assert_array_equal(cached.prepare(both), plain.prepare(both))
     np.testing.assert_array_equal(cached.prepare(a[:0]), plain.prepare(a[:0]))

@@ -112,6 +112,7 @@ class TrajectoryDistance:
         missing = {key: k for k, (key, row) in enumerate(zip(keys, found, strict=True)) if row < 0}
         if len(rows) + len(missing) > self.cache_size:
             rows.clear()  # full: start again
+            found = [-1] * len(keys)
             missing = dict(zip(keys, range(len(keys)), strict=True))
             if len(missing) > self.cache_size:  # this one set does not fit
                 return self._compute(actions)
@@ -123,7 +124,9 @@ class TrajectoryDistance:
         for key, k in missing.items():
             self._trajectory(actions[k], self._table[len(rows)])
             rows[key] = len(rows)
-        return self._table[[rows[key] for key in keys]]
+        return self._table[
+            [row if row >= 0 else rows[key] for key, row in zip(keys, found, strict=True)]
+        ]
 
     def _compute(self, actions: np.ndarray) -> np.ndarray:
         out = np.empty((actions.shape[0], self.num_samples, 3))
@@ -369,17 +372,26 @@ class CategoryVariance:
 def _moves(keys: list[bytes], last: list[bytes]) -> _Moves:
     # A category held twice counts at its first position: the later ones have the same
     # trajectory, so a search never picks them (equal distances go to the lowest index).
+    # Plain lists: the sets are small, and numpy's per-call cost would dominate.
     positions = dict(zip(reversed(last), range(len(last) - 1, -1, -1), strict=True))
-    then = np.array([positions.get(key, -1) for key in keys], dtype=np.int64)
-    first = then >= 0
-    if len(set(keys)) < len(keys):
-        firsts = dict(zip(reversed(keys), range(len(keys) - 1, -1, -1), strict=True))
-        first &= np.array([firsts[key] == k for k, key in enumerate(keys)])
-    now = np.full(len(last), -1, dtype=np.int64)
-    now[then[first]] = np.flatnonzero(first)
-    stayed = then[first]
-    kept_order = bool(np.all(stayed[1:] > stayed[:-1]))
-    return _Moves(then, now, np.flatnonzero(then < 0), kept_order)
+    then = [positions.get(key, -1) for key in keys]
+    now = [-1] * len(last)
+    added = []
+    previous = -1
+    kept_order = True
+    for k, position in enumerate(then):
+        if position < 0:
+            added.append(k)
+        elif now[position] < 0:  # its first position now
+            now[position] = k
+            kept_order = kept_order and position > previous
+            previous = position
+    return _Moves(
+        np.array(then, dtype=np.int64),
+        np.array(now, dtype=np.int64),
+        np.array(added, dtype=np.int64),
+        kept_order,
+    )
 
 
 def _search(
@@ -392,40 +404,38 @@ def _search(
     # Each query's nearest prototype, reusing the last call's searches of these two positions when
     # given, with the moves of both sets since. The prototypes are trajectories of the arm, finite
     # by construction: no finiteness pass.
-    count = len(queries)
-    near = np.full(count, -1, dtype=np.int64)
-    dist = np.full(count, np.inf)
-    exact = np.zeros(count, dtype=bool)
-    known = np.zeros(count, dtype=bool)
-    if q_then is not None and p_moves is not None and last is not None:
-        was = q_then >= 0
-        near[was] = p_moves.now[last.near[q_then[was]]]  # -1 where that nearest is gone
-        known = near >= 0
-        dist[known] = last.dist[q_then[known]]
-        if p_moves.kept_order:  # then still the first of the stayers at its distance
-            exact[known] = last.exact[q_then[known]]
-        added = p_moves.added
-        if added.size and known.any():
-            rows = np.flatnonzero(known)
-            bound = dist[rows]
-            idx, d = dtw.nearest_many(
-                queries[rows], prototypes[added], check_finite=False, bound=bound
-            )
-            closer = d < bound
-            near[rows[closer]] = added[idx[closer]]
-            dist[rows[closer]] = d[closer]
-            # Closer than every stayer: the search's pick among the added is the full search's.
-            # At the bound's distance which of the two a full search picks is not known here.
-            exact[rows[closer]] = True
-            exact[rows[d == bound]] = False
-    if not known.all():
-        search = ~known
-        subset = queries[search] if known.any() else queries
-        idx, d = dtw.nearest_many(subset, prototypes, check_finite=False)
+    if q_then is None or p_moves is None or last is None:
+        near, dist = dtw.nearest_many(queries, prototypes, check_finite=False)
+        return _Search(near, dist, np.ones(len(near), dtype=bool), float(dist.sum()))
+    was = q_then >= 0
+    near = np.full(len(queries), -1, dtype=np.int64)
+    near[was] = p_moves.now[last.near[q_then[was]]]  # -1 where that nearest is gone
+    known = near >= 0
+    rows = np.flatnonzero(known)
+    dist = np.full(len(queries), np.inf)
+    dist[rows] = last.dist[q_then[rows]]
+    # Then still the first of the stayers at its distance, if the stayers kept their order.
+    exact = known & last.exact[q_then] if p_moves.kept_order else np.zeros(len(queries), bool)
+    added = p_moves.added
+    if len(added) and len(rows):
+        bound = dist[rows]
+        idx, d = dtw.nearest_many(queries[rows], prototypes[added], check_finite=False, bound=bound)
+        closer = d < bound
+        near[rows[closer]] = added[idx[closer]]
+        dist[rows[closer]] = d[closer]
+        # Closer than every stayer: the search's pick among the added is the full search's.
+        # At the bound's distance which of the two a full search picks is not known here.
+        exact[rows[closer]] = True
+        exact[rows[d == bound]] = False
+    if len(rows) < len(queries):
+        search = np.flatnonzero(~known)
+        idx, d = dtw.nearest_many(
+            queries[search] if len(rows) else queries, prototypes, check_finite=False
+        )
         near[search] = idx
         dist[search] = d
         exact[search] = True
-    return _Search(near, dist, exact, float(np.sum(dist)))
+    return _Search(near, dist, exact, float(dist.sum()))
 
 
 def expected_category_variance(
