@@ -101,10 +101,7 @@ class TrajectoryDistance:
     def prepare(self, categories: np.ndarray) -> np.ndarray:
         """Return the trajectories ``(K, T, 3)`` float64, world frame, m, of actions ``(K, 6)``."""
         actions = _as_actions(categories)
-        return self._trajectories(actions, _keys(actions))
-
-    def _trajectories(self, actions: np.ndarray, keys: list[bytes]) -> np.ndarray:
-        # prepare() of checked actions and their _keys (CategoryVariance has them already).
+        keys = _keys(actions)
         rows = self._rows
         found = [rows.get(key, -1) for key in keys]
         if -1 not in found:
@@ -315,7 +312,7 @@ class CategoryVariance:
         def trajectories(j: int) -> np.ndarray:
             out = prepared[j]
             if out is None:
-                out = prepared[j] = self.distance._trajectories(actions[j], keys[j])
+                out = prepared[j] = self.distance.prepare(actions[j])
             return out
 
         def moved(j: int) -> _Moves:
