@@ -213,14 +213,21 @@ def test_tracked_searches_are_exact_where_equal_distances_meet_and_order_changes
     assert _check_searches(tracker, population, d) == 2
 
 
-def test_tracked_searches_leave_out_a_tie_with_an_added_category():
+@pytest.mark.parametrize("shared", [False, True])
+def test_tracked_searches_leave_out_a_tie_with_an_added_category(shared):
     # b's first action with a coordinate 0.0, and the same action with -0.0: other bytes (a new
     # category), the same trajectory. Added in front, it ties with the one a's categories found.
+    # shared: a holds b's first category too, at distance 0 from both: the twin's own nearest
+    # distance, the bound below which an added category need not be searched, is that 0.
     rng = np.random.default_rng(11)
     d = TrajectoryDistance(ARM, 12)
     tracker = CategoryVariance(d)
     a, b = random_category_sets([5, 4], rng, ARM)
     b[0, 1] = 0.0
+    if shared:  # and none of a's others is nearest to it: that is the only tie
+        (pool,) = random_category_sets([40], rng, ARM)
+        others = pool[dtw.nearest_many(d.prepare(pool), d.prepare(b))[0] != 0]
+        a = np.concatenate([others[:2], b[:1], others[2:4]])
     twin = b[:1].copy()
     twin[0, 1] = -0.0
     assert twin.tobytes() != b[:1].tobytes()

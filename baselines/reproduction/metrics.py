@@ -35,6 +35,7 @@ A CD between an empty set and anything is undefined (a min over nothing): ``Valu
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
@@ -268,10 +269,12 @@ class CategoryVariance:
     ordered pair of positions (i, j) in the population, each of i's categories' nearest category in
     j's set and its distance. At the next call, a category whose action is unchanged and whose
     nearest is still in j's set is searched only among j's categories added since, with its old
-    distance as the bound (:func:`imitation_env.dtw.nearest_many`'s ``bound``); the others get a
-    full search; a pair of unchanged sets is not searched at all. This is exact because the DTW of
-    two trajectories does not depend on the other prototypes of a search, and the min over a set is
-    the min of the mins over its parts.
+    distance as the bound (:func:`imitation_env.dtw.nearest_many`'s ``bound``), and only if that
+    distance is not below the smallest distance of an added category to its own nearest in i's set
+    (D is symmetric: no category of i is nearer to it than that); the others get a full search; a
+    pair of unchanged sets is not searched at all. This is exact because the DTW of two
+    trajectories does not depend on the other prototypes of a search, and the min over a set is the
+    min of the mins over its parts.
 
     Categories are identified by the exact bytes of their action (float64, world frame), as the
     trajectory is a function of the action. Positions matter only for how much is reused, never for
@@ -323,23 +326,24 @@ class CategoryVariance:
 
         pairs: dict[tuple[int, int], _Search] = {}
 
-        def nearest(i: int, j: int) -> float:
-            # The sum of the distances of i's categories to their nearest in j's set.
+        def cd(i: int, j: int) -> float:
+            # Equation 1 for the pair, from the searches of both directions.
             _check_pair(len(keys[i]), len(keys[j]))
-            last = self._pairs.get((i, j))  # only positions of the last call have one
-            if last is None:
-                search = _search(trajectories(i), trajectories(j))
+            last_ij, last_ji = self._pairs.get((i, j)), self._pairs.get((j, i))
+            if last_ij is None or last_ji is None:  # (both or neither: positions of the last call)
+                pairs[(i, j)] = _search(trajectories(i), trajectories(j))
+                pairs[(j, i)] = _search(trajectories(j), trajectories(i))
             elif same[i] and same[j]:
-                search = last
+                pairs[(i, j)], pairs[(j, i)] = last_ij, last_ji
             else:
-                search = _search(trajectories(i), trajectories(j), moved(i).then, moved(j), last)
-            pairs[(i, j)] = search
-            return search.total
+                a, b = trajectories(i), trajectories(j)
+                ij = _carried(a, b, moved(i).then, moved(j), last_ij)
+                ji = _carried(b, a, moved(j).then, moved(i), last_ji)
+                pairs[(i, j)] = _refined(ij, a, b, moved(j).added, ji[0])
+                pairs[(j, i)] = _refined(ji, b, a, moved(i).added, ij[0])
+            return _cd_of_sums(pairs[(i, j)].total, len(keys[i]), pairs[(j, i)].total, len(keys[j]))
 
-        value = _cv_from(
-            len(keys),
-            lambda i, j: _cd_of_sums(nearest(i, j), len(keys[i]), nearest(j, i), len(keys[j])),
-        )
+        value = _cv_from(len(keys), cd)
         self._keys = keys
         self._pairs = pairs
         return value
@@ -391,47 +395,68 @@ def _moves(keys: list[bytes], last: list[bytes]) -> _Moves:
     )
 
 
-def _search(
+def _search(queries: np.ndarray, prototypes: np.ndarray) -> _Search:
+    # A full search of every query. The prototypes are trajectories of the arm, finite by
+    # construction: no finiteness pass.
+    near, dist = dtw.nearest_many(queries, prototypes, check_finite=False)
+    return _Search(near, dist, np.ones(len(near), dtype=bool), float(dist.sum()))
+
+
+def _carried(
     queries: np.ndarray,
     prototypes: np.ndarray,
-    q_then: np.ndarray | None = None,
-    p_moves: _Moves | None = None,
-    last: _Search | None = None,
-) -> _Search:
-    # Each query's nearest prototype, reusing the last call's searches of these two positions when
-    # given, with the moves of both sets since. The prototypes are trajectories of the arm, finite
-    # by construction: no finiteness pass.
-    if q_then is None or p_moves is None or last is None:
-        near, dist = dtw.nearest_many(queries, prototypes, check_finite=False)
-        return _Search(near, dist, np.ones(len(near), dtype=bool), float(dist.sum()))
+    q_then: np.ndarray,
+    p_moves: _Moves,
+    last: _Search,
+) -> tuple[_Search, np.ndarray]:
+    # The last call's searches of two positions carried over their sets' moves, and which queries
+    # were carried: a query that was there keeps its nearest if that is still there (then its
+    # nearest among the stayers); the others get a full search. The total is left to _refined.
     was = q_then >= 0
     near = np.full(len(queries), -1, dtype=np.int64)
     near[was] = p_moves.now[last.near[q_then[was]]]  # -1 where that nearest is gone
     known = near >= 0
-    rows = np.flatnonzero(known)
     dist = np.full(len(queries), np.inf)
-    dist[rows] = last.dist[q_then[rows]]
-    # Then still the first of the stayers at its distance, if the stayers kept their order.
+    dist[known] = last.dist[q_then[known]]
+    # Still the first of the stayers at its distance, if the stayers kept their order.
     exact = known & last.exact[q_then] if p_moves.kept_order else np.zeros(len(queries), bool)
-    added = p_moves.added
-    if len(added) and len(rows):
-        bound = dist[rows]
-        idx, d = dtw.nearest_many(queries[rows], prototypes[added], check_finite=False, bound=bound)
-        closer = d < bound
-        near[rows[closer]] = added[idx[closer]]
-        dist[rows[closer]] = d[closer]
-        # Closer than every stayer: the search's pick among the added is the full search's.
-        # At the bound's distance which of the two a full search picks is not known here.
-        exact[rows[closer]] = True
-        exact[rows[d == bound]] = False
-    if len(rows) < len(queries):
-        search = np.flatnonzero(~known)
-        idx, d = dtw.nearest_many(
-            queries[search] if len(rows) else queries, prototypes, check_finite=False
-        )
+    search = np.flatnonzero(~known)
+    if len(search):
+        subset = queries if len(search) == len(queries) else queries[search]
+        idx, d = dtw.nearest_many(subset, prototypes, check_finite=False)
         near[search] = idx
         dist[search] = d
         exact[search] = True
+    return _Search(near, dist, exact, math.nan), known
+
+
+def _refined(
+    carried: tuple[_Search, np.ndarray],
+    queries: np.ndarray,
+    prototypes: np.ndarray,
+    added: np.ndarray,
+    reverse: _Search,
+) -> _Search:
+    # The carried searches (updated in place) with the prototypes ``added`` since searched too.
+    # ``reverse``: the carried searches the other way, where every added prototype was a query
+    # searched in full; D is symmetric, so its distance there bounds its distance to every query
+    # here, and only the carried queries at least as far from their nearest as the closest of
+    # those can find an added one nearer, or as near.
+    (near, dist, exact, _), known = carried
+    if len(added):
+        rows = np.flatnonzero(known & (dist >= reverse.dist[added].min()))
+        if len(rows):
+            bound = dist[rows]
+            idx, d = dtw.nearest_many(
+                queries[rows], prototypes[added], check_finite=False, bound=bound
+            )
+            closer = d < bound
+            near[rows[closer]] = added[idx[closer]]
+            dist[rows[closer]] = d[closer]
+            # Closer than every stayer: the search's pick among the added is the full search's.
+            # At the bound's distance which of the two a full search picks is not known here.
+            exact[rows[closer]] = True
+            exact[rows[d == bound]] = False
     return _Search(near, dist, exact, float(dist.sum()))
 
 
