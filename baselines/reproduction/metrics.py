@@ -241,6 +241,12 @@ def category_variance(population: Sequence[ArrayLike], distance: Distance | None
     return _cv_from(len(prepared), lambda i, j: _cd_prepared(prepared[i], prepared[j], d))
 
 
+_SEARCH_AFRESH = 16
+"""Pairs of sets with at most this many pairs of categories are searched afresh: reusing the last
+call's searches costs more numpy calls than the few DTWs it saves (a 2 x 2 pair: 66 us against
+34 us for both directions; 4 x 4: 66 against 61; 10 x 10: 82 against 211)."""
+
+
 class _Search(NamedTuple):
     # One ordered pair's searches: for each query, the position of its nearest prototype, its
     # distance, whether that position is surely the lowest among equal distances (as a fresh
@@ -330,11 +336,15 @@ class CategoryVariance:
             # Equation 1 for the pair, from the searches of both directions.
             _check_pair(len(keys[i]), len(keys[j]))
             last_ij, last_ji = self._pairs.get((i, j)), self._pairs.get((j, i))
-            if last_ij is None or last_ji is None:  # (both or neither: positions of the last call)
+            if last_ij is not None and last_ji is not None and same[i] and same[j]:
+                pairs[(i, j)], pairs[(j, i)] = last_ij, last_ji
+            elif (
+                last_ij is None  # (or both: the pairs are the last call's positions)
+                or last_ji is None
+                or len(keys[i]) * len(keys[j]) <= _SEARCH_AFRESH
+            ):
                 pairs[(i, j)] = _search(trajectories(i), trajectories(j))
                 pairs[(j, i)] = _search(trajectories(j), trajectories(i))
-            elif same[i] and same[j]:
-                pairs[(i, j)], pairs[(j, i)] = last_ij, last_ji
             else:
                 a, b = trajectories(i), trajectories(j)
                 ij = _carried(a, b, moved(i).then, moved(j), last_ij)
