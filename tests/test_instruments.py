@@ -146,6 +146,13 @@ def test_turnover_by_hand() -> None:
     assert summary["share_used_5_times"] == 0.5  # the two removed ones, not the two unused
 
 
+def test_turnover_summary_before_any_update_counts_nothing() -> None:
+    summary = Turnover().summary()
+    assert summary["ever_added"] == 0
+    assert summary["removals"] == 0
+    assert summary["additions"] == dict.fromkeys(["empty", "random", "failure", "other"], 0)
+
+
 def test_convergence_games_finds_where_the_run_settles() -> None:
     success = [0.5 + 0.04 * b for b in range(10)] + [0.9] * 30
     rows = [{"games": 100 * (b + 1), "success": s, "cv": 1.0} for b, s in enumerate(success)]

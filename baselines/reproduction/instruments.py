@@ -212,6 +212,7 @@ class Turnover:
         self.removed_uses: list[int] = []
         self.additions = dict.fromkeys(ORIGINS, 0)
         self.removals = 0
+        self._alive_uses: list[int] = []  # the uses of the categories alive at the last update
 
     def update(self, games: int, repertoire: Repertoire) -> dict[str, int]:
         """Read ``repertoire`` at the block end after ``games`` games; return this block's counts.
@@ -245,7 +246,7 @@ class Turnover:
 
     def summary(self) -> dict[str, Any]:
         """Return the run's turnover: additions by origin, removals, lifetimes, share used 5 times."""
-        alive_uses = getattr(self, "_alive_uses", [])
+        alive_uses = self._alive_uses
         ever = len(alive_uses) + len(self.removed_uses)
         used5 = sum(u >= 5 for u in alive_uses) + sum(u >= 5 for u in self.removed_uses)
         lifetimes = np.asarray(self.lifetimes, dtype=np.float64)
