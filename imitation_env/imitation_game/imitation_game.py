@@ -700,9 +700,7 @@ class _Game:
 
         The info is ``None`` unless this action ended a game.
         """
-        record = self.record
-        if record is None:
-            record = self.playing()  # raises: no game before the first reset
+        record = self.playing()
         rewards = dict.fromkeys(self.agents, 0.0)
         phase = self.phase
         finished = None
