@@ -21,6 +21,9 @@ without feedback), the same 2-agent game as ``raw_env()`` (no PettingZoo order-e
 the fraction of its step time spent in the wrappers (ours: ``OrderEnforcingWrapper``; rps_v2's:
 ``OrderEnforcingWrapper`` around ``AssertOutOfBoundsWrapper``).
 
+A last table times making an environment and its first reset (``env()`` then ``reset(seed=0)``)
+against rps_v2's, interleaved the same way: what a vectorised trainer or a sweep pays per copy.
+
 rps_v2 needs pygame at import (in the ``bench`` extra: ``pip install -e .[bench]``).
 Targets: ours through ``env()`` >= 0.8 x ``rps_v2.env()`` with 2 agents and with 5, and ours
 through ``raw_env()`` (2 agents) >= 1.0 x ``rps_v2.env()``.
@@ -70,6 +73,14 @@ def timed_steps(env, steps: int, pool: dict) -> tuple[float, float]:
     if done != steps:
         raise RuntimeError(f"{env} stopped after {done} of {steps} steps")
     return wall, cpu
+
+
+def timed_construction(make, count: int) -> float:
+    """Make ``count`` environments with ``make()`` and reset each once; CPU s per environment."""
+    cpu0 = time.thread_time()
+    for _ in range(count):
+        make().reset(seed=0)
+    return (time.thread_time() - cpu0) / count
 
 
 def machine() -> None:
@@ -160,6 +171,27 @@ def main() -> None:
             f"| {name} | >= {target} | {value:.2f} ({spread[0]:.2f}-{spread[-1]:.2f}) "
             f"| {ratio(wall, name):.2f} | {verdict} |"
         )
+    makers = {
+        "imitation_game_v0.env() (2 agents, feedback)": imitation_game_v0.env,
+        "imitation_game_v0.env(num_agents=5, feedback=False)": lambda: imitation_game_v0.env(
+            num_agents=5, feedback=False
+        ),
+        RPS: rps_v2.env,
+    }
+    count = 20 if args.quick else 50
+    made: dict[str, list[float]] = {name: [] for name in makers}
+    for make in makers.values():
+        timed_construction(make, 2)  # warm-up
+    for r in range(rounds):
+        order = list(makers)[r % len(makers) :] + list(makers)[: r % len(makers)]
+        for name in order:
+            made[name].append(timed_construction(makers[name], count))
+    print(f"\n## making an environment and its first reset ({rounds} rounds of {count})\n")
+    print("| environment | ms, CPU (median) | ratio to rps_v2.env(), CPU |")
+    print("|---|---|---|")
+    for name, times in made.items():
+        ratios = statistics.median(a / b for a, b in zip(times, made[RPS], strict=True))
+        print(f"| {name} | {1e3 * statistics.median(times):.2f} | {ratios:.2f} |")
     print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
 
 

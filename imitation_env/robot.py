@@ -106,9 +106,11 @@ defaults). It uses only ``rng``; the number of variates drawn varies with the re
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -438,6 +440,55 @@ def _as_num_samples(value: int) -> int:
     return int(value)
 
 
+class _Extent(NamedTuple):
+    # What a geometry implies for its arm: the kernels' record, the workspace box (world frame,
+    # m, read-only) and the sampler's proposal range of sin(elevation).
+    record: np.ndarray
+    workspace_low: np.ndarray
+    workspace_high: np.ndarray
+    sin_lo: float
+    sin_hi: float
+
+
+def _extent_of(g: ArmGeometry) -> _Extent:
+    """The :class:`_Extent` of ``g``, computed once per geometry (every environment makes an arm)."""
+    try:
+        return _cached_extent(g)
+    except TypeError:  # a geometry given lists for its limits is not hashable: no cache
+        return _extent(g)
+
+
+def _extent(g: ArmGeometry) -> _Extent:
+    record = _record(g)
+    distances = np.linspace(
+        float(record["reach_min"][0]), float(record["reach_max"][0]), _GRID_SIZE
+    )
+    low, high = _elevation_bounds(record, distances)
+    # Horizontal radius and height ranges of the gripper over the (distance, elevation) region:
+    # the radius d cos(e) is largest at the allowed elevation nearest 0 and smallest at an end,
+    # the height d sin(e) is monotone in e.
+    rho_max = float(np.max(distances * np.cos(np.clip(0.0, low, high))))
+    rho_min = float(np.min(distances * np.minimum(np.cos(low), np.cos(high))))
+    z_min = float(np.min(distances * np.sin(low))) + g.base_height - g.hand
+    z_max = float(np.max(distances * np.sin(high))) + g.base_height - g.hand
+    # x = rho cos(theta), y = rho sin(theta): extremes at the base limits or at the axes.
+    lo0, hi0 = g.joint_low[0], g.joint_high[0]
+    thetas = [lo0, hi0] + [k * _HALF_PI for k in range(-4, 5) if lo0 <= k * _HALF_PI <= hi0]
+    xs = [r * math.cos(t) for r in (rho_min, rho_max) for t in thetas]
+    ys = [r * math.sin(t) for r in (rho_min, rho_max) for t in thetas]
+    workspace_low = np.array([min(xs), min(ys), z_min]) - _BOX_PAD
+    workspace_high = np.array([max(xs), max(ys), z_max]) + _BOX_PAD
+    workspace_low.flags.writeable = False
+    workspace_high.flags.writeable = False
+    # Proposal range of the uniform sampler (sine of the elevation), padded outward.
+    sin_lo = math.sin(max(float(low.min()) - _ANGLE_PAD, -_HALF_PI))
+    sin_hi = math.sin(min(float(high.max()) + _ANGLE_PAD, _HALF_PI))
+    return _Extent(record, workspace_low, workspace_high, sin_lo, sin_hi)
+
+
+_cached_extent = functools.lru_cache(maxsize=16)(_extent)
+
+
 DEFAULT_GEOMETRY = ArmGeometry()
 
 
@@ -449,33 +500,16 @@ class Arm:
             raise ValueError(f"geometry must be an ArmGeometry, got {type(geometry).__name__}")
         self.geometry = geometry
         g = geometry
-        self.record = _record(g)
+        extent = _extent_of(g)
+        self.record = extent.record
         """The kernels' constants (:data:`ARM_RECORD`, shape (1,), read-only)."""
         self._links = np.array([g.upper_arm, g.forearm, g.hand])
         self._d_min = float(self.record["reach_min"][0])
         self._d_max = float(self.record["reach_max"][0])
-
-        distances = np.linspace(self._d_min, self._d_max, _GRID_SIZE)
-        low, high = _elevation_bounds(self.record, distances)
-        # Horizontal radius and height ranges of the gripper over the (distance, elevation) region:
-        # the radius d cos(e) is largest at the allowed elevation nearest 0 and smallest at an end,
-        # the height d sin(e) is monotone in e.
-        rho_max = float(np.max(distances * np.cos(np.clip(0.0, low, high))))
-        rho_min = float(np.min(distances * np.minimum(np.cos(low), np.cos(high))))
-        z_min = float(np.min(distances * np.sin(low))) + g.base_height - g.hand
-        z_max = float(np.max(distances * np.sin(high))) + g.base_height - g.hand
-        # x = rho cos(theta), y = rho sin(theta): extremes at the base limits or at the axes.
-        lo0, hi0 = g.joint_low[0], g.joint_high[0]
-        thetas = [lo0, hi0] + [k * _HALF_PI for k in range(-4, 5) if lo0 <= k * _HALF_PI <= hi0]
-        xs = [r * math.cos(t) for r in (rho_min, rho_max) for t in thetas]
-        ys = [r * math.sin(t) for r in (rho_min, rho_max) for t in thetas]
-        self.workspace_low = np.array([min(xs), min(ys), z_min]) - _BOX_PAD
-        self.workspace_high = np.array([max(xs), max(ys), z_max]) + _BOX_PAD
-        self.workspace_low.flags.writeable = False
-        self.workspace_high.flags.writeable = False
-        # Proposal range of the uniform sampler (sine of the elevation), padded outward.
-        self._sin_lo = math.sin(max(float(low.min()) - _ANGLE_PAD, -_HALF_PI))
-        self._sin_hi = math.sin(min(float(high.max()) + _ANGLE_PAD, _HALF_PI))
+        self.workspace_low = extent.workspace_low
+        self.workspace_high = extent.workspace_high
+        self._sin_lo = extent.sin_lo
+        self._sin_hi = extent.sin_hi
 
     def __repr__(self) -> str:
         return f"Arm({self.geometry!r})"

@@ -334,3 +334,23 @@ def test_another_valid_geometry_works() -> None:
     for point in arm.sample_reachable(np.random.default_rng(2), 200):
         assert arm.is_reachable(point)
     assert arm.workspace_high[0] == pytest.approx(0.45, abs=2e-6)
+
+
+def test_arms_of_one_geometry_have_the_same_extent_cached_or_not() -> None:
+    # The extent is computed once per (hashable) geometry; a geometry given lists cannot be a
+    # cache key and is computed afresh: both must describe the same arm.
+    limits = ArmGeometry()
+    listed = ArmGeometry(joint_low=list(limits.joint_low), joint_high=list(limits.joint_high))
+    with pytest.raises(TypeError):
+        hash(listed)
+    for other in (Arm(), Arm(limits), Arm(listed)):
+        np.testing.assert_array_equal(other.workspace_low, ARM.workspace_low)
+        np.testing.assert_array_equal(other.workspace_high, ARM.workspace_high)
+        assert other.record.tobytes() == ARM.record.tobytes()
+        assert not other.workspace_low.flags.writeable and not other.record.flags.writeable
+        rng_a, rng_b = np.random.default_rng(7), np.random.default_rng(7)
+        np.testing.assert_array_equal(
+            other.sample_reachable(rng_a, 50), ARM.sample_reachable(rng_b, 50)
+        )
+    moved = Arm(ArmGeometry(base_height=0.25))
+    assert moved.workspace_high[2] == pytest.approx(ARM.workspace_high[2] + 0.05)

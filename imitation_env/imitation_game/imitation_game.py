@@ -169,6 +169,7 @@ Version history
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, get_args
@@ -469,7 +470,6 @@ class _Game:
         if self.action_type == "normalized":
             self.action_space = self.codec.action_space
             self.game_action = self._check_normalized_action
-        self.state_space = self._state_space()
         # Unseeded until a reset with a seed: a reset without one keeps drawing from this stream.
         self.np_random: np.random.Generator = seeding.np_random(None)[0]
         self.bodies: dict[str, Body] = {}
@@ -626,8 +626,13 @@ class _Game:
             at += size
         return np.clip(state, self.state_space.low, self.state_space.high).astype(np.float32)
 
-    def _state_space(self) -> spaces.Box:
-        """The ``Box`` of :meth:`state`: one-hots and progress in [0, 1], the rest in [-L, L]."""
+    @functools.cached_property
+    def state_space(self) -> spaces.Box:
+        """The ``Box`` of :meth:`state`: one-hots and progress in [0, 1], the rest in [-L, L].
+
+        Built when first read: gymnasium formats a ``Box``'s bounds when it is made, which for this
+        one (hundreds of values, not all equal) was half of the environment's construction time,
+        and most environments never ask for it."""
         flags = len(Phase) + 2 * self.num_agents + len(Verdict) + 1
         size = flags + ACTION_SIZE + 6 * self.num_samples
         low = np.full(size, -OBSERVATION_LIMIT, dtype=np.float32)
