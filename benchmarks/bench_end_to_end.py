@@ -72,8 +72,8 @@ from imitation_env import imitation_game_v0  # noqa: E402
 
 GAMES = 10_000
 WINDOW = 1_000
-# Measured on this machine (2 cores) with `/usr/bin/time`, after the environment's speed-ups
-# (292 s before them); see docs/PERFORMANCE.md.
+# The full reproduction before the first speed pass (bdb8453), timed with `/usr/bin/time` on the
+# 2 cores of the machine of that time: a recorded number for scale, never this run's measurement.
 LEAD_REPRODUCTION_S = 181.0
 LEAD_REPRODUCTION_CMD = "imitation-game reproduce --out results/paper"
 
@@ -395,8 +395,9 @@ def reproduction_estimate(cpu_per_run: dict[str, float]) -> None:
         "the figures."
     )
     print(
-        f"\nMeasured by the lead on this machine before the environment was made faster: "
-        f"`{LEAD_REPRODUCTION_CMD}` took {LEAD_REPRODUCTION_S:.0f} s (2 cores)."
+        f"\nFor scale, not measured in this run: before the first speed pass (bdb8453), "
+        f"`{LEAD_REPRODUCTION_CMD}` took {LEAD_REPRODUCTION_S:.0f} s on 2 cores of the machine "
+        "of that time; `--reproduce full` times it here."
     )
 
 
