@@ -343,6 +343,8 @@ class ArmGeometry:
                 raise ValueError(
                     f"ArmGeometry.{name} must hold 5 finite angles (rad), got {limits!r}"
                 )
+            # A tuple whatever sequence was given: the geometry stays immutable and hashable.
+            object.__setattr__(self, name, tuple(limits))
         for name, lo, hi in zip(JOINT_NAMES, self.joint_low, self.joint_high, strict=True):
             if not lo < hi:
                 raise ValueError(
@@ -355,8 +357,7 @@ class ArmGeometry:
             raise ValueError("ArmGeometry: the elbow limits leave no elbow-up angle (in [-pi, 0])")
         if _reach(self, elbow_lo) <= 0:
             raise ValueError("ArmGeometry: the elbow can fold the wrist onto the shoulder axis")
-        distances = np.linspace(_reach(self, elbow_lo), _reach(self, elbow_hi), _GRID_SIZE)
-        low, high = _elevation_bounds(_record(self), distances)
+        _, distances, low, high = _elevation_grid(self)
         if np.any(low > high):
             bad = distances[np.argmax(low > high)]
             raise ValueError(
@@ -450,20 +451,20 @@ class _Extent(NamedTuple):
     sin_hi: float
 
 
-def _extent_of(g: ArmGeometry) -> _Extent:
-    """The :class:`_Extent` of ``g``, computed once per geometry (every environment makes an arm)."""
-    try:
-        return _cached_extent(g)
-    except TypeError:  # a geometry given lists for its limits is not hashable: no cache
-        return _extent(g)
-
-
-def _extent(g: ArmGeometry) -> _Extent:
+def _elevation_grid(g: ArmGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The kernels' record of ``g``, a grid of wrist distances (m) over its reach and the elevation
+    bounds (rad) the rule allows there: ``(record, distances, low, high)``."""
     record = _record(g)
-    distances = np.linspace(
-        float(record["reach_min"][0]), float(record["reach_max"][0]), _GRID_SIZE
-    )
+    reach = (float(record["reach_min"][0]), float(record["reach_max"][0]))
+    distances = np.linspace(*reach, _GRID_SIZE)
     low, high = _elevation_bounds(record, distances)
+    return record, distances, low, high
+
+
+@functools.lru_cache(maxsize=16)
+def _extent(g: ArmGeometry) -> _Extent:
+    """The :class:`_Extent` of ``g``, computed once per geometry (every environment makes an arm)."""
+    record, distances, low, high = _elevation_grid(g)
     # Horizontal radius and height ranges of the gripper over the (distance, elevation) region:
     # the radius d cos(e) is largest at the allowed elevation nearest 0 and smallest at an end,
     # the height d sin(e) is monotone in e.
@@ -486,9 +487,6 @@ def _extent(g: ArmGeometry) -> _Extent:
     return _Extent(record, workspace_low, workspace_high, sin_lo, sin_hi)
 
 
-_cached_extent = functools.lru_cache(maxsize=16)(_extent)
-
-
 DEFAULT_GEOMETRY = ArmGeometry()
 
 
@@ -500,7 +498,7 @@ class Arm:
             raise ValueError(f"geometry must be an ArmGeometry, got {type(geometry).__name__}")
         self.geometry = geometry
         g = geometry
-        extent = _extent_of(g)
+        extent = _extent(g)
         self.record = extent.record
         """The kernels' constants (:data:`ARM_RECORD`, shape (1,), read-only)."""
         self._links = np.array([g.upper_arm, g.forearm, g.hand])

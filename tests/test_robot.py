@@ -336,18 +336,21 @@ def test_another_valid_geometry_works() -> None:
     assert arm.workspace_high[0] == pytest.approx(0.45, abs=2e-6)
 
 
-def test_arms_of_one_geometry_have_the_same_extent_cached_or_not() -> None:
-    # The extent is computed once per (hashable) geometry; a geometry given lists cannot be a
-    # cache key and is computed afresh: both must describe the same arm.
+def test_arms_of_one_geometry_have_the_same_extent() -> None:
+    # The extent is computed once per geometry (a cache keyed by it): limits given as lists become
+    # tuples, so that such a geometry is a key too, and equal to the one given tuples.
     limits = ArmGeometry()
     listed = ArmGeometry(joint_low=list(limits.joint_low), joint_high=list(limits.joint_high))
-    with pytest.raises(TypeError):
-        hash(listed)
+    assert listed == limits
+    assert hash(listed) == hash(limits)
+    assert isinstance(listed.joint_low, tuple)
+    assert isinstance(listed.joint_high, tuple)
     for other in (Arm(), Arm(limits), Arm(listed)):
         np.testing.assert_array_equal(other.workspace_low, ARM.workspace_low)
         np.testing.assert_array_equal(other.workspace_high, ARM.workspace_high)
         assert other.record.tobytes() == ARM.record.tobytes()
-        assert not other.workspace_low.flags.writeable and not other.record.flags.writeable
+        assert not other.workspace_low.flags.writeable
+        assert not other.record.flags.writeable
         rng_a, rng_b = np.random.default_rng(7), np.random.default_rng(7)
         np.testing.assert_array_equal(
             other.sample_reachable(rng_a, 50), ARM.sample_reachable(rng_b, 50)

@@ -630,9 +630,8 @@ class _Game:
     def state_space(self) -> spaces.Box:
         """The ``Box`` of :meth:`state`: one-hots and progress in [0, 1], the rest in [-L, L].
 
-        Built when first read: gymnasium formats a ``Box``'s bounds when it is made, which for this
-        one (hundreds of values, not all equal) was half of the environment's construction time,
-        and most environments never ask for it."""
+        Built when first read: gymnasium formats a ``Box``'s bounds when it is made, milliseconds
+        for this one (hundreds of values, not all equal), and most environments never read it."""
         flags = len(Phase) + 2 * self.num_agents + len(Verdict) + 1
         size = flags + ACTION_SIZE + 6 * self.num_samples
         low = np.full(size, -OBSERVATION_LIMIT, dtype=np.float32)
