@@ -5,7 +5,7 @@ same process. The random actions are drawn from each action space before the clo
 of 1024 per agent), so that the rate is the environment's, not that of gymnasium's samplers
 (sampling a 7-D Box costs more than a whole rps_v2 step). Run by hand::
 
-    python benchmarks/bench_env.py            # about 10 s
+    python benchmarks/bench_env.py            # about 35 s
     python benchmarks/bench_env.py --quick    # a few seconds
 
 Measured, in rounds: each round steps every environment for the same number of steps, in an order
@@ -20,6 +20,12 @@ without feedback), the same 2-agent game as ``raw_env()`` (no PettingZoo order-e
 ``rps_v2.env()`` and ``rps_v2.raw_env()``. The two raw rows give each ``env()``'s wrapper share:
 the fraction of its step time spent in the wrappers (ours: ``OrderEnforcingWrapper``; rps_v2's:
 ``OrderEnforcingWrapper`` around ``AssertOutOfBoundsWrapper``).
+
+A second table steps the parallel API in the configuration multi-agent learners use
+(``parallel_env(obs_type="flat", action_type="normalized")``, 2 agents with feedback and 5 without;
+``FlatSeatsParallel`` over the ``Dict`` game, as the training examples wrap it) against
+``rps_v2.parallel_env()``, in the same interleaved rounds: one parallel step is every agent's action
+in, every agent's encoded observation out.
 
 A last table times making an environment and its first reset (``env()`` then ``reset(seed=0)``)
 against rps_v2's, interleaved the same way: what a vectorised trainer or a sweep pays per copy.
@@ -51,7 +57,7 @@ RPS_RAW = "rps_v2.raw_env()"
 
 
 def action_pool(env) -> dict:
-    """Return ``POOL`` random actions per agent, drawn from the action spaces (seeded)."""
+    """Return ``POOL`` random actions per agent (AEC or parallel), drawn from the action spaces."""
     pool = {}
     for i, agent in enumerate(env.possible_agents):
         space = env.action_space(agent)
@@ -73,6 +79,17 @@ def timed_steps(env, steps: int, pool: dict) -> tuple[float, float]:
     if done != steps:
         raise RuntimeError(f"{env} stopped after {done} of {steps} steps")
     return wall, cpu
+
+
+def timed_parallel_steps(env, steps: int, pool: dict) -> float:
+    """Step parallel ``env`` ``steps`` times (reset when the episode ends); CPU s."""
+    env.reset(seed=0)
+    cpu0 = time.thread_time()
+    for done in range(steps):
+        env.step({agent: pool[agent][done % POOL] for agent in env.agents})
+        if not env.agents:
+            env.reset(seed=done)
+    return time.thread_time() - cpu0
 
 
 def timed_construction(make, count: int) -> float:
@@ -171,6 +188,48 @@ def main() -> None:
             f"| {name} | >= {target} | {value:.2f} ({spread[0]:.2f}-{spread[-1]:.2f}) "
             f"| {ratio(wall, name):.2f} | {verdict} |"
         )
+
+    from imitation_env.flat import FlatSeatsParallel
+
+    marl = "obs_type='flat', action_type='normalized'"
+    parallel = {
+        f"parallel_env({marl}) (2 agents, feedback)": imitation_game_v0.parallel_env(
+            obs_type="flat", action_type="normalized", num_games=10**6
+        ),
+        f"parallel_env({marl}) (5 agents, no feedback)": imitation_game_v0.parallel_env(
+            obs_type="flat", action_type="normalized", num_agents=5, feedback=False,
+            num_games=10**6,
+        ),
+        "FlatSeatsParallel(parallel_env()) (2 agents, feedback)": FlatSeatsParallel(
+            imitation_game_v0.parallel_env(num_games=10**6)
+        ),
+        "rps_v2.parallel_env()": rps_v2.parallel_env(max_cycles=10**9),
+    }  # fmt: skip
+    parallel_pools = {}
+    for name, env in parallel.items():
+        env.reset(seed=0)
+        parallel_pools[name] = action_pool(env)
+        timed_parallel_steps(env, 500, parallel_pools[name])  # warm-up
+    pcpu: dict[str, list[float]] = {name: [] for name in parallel}
+    for r in range(rounds):
+        order = list(parallel)[r % len(parallel) :] + list(parallel)[: r % len(parallel)]
+        for name in order:
+            pcpu[name].append(
+                steps / timed_parallel_steps(parallel[name], steps, parallel_pools[name])
+            )
+    print(f"\n## parallel steps per second, flat encodings ({rounds} rounds of {steps:,} steps)\n")
+    print(
+        "| environment | steps/s, CPU time | us/step, CPU | ratio to rps_v2.parallel_env() (min-max) |"
+    )
+    print("|---|---|---|---|")
+    for name, rates in pcpu.items():
+        spread = sorted(a / b for a, b in zip(rates, pcpu["rps_v2.parallel_env()"], strict=True))
+        c = statistics.median(rates)
+        print(
+            f"| {name} | {c:,.0f} | {1e6 / c:.1f} | {statistics.median(spread):.2f} "
+            f"({spread[0]:.2f}-{spread[-1]:.2f}) |"
+        )
+
     makers = {
         "imitation_game_v0.env() (2 agents, feedback)": imitation_game_v0.env,
         "imitation_game_v0.env(num_agents=5, feedback=False)": lambda: imitation_game_v0.env(

@@ -28,6 +28,12 @@ Trajectories (``frame``)
 Encoded values are clipped to ``OBSERVATION_LIMIT = 3`` (execution and observation noise take points
 at most a few percent of the box outside ``[-1, 1]``).
 
+The two maps a step needs, a normalised action to metres and a trajectory to its encoding, are one
+compiled kernel each (the same operations in the same order as the numpy formulas above, so the
+same values bit for bit); :class:`RoleCodec` validates, keeps its boxes and the encodings of the
+phases without a trajectory, and calls them. Multi-agent learners step every seat at every step,
+so this is most of what the flat modes cost beyond the game (``docs/PERFORMANCE.md``).
+
 Roles
 -----
 ``role="any"`` (every seat of a multi-agent learner; the environment's flat observation):
@@ -48,13 +54,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+import numba
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper, BaseWrapper
 
 from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict, make_action
+from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict
 from imitation_env.vision import OBSERVATION_BOUND
 
 __all__ = [
@@ -85,12 +92,54 @@ def _motion_box(action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     return low, high - low
 
 
+# -- kernels: the two maps of the module docstring, once each (numba, no fast-math, so every value
+# is the one numpy's elementwise expression gives: same operations in the same order). The public
+# functions and RoleCodec validate and call them; the codec keeps the boxes they read.
+
+
+@numba.njit(cache=True)
+def _denormalise_into(unit, low, span, box_low, box_high, out):
+    # The game's action of normalised ``unit`` (7,) float64 into ``out`` (7,): the motion clipped
+    # into [-1, 1], mapped onto the box (low, span: float64 (3,)) and rounded to float32, the
+    # clipped verdict rounded to float32, then each clipped into the float32 action box (the
+    # rounding of low + span may step past a bound by one ulp). False if ``unit`` is not finite.
+    for i in range(ACTION_SIZE + 1):
+        if not np.isfinite(unit[i]):
+            return False
+    for i in range(ACTION_SIZE):
+        u = min(max(unit[i], -1.0), 1.0)
+        value = np.float32(low[i % 3] + (u + 1.0) / 2.0 * span[i % 3])
+        out[i] = min(max(value, box_low[i]), box_high[i])
+    verdict = np.float32(min(max(unit[ACTION_SIZE], -1.0), 1.0))
+    out[ACTION_SIZE] = min(max(verdict, box_low[ACTION_SIZE]), box_high[ACTION_SIZE])
+    return True
+
+
+@numba.njit(cache=True)
+def _encode_points_into(points, low, span, action_frame, out, at):
+    # Trajectory points (T, 3) float64 into out[at : at + 3 T] (float32), encoded and clipped to
+    # +-OBSERVATION_LIMIT: normalised (action frame: 2 (p - low) / span - 1) or divided by the
+    # observation bound (camera frame; ``low`` and ``span`` are then unused).
+    for i in range(points.shape[0]):
+        for d in range(3):
+            if action_frame:
+                value = 2.0 * (points[i, d] - low[d]) / span[d] - 1.0
+            else:
+                value = points[i, d] / OBSERVATION_BOUND
+            value = min(max(value, -OBSERVATION_LIMIT), OBSERVATION_LIMIT)
+            out[at + 3 * i + d] = np.float32(value)
+
+
 def normalise_points(points: Any, action_space: spaces.Box) -> np.ndarray:
     """Return points ``(..., 3)`` (metres, action frame) in normalised units (float64).
 
     ``action_space`` is the game's (7,) action box in metres; its motion box maps onto ``[-1, 1]^3``.
     """
-    low, span = _motion_box(action_space)
+    return _normalised(points, *_motion_box(action_space))
+
+
+def _normalised(points: Any, low: np.ndarray, span: np.ndarray) -> np.ndarray:
+    # The motion box (low, span) onto [-1, 1]^3, float64.
     return 2.0 * (np.asarray(points, dtype=np.float64) - low) / span - 1.0
 
 
@@ -99,15 +148,28 @@ def denormalise_action(unit: np.ndarray, action_space: spaces.Box) -> np.ndarray
 
     ``unit`` is clipped into ``[-1, 1]``; the motion (components 0-5) is mapped affinely onto the
     motion box of ``action_space`` (the game's action box in metres), the verdict (component 6) is
-    kept. The caller checks that ``unit`` is finite.
+    kept. ``ValueError`` if ``unit`` is not 7 finite numbers.
     """
-    unit = np.clip(np.asarray(unit, dtype=np.float64), -1.0, 1.0)
     low, span = _motion_box(action_space)
-    points = low + (unit[:ACTION_SIZE].reshape(2, 3) + 1.0) / 2.0 * span
-    action = make_action(points.reshape(ACTION_SIZE))
-    action[VERDICT_INDEX] = unit[VERDICT_INDEX]
-    # float32 rounding of low + span may step past a bound by one ulp
-    return np.clip(action, action_space.low, action_space.high)
+    out = np.empty(ACTION_SIZE + 1, dtype=np.float32)
+    if not _denormalise_into(
+        _as_unit(unit, ACTION_SIZE + 1, "a normalised action"), low, span,
+        np.asarray(action_space.low, dtype=np.float32),
+        np.asarray(action_space.high, dtype=np.float32), out,
+    ):  # fmt: skip
+        raise ValueError(f"a normalised action must be finite, got {np.asarray(unit).tolist()}")
+    return out
+
+
+def _as_unit(value: Any, size: int, what: str) -> np.ndarray:
+    """``value`` as a contiguous float64 (size,) array, or ValueError naming ``what``."""
+    try:
+        array = np.ascontiguousarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{what} must be numeric, got {value!r}") from error
+    if array.shape != (size,):
+        raise ValueError(f"{what} must have shape ({size},), got {np.shape(value)}")
+    return array
 
 
 class RoleCodec:
@@ -157,6 +219,16 @@ class RoleCodec:
         )
         width = ACTION_SIZE if role == "imitator" else ACTION_SIZE + 1
         self.action_space = spaces.Box(-1.0, 1.0, (width,), dtype=np.float32)
+        # What every call reads, made once: the boxes of the kernels, and the encoding of each
+        # (phase, verdict) before its trajectory and motion are filled in.
+        self._low, self._span = _motion_box(action_space)
+        self._box_low = np.asarray(action_space.low, dtype=np.float32)
+        self._box_high = np.asarray(action_space.high, dtype=np.float32)
+        self._flags: dict[tuple[int, int], np.ndarray] = {
+            (int(phase), int(verdict)): self._flags_of(phase, verdict)
+            for phase in Phase
+            for verdict in Verdict
+        }
         self.reset()
 
     @property
@@ -170,23 +242,57 @@ class RoleCodec:
 
     def normalise_points(self, points: np.ndarray) -> np.ndarray:
         """Return action-frame points ``(..., 3)`` (metres) in normalised units (float64)."""
-        return normalise_points(points, self.env_action_space)
+        return _normalised(points, self._low, self._span)
 
     def motion(self, unit: np.ndarray) -> np.ndarray:
         """Return the motion (6,) float32, metres, action frame, of a normalised motion (6,).
 
         ``unit`` is clipped into ``[-1, 1]`` first; NaN or infinity raises ``ValueError``.
         """
-        unit = np.asarray(unit, dtype=np.float64).reshape(-1)
-        if unit.shape != (ACTION_SIZE,) or not np.all(np.isfinite(unit)):
-            raise ValueError(f"a normalised motion must be 6 finite numbers, got {unit.tolist()}")
-        return denormalise_action(np.append(unit, -1.0), self.env_action_space)[:ACTION_SIZE]
+        full = np.full(ACTION_SIZE + 1, -1.0)
+        full[:ACTION_SIZE] = _as_unit(unit, ACTION_SIZE, "a normalised motion")
+        out = self.denormalise(full)
+        if out is None:
+            raise ValueError(f"a normalised motion must be 6 finite numbers, got {full.tolist()}")
+        return out[:ACTION_SIZE]
 
-    def _trajectory(self, trajectory: Any, body: Body) -> np.ndarray:
-        trajectory = np.asarray(trajectory, dtype=np.float64)
+    def denormalise(self, unit: np.ndarray, out: np.ndarray | None = None) -> np.ndarray | None:
+        """Return the game's action (7,), metres, of a normalised action ``unit`` (7,).
+
+        :func:`denormalise_action` with this codec's box, into ``out`` (float32 or float64 (7,);
+        default: a new float32 array). ``unit`` must be a contiguous float32 or float64 array;
+        ``None`` if it is not finite.
+        """
+        if out is None:
+            out = np.empty(ACTION_SIZE + 1, dtype=np.float32)
+        ok = _denormalise_into(unit, self._low, self._span, self._box_low, self._box_high, out)
+        return out if ok else None
+
+    def _flags_of(self, phase: int, verdict: int) -> np.ndarray:
+        # The encoding of (phase, verdict) with no trajectory nor motion: the one-hots of the role.
+        flat = np.zeros(self.observation_space.shape, dtype=np.float32)
+        if self.role == "initiator":
+            if phase in (Phase.DEMONSTRATE, Phase.JUDGE):
+                flat[0 if phase == Phase.DEMONSTRATE else 1] = 1.0
+        elif self._phase_at is not None and self._verdict_at is not None:  # role "any"
+            flat[self._phase_at + phase] = 1.0
+            flat[self._verdict_at + verdict] = 1.0
+        return flat
+
+    def _points(self, trajectory: Any, body: Body) -> np.ndarray:
+        # The observed trajectory (T, 3) float64 in the encoding's frame: the action frame through
+        # the body's calibration, or the camera's as it is.
+        points = np.asarray(trajectory, dtype=np.float64)
+        if points.shape != (self.num_samples, 3):
+            raise ValueError(
+                f"the observed trajectory must have shape ({self.num_samples}, 3), "
+                f"got {points.shape}"
+            )
         if self.frame == "action":
-            return self.normalise_points(body.to_action_frame(trajectory))
-        return trajectory / OBSERVATION_BOUND
+            return body.to_action_frame(points)
+        if not np.isfinite(points).all():
+            raise ValueError("the observed trajectory must be finite (no NaN or inf)")
+        return np.ascontiguousarray(points)
 
     def encode(
         self,
@@ -203,20 +309,25 @@ class RoleCodec:
         JUDGE only.
         """
         phase = int(observation["phase"])
-        flat = np.zeros(self.observation_space.shape, dtype=np.float64)
-        if self.role == "initiator":
-            if phase in (Phase.DEMONSTRATE, Phase.JUDGE):
-                flat[0 if phase == Phase.DEMONSTRATE else 1] = 1.0
-        elif self._phase_at is not None and self._verdict_at is not None:  # role "any"
-            flat[self._phase_at + phase] = 1.0
-            flat[self._verdict_at + int(observation["verdict"])] = 1.0
-        if phase in (Phase.IMITATE, Phase.JUDGE):
-            flat[self._trajectory_at :] = self._trajectory(observation["trajectory"], body).ravel()
-        if phase == Phase.JUDGE and self._demo_at is not None:
-            flat[self._demo_at : self._demo_at + ACTION_SIZE] = (
-                self._demonstrated if demonstrated is None else demonstrated
+        verdict = int(observation["verdict"]) if self._verdict_at is not None else 0
+        flags = self._flags.get((phase, verdict))
+        if flags is None:
+            raise ValueError(
+                f"observation phase and verdict must be a Phase and a Verdict, got {phase}, {verdict}"
             )
-        return np.clip(flat, -OBSERVATION_LIMIT, OBSERVATION_LIMIT).astype(np.float32)
+        flat = flags.copy()
+        if phase in (Phase.IMITATE, Phase.JUDGE):
+            points = self._points(observation["trajectory"], body)
+            action_frame = self.frame == "action"
+            _encode_points_into(
+                points, self._low, self._span, action_frame, flat, self._trajectory_at
+            )
+        if phase == Phase.JUDGE and self._demo_at is not None:
+            motion = self._demonstrated if demonstrated is None else demonstrated
+            flat[self._demo_at : self._demo_at + ACTION_SIZE] = np.clip(
+                np.asarray(motion, dtype=np.float64), -OBSERVATION_LIMIT, OBSERVATION_LIMIT
+            )
+        return flat
 
     def decode(self, action: Any, phase: int) -> np.ndarray:
         """Return the game's action (7,) float32, metres, for a role action taken in ``phase``.
@@ -225,20 +336,18 @@ class RoleCodec:
         environment's action box (NaN, infinity or a wrong shape: ``ValueError``). Remembers the
         motion of a DEMONSTRATE turn.
         """
-        action = np.asarray(action, dtype=np.float64).reshape(-1)
-        if action.shape != self.action_space.shape:
-            raise ValueError(
-                f"{self.role} action must have shape {self.action_space.shape}, got {action.shape}"
-            )
+        action = _as_unit(action, self.action_space.shape[0], f"{self.role} action")
         if not np.all(np.isfinite(action)):
             raise ValueError(f"{self.role} action contains NaN or infinity: {action.tolist()}")
-        action = np.clip(action, -1.0, 1.0)
+        unit = np.empty(ACTION_SIZE + 1)
+        unit[:ACTION_SIZE] = np.clip(action[:ACTION_SIZE], -1.0, 1.0)
         if int(phase) == Phase.DEMONSTRATE:
-            self._demonstrated = action[:ACTION_SIZE].copy()
+            self._demonstrated = unit[:ACTION_SIZE].copy()
         success = self.role != "imitator" and action[VERDICT_INDEX] > 0
-        return denormalise_action(
-            np.append(action[:ACTION_SIZE], 1.0 if success else -1.0), self.env_action_space
-        )
+        unit[VERDICT_INDEX] = 1.0 if success else -1.0
+        out = np.empty(ACTION_SIZE + 1, dtype=np.float32)
+        _denormalise_into(unit, self._low, self._span, self._box_low, self._box_high, out)
+        return out
 
 
 def _seat_codecs(raw: Any, frame: str) -> dict[str, RoleCodec]:

@@ -370,3 +370,119 @@ def test_flat_seat_parallel_wrapper_matches_the_parallel_flat_env():
         obs_b, rewards_b, *_ = wrapped.step(actions)
         assert rewards_a == rewards_b
     assert not wrapped.agents
+
+
+# -- the codec's two kernels against the numpy formulas of imitation_env.flat's docstring ----------
+
+
+def _reference_denormalised(unit: np.ndarray, space: spaces.Box) -> np.ndarray:
+    """The normalised action's game action, written with numpy (clip, affine map, float32, clip)."""
+    unit = np.clip(np.asarray(unit, dtype=np.float64), -1.0, 1.0)
+    low = space.low[:3].astype(np.float64)
+    span = space.high[:3].astype(np.float64) - low
+    action = np.empty(7, dtype=np.float32)
+    action[:6] = (low + (unit[:6].reshape(2, 3) + 1.0) / 2.0 * span).reshape(6)
+    action[6] = unit[6]
+    return np.clip(action, space.low, space.high)
+
+
+def _reference_encoded(codec, observation, body, demonstrated) -> np.ndarray:
+    """The role encoding of imitation_env.flat's docstring, written with numpy."""
+    phase, verdict = int(observation["phase"]), int(observation["verdict"])
+    flat = np.zeros(codec.observation_space.shape, dtype=np.float64)
+    if codec.role == "initiator" and phase in (Phase.DEMONSTRATE, Phase.JUDGE):
+        flat[0 if phase == Phase.DEMONSTRATE else 1] = 1.0
+    elif codec.role == "any":
+        flat[phase] = 1.0
+        flat[5 + verdict] = 1.0
+    trajectory = np.asarray(observation["trajectory"], dtype=np.float64)
+    if phase in (Phase.IMITATE, Phase.JUDGE):
+        if codec.frame == "action":
+            points = normalise_points(body.to_action_frame(trajectory), codec.env_action_space)
+        else:
+            points = trajectory / OBSERVATION_BOUND
+        flat[flat.size - 3 * T :] = points.ravel()
+    if phase == Phase.JUDGE and codec.role != "imitator":
+        at = 2 if codec.role == "initiator" else 8
+        flat[at : at + 6] = demonstrated
+    return np.clip(flat, -OBSERVATION_LIMIT, OBSERVATION_LIMIT).astype(np.float32)
+
+
+def test_denormalised_actions_equal_the_numpy_formula_bit_for_bit():
+    from imitation_env.flat import RoleCodec, denormalise_action
+
+    space = imitation_game_v0.raw_env().action_space("agent_0")
+    codec = RoleCodec("any", T, space)
+    rng = np.random.default_rng(0)
+    units = rng.uniform(-1.5, 1.5, (2000, 7))
+    units[::7] = np.sign(units[::7])  # the box's corners
+    units[::11, 6] = rng.choice([0.0, -0.0, 1e-30, -1e-30], size=len(units[::11]))
+    for unit in units:
+        for typed in (unit, unit.astype(np.float32)):
+            expected = _reference_denormalised(typed, space)
+            np.testing.assert_array_equal(denormalise_action(typed, space), expected)
+            assert np.signbit(denormalise_action(typed, space)[6]) == np.signbit(expected[6])
+            np.testing.assert_array_equal(codec.denormalise(typed), expected)
+            game = codec.denormalise(typed, np.empty(7))
+            assert game.dtype == np.float64
+            np.testing.assert_array_equal(game, expected.astype(np.float64))
+
+
+@pytest.mark.parametrize("role", ["imitator", "initiator", "any"])
+@pytest.mark.parametrize("frame", ["action", "camera"])
+def test_encoded_observations_equal_the_numpy_formula_bit_for_bit(role, frame):
+    from imitation_env.flat import RoleCodec
+
+    env = imitation_game_v0.raw_env(num_agents=2)
+    env.reset(seed=3)
+    body = env.body("agent_0")
+    codec = RoleCodec(role, T, env.action_space("agent_0"), frame)
+    rng = np.random.default_rng(1)
+    for phase in Phase:
+        for verdict in range(3):
+            trajectory = rng.normal(0.0, 0.4, (T, 3)).astype(np.float32)
+            trajectory[0] = 4.0  # encodes beyond the clip
+            observation = {"phase": int(phase), "trajectory": trajectory, "verdict": verdict}
+            if role != "any":
+                observation["verdict"] = 0  # only the "any" seat reads it
+            demonstrated = rng.normal(0.0, 2.0, 6)
+            encoded = codec.encode(observation, body, demonstrated)
+            assert encoded.dtype == np.float32
+            np.testing.assert_array_equal(
+                encoded, _reference_encoded(codec, observation, body, demonstrated)
+            )
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        pytest.param(lambda c, b: c.encode({"phase": 7, "trajectory": 0, "verdict": 0}, b),
+                     "Phase", id="phase"),
+        pytest.param(lambda c, b: c.encode({"phase": 2, "trajectory": np.zeros((T - 1, 3)),
+                                            "verdict": 0}, b), "shape", id="trajectory-shape"),
+        pytest.param(lambda c, b: c.encode({"phase": 2, "trajectory": np.full((T, 3), np.nan),
+                                            "verdict": 0}, b), "finite", id="trajectory-nan"),
+        pytest.param(lambda c, b: c.decode(np.zeros(5), 1), "shape", id="action-shape"),
+        pytest.param(lambda c, b: c.decode(["a"] * 7, 1), "numeric", id="action-dtype"),
+        pytest.param(lambda c, b: c.motion([np.nan] * 6), "finite", id="motion-nan"),
+    ],
+)  # fmt: skip
+@pytest.mark.parametrize("frame", ["action", "camera"])
+def test_the_codec_refuses_bad_input(call, message, frame):
+    from imitation_env.flat import RoleCodec
+
+    env = imitation_game_v0.raw_env(num_agents=2)
+    env.reset(seed=0)
+    codec = RoleCodec("any", T, env.action_space("agent_0"), frame)
+    with pytest.raises(ValueError, match=message):
+        call(codec, env.body("agent_0"))
+
+
+def test_denormalise_action_refuses_a_non_finite_action():
+    from imitation_env.flat import denormalise_action
+
+    space = imitation_game_v0.raw_env().action_space("agent_0")
+    with pytest.raises(ValueError, match="finite"):
+        denormalise_action(np.array([0, 0, 0, 0, 0, np.inf, 0]), space)
+    with pytest.raises(ValueError, match="shape"):
+        denormalise_action(np.zeros(6), space)

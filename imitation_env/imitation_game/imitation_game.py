@@ -183,7 +183,7 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE, Body
-from imitation_env.flat import FRAMES, OBSERVATION_LIMIT, RoleCodec, denormalise_action
+from imitation_env.flat import FRAMES, OBSERVATION_LIMIT, RoleCodec
 from imitation_env.motions import RecentDemonstrations, same_motion_threshold
 from imitation_env.noise import Noise, NoiseMode
 from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict, make_action
@@ -661,12 +661,19 @@ class _Game:
             isinstance(action, np.ndarray)
             and action.shape == self._action_shape
             and action.dtype.kind in "fiu"
-            and np.isfinite(action).all()
         ):
-            unit = action
-        else:
-            unit = self._check_action_slowly(agent, action, bounded=False)
-        return denormalise_action(unit, self.metres_space).astype(np.float64)
+            # the codec's kernel checks finiteness: only a bad action takes the slow path; it
+            # reads float32 exactly (as float64), other dtypes are converted first
+            if action.dtype != np.float32 or not action.flags.c_contiguous:
+                action = np.ascontiguousarray(action, dtype=np.float64)
+            game_action = self.codec.denormalise(action, np.empty(self._action_shape))
+            if game_action is not None:
+                return game_action
+        unit = self._check_action_slowly(agent, action, bounded=False)
+        game_action = self.codec.denormalise(unit, np.empty(self._action_shape))
+        if game_action is None:  # _check_action_slowly has raised for a non-finite action
+            raise ValueError(f"action of {agent}: not finite: {unit.tolist()}")
+        return game_action
 
     def _check_action_slowly(self, agent: str, action: Any, bounded: bool = True) -> np.ndarray:
         """Check any array-like ``action`` step by step, to say exactly what is wrong with it.
