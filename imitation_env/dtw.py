@@ -637,14 +637,17 @@ def distance(a: ArrayLike, b: ArrayLike) -> float:
 def _as_bounds(bound: ArrayLike, count: int) -> np.ndarray:
     # bound: one distance for every query, or one per query; each >= 0 (inf: no bound).
     if isinstance(bound, numbers.Real) and not isinstance(bound, bool):
-        arr = np.full(count, float(bound))
+        value = float(bound)
+        valid = value >= 0.0  # a comparison, not a pass over the array
+        arr = np.full(count, value)
     elif isinstance(bound, list | tuple | np.ndarray) and np.asarray(bound).dtype.kind in "iuf":
         arr = np.asarray(bound, dtype=np.float64)
         if arr.shape != (count,):
             raise ValueError(f"bound: expected a number or shape ({count},), got shape {arr.shape}")
+        valid = bool((arr >= 0.0).all())
     else:
         raise TypeError(f"bound must be a number or an array of numbers, got {bound!r}")
-    if not (arr >= 0.0).all():  # also refuses NaN
+    if not valid:  # also refuses NaN
         raise ValueError("bound: every bound must be a distance >= 0 (inf for none), not NaN")
     return arr
 
@@ -707,13 +710,15 @@ def nearest_many(
     qs = _as_array(queries, "queries", 3, keep_float32=False)
     p = _as_array(prototypes, "prototypes", 3, keep_float32=True)
     num_q = qs.shape[0]
-    bounds = _as_bounds(bound, num_q)
-    idx = np.full(num_q, -1, dtype=np.int64)
-    dist = np.full(num_q, np.inf)
+    # The default (no bound) is one fill, without _as_bounds' checks: the category variance makes
+    # about a thousand calls per block in a population of 20, most with a few queries.
+    bounds = np.full(num_q, math.inf) if bound is math.inf else _as_bounds(bound, num_q)
     if p.shape[0] == 0 or num_q == 0:
         if not (_all_finite(qs) and (not check_finite or _all_finite(p))):
             _raise_not_finite(queries=qs, prototypes=p)
-        return idx, dist
+        return np.full(num_q, -1, dtype=np.int64), np.full(num_q, np.inf)
+    idx = np.empty(num_q, dtype=np.int64)  # the kernel writes every entry
+    dist = np.empty(num_q)
     if not _nearest_many(qs, p, bool(check_finite), bounds, idx, dist):
         _raise_not_finite(queries=qs, prototypes=p)
     return idx, dist
