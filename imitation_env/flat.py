@@ -161,6 +161,9 @@ def denormalise_action(unit: np.ndarray, action_space: spaces.Box) -> np.ndarray
     return out
 
 
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+
+
 def _as_unit(value: Any, size: int, what: str) -> np.ndarray:
     """``value`` as a contiguous float64 (size,) array, or ValueError naming ``what``."""
     try:
@@ -260,11 +263,21 @@ class RoleCodec:
         """Return the game's action (7,), metres, of a normalised action ``unit`` (7,).
 
         :func:`denormalise_action` with this codec's box, into ``out`` (float32 or float64 (7,);
-        default: a new float32 array). ``unit`` must be a contiguous float32 or float64 array;
-        ``None`` if it is not finite.
+        default: a new float32 array). ``None`` if ``unit`` is not finite; ``ValueError`` for a
+        wrong shape. A float32 or float64 ``unit`` is read as it is (other dtypes are converted).
         """
+        if not (isinstance(unit, np.ndarray) and unit.dtype in _FLOATS):
+            unit = np.asarray(unit, dtype=np.float64)
         if out is None:
             out = np.empty(ACTION_SIZE + 1, dtype=np.float32)
+        # the kernel reads and writes 7 values without bounds checks
+        if unit.shape != (ACTION_SIZE + 1,) or out.shape != (ACTION_SIZE + 1,):
+            raise ValueError(
+                f"a normalised action and its output must have shape (7,), got {unit.shape} "
+                f"and {out.shape}"
+            )
+        if out.dtype not in _FLOATS:
+            raise ValueError(f"the output must be float32 or float64, got {out.dtype}")
         ok = _denormalise_into(unit, self._low, self._span, self._box_low, self._box_high, out)
         return out if ok else None
 

@@ -478,6 +478,22 @@ def test_the_codec_refuses_bad_input(call, message, frame):
         call(codec, env.body("agent_0"))
 
 
+def test_the_codec_denormalises_only_seven_values_into_a_float_output():
+    from imitation_env.flat import RoleCodec
+
+    codec = RoleCodec("any", T, imitation_game_v0.raw_env().action_space("agent_0"))
+    with pytest.raises(ValueError, match="shape"):
+        codec.denormalise(np.zeros(6))
+    with pytest.raises(ValueError, match="shape"):
+        codec.denormalise(np.zeros(7), np.empty(8))
+    with pytest.raises(ValueError, match="float32 or float64"):
+        codec.denormalise(np.zeros(7), np.empty(7, dtype=np.int64))
+    assert codec.denormalise(np.array([0, 0, 0, 0, 0, np.nan, 0])) is None
+    np.testing.assert_array_equal(
+        codec.denormalise([1, 1, 1, 1, 1, 1, 1]), codec.denormalise(np.ones(7))
+    )
+
+
 def test_denormalise_action_refuses_a_non_finite_action():
     from imitation_env.flat import denormalise_action
 
