@@ -51,6 +51,7 @@ motion (6, in JUDGE), O2 (3 T, in JUDGE)]``; action ``(7,)`` as for ``"any"``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -350,16 +351,19 @@ class RoleCodec:
         motion of a DEMONSTRATE turn.
         """
         action = _as_unit(action, self.action_space.shape[0], f"{self.role} action")
-        if not np.all(np.isfinite(action)):
-            raise ValueError(f"{self.role} action contains NaN or infinity: {action.tolist()}")
         unit = np.empty(ACTION_SIZE + 1)
-        unit[:ACTION_SIZE] = np.clip(action[:ACTION_SIZE], -1.0, 1.0)
-        if int(phase) == Phase.DEMONSTRATE:
-            self._demonstrated = unit[:ACTION_SIZE].copy()
+        unit[:ACTION_SIZE] = action[:ACTION_SIZE]
         success = self.role != "imitator" and action[VERDICT_INDEX] > 0
         unit[VERDICT_INDEX] = 1.0 if success else -1.0
         out = np.empty(ACTION_SIZE + 1, dtype=np.float32)
-        _denormalise_into(unit, self._low, self._span, self._box_low, self._box_high, out)
+        # The kernel checks the motion's finiteness and clips it; the verdict is checked here
+        # (only its sign is passed on).
+        if not _denormalise_into(
+            unit, self._low, self._span, self._box_low, self._box_high, out
+        ) or (self.role != "imitator" and not math.isfinite(action[VERDICT_INDEX])):
+            raise ValueError(f"{self.role} action contains NaN or infinity: {action.tolist()}")
+        if int(phase) == Phase.DEMONSTRATE:
+            self._demonstrated = np.clip(unit[:ACTION_SIZE], -1.0, 1.0)
         return out
 
 

@@ -478,6 +478,27 @@ def test_the_codec_refuses_bad_input(call, message, frame):
         call(codec, env.body("agent_0"))
 
 
+@pytest.mark.parametrize("role", ["imitator", "initiator", "any"])
+@pytest.mark.parametrize("where", [0, 5, 6])
+def test_decode_refuses_a_non_finite_role_action_and_forgets_nothing(role, where):
+    from imitation_env.flat import RoleCodec
+
+    codec = RoleCodec(role, T, imitation_game_v0.raw_env().action_space("agent_0"), "camera")
+    width = codec.action_space.shape[0]
+    if where >= width:
+        pytest.skip("the imitator's action has no verdict")
+    codec.decode(np.full(width, 0.5), Phase.DEMONSTRATE)
+    for bad in (np.nan, np.inf, -np.inf):
+        action = np.zeros(width)
+        action[where] = bad
+        with pytest.raises(ValueError, match="NaN or infinity"):
+            codec.decode(action, Phase.DEMONSTRATE)
+    if role != "imitator":  # the judge is still shown the last valid demonstration
+        judge = {"phase": int(Phase.JUDGE), "trajectory": np.zeros((T, 3)), "verdict": 0}
+        at = 2 if role == "initiator" else 8
+        np.testing.assert_array_equal(codec.encode(judge, None)[at : at + 6], np.full(6, 0.5))
+
+
 def test_the_codec_denormalises_only_seven_values_into_a_float_output():
     from imitation_env.flat import RoleCodec
 
