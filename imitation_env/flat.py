@@ -223,16 +223,12 @@ class RoleCodec:
         )
         width = ACTION_SIZE if role == "imitator" else ACTION_SIZE + 1
         self.action_space = spaces.Box(-1.0, 1.0, (width,), dtype=np.float32)
-        # What every call reads, made once: the boxes of the kernels, and the encoding of each
-        # (phase, verdict) before its trajectory and motion are filled in.
+        # What every call reads, made once: the boxes of the kernels, and (when first needed) the
+        # encoding of each (phase, verdict) before its trajectory and motion are filled in.
         self._low, self._span = _motion_box(action_space)
         self._box_low = np.asarray(action_space.low, dtype=np.float32)
         self._box_high = np.asarray(action_space.high, dtype=np.float32)
-        self._flags: dict[tuple[int, int], np.ndarray] = {
-            (int(phase), int(verdict)): self._flags_of(phase, verdict)
-            for phase in Phase
-            for verdict in Verdict
-        }
+        self._flags: dict[tuple[int, int], np.ndarray] = {}
         self.reset()
 
     @property
@@ -326,9 +322,12 @@ class RoleCodec:
         verdict = int(observation["verdict"]) if self._verdict_at is not None else 0
         flags = self._flags.get((phase, verdict))
         if flags is None:
-            raise ValueError(
-                f"observation phase and verdict must be a Phase and a Verdict, got {phase}, {verdict}"
-            )
+            if not (0 <= phase < len(Phase) and 0 <= verdict < len(Verdict)):
+                raise ValueError(
+                    "observation phase and verdict must be a Phase and a Verdict, "
+                    f"got {phase}, {verdict}"
+                )
+            flags = self._flags[(phase, verdict)] = self._flags_of(phase, verdict)
         flat = flags.copy()
         if phase in (Phase.IMITATE, Phase.JUDGE):
             points = self._points(observation["trajectory"], body)
