@@ -66,6 +66,11 @@ def action_pool(env) -> dict:
     return pool
 
 
+def rotated(names: list[str], r: int) -> list[str]:
+    """Return ``names`` in round ``r``'s order: rotated by ``r``, so each leads in turn."""
+    return names[r % len(names) :] + names[: r % len(names)]
+
+
 def timed_steps(env, steps: int, pool: dict) -> tuple[float, float]:
     """Step ``env`` (just reset) ``steps`` times with actions from ``pool``; (wall s, CPU s)."""
     env.reset(seed=0)
@@ -142,7 +147,7 @@ def main() -> None:
     wall: dict[str, list[float]] = {name: [] for name in names}
     cpu: dict[str, list[float]] = {name: [] for name in names}
     for r in range(rounds):
-        order = names[r % len(names) :] + names[: r % len(names)]
+        order = rotated(names, r)
         for name in order:
             w, c = timed_steps(envs[name], steps, pools[name])
             wall[name].append(steps / w)
@@ -212,7 +217,7 @@ def main() -> None:
         timed_parallel_steps(env, 500, parallel_pools[name])  # warm-up
     pcpu: dict[str, list[float]] = {name: [] for name in parallel}
     for r in range(rounds):
-        order = list(parallel)[r % len(parallel) :] + list(parallel)[: r % len(parallel)]
+        order = rotated(list(parallel), r)
         for name in order:
             pcpu[name].append(
                 steps / timed_parallel_steps(parallel[name], steps, parallel_pools[name])
@@ -242,7 +247,7 @@ def main() -> None:
     for make in makers.values():
         timed_construction(make, 2)  # warm-up
     for r in range(rounds):
-        order = list(makers)[r % len(makers) :] + list(makers)[: r % len(makers)]
+        order = rotated(list(makers), r)
         for name in order:
             made[name].append(timed_construction(makers[name], count))
     print(f"\n## making an environment and its first reset ({rounds} rounds of {count})\n")
