@@ -8,6 +8,7 @@ Run by hand, not in CI (it wants a quiet machine)::
     python benchmarks/bench_end_to_end.py --profile             # the profile split (needs py-spy)
     python benchmarks/bench_end_to_end.py --reproduce quick     # also time `imitation-game reproduce`
     python benchmarks/bench_end_to_end.py --run-times-only --baseline OLD --rounds 4   # section 4
+    python benchmarks/bench_end_to_end.py --run-times-only --population 10 20   # and populations
 
 Sections:
 
@@ -34,6 +35,9 @@ Sections:
    reproduce`` runs), median of the repeats, wall clock and CPU time (``time.process_time``: what
    the process used, which other processes on a shared machine do not inflate). With
    ``--baseline``, both trees' runs in alternating child processes and the ratio per pair.
+   ``--population N ...`` adds fig3's game (5 agents) with N agents instead (rows ``fig3:N``; what
+   ``sweeps/population.toml`` plays, where the category variance of the N (N - 1) / 2 pairs costs
+   most), left out of the estimate below.
 5. **Full reproduction.** An *estimate* from section 4 (runs x median CPU s per run / cores), and
    with ``--reproduce quick`` or ``--reproduce full`` the real command timed.
 
@@ -44,6 +48,7 @@ are per core.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shutil
@@ -302,17 +307,26 @@ def print_profiles(profiles: dict[str, dict[str, float]]) -> None:
         )
 
 
-def _time_run(name: str) -> tuple[float, float]:
+def _experiment(spec: str):
+    """The experiment ``spec`` names: ``fig3``, or ``fig3:20`` (fig3's game with 20 agents, as
+    ``sweeps/population.toml`` plays it)."""
+    name, _, agents = spec.partition(":")
+    experiment = EXPERIMENTS[name]
+    return dataclasses.replace(experiment, num_agents=int(agents)) if agents else experiment
+
+
+def _time_run(spec: str) -> tuple[float, float]:
     # One run as `imitation-game reproduce` plays it: (wall s, CPU s of this process).
+    name = spec.partition(":")[0]
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    run_once(name, seed=run_seed(0, name, 0), games=GAMES)
+    run_once(_experiment(spec), seed=run_seed(0, name, 0), games=GAMES)
     return time.perf_counter() - wall0, time.process_time() - cpu0
 
 
-def child_run(name: str) -> None:
-    """--child-run NAME: print, as JSON, the wall and CPU s of one run (after a warm-up block)."""
-    run_once(name, seed=1, games=100)  # numba kernels from the cache, first calls paid
-    wall, cpu = _time_run(name)
+def child_run(spec: str) -> None:
+    """--child-run SPEC: print, as JSON, the wall and CPU s of one run (after a warm-up block)."""
+    run_once(_experiment(spec), seed=1, games=100)  # numba kernels from the cache, first calls paid
+    wall, cpu = _time_run(spec)
     tree = str(Path(imitation_env.__file__).resolve().parents[1])
     print(json.dumps({"tree": tree, "wall": wall, "cpu": cpu}))
 
@@ -345,7 +359,7 @@ def run_times(names: list[str], repeats: int, baseline: Path | None = None) -> d
         print("|---|---|---|---|---|---|")
     medians = {}
     for name in names:
-        experiment = EXPERIMENTS[name]
+        experiment = _experiment(name)
         flags = f"| {name} | {experiment.num_agents} | {'yes' if experiment.feedback else 'no'} "
         if baseline is None:
             walls, cpus = zip(*(_time_run(name) for _ in range(repeats)), strict=True)
@@ -379,6 +393,7 @@ def run_times(names: list[str], repeats: int, baseline: Path | None = None) -> d
 def reproduction_estimate(cpu_per_run: dict[str, float]) -> None:
     """Section 3: the estimated wall time of the full reproduction from the run times."""
     cores = os.cpu_count() or 1
+    cpu_per_run = {name: cpu for name, cpu in cpu_per_run.items() if name in EXPERIMENTS}
     print("\n## full reproduction (ESTIMATE from the run times above, not a measurement)\n")
     print("| experiment | runs | CPU s per run | CPU s |")
     print("|---|---|---|---|")
@@ -441,6 +456,15 @@ def main() -> None:
     parser.add_argument("--child-play", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--child-run", help=argparse.SUPPRESS)
     parser.add_argument(
+        "--population",
+        type=int,
+        nargs="+",
+        default=[],
+        metavar="N",
+        help="section 4 also times fig3's game with N agents (named fig3:N), as the population "
+        "sweep plays it",
+    )
+    parser.add_argument(
         "--run-times-only",
         action="store_true",
         help="only section 4 (with --baseline: before and after) and the estimate",
@@ -455,6 +479,7 @@ def main() -> None:
     if args.run_times_only:
         machine()
         names = ["fig2", "fig6"] if args.quick else list(EXPERIMENTS)
+        names += [f"fig3:{n}" for n in args.population]
         reproduction_estimate(run_times(names, args.rounds, args.baseline))
         print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
         return
@@ -480,7 +505,8 @@ def main() -> None:
     if args.quick:
         medians = run_times(["fig2", "fig6"], repeats=1)
     else:
-        medians = run_times(list(EXPERIMENTS), repeats=3, baseline=args.baseline)
+        names = list(EXPERIMENTS) + [f"fig3:{n}" for n in args.population]
+        medians = run_times(names, repeats=3, baseline=args.baseline)
     reproduction_estimate(medians)
     if args.reproduce:
         reproduce(args.reproduce)

@@ -97,6 +97,10 @@ kernels are compiled without fast-math, so nothing is reassociated or fused into
 The only O(K T) pass left in a search is the NaN/inf check of the prototypes; ``check_finite=False``
 skips it (see :func:`nearest`).
 
+Every search runs one kernel, ``nearest_squared`` (numba; the index and the *squared* distance,
+nothing checked). It is public for numba code that composes many small searches over data it
+knows to be finite into one compiled call; everything else calls the checked functions above.
+
 The set operations run in parallel over both cores (numba ``prange``): ``nearest_many`` over the
 queries, ``pairwise`` over the rows (over the pairs of the upper triangle when both arguments are the
 same object, since ``D`` is exactly symmetric). Kernels are compiled on first use and cached on disk
@@ -374,12 +378,16 @@ def _limit_sq(bound):
 
 
 @numba.njit(cache=True)
-def _nearest_sq(q, protos, bound):
-    """(index, squared distance) of the nearest prototype; inputs already checked finite, K >= 1.
+def nearest_squared(q, protos, bound):
+    """The search kernel: ``(index, squared distance)`` of ``q``'s nearest prototype, unchecked.
 
-    ``bound`` (a distance, >= 0 or inf): only prototypes at a distance <= bound count; (-1, inf)
-    when none does. An infinite bound seeds the search with the DTW of the smallest LB_Kim; a
-    finite one seeds it with the bound itself (no prototype yet), which prunes from the start.
+    For numba code that composes searches (module docstring); every checked search calls it.
+    ``q`` (U, 3) float64, ``protos`` (K, T, 3) float32 or float64, K >= 1, all finite (nothing
+    here checks it: NaN or inf give an unspecified result); the squared distance is in the
+    squared units of the input. ``bound`` (a distance, >= 0 or inf): only prototypes at a distance
+    <= bound count; (-1, inf) when none does. An infinite bound seeds the search with the DTW of
+    the smallest LB_Kim; a finite one seeds it with the bound itself (no prototype yet), which
+    prunes from the start.
     """
     n = q.shape[0]
     num = protos.shape[0]
@@ -496,7 +504,7 @@ def _nearest_sq(q, protos, bound):
 def _nearest_checked(q, protos, check_protos, bound):
     if not (_all_finite(q) and (not check_protos or _all_finite(protos))):
         return _NOT_FINITE, np.nan
-    k, d = _nearest_sq(q, protos, bound)
+    k, d = nearest_squared(q, protos, bound)
     return k, math.sqrt(d)
 
 
@@ -505,7 +513,7 @@ def _nearest_many(qs, protos, check_protos, bounds, out_idx, out_dist):
     if not (_all_finite(qs) and (not check_protos or _all_finite(protos))):
         return False
     for i in numba.prange(qs.shape[0]):
-        k, d = _nearest_sq(qs[i], protos, bounds[i])
+        k, d = nearest_squared(qs[i], protos, bounds[i])
         out_idx[i] = k
         out_dist[i] = math.sqrt(d)
     return True

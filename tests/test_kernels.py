@@ -240,18 +240,47 @@ body.observe(body.execute(action))
 FUSED_KERNELS = ("perturb", "execute", "observe", "perform")
 
 
-def _play_and_read_the_cache(copy: Path, cache: Path) -> dict[str, dict[str, str]]:
-    """Run :data:`_PLAY` on the package copy; return each body kernel's cache files (name: digest)."""
+def _play_and_read_the_cache(
+    copy: Path, cache: Path, script: str = _PLAY, module: str = "body", kernels=FUSED_KERNELS
+) -> dict[str, dict[str, str]]:
+    """Run ``script`` on the package copy; return each of ``module``'s ``kernels``' cache files
+    (name: digest)."""
     env = {**os.environ, "PYTHONPATH": str(copy), "PACKAGE_COPY": str(copy),
            "NUMBA_CACHE_DIR": str(cache), "NUMBA_NUM_THREADS": "1"}  # fmt: skip
     env.pop("NUMBA_DISABLE_JIT", None)
-    subprocess.run([sys.executable, "-c", _PLAY], env=env, cwd=copy, check=True)
-    files: dict[str, dict[str, str]] = {kernel: {} for kernel in FUSED_KERNELS}
-    for path in cache.rglob("body.*"):  # body._kernels.locals.NAME-LINE.py311[.k].nb[ic]
-        for kernel in FUSED_KERNELS:
+    subprocess.run([sys.executable, "-c", script], env=env, cwd=copy, check=True)
+    files: dict[str, dict[str, str]] = {kernel: {} for kernel in kernels}
+    for path in cache.rglob(f"{module}.*"):  # body._kernels.locals.NAME-LINE.py311[.k].nb[ic]
+        for kernel in kernels:
             if f".{kernel}-" in path.name:
                 files[kernel][path.name] = hashlib.sha256(path.read_bytes()).hexdigest()
     return files
+
+
+def _copy_packages(destination: Path, *packages: str) -> Path:
+    for name in packages:
+        shutil.copytree(
+            Path(imitation_env.__file__).parents[1] / name,
+            destination / name,
+            ignore=shutil.ignore_patterns("__pycache__"),
+        )
+    return destination
+
+
+def _check_cache(copy: Path, cache: Path, script: str, module: str, kernels, called) -> None:
+    # The kernels' cache is made, loaded (not made again) by a second process, and made again
+    # after a change of each module in ``called`` (paths in the copy).
+    first = _play_and_read_the_cache(copy, cache, script, module, kernels)
+    assert all(first[kernel] for kernel in kernels), {k: list(v) for k, v in first.items()}
+    assert _play_and_read_the_cache(copy, cache, script, module, kernels) == first  # loaded
+    before = first
+    for path in called:
+        with (copy / path).open("a") as source:
+            source.write("\n# a change of the source, not of the code\n")
+        after = _play_and_read_the_cache(copy, cache, script, module, kernels)
+        for kernel in kernels:
+            assert after[kernel] != before[kernel], f"{path} changed, {kernel} was not recompiled"
+        before = after
 
 
 @pytest.mark.slow
@@ -262,23 +291,36 @@ def test_the_fused_kernels_cache_is_reused_and_follows_the_called_modules(tmp_pa
     kernels of noise, robot and vision) must be recompiled when one of those modules changes; and
     their key must be the same in every process, or every process would compile them again.
     """
-    copy, cache = tmp_path / "copy", tmp_path / "cache"
-    shutil.copytree(
-        Path(imitation_env.__file__).parent,
-        copy / "imitation_env",
-        ignore=shutil.ignore_patterns("__pycache__"),
+    copy = _copy_packages(tmp_path / "copy", "imitation_env")
+    called = [f"imitation_env/{module}.py" for module in ("noise", "robot", "vision")]
+    _check_cache(copy, tmp_path / "cache", _PLAY, "body", FUSED_KERNELS, called)
+
+
+# Measures the CV of two agents twice, the second time after a few categories moved, so that the
+# pair update's kernels run (compiled, or loaded from numba's cache).
+_MEASURE = """
+import numpy as np, os, baselines
+from baselines.agents.random_policy import random_category_sets
+from baselines.reproduction.metrics import CategoryVariance, TrajectoryDistance
+from imitation_env.robot import Arm
+
+assert baselines.__file__.startswith(os.environ["PACKAGE_COPY"]), baselines.__file__
+a, b = random_category_sets([6, 5], np.random.default_rng(0), Arm())
+tracker = CategoryVariance(TrajectoryDistance(Arm(), 8))
+tracker([a, b])
+b[1] += 1e-3
+tracker([np.concatenate([a, b[:1] + 2e-3]), b])
+"""
+PAIR_KERNELS = ("carried", "refine", "updated")
+
+
+@pytest.mark.slow
+def test_the_category_variance_kernels_cache_is_reused_and_follows_dtw(tmp_path):
+    """The same for the category variance's pair update, which inlines dtw's search kernel."""
+    copy = _copy_packages(tmp_path / "copy", "imitation_env", "baselines")
+    _check_cache(
+        copy, tmp_path / "cache", _MEASURE, "metrics", PAIR_KERNELS, ["imitation_env/dtw.py"]
     )
-    first = _play_and_read_the_cache(copy, cache)
-    assert all(first[kernel] for kernel in FUSED_KERNELS), {k: list(v) for k, v in first.items()}
-    assert _play_and_read_the_cache(copy, cache) == first  # loaded, not compiled again
-    before = first
-    for module in ("noise", "robot", "vision"):
-        with (copy / "imitation_env" / f"{module}.py").open("a") as source:
-            source.write("\n# a change of the source, not of the code\n")
-        after = _play_and_read_the_cache(copy, cache)
-        for kernel in FUSED_KERNELS:
-            assert after[kernel] != before[kernel], f"{module} changed, {kernel} was not recompiled"
-        before = after
 
 
 @pytest.mark.parametrize(

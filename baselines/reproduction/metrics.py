@@ -35,10 +35,13 @@ A CD between an empty set and anything is undefined (a min over nothing): ``Valu
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import NamedTuple, Protocol, runtime_checkable
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -346,11 +349,9 @@ class CategoryVariance:
                 pairs[(i, j)] = _search(trajectories(i), trajectories(j))
                 pairs[(j, i)] = _search(trajectories(j), trajectories(i))
             else:
-                a, b = trajectories(i), trajectories(j)
-                ij = _carried(a, b, moved(i).then, moved(j), last_ij)
-                ji = _carried(b, a, moved(j).then, moved(i), last_ji)
-                pairs[(i, j)] = _refined(ij, a, b, moved(j).added, ji[0])
-                pairs[(j, i)] = _refined(ji, b, a, moved(i).added, ij[0])
+                pairs[(i, j)], pairs[(j, i)] = _updated(
+                    trajectories(i), trajectories(j), moved(i), moved(j), last_ij, last_ji
+                )
             return _cd_of_sums(pairs[(i, j)].total, len(keys[i]), pairs[(j, i)].total, len(keys[j]))
 
         value = _cv_from(len(keys), cd)
@@ -412,62 +413,108 @@ def _search(queries: np.ndarray, prototypes: np.ndarray) -> _Search:
     return _Search(near, dist, np.ones(len(near), dtype=bool), float(dist.sum()))
 
 
-def _carried(
-    queries: np.ndarray,
-    prototypes: np.ndarray,
-    q_then: np.ndarray,
-    p_moves: _Moves,
-    last: _Search,
-) -> tuple[_Search, np.ndarray]:
-    # The last call's searches of two positions carried over their sets' moves, and which queries
-    # were carried: a query that was there keeps its nearest if that is still there (then its
-    # nearest among the stayers); the others get a full search. The total is left to _refined.
-    was = q_then >= 0
-    near = np.full(len(queries), -1, dtype=np.int64)
-    near[was] = p_moves.now[last.near[q_then[was]]]  # -1 where that nearest is gone
-    known = near >= 0
-    dist = np.full(len(queries), np.inf)
-    dist[known] = last.dist[q_then[known]]
-    # Still the first of the stayers at its distance, if the stayers kept their order.
-    exact = known & last.exact[q_then] if p_moves.kept_order else np.zeros(len(queries), bool)
-    search = np.flatnonzero(~known)
-    if len(search):
-        subset = queries if len(search) == len(queries) else queries[search]
-        idx, d = dtw.nearest_many(subset, prototypes, check_finite=False)
-        near[search] = idx
-        dist[search] = d
-        exact[search] = True
-    return _Search(near, dist, exact, math.nan), known
+# numba's cache knows only this file: the pair kernel below inlines dtw's search kernel, so it
+# closes over a digest of dtw's source, which numba's cache key includes (as imitation_env.body does).
+_DTW_SOURCE = hashlib.sha256(Path(str(dtw.__file__)).read_bytes()).hexdigest()
 
 
-def _refined(
-    carried: tuple[_Search, np.ndarray],
-    queries: np.ndarray,
-    prototypes: np.ndarray,
-    added: np.ndarray,
-    reverse: _Search,
-) -> _Search:
-    # The carried searches (updated in place) with the prototypes ``added`` since searched too.
-    # ``reverse``: the carried searches the other way, where every added prototype was a query
-    # searched in full; D is symmetric, so its distance there bounds its distance to every query
-    # here, and only the carried queries at least as far from their nearest as the closest of
-    # those can find an added one nearer, or as near.
-    (near, dist, exact, _), known = carried
-    if len(added):
-        rows = np.flatnonzero(known & (dist >= reverse.dist[added].min()))
-        if len(rows):
-            bound = dist[rows]
-            idx, d = dtw.nearest_many(
-                queries[rows], prototypes[added], check_finite=False, bound=bound
-            )
-            closer = d < bound
-            near[rows[closer]] = added[idx[closer]]
-            dist[rows[closer]] = d[closer]
-            # Closer than every stayer: the search's pick among the added is the full search's.
-            # At the bound's distance which of the two a full search picks is not known here.
-            exact[rows[closer]] = True
-            exact[rows[d == bound]] = False
-    return _Search(near, dist, exact, float(dist.sum()))
+def _pair_kernels(source: str):
+    """The kernels of one pair's update (:func:`_updated`); ``source`` only keys numba's cache.
+
+    They call each other through the module's globals, not through this function's scope: a
+    closure holding a function would change the cache key in every process.
+    """
+
+    @numba.njit(cache=True)
+    def carried(queries, prototypes, q_then, p_now, p_kept_order, last_near, last_dist, last_exact):
+        # The last call's searches of one direction carried over the two sets' moves: a query that
+        # was there keeps its nearest if that is still there (then its nearest among the stayers),
+        # exactly so if the stayers kept their order; the others get a full search.
+        count = queries.shape[0]
+        near = np.full(count, -1, dtype=np.int64)
+        dist = np.full(count, np.inf)
+        exact = np.zeros(count, dtype=np.bool_)
+        known = np.zeros(count, dtype=np.bool_)
+        for k in range(count):
+            then = q_then[k]
+            if then >= 0:
+                near[k] = p_now[last_near[then]]  # -1 where that nearest is gone
+            if near[k] >= 0:
+                known[k] = True
+                dist[k] = last_dist[then]
+                exact[k] = p_kept_order and last_exact[then]
+            elif source != "":  # always true: it puts dtw's digest into the cache key
+                index, squared = dtw.nearest_squared(queries[k], prototypes, np.inf)
+                near[k] = index
+                dist[k] = math.sqrt(squared)
+                exact[k] = True
+        return near, dist, exact, known
+
+    @numba.njit(cache=True)
+    def refine(queries, prototypes, added, reverse_dist, near, dist, exact, known):
+        # The carried searches, updated in place, with the prototypes ``added`` since searched too.
+        # ``reverse_dist``: the other direction's, where every added prototype was a query searched
+        # in full; D is symmetric, so its distance there bounds its distance to every query here,
+        # and only the carried queries at least as far from their nearest as the closest of those
+        # can find an added one nearer, or as near.
+        if source == "" or added.shape[0] == 0:
+            return
+        closest = np.inf
+        for a in added:
+            closest = min(closest, reverse_dist[a])
+        subset = prototypes[added]
+        for k in range(queries.shape[0]):
+            if not known[k] or not dist[k] >= closest:
+                continue
+            bound = dist[k]
+            index, squared = dtw.nearest_squared(queries[k], subset, bound)
+            d = math.sqrt(squared)
+            if d < bound:
+                # Closer than every stayer: the search's pick among the added is the full search's.
+                near[k] = added[index]
+                dist[k] = d
+                exact[k] = True
+            elif d == bound:
+                # At the bound's distance which of the two a full search picks is not known here.
+                exact[k] = False
+
+    @numba.njit(cache=True)
+    def updated(a, b, a_then, a_now, a_kept, a_added, b_then, b_now, b_kept, b_added,
+                ab_near, ab_dist, ab_exact, ba_near, ba_dist, ba_exact):  # fmt: skip
+        ab = _carried(a, b, a_then, b_now, b_kept, ab_near, ab_dist, ab_exact)
+        ba = _carried(b, a, b_then, a_now, a_kept, ba_near, ba_dist, ba_exact)
+        if source != "":
+            _refine(a, b, b_added, ba[1], ab[0], ab[1], ab[2], ab[3])
+            # after a -> b's refinement (in place): its distances bound the other way
+            _refine(b, a, a_added, ab[1], ba[0], ba[1], ba[2], ba[3])
+        return ab[0], ab[1], ab[2], ba[0], ba[1], ba[2]
+
+    return carried, refine, updated
+
+
+_carried, _refine, _pair_updated = _pair_kernels(_DTW_SOURCE)
+
+
+def _updated(
+    a: np.ndarray,
+    b: np.ndarray,
+    a_moves: _Moves,
+    b_moves: _Moves,
+    last_ab: _Search,
+    last_ba: _Search,
+) -> tuple[_Search, _Search]:
+    # The searches of both directions of a pair (trajectories a and b, float64, finite: the arm's)
+    # from the last call's, in one compiled call: its numpy version cost about 20 numpy calls per
+    # direction, most of the category variance's time in a population of 20.
+    ab_near, ab_dist, ab_exact, ba_near, ba_dist, ba_exact = _pair_updated(
+        a, b, a_moves.then, a_moves.now, a_moves.kept_order, a_moves.added,
+        b_moves.then, b_moves.now, b_moves.kept_order, b_moves.added,
+        last_ab.near, last_ab.dist, last_ab.exact, last_ba.near, last_ba.dist, last_ba.exact,
+    )  # fmt: skip
+    return (
+        _Search(ab_near, ab_dist, ab_exact, float(ab_dist.sum())),
+        _Search(ba_near, ba_dist, ba_exact, float(ba_dist.sum())),
+    )
 
 
 def expected_category_variance(
