@@ -63,7 +63,7 @@ import time
 import warnings
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from baselines.agents.parameters import GameParameters
 from baselines.reproduction.experiments import EXPERIMENTS, NAMES, resolve
@@ -392,7 +392,15 @@ class _Terminated(KeyboardInterrupt):
 
 
 @contextlib.contextmanager
-def _terminate_as_interrupt() -> Iterator[None]:
+def _terminate_as_interrupt(exiting: bool = False) -> Iterator[None]:
+    """Inside the block, SIGTERM raises :class:`_Terminated` (handled like Ctrl-C).
+
+    ``exiting``: the process exits right after the block (the console script). From the block's
+    end on SIGINT and SIGTERM are ignored: the command's work is done (or already interrupted), and
+    a signal during the interpreter's exit, about half a second once numba's kernels are loaded,
+    would otherwise turn its status into a death by signal.
+    """
+
     def terminate(signum: int, frame: Any) -> None:
         raise _Terminated
 
@@ -403,7 +411,11 @@ def _terminate_as_interrupt() -> Iterator[None]:
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if exiting:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        else:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _one_line(error: BaseException) -> str:
@@ -421,13 +433,26 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Every error is one line on stderr unless ``--debug`` is given (then the traceback).
     """
+    return _main(argv, exiting=False)
+
+
+def run() -> NoReturn:
+    """The ``imitation-game`` console script: :func:`main`, then exit with its status.
+
+    Unlike a caller of :func:`main`, the process ends here, so SIGINT and SIGTERM are ignored once
+    the command has finished (see ``_terminate_as_interrupt``).
+    """
+    sys.exit(_main(None, exiting=True))
+
+
+def _main(argv: Sequence[str] | None, exiting: bool) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     prog = "imitation-game"
     try:
         args = build_parser().parse_args(argv)
         prog = f"imitation-game {args.command}"
-        with _one_line_warnings(prog), _terminate_as_interrupt():
+        with _one_line_warnings(prog), _terminate_as_interrupt(exiting):
             return args.handler(args)
     except KeyboardInterrupt as interrupt:
         if debug:
@@ -450,4 +475,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import errno
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -107,6 +109,33 @@ def test_interrupt_is_one_line_with_status_130(tmp_path, capsys, monkeypatch):
     assert got == 130
     assert len(lines) == 1
     assert "interrupted" in lines[0]
+
+
+# The console script with an exit hook that, once the command has returned, sends the process
+# SIGTERM and SIGINT: what a signal during the interpreter's exit does.
+_SIGNALLED_AT_EXIT = """
+import atexit, os, signal, sys
+def signal_itself():
+    os.kill(os.getpid(), signal.SIGTERM)
+    os.kill(os.getpid(), signal.SIGINT)
+    print("exited after both signals")
+atexit.register(signal_itself)
+sys.argv = ["imitation-game", *sys.argv[1:]]
+from baselines.cli import run
+run()
+"""
+
+
+def test_the_console_script_keeps_its_status_when_signalled_while_it_exits(tmp_path):
+    # A sweep's driver ends with the interpreter's exit, about half a second once numba's kernels
+    # are loaded; SIGTERM or Ctrl-C there must not turn a finished command into a death by signal.
+    command = [sys.executable, "-c", _SIGNALLED_AT_EXIT, "sweep", "--dry-run", *SWEEP]
+    done = subprocess.run(
+        [*command, "--out", str(tmp_path / "sweep")], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert "exited after both signals" in done.stdout
+    assert "Traceback" not in done.stderr
 
 
 @pytest.mark.parametrize(

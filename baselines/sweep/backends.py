@@ -36,7 +36,8 @@ cache, so that the workers load them instead of each compiling them).
 
 A run that raises is recorded in ``failed/`` with its traceback and the sweep goes on; run the sweep
 again to retry the failures. A local worker process that dies (e.g. killed for memory) fails the
-one run it was playing; the runs of the other workers go on, and a new worker takes its place. On
+one run it was playing; the runs of the other workers go on, and a new worker takes its place (a
+worker with no run left exits at once). On
 Ray the runs of a lost worker or node are replayed elsewhere (see above). An interrupted driver
 (Ctrl-C, SIGTERM, a kill) keeps every run stored so far; the workers stop (local ones ignore
 Ctrl-C and exit with the driver), and the same command resumes.
@@ -193,10 +194,15 @@ def _worker(connection: Any, parent: int) -> None:
         try:
             task = connection.recv()
             if task is None:
-                return
+                break
             connection.send(execute(*task))
         except (EOFError, OSError):  # the driver is gone: nobody would store the result
-            return
+            break
+    # Everything this process made went to the driver, which waits for it to exit: skip the
+    # interpreter's teardown, about 0.4 s once numba's kernels are loaded.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _local(
@@ -263,7 +269,12 @@ def _local(
                         on_progress(message[1], message[2])
                         continue
                     del busy[connection]
-                    idle.append((connection, process))
+                    if queue:
+                        idle.append((connection, process))
+                    else:  # nothing left for it: let it exit while the others finish
+                        with contextlib.suppress(OSError):
+                            connection.send(None)
+                        connection.close()
                     outcome = message
                 yield ("finished", run, outcome)
     finally:
