@@ -241,7 +241,7 @@ FUSED_KERNELS = ("perturb", "execute", "observe", "perform")
 
 
 def _play_and_read_the_cache(
-    copy: Path, cache: Path, script: str = _PLAY, module: str = "body", kernels=FUSED_KERNELS
+    copy: Path, cache: Path, script: str, module: str, kernels
 ) -> dict[str, dict[str, str]]:
     """Run ``script`` on the package copy; return each of ``module``'s ``kernels``' cache files
     (name: digest)."""
@@ -250,7 +250,7 @@ def _play_and_read_the_cache(
     env.pop("NUMBA_DISABLE_JIT", None)
     subprocess.run([sys.executable, "-c", script], env=env, cwd=copy, check=True)
     files: dict[str, dict[str, str]] = {kernel: {} for kernel in kernels}
-    for path in cache.rglob(f"{module}.*"):  # body._kernels.locals.NAME-LINE.py311[.k].nb[ic]
+    for path in cache.rglob(f"{module}.*"):  # MODULE._kernels.locals.NAME-LINE.py311[.k].nb[ic]
         for kernel in kernels:
             if f".{kernel}-" in path.name:
                 files[kernel][path.name] = hashlib.sha256(path.read_bytes()).hexdigest()
