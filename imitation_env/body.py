@@ -24,14 +24,12 @@ rehearses its categories never changes what happens in the game.
 
 from __future__ import annotations
 
-import hashlib
-from pathlib import Path
-
 import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
 from imitation_env import noise, robot, vision
+from imitation_env.kernel_cache import source_digest
 from imitation_env.noise import Noise, NoiseAnchor, NoiseRole, perturb_point
 from imitation_env.robot import Arm, trajectory_into
 from imitation_env.vision import OBSERVATION_BOUND, Camera, to_camera_into
@@ -40,12 +38,9 @@ __all__ = ["ACTION_SIZE", "Body", "CalibrationError"]
 
 ACTION_SIZE = 6  # gripper start (x, y, z) then end (x, y, z), action frame, metres
 
-# numba's cache knows only this file: a kernel compiled here with another module's kernels inlined
-# would survive a change of that module. The kernels below therefore close over a digest of the
-# modules they call, which numba's cache key includes (it hashes a kernel's closure variables).
-_SOURCES = hashlib.sha256(
-    b"".join(Path(str(module.__file__)).read_bytes() for module in (noise, robot, vision))
-).hexdigest()
+# The kernels below inline those of these modules: they close over their digest (the rule of
+# imitation_env.kernel_cache), or numba's cache would keep them through a change of those files.
+_SOURCES = source_digest(noise, robot, vision)
 
 
 def _noise_vector(noise_model: Noise, anchor: NoiseAnchor, role: NoiseRole) -> np.ndarray:

@@ -323,6 +323,20 @@ def test_the_category_variance_kernels_cache_is_reused_and_follows_dtw(tmp_path)
     )
 
 
+def test_the_source_digest_covers_every_module_in_order_and_refuses_a_built_in():
+    from imitation_env import noise, robot
+    from imitation_env.kernel_cache import source_digest
+
+    both = Path(noise.__file__).read_bytes() + Path(robot.__file__).read_bytes()
+    assert source_digest(noise, robot) == hashlib.sha256(both).hexdigest()
+    assert source_digest(robot, noise) != source_digest(noise, robot)
+    assert source_digest(noise) != source_digest(noise, robot)
+    with pytest.raises(ValueError, match="source file"):
+        source_digest(noise, sys)
+    with pytest.raises(ValueError, match="at least one"):
+        source_digest()
+
+
 @pytest.mark.parametrize(
     ("call", "message"),
     [

@@ -35,10 +35,8 @@ A CD between an empty set and anything is undefined (a min over nothing): ``Valu
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numba
@@ -48,6 +46,7 @@ from numpy.typing import ArrayLike
 from baselines.agents.random_policy import random_category_sets
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE
+from imitation_env.kernel_cache import source_digest
 from imitation_env.robot import Arm, trajectory_into
 
 __all__ = [
@@ -413,9 +412,9 @@ def _search(queries: np.ndarray, prototypes: np.ndarray) -> _Search:
     return _Search(near, dist, np.ones(len(near), dtype=bool), float(dist.sum()))
 
 
-# numba's cache knows only this file: the pair kernel below inlines dtw's search kernel, so it
-# closes over a digest of dtw's source, which numba's cache key includes (as imitation_env.body does).
-_DTW_SOURCE = hashlib.sha256(Path(str(dtw.__file__)).read_bytes()).hexdigest()
+# The pair kernels inline dtw's search kernel: they close over its digest (the rule of
+# imitation_env.kernel_cache), or numba's cache would keep them through a change of dtw.py.
+_DTW_SOURCE = source_digest(dtw)
 
 
 def _pair_kernels(source: str):
