@@ -105,7 +105,11 @@ The set operations run in parallel over both cores (numba ``prange``): ``nearest
 queries, ``pairwise`` over the rows (over the pairs of the upper triangle when both arguments are the
 same object, since ``D`` is exactly symmetric). Kernels are compiled on first use and cached on disk
 (numba ``cache=True``), so only the first process after an install pays the compile time; see
-``docs/PERFORMANCE.md`` for the measured costs.
+``docs/PERFORMANCE.md`` for the measured costs. Next to PyTorch: numba's OpenMP thread pool shares
+``libgomp`` with it, and the pool's launch (a process's first parallel call, or first
+``numba.get_num_threads()``) can set PyTorch's thread count to numba's; launch it first (call
+``numba.get_num_threads()``), then ``torch.set_num_threads(n)``. The project's runs and measures do
+this for you (``baselines.reproduction.metrics.single_threaded``).
 """
 
 from __future__ import annotations

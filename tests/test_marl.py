@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -218,3 +222,31 @@ def test_torchrl_population_saves_loads_and_plays_with_the_papers_agents(tmp_pat
         num_samples=10,
     )
     assert mixed["games"] == 20
+
+
+# torch first and one thread, as the training scripts do, and torch's count read (as libraries do:
+# it initialises torch's OpenMP state); then a measure, the process's first numba threading call,
+# with two numba threads available (NUMBA_NUM_THREADS): numba's OpenMP pool shares torch's libgomp
+_MEASURE_NEXT_TO_TORCH = """
+import torch
+torch.set_num_threads(1)
+assert torch.get_num_threads() == 1
+import numba
+from baselines.agents.learners import make_learner
+from baselines.reproduction.population import measure
+policies = {f"agent_{i}": make_learner("imitator") for i in range(2)}
+result = measure(policies, seed=3, num_games=300, last=200, num_samples=10)
+assert result["cv"] is not None, result
+print(torch.get_num_threads(), numba.get_num_threads())
+"""
+
+
+def test_a_measure_leaves_the_torch_thread_count_of_its_process_alone():
+    pytest.importorskip("torch")
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2"}
+    env.pop("NUMBA_DISABLE_JIT", None)
+    done = subprocess.run(
+        [sys.executable, "-c", _MEASURE_NEXT_TO_TORCH],
+        env=env, capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    assert done.stdout.split() == ["1", "2"], done.stdout + done.stderr

@@ -55,9 +55,8 @@ shorter when ``games`` is not a multiple of 100):
   are all ``None``.
 
 A run is single-threaded: :func:`run_once` limits numba to one thread while it plays (and restores
-the previous count), because the parallel kernels (``dtw.nearest_many`` for the CV) whose threads
-compete for busy cores (another run, another user of the machine) are many times slower than serial
-ones; parallelism belongs across runs (:mod:`baselines.reproduction.runner`).
+the previous count; :func:`~baselines.reproduction.metrics.single_threaded` says why); parallelism
+belongs across runs (:mod:`baselines.reproduction.runner`).
 
 Seeds: :func:`run_seed` derives a run's seed from (base seed, experiment name, run index) with
 ``numpy.random.SeedSequence``, so a run's result depends on nothing else (not on ``--jobs``, nor on
@@ -72,7 +71,6 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any, get_args
 
-import numba
 import numpy as np
 
 from baselines.agents.category_learner import Selection
@@ -89,6 +87,7 @@ from baselines.reproduction.metrics import (
     TrajectoryDistance,
     imitative_success,
     number_of_categories,
+    single_threaded,
 )
 from imitation_env import imitation_game_v0
 from imitation_env.noise import Noise
@@ -297,9 +296,7 @@ def run_once(
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
 
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
+    with single_threaded():
         return _play(
             experiment,
             parameters,
@@ -311,8 +308,6 @@ def run_once(
             policy_factory,
             on_block,
         )
-    finally:
-        numba.set_num_threads(threads)
 
 
 def _play(

@@ -35,8 +35,10 @@ A CD between an empty set and anything is undefined (a min over nothing): ``Valu
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable, Sequence
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numba
@@ -59,6 +61,7 @@ __all__ = [
     "expected_category_variance",
     "imitative_success",
     "number_of_categories",
+    "single_threaded",
 ]
 
 
@@ -403,6 +406,30 @@ def _moves(keys: list[bytes], last: list[bytes]) -> _Moves:
         np.array(added, dtype=np.int64),
         kept_order,
     )
+
+
+@contextlib.contextmanager
+def single_threaded() -> Iterator[None]:
+    """Limit numba's parallel kernels (the CV's searches) to one thread in the block; restore after.
+
+    Every run and measure of the project is single-threaded (parallelism belongs across runs):
+    parallel kernels whose threads compete for busy cores (another run, another user of the
+    machine) are many times slower than serial ones. In a process that has imported PyTorch,
+    PyTorch's thread count is kept too: numba's OpenMP thread pool shares ``libgomp`` with it, and
+    launching that pool (a process's first numba threading call) can set PyTorch's count to numba's
+    (a training that had set one thread then ran several times slower after its first held-out
+    measure). Yields nothing.
+    """
+    torch = sys.modules.get("torch")
+    torch_threads = torch.get_num_threads() if torch is not None else None
+    threads = numba.get_num_threads()  # launches numba's pool, if it was not yet
+    numba.set_num_threads(1)
+    if torch is not None and torch.get_num_threads() != torch_threads:
+        torch.set_num_threads(torch_threads)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(threads)
 
 
 def _search(queries: np.ndarray, prototypes: np.ndarray) -> _Search:

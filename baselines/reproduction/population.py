@@ -49,6 +49,7 @@ from baselines.reproduction.metrics import (
     TrajectoryDistance,
     category_variance,
     expected_category_variance,
+    single_threaded,
 )
 from imitation_env import dtw, imitation_game_v0
 from imitation_env.body import ACTION_SIZE, Body
@@ -158,7 +159,9 @@ def measure(
     ``last``: how many final games are measured (default: all). ``env_kwargs`` go to
     ``imitation_game_v0.env`` (``reward`` is always ``"discrimination"``: the policies here do not
     learn from rewards, and the ground truth comes from it). Also returns ``"sizes"``, each agent's
-    clustered repertoire size, and ``"threshold"`` (m).
+    clustered repertoire size, and ``"threshold"`` (m). Single-threaded, as every run
+    (:func:`~baselines.reproduction.metrics.single_threaded`): a training next to it keeps its
+    PyTorch thread count.
     """
     if "reward" in env_kwargs and env_kwargs["reward"] != "discrimination":
         raise ValueError("measure plays reward='discrimination' (its ground truth); drop reward=")
@@ -168,6 +171,17 @@ def measure(
     if isinstance(last, bool) or not isinstance(last, int) or not 1 <= last <= num_games:
         raise ValueError(f"last must be an integer in [1, num_games={num_games}], got {last!r}")
     env_kwargs = {"num_agents": len(policies), **env_kwargs, "reward": "discrimination"}
+    with single_threaded():
+        return _measure(policies, seed, num_games, last, env_kwargs)
+
+
+def _measure(
+    policies: Mapping[str, Policy],
+    seed: int,
+    num_games: int,
+    last: int,
+    env_kwargs: dict[str, Any],
+) -> dict[str, Any]:
     env = imitation_game_v0.env(num_games=num_games, **env_kwargs)
     log: list[tuple[str, np.ndarray]] = []
     recorders = {agent: DemonstrationRecorder(policy, log) for agent, policy in policies.items()}
