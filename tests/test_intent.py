@@ -48,6 +48,20 @@ def test_parallel_wrapper_extends_the_space_and_repeats_under_a_seed():
     assert not np.array_equal(run(3), run(4))
 
 
+def test_the_wrappers_intents_are_not_drawn_from_the_games_stream():
+    # reset(seed) seeds the game's stream too; intents drawn from a copy of it would repeat the
+    # numbers of the game's cameras and noise
+    env = IntentParallel(FlatSeatsParallel(imitation_game_v0.parallel_env(num_games=6)), 4)
+    env.reset(seed=7)
+    drawn = env.rng.integers(4, size=64)
+    game_stream = np.random.default_rng(7).integers(4, size=64)  # the game's: gymnasium seeding
+    assert not np.array_equal(drawn, game_stream)
+    env.reset(seed=7)
+    np.testing.assert_array_equal(env.rng.integers(4, size=64), drawn)
+    with pytest.raises(ValueError, match="seed"):
+        env.reset(seed=-1)
+
+
 MOTIONS = np.array(  # four distinct normalised motions (start, end)
     [
         [0.5, 0.0, -0.3, 0.7, 0.4, -0.2],

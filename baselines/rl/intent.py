@@ -15,8 +15,10 @@ what the measures of :mod:`baselines.reproduction.population` say. The environme
   for any ``actor`` mapping one flat observation with its intent to a flat action (7,) in
   ``[-1, 1]``, so a learned population plays next to the paper's agents.
 
-Both draw intents from a stream seeded once (the wrapper's ``reset(seed=...)``, the policy's
-``body.rng`` at ``bind``), so seeded runs repeat exactly.
+Both draw intents from a stream of their own, seeded once, so seeded runs repeat exactly: the
+wrapper's from the seed of ``reset(seed=...)`` under a name of its own (a ``SeedSequence`` with a
+``spawn_key``, apart from the game's stream, which that seed also seeds), the policy's from
+``body.rng`` at ``bind`` (a child stream).
 """
 
 from __future__ import annotations
@@ -36,6 +38,10 @@ from imitation_env.imitation_game_v0 import Phase
 from imitation_env.seeding import child_seed
 
 __all__ = ["IntentParallel", "IntentPolicy", "with_intent"]
+
+# The intent stream's name: reset(seed) also seeds the game's own stream, and the same seed must not
+# give the intents the numbers of the game's cameras and noise.
+_INTENT_KEY = 0x17E
 
 
 def _check_intents(intents: int) -> int:
@@ -87,9 +93,9 @@ class IntentParallel(BaseParallelWrapper):
         }
 
     def reset(self, seed: int | None = None, options: dict | None = None):
+        observations, infos = self.env.reset(seed=seed, options=options)  # it checks the seed
         if seed is not None:
-            self.rng = np.random.default_rng(seed)
-        observations, infos = self.env.reset(seed=seed, options=options)
+            self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_INTENT_KEY,)))
         return self._extend(observations), infos
 
     def step(self, actions: dict[str, Any]):
