@@ -75,6 +75,22 @@ def test_unshared_repertoires_are_as_far_apart_as_chance():
     assert shared["bits"] > result["mean"]["bits"] + 0.5
 
 
+def test_the_ecv_is_drawn_from_its_own_stream_of_the_seed_not_the_games():
+    from baselines.reproduction.metrics import (
+        TrajectoryDistance,
+        ecv_stream,
+        expected_category_variance,
+    )
+
+    result = measure(_pair(lambda: FixedRepertoire(count=4)), 5, 80)
+    distance = TrajectoryDistance()
+    ecv = expected_category_variance(result["sizes"], ecv_stream(5), distance=distance)
+    assert result["ecv"] == ecv
+    # the game's own stream (its cameras and noise) would give another draw
+    game_stream = np.random.default_rng(5)
+    assert expected_category_variance(result["sizes"], game_stream, distance=distance) != ecv
+
+
 def test_random_and_copier_populations_repeat_nothing():
     for make in (RandomPolicy, Copier):
         result = measure(_pair(make), seed=1, num_games=60)

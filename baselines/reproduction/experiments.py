@@ -85,6 +85,7 @@ from baselines.reproduction.instruments import RunInstruments, noise_radius
 from baselines.reproduction.metrics import (
     CategoryVariance,
     TrajectoryDistance,
+    ecv_stream,
     imitative_success,
     number_of_categories,
     single_threaded,
@@ -342,9 +343,7 @@ def _play(
     distance = TrajectoryDistance(arm, parameters.num_samples, cache_size=20_000)
     # CV and ECV are measured every block on sets that change little: reuse last block's searches.
     variances = (CategoryVariance(distance), CategoryVariance(distance))
-    # The random agents of the ECV get their own stream: never the game's.
-    ecv_rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(0xEC5,)))
-    random_agents = RandomPopulation(experiment.num_agents, ecv_rng, arm)
+    random_agents = RandomPopulation(experiment.num_agents, ecv_stream(seed), arm)
     instruments = None
     if with_instruments:
         # The instruments' own stream too: measuring never changes the game.

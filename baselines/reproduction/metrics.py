@@ -58,6 +58,7 @@ __all__ = [
     "TrajectoryDistance",
     "category_distance",
     "category_variance",
+    "ecv_stream",
     "expected_category_variance",
     "imitative_success",
     "number_of_categories",
@@ -552,6 +553,15 @@ def expected_category_variance(
     """Return the ECV: the CV of random category sets of the given ``sizes`` (drawn from ``rng``)."""
     arm = Arm() if arm is None else arm
     return category_variance(random_category_sets(sizes, rng, arm), distance)
+
+
+def ecv_stream(seed: int) -> np.random.Generator:
+    """Return the stream the ECV's random categories are drawn from, for a run or measure of ``seed``.
+
+    Named after the seed (a ``SeedSequence`` with a ``spawn_key``), never the game's own stream,
+    which the same seed seeds: measuring never shares a draw with the game.
+    """
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(0xEC5,)))
 
 
 def imitative_success(verdicts: ArrayLike) -> float:

@@ -22,8 +22,9 @@ For the last ``last`` games of a rollout (the population's current repertoire, n
 * ``"cv"``: the category variance (eq. 2, :func:`~baselines.reproduction.metrics.category_variance`,
   metres) of the clustered repertoires, and ``"ecv"`` its random baseline
   (:func:`~baselines.reproduction.metrics.expected_category_variance`, random repertoires of the same
-  sizes, drawn from a stream seeded by the rollout's seed); both ``None`` when an agent has no
-  repeated motion (a CD with an empty set is undefined); ``"cv_ratio"``: CV / ECV (below 1: the
+  sizes, drawn from the ECV's own stream of the rollout's seed,
+  :func:`~baselines.reproduction.metrics.ecv_stream`, as in every run); both ``None`` when an agent
+  has no repeated motion (a CD with an empty set is undefined); ``"cv_ratio"``: CV / ECV (below 1: the
   repertoires are more alike than chance);
 * ``"ground_truth_success"``: the fraction of games whose imitation succeeded by ground truth;
   ``"bits"``: the mean reward of ``reward="discrimination"`` (the task's measure);
@@ -48,6 +49,7 @@ from baselines.agents.rollout import play
 from baselines.reproduction.metrics import (
     TrajectoryDistance,
     category_variance,
+    ecv_stream,
     expected_category_variance,
     single_threaded,
 )
@@ -204,7 +206,7 @@ def _measure(
     cv = ecv = ratio = None
     if min(sizes) > 0:
         cv = category_variance(repertoires, distance)
-        ecv = expected_category_variance(sizes, np.random.default_rng(seed), distance=distance)
+        ecv = expected_category_variance(sizes, ecv_stream(seed), distance=distance)
         ratio = cv / ecv if ecv > 0 else None
     return {
         "bits": float(np.mean([info["bits"] for info in infos])),
