@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from imitation_env.seeding import child_seed
+from imitation_env.seeding import child_seed, named_stream
 
 ROOT = Path(__file__).resolve().parent.parent
 FOLDERS = ("imitation_env", "baselines", "examples", "benchmarks", "tests")
@@ -117,3 +117,51 @@ def test_no_module_draws_a_child_seed_by_hand() -> None:
         for line in hand_rolled_child_seeds(path.read_text(encoding="utf-8"))
     ]
     assert not offenders, f"draw child seeds with imitation_env.seeding.child_seed: {offenders}"
+
+
+def test_a_named_stream_is_the_seeds_sequence_with_the_name_and_never_the_games_stream() -> None:
+    drawn = named_stream(7, 0xEC5).random(8)
+    reference = np.random.default_rng(np.random.SeedSequence(7, spawn_key=(0xEC5,))).random(8)
+    np.testing.assert_array_equal(drawn, reference)  # the streams every documented result used
+    np.testing.assert_array_equal(named_stream(np.int64(7), 0xEC5).random(8), drawn)
+    assert not np.array_equal(drawn, np.random.default_rng(7).random(8))  # the game's stream
+    assert not np.array_equal(drawn, named_stream(7, 0x1A5).random(8))
+
+
+def stream_names(source: str) -> list[int]:
+    """The names given to ``named_stream`` in ``source``: literals, or module constants holding one."""
+    tree = ast.parse(source)
+    constants = {
+        target.id: node.value.value
+        for node in tree.body
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Constant)
+        for target in node.targets
+        if isinstance(target, ast.Name)
+    }
+    names = []
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Call)
+            and _name(node.func) == "named_stream"
+            and len(node.args) == 2
+        ):
+            name = node.args[1]
+            if isinstance(name, ast.Constant):
+                names.append(name.value)
+            elif isinstance(name, ast.Name) and name.id in constants:
+                names.append(constants[name.id])
+            else:
+                raise AssertionError(f"a stream name that is not a literal: line {node.lineno}")
+    return names
+
+
+def test_every_named_stream_of_the_source_tree_has_a_name_of_its_own() -> None:
+    """Two purposes under one name would draw the same numbers from the same seed."""
+    names = [
+        name
+        for folder in ("imitation_env", "baselines", "examples")
+        for path in sorted((ROOT / folder).rglob("*.py"))
+        for name in stream_names(path.read_text(encoding="utf-8"))
+    ]
+    assert len(names) >= 5, names  # the scan sees the calls
+    assert len(names) == len(set(names)), sorted(names)

@@ -92,6 +92,7 @@ from baselines.reproduction.metrics import (
 )
 from imitation_env import imitation_game_v0
 from imitation_env.noise import Noise
+from imitation_env.seeding import named_stream
 
 __all__ = [
     "BLOCK_GAMES",
@@ -347,7 +348,7 @@ def _play(
     instruments = None
     if with_instruments:
         # The instruments' own stream too: measuring never changes the game.
-        instruments_rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x1A5,)))
+        instruments_rng = named_stream(seed, 0x1A5)
         noise = Noise(parameters.noise, parameters.noise_mode)
         instruments = RunInstruments(
             env.possible_agents,

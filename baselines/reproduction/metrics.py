@@ -50,6 +50,7 @@ from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE
 from imitation_env.kernel_cache import source_digest
 from imitation_env.robot import Arm, trajectory_into
+from imitation_env.seeding import named_stream
 
 __all__ = [
     "ActionDistance",
@@ -561,7 +562,7 @@ def ecv_stream(seed: int) -> np.random.Generator:
     Named after the seed (a ``SeedSequence`` with a ``spawn_key``), never the game's own stream,
     which the same seed seeds: measuring never shares a draw with the game.
     """
-    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(0xEC5,)))
+    return named_stream(seed, 0xEC5)
 
 
 def imitative_success(verdicts: ArrayLike) -> float:

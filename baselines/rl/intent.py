@@ -35,13 +35,13 @@ from baselines.agents.policy import Policy
 from imitation_env.body import Body
 from imitation_env.flat import RoleCodec
 from imitation_env.imitation_game_v0 import Phase
-from imitation_env.seeding import child_seed
+from imitation_env.seeding import child_seed, named_stream
 
 __all__ = ["IntentParallel", "IntentPolicy", "with_intent"]
 
 # The intent stream's name: reset(seed) also seeds the game's own stream, and the same seed must not
 # give the intents the numbers of the game's cameras and noise.
-_INTENT_KEY = 0x17E
+_INTENT_STREAM = 0x17E
 
 
 def _check_intents(intents: int) -> int:
@@ -95,7 +95,7 @@ class IntentParallel(BaseParallelWrapper):
     def reset(self, seed: int | None = None, options: dict | None = None):
         observations, infos = self.env.reset(seed=seed, options=options)  # it checks the seed
         if seed is not None:
-            self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_INTENT_KEY,)))
+            self.rng = named_stream(seed, _INTENT_STREAM)
         return self._extend(observations), infos
 
     def step(self, actions: dict[str, Any]):

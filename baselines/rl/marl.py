@@ -56,6 +56,7 @@ from pettingzoo.utils.wrappers import BaseParallelWrapper
 from baselines.rl.intent import IntentParallel, IntentPolicy
 from imitation_env import imitation_game_v0
 from imitation_env.flat import FlatSeatsParallel
+from imitation_env.seeding import named_stream
 
 __all__ = [
     "MarlConfig",
@@ -198,7 +199,7 @@ def intent_motions(config: MarlConfig, groups: int = 1) -> np.ndarray:
         num_agents=config.agents, num_samples=config.num_samples
     ).action_space("agent_0")
     # named after the training seed, apart from the training game's streams
-    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(0x1E7,)))
+    rng = named_stream(config.seed, 0x1E7)
     arm = Arm()
     wanted = groups * config.intents * 2
     points = np.empty((0, 3))
@@ -219,7 +220,7 @@ def intent_observations(config: MarlConfig, episodes: int = 1) -> tuple[np.ndarr
     from imitation_env.seeding import child_seed
 
     env = parallel_game(config)
-    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(0x0B5,)))
+    rng = named_stream(config.seed, 0x0B5)
     observations, intents = [], []
     for _ in range(episodes):
         obs, _ = env.reset(seed=child_seed(rng))
