@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import sys
 import time
@@ -416,3 +417,14 @@ def test_report_table_and_plots(reference, tmp_path, capsys):
     assert "cv_final" in printed
     assert (tmp_path / "cli" / "cv_final_vs_num_agents_by_noise.png").exists()
     assert json.loads((reference / "sweep.json").read_text())["runs"] == 8
+
+
+def test_sample_stats_take_the_finite_values_only():
+    stats = report.sample_stats([1.0, None, 3.0, math.nan, 5.0, math.inf])
+    assert stats.n == 3
+    assert stats.mean == 3.0
+    assert stats.sd == 2.0  # ddof = 1
+    assert stats.sem == pytest.approx(2.0 / math.sqrt(3))
+    assert report.sample_stats([4.0, None]) == report.SampleStats(4.0, None, None, 1)
+    assert report.sample_stats([None, math.nan]) == report.SampleStats(None, None, None, 0)
+    assert report.sample_stats(np.array([2.0, 4.0])).sd == pytest.approx(math.sqrt(2.0))

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.sweep.report import GridPoint, Report, build_report
+from baselines.sweep.report import GridPoint, Report, build_report, sample_stats
 
 __all__ = ["at_size", "differences", "main", "markdown", "z_difference"]
 
@@ -76,10 +76,8 @@ def _points(
 
 
 def _stats(values: Sequence[float]) -> dict[str, Any]:
-    array = np.asarray(values, dtype=np.float64)
-    array = array[np.isfinite(array)]
-    sd = float(np.std(array, ddof=1)) if array.size > 1 else None
-    return {"mean": float(array.mean()) if array.size else None, "sd": sd, "runs": int(array.size)}
+    stats = sample_stats(values)
+    return {"mean": stats.mean, "sd": stats.sd, "runs": stats.n}
 
 
 def differences(

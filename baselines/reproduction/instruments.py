@@ -49,6 +49,7 @@ import numpy as np
 
 from baselines.agents.repertoire import ORIGINS, Repertoire
 from baselines.reproduction.metrics import CategoryVariance, TrajectoryDistance
+from baselines.sweep.report import sample_stats
 from imitation_env import dtw
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.noise import Noise, NoiseAnchor
@@ -431,11 +432,8 @@ class RunInstruments:
 
 
 def _mean_sd(values: Sequence[float | None]) -> dict[str, float | int | None]:
-    present = np.array([v for v in values if v is not None], dtype=np.float64)
-    if present.size == 0:
-        return {"mean": None, "sd": None, "runs": 0}
-    sd = float(np.std(present, ddof=1)) if present.size > 1 else None
-    return {"mean": float(present.mean()), "sd": sd, "runs": int(present.size)}
+    stats = sample_stats(values)
+    return {"mean": stats.mean, "sd": stats.sd, "runs": stats.n}
 
 
 def _agent_mean(values: Sequence[float | None]) -> float | None:

@@ -28,6 +28,7 @@ import numpy as np
 
 from baselines.reproduction.experiments import PAPER, PAPER_RUNS
 from baselines.reproduction.summary import compare_to_paper
+from baselines.sweep.report import sample_stats
 from baselines.sweep.store import RunStore
 
 __all__ = ["READINGS", "SWITCHES", "growth", "main", "markdown", "tabulate", "write"]
@@ -97,14 +98,8 @@ def _label(reading: Sequence[Any]) -> str:
 
 
 def _stats(values: Sequence[float]) -> dict[str, float | None]:
-    array = np.asarray(values, dtype=np.float64)
-    sd = float(np.std(array, ddof=1)) if array.size > 1 else None
-    return {
-        "mean": float(array.mean()),
-        "sd": sd,
-        "sem": None if sd is None else sd / float(np.sqrt(array.size)),
-        "runs": int(array.size),
-    }
+    stats = sample_stats(values)
+    return {"mean": stats.mean, "sd": stats.sd, "sem": stats.sem, "runs": stats.n}
 
 
 def growth(runs: Sequence[Sequence[dict[str, Any]]], span: int = 10000) -> dict[str, Any] | None:

@@ -36,6 +36,7 @@ import numpy as np
 
 from baselines.reproduction.experiments import DERIVED, PAPER, PAPER_RUNS
 from baselines.reproduction.instruments import summarise_instruments
+from baselines.sweep.report import sample_stats
 
 __all__ = ["compare_to_paper", "format_table", "summarise"]
 
@@ -64,7 +65,7 @@ def compare_to_paper(
     """Compare our per-run ``values`` with the paper's ``paper_mean`` +- ``paper_pm``.
 
     Returns a dict: ``paper``, ``paper_pm``, ``paper_runs``; ``ours_mean``, ``ours_sd`` (ddof 1),
-    ``ours_sem`` (``scipy.stats.sem``), ``runs``; ``difference`` (ours - paper); and the z-score of
+    ``ours_sem`` (sd / sqrt(runs)), ``runs``; ``difference`` (ours - paper); and the z-score of
     the difference with its two-sided normal p-value under each reading of the paper's "+-":
     ``z_if_pm_is_sd`` (the paper's +- is the sd of its ``paper_runs`` runs, so its standard error
     is ``pm / sqrt(paper_runs)``) and ``z_if_pm_is_sem`` (its +- is already the standard error);
@@ -77,11 +78,8 @@ def compare_to_paper(
         raise ValueError("values must be a non-empty 1-D sequence of finite numbers")
     if isinstance(paper_runs, bool) or not isinstance(paper_runs, int) or paper_runs < 1:
         raise ValueError(f"paper_runs must be a positive integer, got {paper_runs!r}")
-    sd = _std(array)
-    from scipy import stats
-
-    sem = float(stats.sem(array)) if array.size > 1 else None
-    mean = float(np.mean(array))
+    ours = sample_stats(array.tolist())
+    mean, sd, sem = float(array.mean()), ours.sd, ours.sem
     difference = mean - float(paper_mean)
     out: dict[str, Any] = {
         "paper": float(paper_mean),
@@ -109,15 +107,6 @@ def compare_to_paper(
     return out
 
 
-def _std(values: np.ndarray) -> float | None:
-    return float(np.std(values, ddof=1)) if values.size > 1 else None
-
-
-def _sem(values: np.ndarray) -> float | None:
-    std = _std(values)
-    return None if std is None else std / float(np.sqrt(values.size))
-
-
 def _by_run(rows: Sequence[dict[str, Any]]) -> dict[int, list[dict[str, Any]]]:
     runs: dict[int, list[dict[str, Any]]] = {}
     for row in rows:
@@ -136,7 +125,7 @@ def _played_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         rates = np.array([row["success"] for row in blocks], dtype=np.float64)
         success.append(float(np.sum(rates * lengths) / np.sum(lengths)))
         last_categories.append(float(blocks[-1]["categories"]))
-    last_categories_array, success_array = np.array(last_categories), np.array(success)
+    categories_stats, success_stats = sample_stats(last_categories), sample_stats(success)
     games_per_run = sorted({int(blocks[-1]["games"]) for blocks in runs.values()})
     by_games: dict[str, dict[str, float | None]] = {}
     marks = [*range(CURVE_EVERY, games_per_run[0], CURVE_EVERY), games_per_run[0]]
@@ -145,19 +134,17 @@ def _played_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             row["categories"] for blocks in runs.values() for row in blocks if row["games"] == mark
         ]
         if len(at) == len(runs):
-            values = np.array(at, dtype=np.float64)
-            by_games[str(mark)] = {
-                "mean": float(np.mean(values)), "sd": _std(values), "sem": _sem(values),
-            }  # fmt: skip
+            stats = sample_stats(at)
+            by_games[str(mark)] = {"mean": stats.mean, "sd": stats.sd, "sem": stats.sem}
     return {
         "runs": len(runs),
         "games": games_per_run[0] if len(games_per_run) == 1 else games_per_run,
-        "categories_mean": float(np.mean(last_categories_array)),
-        "categories_std": _std(last_categories_array),
-        "success_mean": float(np.mean(success_array)),
-        "success_std": _std(success_array),
-        "categories_sem": _sem(last_categories_array),
-        "success_sem": _sem(success_array),
+        "categories_mean": categories_stats.mean,
+        "categories_std": categories_stats.sd,
+        "success_mean": success_stats.mean,
+        "success_std": success_stats.sd,
+        "categories_sem": categories_stats.sem,
+        "success_sem": success_stats.sem,
         "categories_by_games": by_games,
         "instruments": summarise_instruments(runs),
         "values": {"categories": last_categories, "success": success},

@@ -37,20 +37,56 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from baselines.sweep.store import RowSchema, RunStore
 
-__all__ = ["GridPoint", "Report", "build_report", "main_measures", "write_report"]
+__all__ = [
+    "GridPoint",
+    "Report",
+    "SampleStats",
+    "build_report",
+    "main_measures",
+    "sample_stats",
+    "write_report",
+]
 
 _NOT_MEASURES = ("run", "seed", "block", "games")
 _MAIN = ("success_overall", "success_final", "categories_final", "cv_final", "ecv_final")
 DEFAULT_METRICS = ("success_final", "categories_final")
+
+
+class SampleStats(NamedTuple):
+    """The statistics of a sample's finite values (see :func:`sample_stats`)."""
+
+    mean: float | None  # None for no finite value
+    sd: float | None  # the sample standard deviation (ddof = 1); None for fewer than 2 values
+    sem: float | None  # sd / sqrt(n); None where sd is
+    n: int  # how many finite values
+
+
+def sample_stats(values: Iterable[float | None]) -> SampleStats:
+    """Return the mean, sample sd, SEM and count of the finite values of ``values``.
+
+    None, NaN and infinities are left out (a run that lacks a measure, a CV undefined for an empty
+    repertoire). The one implementation of these statistics for the sweeps' reports, the
+    comparisons, the summary and the instruments.
+    """
+    array = np.array([v for v in values if v is not None], dtype=np.float64)
+    array = array[np.isfinite(array)]
+    n = int(array.size)
+    if n == 0:
+        return SampleStats(None, None, None, 0)
+    mean = float(array.mean())
+    if n == 1:
+        return SampleStats(mean, None, None, 1)
+    sd = float(np.std(array, ddof=1))
+    return SampleStats(mean, sd, sd / float(np.sqrt(n)), n)
 
 
 @dataclass
@@ -64,12 +100,11 @@ class GridPoint:
 
     def mean_std(self, measure: str) -> tuple[float, float]:
         """Return the mean and sample std (NaN for fewer than 2 values) of a run measure."""
-        values = np.array([run.get(measure, math.nan) for run in self.runs], dtype=float)
-        values = values[np.isfinite(values)]
-        if values.size == 0:
-            return math.nan, math.nan
-        std = float(np.std(values, ddof=1)) if values.size > 1 else math.nan
-        return float(np.mean(values)), std
+        stats = sample_stats(run.get(measure, math.nan) for run in self.runs)
+        return (
+            math.nan if stats.mean is None else stats.mean,
+            math.nan if stats.sd is None else stats.sd,
+        )
 
 
 @dataclass
@@ -315,11 +350,11 @@ def _column_stats(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     mean = np.full(values.shape[1], np.nan)
     std = np.zeros(values.shape[1])
     for j, column in enumerate(values.T):
-        present = column[np.isfinite(column)]
-        if present.size:
-            mean[j] = present.mean()
-        if present.size > 1:
-            std[j] = present.std(ddof=1)
+        stats = sample_stats(column.tolist())
+        if stats.mean is not None:
+            mean[j] = stats.mean
+        if stats.sd is not None:
+            std[j] = stats.sd
     return mean, std
 
 
