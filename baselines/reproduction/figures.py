@@ -24,7 +24,7 @@ __all__ = ["plot_categories_and_success", "plot_category_variance", "write_figur
 
 
 def _curves(rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> dict[str, np.ndarray]:
-    """Per block: games, and mean / std across runs of each key (None values skipped)."""
+    """Per block: games, and mean / population std (ddof = 0) across runs of each key (None skipped)."""
     blocks: dict[int, list[dict[str, Any]]] = {}
     for row in rows:
         blocks.setdefault(int(row["block"]), []).append(row)
@@ -51,7 +51,7 @@ def _figure():
 
 
 def _band(axis: Any, games: np.ndarray, curves: dict, key: str, color: str, alpha: float) -> None:
-    """Shade mean +- 1 sd across runs of ``curves[key]`` on ``axis``."""
+    """Shade mean +- 1 sd across runs of ``curves[key]`` on ``axis`` (the population sd, ddof = 0)."""
     low, high = curves[key] - curves[key + "_std"], curves[key] + curves[key + "_std"]
     axis.fill_between(games, low, high, color=color, alpha=alpha, linewidth=0)
 
