@@ -78,8 +78,8 @@ def compare_to_paper(
         raise ValueError("values must be a non-empty 1-D sequence of finite numbers")
     if isinstance(paper_runs, bool) or not isinstance(paper_runs, int) or paper_runs < 1:
         raise ValueError(f"paper_runs must be a positive integer, got {paper_runs!r}")
-    ours = sample_stats(array.tolist())
-    mean, sd, sem = float(array.mean()), ours.sd, ours.sem
+    mean, sd, sem, _ = sample_stats(array.tolist())
+    assert mean is not None  # the values were checked non-empty and finite
     difference = mean - float(paper_mean)
     out: dict[str, Any] = {
         "paper": float(paper_mean),
