@@ -16,9 +16,9 @@ what the measures of :mod:`baselines.reproduction.population` say. The environme
   ``[-1, 1]``, so a learned population plays next to the paper's agents.
 
 Both draw intents from a stream of their own, seeded once, so seeded runs repeat exactly: the
-wrapper's from the seed of ``reset(seed=...)`` under a name of its own (a ``SeedSequence`` with a
-``spawn_key``, apart from the game's stream, which that seed also seeds), the policy's from
-``body.rng`` at ``bind`` (a child stream).
+wrapper's from the seed of ``reset(seed=...)`` under a name of its own
+(:func:`imitation_env.seeding.named_stream`, apart from the game's stream, which that seed also
+seeds), the policy's from ``body.rng`` at ``bind`` (a child stream).
 """
 
 from __future__ import annotations
