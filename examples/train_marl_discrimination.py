@@ -17,6 +17,8 @@ measures the paper's agents and the degenerate populations. The spread is over t
 motion of its own before training (:func:`baselines.rl.marl.fit_intents`): the learned analogue of
 the paper's random category invention. ``--critic mappo`` is centralised on the environment's
 global ``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only).
+``--identity`` (default off) appends each seat's agent index, one-hot, to its observation
+(:mod:`baselines.rl.identity`), so that a shared network can act differently per agent.
 
 Writes into ``--out``: ``results.json`` (configuration; per training seed the curve, training time
 and held-out measures; their mean and spread over the training seeds), ``learning_curve.png``
@@ -63,6 +65,12 @@ def main() -> None:
         default=False,
         help="start with intent k demonstrating a random reachable motion (default: off)",
     )
+    parser.add_argument(
+        "--identity",
+        action=argparse.BooleanOptionalAction,
+        default=False,
+        help="append each seat's agent index (one-hot) to its observation (default: off)",
+    )
     parser.add_argument("--entropy", type=float, default=1e-3, help="entropy coefficient")
     parser.add_argument("--train-seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--eval-seeds", type=int, nargs="+", default=list(HELD_OUT_SEEDS))
@@ -90,6 +98,7 @@ def main() -> None:
             similarity=args.similarity,
             initial_scale=args.initial_scale,
             intent_init=args.intent_init,
+            identity=args.identity,
             entropy=args.entropy,
             seed=seed,
             log_dir=str(args.out / "tensorboard" / f"seed{seed}"),
@@ -176,6 +185,7 @@ def plot(results: dict, path: Path) -> None:
     c = results["command"]
     name = {"mappo": "MAPPO (state)", "mappo-obs": "MAPPO (observations)"}.get(c["critic"], "IPPO")
     init = ", intent init" if c.get("intent_init") else ""
+    init += ", agent identity" if c.get("identity") else ""
     figure.suptitle(
         f"{name} ({c['library']}, {c['params']}), {c['agents']} agents, {c['intents']} intents{init}"
     )

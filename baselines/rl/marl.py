@@ -25,6 +25,10 @@ them apart. Under shared parameters every agent maps an intent to the same motio
 no agent identity in the observation), so the starting repertoire is shared; with per-agent
 parameters each agent draws its own motions.
 
+``identity=True`` appends each seat's identity, a one-hot of its agent index
+(:mod:`baselines.rl.identity`), to its observation, in training and in the seats of
+:func:`population` and :func:`sb3_population`: a shared network can then act differently per agent.
+
 :func:`train` runs clipped PPO with GAE (TorchRL's ``ClipPPOLoss``), one process, CPU.
 :func:`population` turns a trained actor into :class:`~baselines.rl.intent.IntentPolicy` seats of
 the AEC game (deterministic: the ``TanhNormal``'s mode), so a learned population is measured and
@@ -53,6 +57,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
+from baselines.rl.identity import IdentityParallel, with_identity
 from baselines.rl.intent import IntentParallel, IntentPolicy
 from imitation_env import imitation_game_v0
 from imitation_env.flat import FlatSeatsParallel
@@ -105,6 +110,7 @@ class MarlConfig:
     cells: int = 128
     similarity: float = 0.5
     intent_init: bool = False
+    identity: bool = False
     num_samples: int = 50
     seed: int = 0
     log_dir: str | None = None
@@ -126,8 +132,9 @@ class MarlConfig:
             raise ValueError(f"similarity must be a finite number >= 0, got {self.similarity!r}")
         if self.frames_per_batch % self.minibatch:
             raise ValueError("frames_per_batch must be a multiple of minibatch")
-        if not isinstance(self.intent_init, bool):
-            raise TypeError(f"intent_init must be a bool, got {self.intent_init!r}")
+        for name in ("intent_init", "identity"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"{name} must be a bool, got {getattr(self, name)!r}")
         if self.intent_init and self.intents < 2:
             raise ValueError("intent_init needs at least 2 intents")
 
@@ -163,16 +170,17 @@ class SimilarityBonus(BaseParallelWrapper):
 
 
 def parallel_game(config: MarlConfig) -> SimilarityBonus:
-    """The training game: parallel, flat seats with intents, similarity shaping."""
+    """The training game: parallel, flat seats with intents (and identities), similarity shaping."""
     game = imitation_game_v0.parallel_env(
         num_agents=config.agents,
         num_games=config.games_per_episode,
         num_samples=config.num_samples,
         reward="discrimination",
     )
-    return SimilarityBonus(
-        IntentParallel(FlatSeatsParallel(game), config.intents), config.similarity
-    )
+    seats: ParallelEnv = IntentParallel(FlatSeatsParallel(game), config.intents)
+    if config.identity:
+        seats = IdentityParallel(seats)
+    return SimilarityBonus(seats, config.similarity)
 
 
 INTENT_MARGIN = 0.9
@@ -228,8 +236,10 @@ def intent_observations(config: MarlConfig, episodes: int = 1) -> tuple[np.ndarr
             for agent in env.agents:
                 observations.append(obs[agent])
                 demonstrating = int(np.argmax(obs[agent][: len(Phase)])) == Phase.DEMONSTRATE
-                tail = obs[agent][len(obs[agent]) - config.intents :]
-                intents.append(int(np.argmax(tail)) if demonstrating and config.intents else -1)
+                # the intent's components come last, or before the identity's
+                end = len(obs[agent]) - (config.agents if config.identity else 0)
+                intent = obs[agent][end - config.intents : end]
+                intents.append(int(np.argmax(intent)) if demonstrating and config.intents else -1)
             actions = {a: rng.uniform(-1, 1, 7).astype(np.float32) for a in env.agents}
             obs, *_ = env.step(actions)
     return np.asarray(observations, np.float32), np.asarray(intents, np.int64)
@@ -506,6 +516,8 @@ def population(actor: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
 
     def seat(index: int) -> Callable[[np.ndarray], np.ndarray]:
         def act(observation: np.ndarray) -> np.ndarray:
+            if config.identity:
+                observation = with_identity(observation, index, config.agents)
             batch = torch.zeros((config.agents, size))
             batch[index] = torch.as_tensor(observation)
             td = TensorDict({"agent": TensorDict({"observation": batch}, [config.agents])}, [])
@@ -683,7 +695,12 @@ def train_sb3(
 def sb3_population(model: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
     """Return one deterministic :class:`IntentPolicy` per agent, all played by the shared model."""
 
-    def act(observation: np.ndarray) -> np.ndarray:
-        return np.asarray(model.predict(observation, deterministic=True)[0])
+    def seat(index: int) -> Callable[[np.ndarray], np.ndarray]:
+        def act(observation: np.ndarray) -> np.ndarray:
+            if config.identity:
+                observation = with_identity(observation, index, config.agents)
+            return np.asarray(model.predict(observation, deterministic=True)[0])
 
-    return {f"agent_{i}": IntentPolicy(act, config.intents) for i in range(config.agents)}
+        return act
+
+    return {f"agent_{i}": IntentPolicy(seat(i), config.intents) for i in range(config.agents)}
