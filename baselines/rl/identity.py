@@ -24,6 +24,8 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
+from baselines.rl.intent import extended_space
+
 __all__ = ["IdentityParallel", "with_identity"]
 
 
@@ -50,7 +52,6 @@ class IdentityParallel(BaseParallelWrapper):
     def __init__(self, env: ParallelEnv) -> None:
         super().__init__(env)
         self._index = {agent: i for i, agent in enumerate(env.possible_agents)}
-        n = len(self._index)
         self._spaces = {}
         for agent in env.possible_agents:
             space = env.observation_space(agent)
@@ -58,9 +59,7 @@ class IdentityParallel(BaseParallelWrapper):
                 raise ValueError(
                     f"IdentityParallel needs flat Box observations, got {space!r} for {agent}"
                 )
-            low = np.concatenate([space.low, np.zeros(n, dtype=np.float32)])
-            high = np.concatenate([space.high, np.ones(n, dtype=np.float32)])
-            self._spaces[agent] = spaces.Box(low, high, dtype=np.float32)
+            self._spaces[agent] = extended_space(space, len(self._index))
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self._spaces[agent]

@@ -37,7 +37,7 @@ from imitation_env.flat import RoleCodec
 from imitation_env.imitation_game_v0 import Phase
 from imitation_env.seeding import child_seed, named_stream
 
-__all__ = ["IntentParallel", "IntentPolicy", "with_intent"]
+__all__ = ["IntentParallel", "IntentPolicy", "extended_space", "with_intent"]
 
 # The intent stream's name: reset(seed) also seeds the game's own stream, and the same seed must not
 # give the intents the numbers of the game's cameras and noise.
@@ -62,9 +62,10 @@ def with_intent(flat: np.ndarray, phase: int, intents: int, rng: np.random.Gener
     return out
 
 
-def _extended(space: spaces.Box, intents: int) -> spaces.Box:
-    low = np.concatenate([space.low, np.zeros(intents, dtype=np.float32)])
-    high = np.concatenate([space.high, np.ones(intents, dtype=np.float32)])
+def extended_space(space: spaces.Box, components: int) -> spaces.Box:
+    """Return the flat ``space`` (D,) extended by ``components`` one-hot components, each in [0, 1]."""
+    low = np.concatenate([space.low, np.zeros(components, dtype=np.float32)])
+    high = np.concatenate([space.high, np.ones(components, dtype=np.float32)])
     return spaces.Box(low, high, dtype=np.float32)
 
 
@@ -79,7 +80,7 @@ class IntentParallel(BaseParallelWrapper):
         super().__init__(env)
         self.intents = _check_intents(intents)
         self._spaces = {
-            a: _extended(env.observation_space(a), self.intents) for a in env.possible_agents
+            a: extended_space(env.observation_space(a), self.intents) for a in env.possible_agents
         }
         self.rng = np.random.default_rng()
 
