@@ -104,3 +104,27 @@ def test_a_torchrl_seat_appends_its_identity_before_the_actor_reads_it():
         population(actor, MarlConfig(**{**vars(config), "identity": False}))["agent_0"].actor(
             observations[0, :-3]
         )
+
+
+@pytest.mark.slow
+def test_a_short_sb3_training_with_identity_saves_loads_and_plays_the_same_games(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("supersuit")
+    from stable_baselines3 import PPO
+
+    from baselines.reproduction.population import measure
+    from baselines.rl.marl import train_sb3
+
+    config = MarlConfig(
+        library="sb3", agents=3, frames=4_096, intents=4, intent_init=True, identity=True,
+        similarity=1.0, num_samples=T, initial_scale=0.05,
+    )  # fmt: skip
+    model, stats = train_sb3(config, chunk=4_096)
+    assert model.observation_space.shape == (14 + 3 * T + 4 + 3,)
+    assert stats["intent_fit_residual"] < 0.02
+    learned = measure(sb3_population(model, config), 1000, 60, last=30, num_samples=T)
+    model.save(tmp_path / "model")
+    loaded = sb3_population(PPO.load(tmp_path / "model", device="cpu"), config)
+    again = measure(loaded, 1000, 60, last=30, num_samples=T)
+    assert again["bits"] == learned["bits"]
+    assert again["motions"] == learned["motions"]
