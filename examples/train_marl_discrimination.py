@@ -17,8 +17,10 @@ measures the paper's agents and the degenerate populations. The spread is over t
 motion of its own before training (:func:`baselines.rl.marl.fit_intents`): the learned analogue of
 the paper's random category invention. ``--critic mappo`` is centralised on the environment's
 global ``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only).
-``--identity`` (default off) appends each seat's agent index, one-hot, to its observation
-(:mod:`baselines.rl.identity`), so that a shared network can act differently per agent.
+``--similarity-end W`` anneals the similarity shaping's weight linearly from ``--similarity`` to
+``W`` over the training. ``--identity`` (default off) appends each seat's agent index, one-hot, to
+its observation (:mod:`baselines.rl.identity`), so that a shared network can act differently per
+agent.
 
 Writes into ``--out``: ``results.json`` (configuration; per training seed the curve, training time
 and held-out measures; their mean and spread over the training seeds), ``learning_curve.png``
@@ -58,6 +60,11 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=100_000, help="environment steps per run")
     parser.add_argument("--num-samples", type=int, default=10, help="T, for training and tests")
     parser.add_argument("--similarity", type=float, default=1.0, help="training shaping weight")
+    parser.add_argument(
+        "--similarity-end",
+        type=float,
+        help="anneal the shaping weight linearly to this value over the training (default: constant)",
+    )
     parser.add_argument("--initial-scale", type=float, default=0.05, help="initial action std")
     parser.add_argument(
         "--intent-init",
@@ -96,6 +103,7 @@ def main() -> None:
             frames=args.frames,
             num_samples=args.num_samples,
             similarity=args.similarity,
+            similarity_end=args.similarity_end,
             initial_scale=args.initial_scale,
             intent_init=args.intent_init,
             identity=args.identity,

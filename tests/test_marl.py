@@ -56,6 +56,32 @@ def test_similarity_bonus_subtracts_the_weighted_distance_from_both_players():
             assert r1[agent] == pytest.approx(expected)
 
 
+def test_an_annealed_shaping_weight_moves_linearly_to_its_end_over_the_horizon():
+    def game(**kwargs):
+        return parallel_game(MarlConfig(frames=40, games_per_episode=6, **kwargs), copies=4)
+
+    plain, annealed = game(similarity=0.0), game(similarity=1.0, similarity_end=0.0)
+    assert annealed.horizon == 10  # each of the 4 copies makes 10 of the 40 steps
+    plain.reset(seed=0)
+    annealed.reset(seed=0)
+    weights = []
+    while annealed.agents:
+        weights.append(annealed.current_weight())
+        actions = {a: np.zeros(7, np.float32) for a in annealed.agents}
+        _, r0, *_ = plain.step(actions)
+        _, r1, _, _, infos = annealed.step(actions)
+        info = next((i for i in infos.values() if i), None)
+        for agent in r0:
+            players = info is not None and agent in (info["initiator"], info["imitator"])
+            shaping = weights[-1] * info["distance"] if players else 0.0
+            assert r1[agent] == pytest.approx(r0[agent] - shaping)
+    assert len(weights) == 24  # 6 games of 4 steps
+    np.testing.assert_allclose(weights, [1.0 - 0.1 * t for t in range(11)] + [0.0] * 13)
+    assert game(similarity=0.5).current_weight() == 0.5  # constant without an end
+    with pytest.raises(ValueError, match="similarity_end"):
+        MarlConfig(similarity_end=-1.0)
+
+
 def test_mappo_critic_reads_the_environments_state_and_nothing_else():
     torch = pytest.importorskip("torch")
     pytest.importorskip("torchrl")

@@ -89,7 +89,11 @@ LIBRARIES = ("torchrl", "sb3")
 
 @dataclass
 class MarlConfig:
-    """One training run. ``frames``: environment steps (one phase of one game each)."""
+    """One training run. ``frames``: environment steps (one phase of one game each).
+
+    ``similarity``: the weight of the training's similarity shaping (:class:`SimilarityBonus`),
+    annealed linearly to ``similarity_end`` over the ``frames`` when that is set.
+    """
 
     library: str = "torchrl"
     agents: int = 2
@@ -109,6 +113,7 @@ class MarlConfig:
     initial_scale: float = 0.3
     cells: int = 128
     similarity: float = 0.5
+    similarity_end: float | None = None
     intent_init: bool = False
     identity: bool = False
     num_samples: int = 50
@@ -128,8 +133,12 @@ class MarlConfig:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
         if self.agents < 2:
             raise ValueError(f"agents must be at least 2, got {self.agents}")
-        if not (np.isfinite(self.similarity) and self.similarity >= 0):
-            raise ValueError(f"similarity must be a finite number >= 0, got {self.similarity!r}")
+        for name in ("similarity", "similarity_end"):
+            value = getattr(self, name)
+            if value is None and name == "similarity_end":
+                continue
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         if self.frames_per_batch % self.minibatch:
             raise ValueError("frames_per_batch must be a multiple of minibatch")
         for name in ("intent_init", "identity"):
@@ -147,30 +156,56 @@ class SimilarityBonus(BaseParallelWrapper):
     term (the environment's ground-truth imitation distance, from the game's info) is dense and
     teaches copying first. It is training only: every held-out number is the environment's bits
     and the population measures. On its own it rewards a single motion (``docs/LEARNED.md``), which
-    the bits do not.
+    the bits do not, and beside them it merges motions.
+
+    ``final_weight`` (default: ``weight``) anneals it: the weight of this env's step ``t`` (counted
+    over every reset) is ``weight + (final_weight - weight) * min(1, t / horizon)``, so that the
+    shaping can teach copying first and leave the motions to the bits later.
     """
 
-    def __init__(self, env: ParallelEnv, weight: float) -> None:
+    def __init__(
+        self,
+        env: ParallelEnv,
+        weight: float,
+        final_weight: float | None = None,
+        horizon: int = 1,
+    ) -> None:
         super().__init__(env)
         self.weight = float(weight)
+        self.final_weight = self.weight if final_weight is None else float(final_weight)
+        if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1:
+            raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
+        self.horizon = horizon
+        self.steps = 0
         self.totals = {"games": 0, "bits": 0.0, "distance": 0.0}  # over every game played
 
+    def current_weight(self) -> float:
+        """Return the shaping weight of the next step (1 / m)."""
+        progress = min(1.0, self.steps / self.horizon)
+        return self.weight + (self.final_weight - self.weight) * progress
+
     def step(self, actions: dict[str, Any]):
+        weight = self.current_weight()
+        self.steps += 1
         observations, rewards, terminations, truncations, infos = self.env.step(actions)
         info = next((i for i in infos.values() if i), None)
         if info is not None:
             self.totals["games"] += 1
             self.totals["bits"] += info["bits"]
             self.totals["distance"] += info["distance"]
-            if self.weight:
+            if weight:
                 rewards = dict(rewards)
                 for agent in (info["initiator"], info["imitator"]):
-                    rewards[agent] -= self.weight * info["distance"]
+                    rewards[agent] -= weight * info["distance"]
         return observations, rewards, terminations, truncations, infos
 
 
-def parallel_game(config: MarlConfig) -> SimilarityBonus:
-    """The training game: parallel, flat seats with intents (and identities), similarity shaping."""
+def parallel_game(config: MarlConfig, copies: int = 1) -> SimilarityBonus:
+    """The training game: parallel, flat seats with intents (and identities), similarity shaping.
+
+    ``copies``: how many copies of it the training steps side by side (each makes
+    ``config.frames / copies`` steps, the horizon of an annealed shaping weight).
+    """
     game = imitation_game_v0.parallel_env(
         num_agents=config.agents,
         num_games=config.games_per_episode,
@@ -180,7 +215,8 @@ def parallel_game(config: MarlConfig) -> SimilarityBonus:
     seats: ParallelEnv = IntentParallel(FlatSeatsParallel(game), config.intents)
     if config.identity:
         seats = IdentityParallel(seats)
-    return SimilarityBonus(seats, config.similarity)
+    horizon = max(1, config.frames // copies)
+    return SimilarityBonus(seats, config.similarity, config.similarity_end, horizon)
 
 
 INTENT_MARGIN = 0.9
@@ -595,7 +631,7 @@ def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
     from stable_baselines3.common.vec_env import VecMonitor
 
     torch.manual_seed(config.seed)
-    vec = ss.pettingzoo_env_to_vec_env_v1(parallel_game(config))
+    vec = ss.pettingzoo_env_to_vec_env_v1(parallel_game(config, copies))
     vec = ss.concat_vec_envs_v1(vec, copies, num_cpus=0, base_class="stable_baselines3")
     vec = VecMonitor(seeded_vec_env(vec))
     model = PPO(
