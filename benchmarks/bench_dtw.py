@@ -48,7 +48,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from _machine import print_machine  # benchmarks/_machine.py, beside this script
+from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -424,8 +424,6 @@ def machine() -> None:
         notes=(
             f"numba threads {numba.config.NUMBA_NUM_THREADS}, "
             f"threading layer {numba.config.THREADING_LAYER}",
-            f"load average at start: {os.getloadavg()[0]:.2f} (the machine is shared: a value "
-            "above ~0.5 means the timings include other people's work)",
         ),
     )  # fmt: skip
 
@@ -487,7 +485,7 @@ def main() -> None:
                     f"- T = {t}, {label}: time at K = 1000 / time at K = 100 = {ratio:.2f} "
                     f"(target <= {TARGET_SCALING:.0f}): {verdict(ratio, TARGET_SCALING, False)}"
                 )
-    print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
+    print_end()
 
 
 if __name__ == "__main__":

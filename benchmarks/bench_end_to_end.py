@@ -61,7 +61,11 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from _machine import print_machine  # benchmarks/_machine.py, beside this script
+from _machine import (  # benchmarks/_machine.py, beside this script
+    print_end,
+    print_machine,
+    yardstick,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 # The package measured: this checkout, or the tree a parent process names (--baseline's children).
@@ -88,8 +92,6 @@ def machine() -> None:
         np, numba,
         notes=(
             f"imitation_env imported from {Path(imitation_env.__file__).parent}",
-            f"load average at start: {os.getloadavg()[0]:.2f} (above ~0.5 the wall-clock times "
-            "include other people's work; the CPU times much less so)",
         ),
     )  # fmt: skip
 
@@ -432,11 +434,15 @@ def reproduce(mode: str) -> None:
         if mode == "quick":
             command.append("--quick")
         shown = "imitation-game " + " ".join(command[3:]).replace(out, "<tmp>")
+        before = yardstick()
         start = time.perf_counter()
         subprocess.run(command, check=True, cwd=ROOT, capture_output=True, text=True)
         wall = time.perf_counter() - start
     print(f"\n## measured: `{shown}`\n")
-    print(f"wall time {wall:.1f} s (load average now {os.getloadavg()[0]:.2f})")
+    print(
+        f"wall time {wall:.1f} s (load average now {os.getloadavg()[0]:.2f}; yardstick "
+        f"{before:.3f} s before, {yardstick():.3f} s after, see the machine section)"
+    )
 
 
 def main() -> None:
@@ -481,7 +487,7 @@ def main() -> None:
         names = ["fig2", "fig6"] if args.quick else list(EXPERIMENTS)
         names += [f"fig3:{n}" for n in args.population]
         reproduction_estimate(run_times(names, args.rounds, args.baseline))
-        print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
+        print_end()
         return
     if args.child_play:
         run_once("fig2", seed=1, games=200)
@@ -510,7 +516,7 @@ def main() -> None:
     reproduction_estimate(medians)
     if args.reproduce:
         reproduce(args.reproduce)
-    print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
+    print_end()
 
 
 if __name__ == "__main__":

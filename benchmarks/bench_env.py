@@ -38,12 +38,11 @@ through ``raw_env()`` (2 agents) >= 1.0 x ``rps_v2.env()``.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
 
 import numpy as np
-from _machine import print_machine  # benchmarks/_machine.py, beside this script
+from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
 
 from imitation_env import imitation_game_v0
 
@@ -109,13 +108,7 @@ def machine() -> None:
     import gymnasium
     import pettingzoo
 
-    print_machine(
-        np, pettingzoo, gymnasium,
-        notes=(
-            f"load average at start: {os.getloadavg()[0]:.2f} (above ~0.5 the wall-clock rates "
-            "include other people's work; the CPU-time rates much less so)",
-        ),
-    )  # fmt: skip
+    print_machine(np, pettingzoo, gymnasium)
 
 
 def main() -> None:
@@ -256,7 +249,7 @@ def main() -> None:
     for name, times in made.items():
         ratios = statistics.median(a / b for a, b in zip(times, made[RPS], strict=True))
         print(f"| {name} | {1e3 * statistics.median(times):.2f} | {ratios:.2f} |")
-    print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
+    print_end()
 
 
 if __name__ == "__main__":
