@@ -1,0 +1,99 @@
+"""Argument checks: one rule for what an integer, a boolean, a choice and a number are.
+
+Every layer validates its arguments with these four functions, so the rules and the messages are
+the same everywhere (the environment, the robot, the learners, the sweeps):
+
+* an *integer* is any integral type (``int``, numpy integers) but a bool;
+* a *boolean* is ``bool`` or ``numpy.bool_``, never an integer;
+* a *choice* is one of a tuple of strings;
+* a *number* is any real type (``int``, ``float``, numpy integers and floats) but a bool, and
+  finite unless said otherwise.
+
+Each returns the value as a plain Python ``int``, ``bool``, ``str`` or ``float``, and raises
+``TypeError`` for a value of the wrong type and ``ValueError`` for one out of range, both naming
+the argument.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, TypeVar
+
+import numpy as np
+
+__all__ = ["boolean", "choice", "integer", "is_integer", "is_number", "number"]
+
+_Choice = TypeVar("_Choice", bound=str)
+
+
+def is_integer(value: Any) -> bool:
+    """Return whether ``value`` is an integer by the rule above (integral, not a bool)."""
+    return isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+
+
+def is_number(value: Any) -> bool:
+    """Return whether ``value`` is a real number by the rule above (finite or not, not a bool)."""
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool | np.bool_
+    )
+
+
+def integer(name: str, value: Any, low: int | None = None, high: int | None = None) -> int:
+    """Return ``value`` as an ``int`` in ``[low, high]`` (a bound of None is open).
+
+    Raises TypeError unless ``value`` is an integer, ValueError if it is out of range.
+    """
+    if not is_integer(value):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise ValueError(f"{name} must be {_interval(low, high)}, got {value!r}")
+    return int(value)
+
+
+def boolean(name: str, value: Any) -> bool:
+    """Return ``value`` as a ``bool``; TypeError unless it is ``bool`` or ``numpy.bool_``."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(
+            f"{name} must be a bool (True or False), got {type(value).__name__} {value!r}"
+        )
+    return bool(value)
+
+
+def choice(name: str, value: Any, choices: tuple[_Choice, ...]) -> _Choice:
+    """Return ``value`` if it is one of ``choices``; ValueError listing them otherwise."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+    return value  # type: ignore[return-value]  # checked to be one of the choices
+
+
+def number(
+    name: str,
+    value: Any,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
+    finite: bool = True,
+) -> float:
+    """Return ``value`` as a ``float`` in ``[low, high]`` (``(low, high]`` with ``low_open``).
+
+    Raises TypeError unless ``value`` is a real number, ValueError if it is NaN, infinite (unless
+    ``finite=False``; NaN is always refused) or out of range.
+    """
+    if not is_number(value):
+        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    result = float(value)
+    if math.isnan(result) or (finite and math.isinf(result)):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    below = low is not None and (result <= low if low_open else result < low)
+    if below or (high is not None and result > high):
+        raise ValueError(f"{name} must be {_interval(low, high, low_open)}, got {value!r}")
+    return result
+
+
+def _interval(low: float | None, high: float | None, low_open: bool = False) -> str:
+    if high is None:
+        return f"> {low}" if low_open else f">= {low}"
+    if low is None:
+        return f"<= {high}"
+    return f"in {'(' if low_open else '['}{low}, {high}]"
