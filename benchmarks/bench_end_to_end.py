@@ -261,7 +261,7 @@ _CATEGORIES = (
     ("imitation_env/vision.py", "camera (vision.py)"),
     ("imitation_env/body.py", "body: execution + observation (body.py)"),
     ("baselines/agents/", "learners (baselines/agents)"),
-    ("imitation_env/imitation_game/", "environment's Python (imitation_game.py)"),
+    ("imitation_env/imitation_game/", "environment's Python (imitation_game/)"),
     ("pettingzoo/", "PettingZoo wrapper and AEC base"),
 )
 

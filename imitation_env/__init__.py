@@ -2,6 +2,7 @@
 
 Modules, in the order data flows (no module imports one further down this list):
 
+* :mod:`imitation_env.checks`: argument checks, one rule for every layer.
 * :mod:`imitation_env.seeding`: how one random stream seeds another (used by every layer).
 * :mod:`imitation_env.robot`: the Teach-robot-like arm, forward and inverse kinematics.
 * :mod:`imitation_env.noise`: execution and observation noise ("noise (e.g. 5%)").
@@ -13,7 +14,9 @@ Modules, in the order data flows (no module imports one further down this list):
   the discrimination verdict.
 * :mod:`imitation_env.flat`: flat observations and normalised actions for MARL libraries.
 * :mod:`imitation_env.rendering`: pictures of a game (matplotlib).
-* :mod:`imitation_env.imitation_game_v0`: the game's protocol as PettingZoo AEC and parallel envs.
+* :mod:`imitation_env.imitation_game`: the game's settings (``GameConfig``), protocol and PettingZoo
+  AEC and parallel envs; :mod:`imitation_env.imitation_game_v0`, the versioned API, is its
+  specification.
 * :mod:`imitation_env.wrappers`: action clipping for users who prefer it to errors.
 
 The environment is registered with PettingZoo as ``imitation_env/imitation_game_v0``.

@@ -63,7 +63,7 @@ def choice(name: str, value: Any, choices: tuple[_Choice, ...]) -> _Choice:
     """Return ``value`` if it is one of ``choices``; ValueError listing them otherwise."""
     if not isinstance(value, str) or value not in choices:
         raise ValueError(f"{name} must be one of {choices}, got {value!r}")
-    return value  # type: ignore[return-value]  # checked to be one of the choices
+    return value
 
 
 def number(

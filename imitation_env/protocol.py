@@ -1,6 +1,6 @@
 """The imitation game's vocabulary: its phases, its verdicts and the layout of an action.
 
-Shared by the environment (:mod:`imitation_env.imitation_game.imitation_game`), the flat encodings
+Shared by the environment (:mod:`imitation_env.imitation_game`), the flat encodings
 (:mod:`imitation_env.flat`) and the policies. An action is ``[x0, y0, z0, x1, y1, z1, verdict]``:
 the motion (gripper start and end points, action frame, metres) then the verdict (``> 0``: success).
 """

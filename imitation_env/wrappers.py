@@ -1,7 +1,7 @@
 """Action clipping, for users who prefer clipping to the environment's ``ValueError``.
 
 The environment refuses an action outside its ``Box`` (see
-:mod:`imitation_env.imitation_game.imitation_game`). Learned policies with Gaussian heads produce
+:mod:`imitation_env.imitation_game_v0`). Learned policies with Gaussian heads produce
 such actions routinely; these wrappers clip every finite action into the box first. NaN and infinite
 components are still refused: clipping them would hide a broken policy.
 """

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import pickle
 import re
 
@@ -419,8 +418,8 @@ def test_observations_in_space_with_its_dtype():
 
 
 def test_docstring_documents_the_real_spaces():
-    # The specification is the docstring of the module that defines the versioned env.
-    doc = inspect.getmodule(imitation_game_v0.raw_env).__doc__
+    # The specification is the docstring of the versioned module.
+    doc = imitation_game_v0.__doc__
     env = imitation_game_v0.env(num_samples=37)
     obs_space = env.observation_space("agent_0")
     act_space = env.action_space("agent_0")

@@ -230,12 +230,18 @@ def test_the_private_check_sees_every_way_in(source: str, consumer: bool, expect
     assert private_reads(source, consumer) == expected
 
 
+# The test that pins the PettingZoo internals the environment's one adapter relies on reads them,
+# by design: it exists so that a change of them fails there.
+PINS_PRIVATES = {"tests/test_pettingzoo_adapter.py"}
+
+
 def test_nothing_reads_another_modules_privates() -> None:
     """Consumers and tests use public names only; the environment's modules too, between them."""
     offenders = [
         f"{path.relative_to(ROOT)}:{place}"
         for folder in ("imitation_env", "baselines", "examples", "benchmarks", "tests")
         for path in sorted((ROOT / folder).rglob("*.py"))
+        if str(path.relative_to(ROOT)) not in PINS_PRIVATES
         for place in private_reads(path.read_text(encoding="utf-8"), folder != "imitation_env")
     ]
     assert offenders == []

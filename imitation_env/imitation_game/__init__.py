@@ -1,1 +1,13 @@
-"""The imitation game environment; import it versioned, as ``imitation_env.imitation_game_v0``."""
+"""The imitation game's implementation: settings, the game, and its PettingZoo APIs.
+
+* :mod:`~imitation_env.imitation_game.config`: :class:`GameConfig`, the settings and their checks;
+* :mod:`~imitation_env.imitation_game.actions`: the action box and how an action is read;
+* :mod:`~imitation_env.imitation_game.core`: :class:`Game`, the protocol, observations, state;
+* :mod:`~imitation_env.imitation_game.order`: PettingZoo's order checks (the one adapter of its
+  internals);
+* :mod:`~imitation_env.imitation_game.aec` and :mod:`~imitation_env.imitation_game.parallel`:
+  the AEC and parallel environments.
+
+Users import the versioned module, :mod:`imitation_env.imitation_game_v0`, whose docstring is the
+specification.
+"""

@@ -1,0 +1,177 @@
+"""The game's settings: one frozen dataclass, :class:`GameConfig`, with defaults, checks and docs.
+
+Every environment of :mod:`imitation_env.imitation_game_v0` is built from a :class:`GameConfig`:
+``raw_env``, ``env`` and ``parallel_env`` take its fields as keyword arguments (the same names, the
+same defaults, checked here and nowhere else), and ``imitation_game_v0.make(config)`` takes the
+config itself. ``render_mode`` is not a setting of the game but of how it is shown, so it is not a
+field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any, get_args
+
+from imitation_env import checks
+from imitation_env.flat import FRAMES
+from imitation_env.noise import NoiseMode
+
+__all__ = [
+    "ACTION_TYPES",
+    "FRAMES",
+    "MAX_NUM_AGENTS",
+    "MAX_NUM_SAMPLES",
+    "NOISE_MODES",
+    "OBS_TYPES",
+    "PAIRINGS",
+    "REWARDS",
+    "GameConfig",
+    "checked_arguments",
+    "checked_seed",
+]
+
+REWARDS = ("verdict", "similarity", "discrimination")
+PAIRINGS = ("random", "fixed")
+NOISE_MODES: tuple[str, ...] = get_args(NoiseMode)
+OBS_TYPES = ("dict", "flat")
+ACTION_TYPES = ("metres", "normalized")
+
+MAX_NUM_AGENTS = 1000
+"""The largest population the environment accepts (a reset draws a camera and a stream per agent)."""
+MAX_NUM_SAMPLES = 2000
+"""The largest ``num_samples`` (T) accepted: a game computes DTW in O(T^2) (see
+``benchmarks/bench_dtw.py`` for what that costs)."""
+
+
+@dataclass(frozen=True)
+class GameConfig:
+    """The settings of one imitation game environment (defaults: the paper's game of section 3).
+
+    Building one checks every field: a value of the wrong type raises ``TypeError``, one out of
+    range ``ValueError``, both naming the field (booleans must be ``bool`` or ``numpy.bool_``,
+    integers any integral type but a bool, numbers any real type but a bool). The stored values
+    are plain Python ones. ``dataclasses.replace(config, field=value)`` (or
+    :meth:`replace`) makes a checked variant.
+    """
+
+    num_agents: int = 2
+    """Population size N, 2 to :data:`MAX_NUM_AGENTS`."""
+    feedback: bool = True
+    """True: the game of section 3 (the imitator observes the verdict); False: section 5.2."""
+    calibrated: bool = True
+    """Whether every agent knows its camera's transform (False: section 5, uncalibrated)."""
+    num_games: int = 10000
+    """Games per episode (>= 1; the paper's runs are 10000 games)."""
+    num_samples: int = 50
+    """T, the samples of every trajectory, 2 to :data:`MAX_NUM_SAMPLES` (DTW costs O(T^2))."""
+    execution_noise: float = 0.05
+    """Execution noise level (>= 0; the paper's "noise (e.g. 5%)"), read by ``noise_mode``."""
+    observation_noise: float = 0.05
+    """Observation noise level (>= 0), read by ``noise_mode``."""
+    noise_mode: NoiseMode = "physical"
+    """How a level becomes metres: ``"physical"``, ``"range"`` or ``"relative"``
+    (:mod:`imitation_env.noise`)."""
+    reward: str = "verdict"
+    """``"verdict"`` (the paper's signal), ``"similarity"`` or ``"discrimination"``."""
+    pairing: str = "random"
+    """``"random"``: the paper's random pair every game; ``"fixed"`` (two agents only):
+    ``agent_0`` always initiates, ``agent_1`` always imitates."""
+    obs_type: str = "dict"
+    """``"dict"`` (the paper's interface) or ``"flat"`` (one ``Box`` for MARL libraries)."""
+    action_type: str = "metres"
+    """``"metres"`` (the action box) or ``"normalized"`` (``Box(-1, 1)``, clipped)."""
+    frame: str | None = None
+    """The flat trajectory's frame, ``"action"`` or ``"camera"`` (``obs_type="flat"`` only);
+    None: ``"action"`` when calibrated, else ``"camera"``."""
+    max_cycles: int | None = None
+    """Truncate after this many steps (>= 1), or None: ``num_games`` alone ends the episode."""
+
+    def __post_init__(self) -> None:
+        for name, value in self._checked().items():
+            object.__setattr__(self, name, value)
+
+    def _checked(self) -> dict[str, Any]:
+        """Every field checked and normalised; raises before anything is stored."""
+        optional_frame = self.frame
+        result = {
+            "num_agents": checks.integer("num_agents", self.num_agents, 2, MAX_NUM_AGENTS),
+            "feedback": checks.boolean("feedback", self.feedback),
+            "calibrated": checks.boolean("calibrated", self.calibrated),
+            "num_games": checks.integer("num_games", self.num_games, 1),
+            "num_samples": checks.integer("num_samples (T)", self.num_samples, 2, MAX_NUM_SAMPLES),
+            "execution_noise": checks.number("execution_noise", self.execution_noise, 0.0),
+            "observation_noise": checks.number("observation_noise", self.observation_noise, 0.0),
+            "noise_mode": checks.choice("noise_mode", self.noise_mode, NOISE_MODES),
+            "reward": checks.choice("reward", self.reward, REWARDS),
+            "pairing": checks.choice("pairing", self.pairing, PAIRINGS),
+            "obs_type": checks.choice("obs_type", self.obs_type, OBS_TYPES),
+            "action_type": checks.choice("action_type", self.action_type, ACTION_TYPES),
+            "frame": None
+            if optional_frame is None
+            else checks.choice("frame", optional_frame, FRAMES),
+            "max_cycles": None
+            if self.max_cycles is None
+            else checks.integer("max_cycles", self.max_cycles, 1),
+        }
+        if result["pairing"] == "fixed" and result["num_agents"] != 2:
+            raise ValueError(f'pairing="fixed" needs num_agents=2, got {result["num_agents"]}')
+        if result["frame"] is not None and result["obs_type"] != "flat":
+            raise ValueError(
+                f'frame applies to obs_type="flat" only, got frame={result["frame"]!r}'
+            )
+        if result["frame"] == "action" and not result["calibrated"]:
+            raise ValueError(
+                'frame="action" needs calibrated=True (an uncalibrated agent cannot map what it '
+                'sees to its action frame); use frame="camera"'
+            )
+        return result
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Return the names of the settings, in the order of the environments' signatures."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> GameConfig:
+        """Return the config of these keyword arguments (the rest default).
+
+        An unknown name raises ``TypeError`` listing the valid ones (a dataclass's own error
+        does not list them).
+        """
+        unknown = sorted(set(kwargs) - set(cls.field_names()))
+        if unknown:
+            raise TypeError(
+                f"unknown argument(s) {unknown}; expected some of {list(cls.field_names())}"
+            )
+        return cls(**kwargs)
+
+    def replace(self, **changes: Any) -> GameConfig:
+        """Return a checked copy with ``changes`` (unknown names raise ``TypeError``)."""
+        unknown = sorted(set(changes) - set(self.field_names()))
+        if unknown:
+            raise TypeError(
+                f"unknown argument(s) {unknown}; expected some of {list(self.field_names())}"
+            )
+        return replace(self, **changes)
+
+    def as_kwargs(self) -> dict[str, Any]:
+        """Return the settings as a dict of keyword arguments (plain values, JSON-ready)."""
+        return asdict(self)
+
+
+def checked_arguments(**arguments: Any) -> dict[str, Any]:
+    """Return the given environment arguments checked and normalised to plain Python values.
+
+    The arguments not given take their defaults for the checks that relate fields (``frame``
+    with ``obs_type``, ...). Raises as :class:`GameConfig` does; it changes nothing.
+    """
+    config = GameConfig.from_kwargs(**arguments)
+    return {name: getattr(config, name) for name in arguments}
+
+
+def checked_seed(seed: Any) -> int | None:
+    """Return a reset seed as an int (or None); TypeError/ValueError unless an integer >= 0.
+
+    Any integral type is accepted (numpy integers included), a bool is not.
+    """
+    return None if seed is None else checks.integer("seed", seed, 0)

@@ -1,0 +1,471 @@
+"""The game itself, shared by the AEC and the parallel environment: phases, turns, what is seen.
+
+:class:`Game` holds one episode of the protocol that :mod:`imitation_env.imitation_game_v0`
+specifies: it draws the pairs, executes and observes the motions through the agents' bodies,
+computes the rewards, and encodes the observations and the global state. The PettingZoo classes
+(:mod:`~imitation_env.imitation_game.aec`, :mod:`~imitation_env.imitation_game.parallel`) only
+turn its steps into their APIs.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+
+from imitation_env import dtw
+from imitation_env.body import ACTION_SIZE, Body
+from imitation_env.flat import OBSERVATION_LIMIT, RoleCodec
+from imitation_env.imitation_game.actions import ActionReader, action_bounds
+from imitation_env.imitation_game.config import GameConfig, checked_seed
+from imitation_env.motions import RecentDemonstrations, same_motion_threshold
+from imitation_env.noise import Noise
+from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict
+from imitation_env.robot import Arm
+from imitation_env.seeding import child_seed
+from imitation_env.vision import OBSERVATION_BOUND, Camera
+
+__all__ = ["Game", "GameReadouts", "GameRecord"]
+
+
+# Module-level aliases of the phases the step path compares against (enum attribute lookups cost
+# more than the comparisons themselves); the members are singletons, so ``is`` is exact.
+_IDLE, _DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK = (
+    Phase.IDLE,
+    Phase.DEMONSTRATE,
+    Phase.IMITATE,
+    Phase.JUDGE,
+    Phase.FEEDBACK,
+)
+_CAMERA_TRANSLATION = 0.5  # metres: how far a random camera's origin may sit from the world's
+
+
+def _verdict(success: bool) -> Verdict:
+    """Return the verdict observation of a judged game."""
+    return Verdict.SUCCESS if success else Verdict.FAILURE
+
+
+@dataclass
+class GameRecord:
+    """What happened in one game, world frame unless said otherwise (None: not happened yet).
+
+    ``env.unwrapped.current_game()`` returns a copy of the game being played.
+    """
+
+    index: int
+    initiator: str
+    imitator: str
+    motion: np.ndarray | None = None  # commanded by the initiator, (6,) metres, action frame
+    demonstration: np.ndarray | None = None  # executed by the initiator, (T, 3) world
+    imitation: np.ndarray | None = None  # executed by the imitator, (T, 3) world
+    o1: np.ndarray | None = None  # the demonstration in the imitator's camera frame
+    o2: np.ndarray | None = None  # the imitation in the initiator's camera frame
+    distance: float = float("nan")
+    success: bool | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def info(self) -> dict[str, Any]:
+        return {
+            "game": self.index,
+            "initiator": self.initiator,
+            "imitator": self.imitator,
+            "success": bool(self.success),
+            "distance": float(self.distance),
+            **self.extra,
+        }
+
+
+def _recorded(value: np.ndarray | None, what: str, phase: Phase) -> np.ndarray:
+    """Return ``value``, what an earlier phase of this game recorded; RuntimeError if it did not."""
+    if value is None:
+        raise RuntimeError(f"phase {phase.name} needs the game's {what}, which was never recorded")
+    return value
+
+
+class Game:
+    """One episode of the imitation game (see :mod:`imitation_env.imitation_game_v0`)."""
+
+    def __init__(self, config: GameConfig) -> None:
+        if not isinstance(config, GameConfig):
+            raise TypeError(f"config must be a GameConfig, got {type(config).__name__}")
+        self.config = config
+        self.num_agents = config.num_agents
+        self.feedback = config.feedback
+        self.calibrated = config.calibrated
+        self.num_games = config.num_games
+        self.num_samples = config.num_samples
+        self.reward = config.reward
+        self.pairing = config.pairing
+        self.execution_noise = Noise(config.execution_noise, config.noise_mode)
+        self.observation_noise = Noise(config.observation_noise, config.noise_mode)
+        # the discrimination reward's same-motion threshold (m), tied to the execution noise
+        self.motion_threshold = (
+            same_motion_threshold(self.execution_noise, self.num_samples)
+            if self.reward == "discrimination"
+            else None
+        )
+        self.recent: dict[str, RecentDemonstrations] = {}
+        self.agents = [f"agent_{i}" for i in range(self.num_agents)]
+        self._agent_names = frozenset(self.agents)
+        self.arm = Arm()
+        self.observation_space: spaces.Dict | spaces.Box = spaces.Dict(
+            {
+                "phase": spaces.Discrete(len(Phase)),
+                "trajectory": spaces.Box(
+                    -OBSERVATION_BOUND, OBSERVATION_BOUND, (self.num_samples, 3), dtype=np.float32
+                ),
+                "verdict": spaces.Discrete(len(Verdict)),
+            }
+        )
+        self._zeros = np.zeros((self.num_samples, 3), dtype=np.float32)
+        self.obs_type = config.obs_type
+        self.action_type = config.action_type
+        self.max_cycles = config.max_cycles
+        # A step limit no episode reaches stands for "no max_cycles": one comparison either way.
+        self.step_limit = np.iinfo(np.int64).max if self.max_cycles is None else self.max_cycles
+        self.steps = 0
+        frame = config.frame
+        self.frame = frame if frame is not None else ("action" if self.calibrated else "camera")
+        # One codec for every agent: the env passes each agent's remembered motion explicitly.
+        metres_space = spaces.Box(*action_bounds(self.arm), dtype=np.float32)
+        self.codec = RoleCodec("any", self.num_samples, metres_space, self.frame)
+        self.actions = ActionReader(self.action_type, self.codec, self._phase_name)
+        self.action_space = self.actions.space
+        self.metres_space = metres_space
+        # What an agent observes and how its action is read, bound once for the env's modes so
+        # that the default (Dict, metres) path keeps its one method call.
+        self.observe: Callable[[str], dict[str, Any] | np.ndarray] = self.observation
+        self.game_action: Callable[[str, Any], np.ndarray] = self.actions.read
+        if self.obs_type == "flat":
+            self.observation_space = self.codec.observation_space
+            self.observe = self.flat_observation
+        # Unseeded until a reset with a seed: a reset without one keeps drawing from this stream.
+        self.np_random: np.random.Generator = seeding.np_random(None)[0]
+        self.bodies: dict[str, Body] = {}
+        self.phase = Phase.IDLE
+        self.record: GameRecord | None = None
+        self.last_record: GameRecord | None = None
+        self.games_played = 0
+        # The agent whose action the current phase reads (the imitator in FEEDBACK); None when
+        # nobody acts (before the first reset, once the episode is over). Kept up to date by
+        # reset and advance, the only places that change the phase, the game or the counts: it is
+        # read several times a step.
+        self.acting_agent: str | None = None
+
+    def _phase_name(self, agent: str) -> str:
+        """The phase ``agent`` is in, by name, for error messages."""
+        return self.phase.name if agent == self.acting_agent else "IDLE"
+
+    # -- episode ---------------------------------------------------------------------------------
+
+    def reset(self, seed: int | None, options: Mapping[str, Any] | None = None) -> None:
+        """Draw the cameras and the bodies' streams from ``seed`` and start the first game.
+
+        A bad ``seed`` or ``options`` raises before anything changes (see :func:`checked_seed`).
+        """
+        seed = checked_seed(seed)
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
+        if seed is not None:
+            self.np_random, _ = seeding.np_random(seed)
+        rng = self.np_random
+        self.bodies = {}
+        for agent in self.agents:
+            camera = Camera.random(rng, max_translation=_CAMERA_TRANSLATION)
+            body_rng = np.random.default_rng(child_seed(rng))
+            self.bodies[agent] = Body(
+                self.arm,
+                camera,
+                self.num_samples,
+                self.execution_noise,
+                self.observation_noise,
+                self.calibrated,
+                body_rng,
+            )
+        if self.motion_threshold is not None:
+            self.recent = {a: RecentDemonstrations(self.motion_threshold) for a in self.agents}
+        self.games_played = 0
+        self.steps = 0
+        self.record = self.last_record = None
+        self._start_game()
+        self._update_turn()
+
+    @property
+    def over(self) -> bool:
+        """Whether the episode is over: ``num_games`` games played or ``max_cycles`` steps taken."""
+        return self.games_played >= self.num_games or self.steps >= self.step_limit
+
+    def _start_game(self) -> None:
+        if self.pairing == "fixed":
+            initiator, imitator = 0, 1
+        else:
+            # Two uniform doubles scaled to the sizes (an ordered pair of different agents, uniform
+            # up to 2**-53): a fraction of the cost of rng.choice(n, 2, replace=False).
+            n = self.num_agents
+            first, second = self.np_random.random(2).tolist()
+            initiator = min(int(first * n), n - 1)
+            imitator = min(int(second * (n - 1)), n - 2)
+            imitator += imitator >= initiator
+        self.record = GameRecord(self.games_played, self.agents[initiator], self.agents[imitator])
+        self.phase = Phase.DEMONSTRATE
+
+    # -- turns -----------------------------------------------------------------------------------
+
+    def playing(self) -> GameRecord:
+        """Return the record of the game being played; RuntimeError before the first reset."""
+        if self.record is None:
+            raise RuntimeError("no game is being played: call reset() first")
+        return self.record
+
+    def _update_turn(self) -> None:
+        record = self.record
+        if record is None or self.games_played >= self.num_games or self.steps >= self.step_limit:
+            self.acting_agent = None
+        elif self.phase is _DEMONSTRATE or self.phase is _JUDGE:
+            self.acting_agent = record.initiator
+        else:
+            self.acting_agent = record.imitator
+
+    @property
+    def actor(self) -> str:
+        """The acting agent of the game being played; RuntimeError once the episode is over."""
+        agent = self.acting_agent
+        if agent is None:
+            raise RuntimeError(
+                "no agent acts now: the episode is over (or the env was never reset)"
+            )
+        return agent
+
+    def observation(self, agent: str) -> dict[str, Any]:
+        """Return what ``agent`` observes now (see imitation_env.imitation_game_v0)."""
+        acting = self.acting_agent
+        if agent != acting or acting is None:  # None: the episode is over, nobody acts
+            if not isinstance(agent, str) or agent not in self._agent_names:
+                raise ValueError(f"unknown agent {agent!r}; the agents are {self.agents}")
+            return {"phase": 0, "trajectory": self._zeros.copy(), "verdict": 0}  # IDLE
+        record = self.playing()
+        phase = self.phase
+        trajectory = self._zeros
+        verdict = 0  # Verdict.NONE
+        if phase is _IMITATE:
+            trajectory = _recorded(record.o1, "O1", phase)
+        elif phase is _JUDGE:
+            trajectory = _recorded(record.o2, "O2", phase)
+        elif phase is _FEEDBACK:
+            verdict = 2 if record.success else 1  # Verdict.SUCCESS, Verdict.FAILURE
+        return {"phase": int(phase), "trajectory": trajectory.copy(), "verdict": verdict}
+
+    def flat_observation(self, agent: str) -> np.ndarray:
+        """Return ``agent``'s flat observation (``obs_type="flat"``, see imitation_env.imitation_game_v0)."""
+        observation = self.observation(agent)
+        demonstrated = None
+        if observation["phase"] == _JUDGE:
+            # the judge's own commanded motion, normalised
+            motion = _recorded(self.playing().motion, "motion", _JUDGE)
+            demonstrated = self.codec.normalise_points(motion.reshape(2, 3)).ravel()
+        return self.codec.encode(observation, self.bodies[agent], demonstrated)
+
+    def state(self) -> np.ndarray:
+        """Return the global state (float32, in ``state_space``; see imitation_env.imitation_game_v0)."""
+        n, record = self.num_agents, self.record
+        state = np.zeros(self.state_space.shape, dtype=np.float64)
+        phase = _IDLE if self.over else self.phase
+        state[int(phase)] = 1.0
+        at = len(Phase)
+        if record is not None:
+            state[at + self.agents.index(record.initiator)] = 1.0
+            state[at + n + self.agents.index(record.imitator)] = 1.0
+        at += 2 * n
+        judged = record if record is not None and record.success is not None else self.last_record
+        verdict = Verdict.NONE if judged is None else _verdict(bool(judged.success))
+        state[at + int(verdict)] = 1.0
+        at += len(Verdict)
+        elapsed = self.games_played / self.num_games
+        if self.max_cycles is not None:
+            elapsed = max(elapsed, self.steps / self.max_cycles)
+        state[at] = elapsed
+        at += 1
+        normalise = self.codec.normalise_points
+        if record is not None and record.motion is not None:
+            state[at : at + ACTION_SIZE] = normalise(record.motion.reshape(2, 3)).ravel()
+        at += ACTION_SIZE
+        size = 3 * self.num_samples
+        for trajectory in (
+            None if record is None else record.demonstration,
+            None if record is None else record.imitation,
+        ):
+            if trajectory is not None:
+                state[at : at + size] = normalise(trajectory).ravel()
+            at += size
+        return np.clip(state, self.state_space.low, self.state_space.high).astype(np.float32)
+
+    @functools.cached_property
+    def state_space(self) -> spaces.Box:
+        """The ``Box`` of :meth:`state`: one-hots and progress in [0, 1], the rest in [-L, L].
+
+        Built when first read: gymnasium formats a ``Box``'s bounds when it is made, milliseconds
+        for this one (hundreds of values, not all equal), and most environments never read it."""
+        flags = len(Phase) + 2 * self.num_agents + len(Verdict) + 1
+        size = flags + ACTION_SIZE + 6 * self.num_samples
+        low = np.full(size, -OBSERVATION_LIMIT, dtype=np.float32)
+        high = np.full(size, OBSERVATION_LIMIT, dtype=np.float32)
+        low[:flags], high[:flags] = 0.0, 1.0
+        return spaces.Box(low, high, dtype=np.float32)
+
+    def advance(self, action: np.ndarray) -> tuple[dict[str, float], dict[str, Any] | None]:
+        """Apply the acting agent's (checked) action; return the rewards and the finished game's info.
+
+        The info is ``None`` unless this action ended a game.
+        """
+        record = self.playing()
+        rewards = dict.fromkeys(self.agents, 0.0)
+        phase = self.phase
+        finished = None
+        self.steps += 1
+        if phase is _DEMONSTRATE:
+            record.motion = action[:ACTION_SIZE]
+            # One fused call: the initiator's execution (game stream) and the imitator's view.
+            record.demonstration, record.o1 = self.bodies[record.initiator].perform(
+                action[:ACTION_SIZE], self.bodies[record.imitator], self.np_random
+            )
+            self.phase = _IMITATE
+        elif phase is _IMITATE:
+            record.imitation, record.o2 = self.bodies[record.imitator].perform(
+                action[:ACTION_SIZE], self.bodies[record.initiator], self.np_random
+            )
+            demonstration = _recorded(record.demonstration, "demonstration", phase)
+            record.distance = dtw.distance(demonstration, record.imitation)
+            if self.reward == "similarity":
+                rewards[record.initiator] = rewards[record.imitator] = -record.distance
+            elif self.reward == "discrimination":
+                verdict = self.recent[record.initiator].judge(demonstration, record.imitation)
+                record.extra = {"ground_truth": verdict.success, "bits": verdict.bits}
+                rewards[record.initiator] = rewards[record.imitator] = verdict.bits
+            self.phase = _JUDGE
+        elif phase is _JUDGE:
+            record.success = bool(action[VERDICT_INDEX] > 0)
+            if self.reward == "verdict":
+                rewards[record.initiator] = rewards[record.imitator] = float(record.success)
+            if self.feedback:
+                self.phase = _FEEDBACK
+            else:
+                finished = self._end_game(record)
+        else:  # FEEDBACK: the imitator has observed the verdict; its action is ignored
+            finished = self._end_game(record)
+        self._update_turn()
+        return rewards, finished
+
+    def _end_game(self, record: GameRecord) -> dict[str, Any]:
+        info = record.info()
+        self.last_record = record
+        self.games_played += 1
+        if self.over:
+            self.phase = _IDLE
+        else:
+            self._start_game()
+        return info
+
+    # -- rendering -------------------------------------------------------------------------------
+
+    def render_frame(self) -> np.ndarray:
+        """Return an RGB picture (H, W, 3) uint8 of the arm and of the latest game's trajectories."""
+        # Imported here, not at the top: it loads matplotlib, which an env that never renders
+        # (every training and reproduction run) does not need.
+        from imitation_env.rendering import render_game
+
+        record = self.record
+        if record is None or record.demonstration is None:
+            record = self.last_record  # between games: show the one just played
+        if record is None or record.demonstration is None:
+            return render_game(self.arm, None, None, None, title="no game played yet")
+        latest = record.imitation if record.imitation is not None else record.demonstration
+        verdict = (
+            "" if record.success is None else (" (success)" if record.success else " (failure)")
+        )
+        title = f"game {record.index}: {record.initiator} demonstrates, {record.imitator} imitates"
+        joints = self.arm.inverse_kinematics(latest[-1])
+        return render_game(
+            self.arm, joints, record.demonstration, record.imitation, title=title + verdict
+        )
+
+
+class GameReadouts:
+    """Read-only views of the game, shared by the AEC and the parallel environment."""
+
+    game: Game
+
+    @property
+    def arm(self) -> Arm:
+        """The arm every agent has (the bodies differ in their cameras and streams, not their arms)."""
+        return self.game.arm
+
+    @property
+    def feedback(self) -> bool:
+        """Whether the imitator observes the verdict (the game of section 3) or not (section 5.2)."""
+        return self.game.feedback
+
+    @property
+    def calibrated(self) -> bool:
+        """Whether every agent knows its camera's transform (``Body.to_action_frame``)."""
+        return self.game.calibrated
+
+    @property
+    def num_samples(self) -> int:
+        """T, the number of samples of every trajectory and observation."""
+        return self.game.num_samples
+
+    @property
+    def num_games(self) -> int:
+        """The number of games of an episode."""
+        return self.game.num_games
+
+    # Not named ``max_cycles``: PettingZoo's ``parallel_api_test`` assigns ``env.max_cycles =
+    # num_cycles`` before it runs, which a read-only property refuses (AttributeError), and a
+    # writable one would let that assignment change the limit of a running episode.
+    @property
+    def cycle_limit(self) -> int | None:
+        """The constructor's ``max_cycles``: the steps after which every agent is truncated, or None."""
+        return self.game.max_cycles
+
+    @property
+    def games_played(self) -> int:
+        """The number of games finished in this episode."""
+        return self.game.games_played
+
+    @property
+    def phase(self) -> Phase:
+        """The phase of the game being played (``IDLE`` once the episode is over)."""
+        return self.game.phase
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The game's own random stream (pairs, noise draws), as Gymnasium envs expose theirs."""
+        return self.game.np_random
+
+    @property
+    def execution_noise(self) -> Noise:
+        """The execution noise of every agent's arm."""
+        return self.game.execution_noise
+
+    @property
+    def observation_noise(self) -> Noise:
+        """The observation noise of every agent's camera."""
+        return self.game.observation_noise
+
+    def current_game(self) -> GameRecord:
+        """Return a copy of the record of the game being played; RuntimeError before a reset."""
+        return replace(self.game.playing())
+
+    @property
+    def state_space(self) -> spaces.Box:
+        """The ``Box`` of :meth:`state` (see imitation_env.imitation_game_v0)."""
+        return self.game.state_space
+
+    def state(self) -> np.ndarray:
+        """Return the global state for centralised critics (float32, see imitation_env.imitation_game_v0)."""
+        return self.game.state()
