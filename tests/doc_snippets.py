@@ -1,7 +1,7 @@
 """What the snippet tests share: the code blocks of a Markdown file, and running one as a user would.
 
 Used by ``test_docs_snippets.py`` (every block of README.md and docs/) and ``test_marl_agilerl.py``
-(the README's AgileRL block, in a virtual environment of its own).
+(the AgileRL block of docs/MARL.md, in a virtual environment of its own).
 """
 
 from __future__ import annotations

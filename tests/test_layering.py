@@ -248,13 +248,12 @@ def test_nothing_reads_another_modules_privates() -> None:
 
 
 def _design_rows() -> list[str]:
-    """The paths in the first column of the README's Design table, in order."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text.split("\n## Design\n", 1)[1].split("\n## ", 1)[0]
-    return re.findall(r"^\| `([^`]+)` \|", section, flags=re.MULTILINE)
+    """The paths in the first column of the table of docs/DESIGN.md, in order."""
+    text = (ROOT / "docs" / "DESIGN.md").read_text(encoding="utf-8")
+    return re.findall(r"^\| `([^`]+)` \|", text, flags=re.MULTILINE)
 
 
-def test_the_readme_design_table_names_every_module_and_subpackage() -> None:
+def test_the_design_table_names_every_module_and_subpackage() -> None:
     rows = _design_rows()
     package = ROOT / "imitation_env"
     tree = [
@@ -269,7 +268,7 @@ def test_the_readme_design_table_names_every_module_and_subpackage() -> None:
 
 
 def test_imitation_env_modules_import_only_the_rows_above_them() -> None:
-    """Data flows down the README's Design table: a module imports only modules listed above it."""
+    """Data flows down the design table (docs/DESIGN.md): a module imports only modules listed above it."""
     order = [row.removesuffix("/").removesuffix(".py").replace("/", ".") for row in _design_rows()]
     order = [name for name in order if name.startswith("imitation_env.")]
     offenders = []
@@ -295,7 +294,7 @@ SHIPPED = ("*.py", "*.md", "*.toml", "*.yaml", "*.yml", "*.json", "*.cfg", "*.tx
 
 def test_the_repository_stands_alone() -> None:
     """No shipped file points outside the repository: no sibling folder, no machine path, no tracker."""
-    skip = {".git", ".venv", ".venv-agilerl", "results", "build", "dist", "node_modules"}
+    skip = {".git", ".venv", ".venv-agilerl", "results", "build", "dist", "node_modules", "site"}
     offenders = [
         f"{path.relative_to(ROOT)}:{number}"
         for pattern in SHIPPED

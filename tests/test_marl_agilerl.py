@@ -1,4 +1,4 @@
-"""AgileRL: the README's AgileRL block, and PettingZoo's tests under the PettingZoo AgileRL pins.
+"""AgileRL: the AgileRL block of docs/MARL.md, and PettingZoo's tests under the PettingZoo AgileRL pins.
 
 AgileRL pins PettingZoo < 1.27, so it lives in a virtual environment of its own (``.ci/run`` makes
 ``.venv-agilerl`` and runs this file there); elsewhere the tests are skipped.
@@ -20,17 +20,16 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-def _readme_block(library: str) -> str:
-    """The README's python block that imports ``library``."""
-    blocks = [
-        code for _, code, _ in markdown_blocks(ROOT / "README.md") if f"from {library}" in code
-    ]
-    assert len(blocks) == 1, f"expected one README block importing {library}, got {len(blocks)}"
+def _marl_block(library: str) -> str:
+    """The python block of docs/MARL.md that imports ``library``."""
+    document = ROOT / "docs" / "MARL.md"
+    blocks = [code for _, code, _ in markdown_blocks(document) if f"from {library}" in code]
+    assert len(blocks) == 1, f"expected one block importing {library}, got {len(blocks)}"
     return blocks[0]
 
 
-def test_the_readme_agilerl_block_runs():
-    result = run_python(_readme_block("agilerl"))
+def test_the_documented_agilerl_block_runs():
+    result = run_python(_marl_block("agilerl"))
     assert result.returncode == 0, result.stderr
 
 

@@ -2,7 +2,7 @@
 
 One test per library (slow tier): construct the env through the library's PettingZoo wrapper, run
 the library's checker where it has one, then step a few hundred steps with random actions and with
-the library's freshly initialised (untrained) policy. The README's snippets (``test_docs_snippets``)
+the library's freshly initialised (untrained) policy. The snippets of docs/MARL.md (``test_docs_snippets``)
 show the same roads as a user writes them; these tests pin the checkers and the random half.
 AgileRL needs a virtual environment of its own (``test_marl_agilerl.py``).
 """
