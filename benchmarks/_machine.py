@@ -28,10 +28,8 @@ def cpu_model() -> str:
 def yardstick(repeats: int = 5) -> float:
     """Return the median CPU seconds of a fixed pure-Python loop (3 million multiply-adds).
 
-    A shared virtual machine's own speed moves by more than a code change does: on the same 2 cores
-    this loop took 0.13-0.20 s in one hour and 0.23-0.39 s in another, and from one second to the
-    next it moved by up to 2x (0.12-0.26 s in 15 readings over 25 s, each followed by a fig6 run of
-    1.09-1.59 CPU s; correlation 0.7). Printed at the start and the end of every benchmark, it says
+    A shared virtual machine's own speed moves by more than a code change does (docs/PERFORMANCE.md
+    gives the readings). Printed at the start and the end of every benchmark, it says
     roughly how fast the hour was, so that wall-clock readings of different hours can be compared;
     the ratios a benchmark measures within one run, contenders interleaved, need no such correction.
     """

@@ -75,7 +75,7 @@ Search = Callable[[np.ndarray], tuple[int, float]]
 
 
 def make_body(seed: int, num_samples: int) -> Body:
-    """One calibrated agent's body with the game's default noise (5 %, range mode)."""
+    """One calibrated agent's body with the game's default noise (5 %, physical mode)."""
     rng = np.random.default_rng(seed)
     return Body(
         arm=Arm(),

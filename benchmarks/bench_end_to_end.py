@@ -2,8 +2,8 @@
 
 Run by hand, not in CI (it wants a quiet machine)::
 
-    python benchmarks/bench_end_to_end.py                       # about 3 minutes
-    python benchmarks/bench_end_to_end.py --quick               # about 1 minute
+    python benchmarks/bench_end_to_end.py                       # every section
+    python benchmarks/bench_end_to_end.py --quick               # a smoke run
     python benchmarks/bench_end_to_end.py --baseline OLD        # before/after against a checkout
     python benchmarks/bench_end_to_end.py --profile             # the profile split (needs py-spy)
     python benchmarks/bench_end_to_end.py --reproduce quick     # also time `imitation-game reproduce`

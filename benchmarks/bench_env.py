@@ -5,7 +5,7 @@ same process. The random actions are drawn from each action space before the clo
 of 1024 per agent), so that the rate is the environment's, not that of gymnasium's samplers
 (sampling a 7-D Box costs more than a whole rps_v2 step). Run by hand::
 
-    python benchmarks/bench_env.py            # about 35 s
+    python benchmarks/bench_env.py            # every table
     python benchmarks/bench_env.py --quick    # a few seconds
 
 Measured, in rounds: each round steps every environment for the same number of steps, in an order

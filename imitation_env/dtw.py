@@ -135,8 +135,8 @@ _NOT_FINITE = -2  # index returned by the kernels when an input holds NaN or inf
 def _all_finite(x):
     # x * 0 is 0 for a finite x and NaN for NaN or inf; a sum of zeros and NaNs is NaN iff any NaN is
     # present, whatever the order, so reassociation (which vectorises the loop) cannot change it.
-    # In the array's own precision: float32 prototypes are checked 16 lanes at a time, not 8
-    # (13.1 -> 8.7 us for K = 1000, T = 50: the speed of one read of the array).
+    # In the array's own precision: float32 prototypes are checked 16 lanes at a time, not 8, at
+    # the speed of one read of the array (benchmarks/bench_dtw.py measures it).
     flat = x.reshape(-1)
     zero = flat.dtype.type(0)
     s = zero
@@ -184,7 +184,7 @@ def _dtw_diag(qs, n_, rb, m_, limit, allow_equal, d0, d1, d2):
     ``allow_equal``: a result equal to ``limit`` still counts (the candidate would win the tie).
     """
     # Unsigned indices: numba emits negative-index wrap-around code for signed ones, which keeps
-    # LLVM from vectorising the diagonal loop (5x slower). Every index below is provably >= 0, and
+    # LLVM from vectorising the diagonal loop. Every index below is provably >= 0, and
     # no literal enters the index arithmetic (int64 with uint64 would give float64 in numba).
     n = _U(n_)
     m = _U(m_)
@@ -400,7 +400,7 @@ def nearest_squared(q, protos, bound):
     # Corner layers (front and back, disjoint when 2 r <= min(n, m)) used by stages 2 and 3.
     r = min(3, n // 2, m // 2)
 
-    # Few allocations (about 30 ns each): small work arrays are rows of one array.
+    # Few allocations: small work arrays are rows of one array.
     qs = np.empty((3, n))
     _soa(q, qs)
     q3 = q.reshape((1, n, 3))

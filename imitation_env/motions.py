@@ -171,7 +171,7 @@ class RecentDemonstrations:
         m = np.asarray(imitation, dtype=np.float64)
         h = len(self._trajectories)
         # One distance at a time: at most 2 x 32 small DTWs per game, for which the threads of
-        # dtw.pairwise cost far more than they save (20x slower on a busy 2-core machine).
+        # dtw.pairwise cost far more than they save.
         to_past = np.array(
             [[dtw.distance(x, past) for past in self._trajectories] for x in (d, m)]
         ).reshape(2, h)

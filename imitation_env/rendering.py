@@ -19,7 +19,7 @@ with equal scale on the three axes, so that successive frames are comparable.
 
 Matplotlib's Agg backend through ``matplotlib.figure.Figure`` and ``FigureCanvasAgg``: no pyplot,
 so no global figure registry, no GUI, and nothing left open between calls (the figure is cleared
-and dropped at the end of every call). A call takes of the order of 0.1 s.
+and dropped at the end of every call).
 """
 
 from __future__ import annotations

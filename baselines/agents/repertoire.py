@@ -57,7 +57,7 @@ ORIGINS = ("empty", "random", "failure", "other")
 
 
 # -- kernels: the per-game bookkeeping of small arrays, one numba call each instead of several numpy
-# calls (each about a microsecond whatever the size).
+# calls, whose fixed cost dominates on arrays this small.
 
 
 @numba.njit(cache=True)

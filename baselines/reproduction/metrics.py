@@ -250,8 +250,7 @@ def category_variance(population: Sequence[ArrayLike], distance: Distance | None
 
 _SEARCH_AFRESH = 16
 """Pairs of sets with at most this many pairs of categories are searched afresh: reusing the last
-call's searches costs more numpy calls than the few DTWs it saves (a 2 x 2 pair: 66 us against
-34 us for both directions; 4 x 4: 66 against 61; 10 x 10: 82 against 211)."""
+call's searches costs more numpy calls than the few DTWs it saves."""
 
 
 class _Search(NamedTuple):

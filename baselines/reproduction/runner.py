@@ -149,8 +149,8 @@ def play_run(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
 def warm_up(runs: Sequence[Run], progress: bool = True) -> None:
     """Play one block of each experiment of ``runs`` in this process (nothing is stored).
 
-    The first use of numba's kernels compiles them into its on-disk cache (about a minute, once per
-    machine and version); the workers of the pool then load them instead of each compiling them.
+    The first use of numba's kernels compiles them into its on-disk cache (once per machine and
+    version); the workers of the pool then load them instead of each compiling them.
     With ``progress``, says so on stderr (and, after two seconds, that the kernels are compiling).
     """
     start = time.perf_counter()
