@@ -2,7 +2,7 @@
 
 Run by hand, not in CI (it takes a few minutes and wants a quiet machine)::
 
-    python benchmarks/bench_dtw.py            # full table (what docs/PERFORMANCE.md reports)
+    python benchmarks/bench_dtw.py            # full table (its readings: benchmarks/results/dtw-*.json)
     python benchmarks/bench_dtw.py --quick    # smoke run: K in {10, 350}, T = 50, a few seconds
 
 Every ratio is measured in the same run, on the same data, by the same clock (``time.perf_counter``,
