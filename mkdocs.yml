@@ -28,6 +28,8 @@ plugins:
         python:
           paths: ["."]
           options:
+            extensions:
+              - tools/griffe_sphinx_roles.py:SphinxRoles  # Sphinx roles as Markdown code
             # The docstrings are prose (reStructuredText-flavoured), not Google/NumPy sections:
             # render them as written, so that no section parser guesses at them.
             docstring_style: null
