@@ -4,7 +4,7 @@
 the environment's PettingZoo loop, in parallel (:mod:`baselines.reproduction.runner`), writes ``blocks.csv``,
 ``summary.json`` and the figures into ``--out`` and prints the paper's numbers beside ours::
 
-    imitation-game reproduce --quick                 # a minute or two on 2 cores
+    imitation-game reproduce --quick                 # the reduced runs (README, "Set-up")
     imitation-game reproduce --out results/paper     # the paper's run counts (10, 10, 100, 10)
     imitation-game reproduce --experiments fig2 fig4 --runs 3 --games 4000 --jobs 2
     imitation-game reproduce --set noise_mode=relative --set shift_rate=0.3

@@ -162,8 +162,7 @@ def warm_up(runs: Sequence[Run], progress: bool = True) -> None:
     notice = threading.Timer(
         2.0,
         lambda: print(
-            "reproduce: compiling the numba kernels (once per machine and version, then cached; "
-            "about a minute) ...",
+            "reproduce: compiling the numba kernels (once per machine and version, then cached) ...",
             file=sys.stderr,
             flush=True,
         ),

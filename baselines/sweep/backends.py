@@ -199,7 +199,7 @@ def _worker(connection: Any, parent: int) -> None:
         except (EOFError, OSError):  # the driver is gone: nobody would store the result
             break
     # Everything this process made went to the driver, which waits for it to exit: skip the
-    # interpreter's teardown, about 0.4 s once numba's kernels are loaded.
+    # interpreter's teardown, which is slow once numba's kernels are loaded.
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(0)

@@ -308,8 +308,9 @@ class Game:
     def state_space(self) -> spaces.Box:
         """The ``Box`` of :meth:`state`: one-hots and progress in [0, 1], the rest in [-L, L].
 
-        Built when first read: gymnasium formats a ``Box``'s bounds when it is made, milliseconds
-        for this one (hundreds of values, not all equal), and most environments never read it."""
+        Built when first read: gymnasium formats a ``Box``'s bounds when it is made, which is
+        costly for one of hundreds of unequal values, and most environments never read it
+        (``benchmarks/bench_env.py``)."""
         flags = len(Phase) + 2 * self.num_agents + len(Verdict) + 1
         size = flags + ACTION_SIZE + 6 * self.num_samples
         low = np.full(size, -OBSERVATION_LIMIT, dtype=np.float32)
