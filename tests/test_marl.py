@@ -276,3 +276,74 @@ def test_a_measure_leaves_the_torch_thread_count_of_its_process_alone():
         env=env, capture_output=True, text=True, check=True,
     )  # fmt: skip
     assert done.stdout.split() == ["1", "2"], done.stdout + done.stderr
+
+
+class _Planted:
+    """An object whose unpickling would create the file ``path`` (a crafted checkpoint)."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def __reduce__(self):
+        return (open, (str(self.path), "w"))
+
+
+def test_a_crafted_checkpoint_is_refused_and_its_code_never_runs(tmp_path):
+    torch = pytest.importorskip("torch")
+    from baselines.rl.marl import load_population
+
+    marker = tmp_path / "ran"
+    path = tmp_path / "model.pt"
+    torch.save({"actor": _Planted(marker), "critic": {}, "config": {}}, path)
+    with pytest.raises(ValueError, match="not a population checkpoint"):
+        load_population(path)
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize(
+    "content",
+    [b"not a checkpoint", b"", {"actor": {}}, [1, 2], {"actor": 1, "critic": 2, "config": 3}],
+)
+def test_a_file_that_is_no_checkpoint_gets_a_clear_error(tmp_path, content):
+    torch = pytest.importorskip("torch")
+    from baselines.rl.marl import read_checkpoint
+
+    path = tmp_path / "model.pt"
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        torch.save(content, path)
+    with pytest.raises(ValueError, match=f"{path}: not a population checkpoint"):
+        read_checkpoint(path)
+
+
+def test_a_saved_checkpoint_reads_back_with_weights_only(tmp_path):
+    torch = pytest.importorskip("torch")
+    from dataclasses import asdict
+
+    from baselines.rl.marl import read_checkpoint, save
+
+    actor, critic = torch.nn.Linear(3, 2), torch.nn.Linear(4, 1)
+    config = MarlConfig(similarity_end=0.1, log_dir="runs")
+    saved = read_checkpoint(save(tmp_path / "model.pt", actor, critic, config))
+    assert saved["config"] == asdict(config)
+    assert MarlConfig(**saved["config"]) == config
+    torch.testing.assert_close(saved["actor"]["weight"], actor.state_dict()["weight"])
+    torch.testing.assert_close(saved["critic"]["bias"], critic.state_dict()["bias"])
+
+
+def test_logging_a_loss_does_not_warn_about_requires_grad():
+    torch = pytest.importorskip("torch")
+    import warnings
+
+    from baselines.rl.marl import scalar
+
+    loss = (torch.ones(3, requires_grad=True) * 2.0).sum()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        float(loss)
+    if not any("requires_grad" in str(w.message) for w in caught):
+        pytest.skip("this torch does not warn on float() of a tensor that requires grad")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert scalar(loss) == 6.0

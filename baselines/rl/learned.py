@@ -123,7 +123,14 @@ class SB3Policy(CodecPolicy):
         deterministic: bool = True,
         other_roles: Policy | None = None,
     ) -> SB3Policy:
-        """Load a model saved with ``model.save(path)`` (``algorithm``: an SB3 class name, on CPU)."""
+        """Return the policy of a model saved with ``model.save(path)`` (``algorithm``: an SB3 class
+        name, on CPU).
+
+        Load only files you made: Stable-Baselines3's ``.zip`` files hold pickled Python objects,
+        and loading one runs whatever code its author put in it. (The package's own checkpoints,
+        :func:`baselines.rl.marl.load_population`, hold tensors only and are loaded without
+        unpickling code.)
+        """
         import stable_baselines3
 
         algorithm_class = getattr(stable_baselines3, algorithm, None)

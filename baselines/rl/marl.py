@@ -48,7 +48,7 @@ torch, tensordict, TorchRL, Stable-Baselines3 and SuperSuit are imported when th
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -74,9 +74,11 @@ __all__ = [
     "make_env",
     "parallel_game",
     "population",
+    "read_checkpoint",
     "save",
     "sb3_model",
     "sb3_population",
+    "scalar",
     "seeded_vec_env",
     "spec_sizes",
     "train",
@@ -526,8 +528,8 @@ def train(
         if logger is not None:
             logger.add_scalar("train/bits_per_game", bits, frames)
             logger.add_scalar("train/distance", distance, frames)
-            logger.add_scalar("train/loss_critic", float(terms["loss_critic"]), frames)
-            logger.add_scalar("train/entropy", float(terms["entropy"]), frames)
+            logger.add_scalar("train/loss_critic", scalar(terms["loss_critic"]), frames)
+            logger.add_scalar("train/entropy", scalar(terms["entropy"]), frames)
         if on_batch is not None:
             began = time.perf_counter()
             on_batch(point, actor)
@@ -566,8 +568,18 @@ def population(actor: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
     return {f"agent_{i}": IntentPolicy(seat(i), config.intents) for i in range(config.agents)}
 
 
+def scalar(tensor: Any) -> float:
+    """Return a one-element tensor's value as a float, detached from its graph (a loss, for a log:
+    ``float()`` of a tensor that requires grad warns)."""
+    return float(tensor.detach().item())
+
+
 def save(path: Path, actor: Any, critic: Any, config: MarlConfig) -> Path:
-    """Write the actor's and critic's weights and ``config`` to ``path`` (``torch.save``)."""
+    """Write the actor's and critic's weights and ``config`` to ``path``; return ``path``.
+
+    ``torch.save`` of plain data only (state dicts of tensors, the config as a dict of numbers,
+    strings and None), so that :func:`load_population` reads it with ``weights_only=True``.
+    """
     import torch
 
     torch.save(
@@ -576,12 +588,43 @@ def save(path: Path, actor: Any, critic: Any, config: MarlConfig) -> Path:
     return path
 
 
-def load_population(path: str | Path) -> tuple[dict[str, IntentPolicy], MarlConfig]:
-    """Return the population (one :class:`IntentPolicy` per agent) saved at ``path``, and its config."""
+def read_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Return the data :func:`save` wrote to ``path``: ``actor``, ``critic`` and ``config``.
+
+    Read with ``torch.load(weights_only=True)``: tensors and plain containers only, never code
+    (a crafted pickle is refused, not run). Raises ValueError naming ``path`` for a file that is
+    not such a checkpoint, OSError if it cannot be read.
+    """
+    import pickle
+
     import torch
 
-    saved = torch.load(path, weights_only=False)
-    config = MarlConfig(**saved["config"])
+    try:
+        saved = torch.load(path, weights_only=True, map_location="cpu")
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, AttributeError) as error:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ValueError(
+            f"{path}: not a population checkpoint of baselines.rl.marl.save ({first})"
+        ) from None
+    fields = {"actor", "critic", "config"}
+    if not isinstance(saved, dict) or not fields <= set(saved):
+        raise ValueError(f"{path}: not a population checkpoint (no actor, critic and config)")
+    if not all(isinstance(saved[name], Mapping) for name in fields):
+        raise ValueError(f"{path}: not a population checkpoint (actor, critic, config not dicts)")
+    return saved
+
+
+def load_population(path: str | Path) -> tuple[dict[str, IntentPolicy], MarlConfig]:
+    """Return the population (one :class:`IntentPolicy` per agent) saved at ``path``, and its config.
+
+    The file is read by :func:`read_checkpoint` (no code in it is ever run); ValueError for a file
+    that is not a checkpoint or whose config :class:`MarlConfig` refuses.
+    """
+    saved = read_checkpoint(path)
+    try:
+        config = MarlConfig(**saved["config"])
+    except TypeError as error:
+        raise ValueError(f"{path}: not a population checkpoint's config ({error})") from None
     observation_size, state_size = spec_sizes(make_env(config, 0)[0])
     actor, _ = build_modules(config, observation_size, state_size=state_size)
     actor.load_state_dict(saved["actor"])
