@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import os
 import signal
 import sys
@@ -70,16 +71,18 @@ from baselines.reproduction.experiments import EXPERIMENTS, NAMES, resolve
 from baselines.reproduction.maps import animate, draw, record
 from baselines.reproduction.readings import markdown, tabulate
 from baselines.reproduction.readings import write as write_readings
-from baselines.reproduction.runner import reproduce
+from baselines.reproduction.runner import MAX_GAMES, check_sizes, reproduce
 from baselines.reproduction.runs import ROW_SCHEMA, default_schema, run_experiment
 from baselines.reproduction.summary import format_table
 from baselines.sweep.backends import run_sweep
 from baselines.sweep.report import write_report
 from baselines.sweep.spec import (
+    MAX_SEED,
     flag_overrides,
     load_spec,
     parameters_from_dataclass,
     parse_assignments,
+    record_key,
     spec_from_flags,
 )
 from baselines.sweep.store import RunStore
@@ -96,9 +99,12 @@ def _parameters(assignments: Sequence[str]) -> GameParameters:
 
 
 def _experiments(values: Sequence[str] | None) -> list[str]:
-    if not values:
+    if values is None:
         return list(NAMES)
-    requested, _ = resolve([name for value in values for name in value.split(",") if name])
+    names = [name.strip() for value in values for name in value.split(",") if name.strip()]
+    if not names:
+        raise BadInput(f"--experiments {' '.join(values)!r}: no experiment named")
+    requested, _ = resolve(names)
     return requested
 
 
@@ -177,8 +183,9 @@ def readings_command(args: argparse.Namespace) -> int:
     for directory in args.directories:
         if not Path(directory).is_dir():
             raise BadInput(f"{directory}: not a directory")
+    _checked_out("--out", args.out, create=False)
+    entries = tabulate(args.directories, key=_sweep_key())
     out = _checked_out("--out", args.out)
-    entries = tabulate(args.directories)
     print(markdown(entries))
     print("\nwrote " + ", ".join(str(path) for path in write_readings(entries, out)))
     return 0
@@ -187,8 +194,13 @@ def readings_command(args: argparse.Namespace) -> int:
 def maps_command(args: argparse.Namespace) -> int:
     """Run ``imitation-game repertoire-map``; return the exit status."""
     parameters = _parameters(args.set)
-    if args.games < 100:
-        raise BadInput(f"--games must be at least 100, got {args.games}")
+    if not 100 <= args.games <= MAX_GAMES:
+        raise BadInput(f"--games must be in [100, {MAX_GAMES}] (MAX_GAMES), got {args.games}")
+    if not 0 <= args.seed < MAX_SEED:
+        raise BadInput(f"--seed must be in [0, 2**63), got {args.seed}")
+    for mark in args.at:
+        if not (0 < mark <= args.games and (mark % 100 == 0 or mark == args.games)):
+            raise BadInput(f"--at {mark}: must be a multiple of 100 in [100, --games {args.games}]")
     if args.every < 100 or args.every % 100:
         raise BadInput(f"--every must be a positive multiple of 100, got {args.every}")
     frames = list(range(args.every, args.games + 1, args.every)) if args.gif else []
@@ -274,6 +286,11 @@ def _checked_out(option: str, value: str, create: bool = True) -> Path:
     return path
 
 
+def _sweep_key() -> Any:
+    """Return the key function of the default run function's sweeps (records checked on read)."""
+    return functools.partial(record_key, defaults=default_schema().defaults())
+
+
 def sweep_command(args: argparse.Namespace) -> int:
     """Run ``imitation-game sweep``; return the exit status."""
     schema = default_schema()
@@ -293,10 +310,9 @@ def sweep_command(args: argparse.Namespace) -> int:
     if args.address is not None and args.backend != "ray":
         raise BadInput("--address is for --backend ray")
     out = _checked_out("--out", args.out, create=not args.dry_run)
-    runs = spec.runs()
     if args.dry_run:
-        stored = RunStore(out, ROW_SCHEMA).finished()
-        keys = {run.key for run in runs}
+        stored = RunStore(out, ROW_SCHEMA, spec.record_key).finished()
+        keys = {run.key for run in spec.runs()}
         grid = ", ".join(f"{name} ({len(values)})" for name, values in spec.grid.items())
         print(
             f"{spec.name}: {len(spec.points())} grid points [{grid or 'no grid'}] x "
@@ -335,10 +351,11 @@ def report_command(args: argparse.Namespace) -> int:
     directory = Path(args.directory)
     if not directory.is_dir():
         raise BadInput(f"{args.directory}: not a directory")
-    out = _checked_out("--out", args.out) if args.out is not None else None
+    out = _checked_out("--out", args.out, create=False) if args.out is not None else None
     report, written = write_report(
-        directory, out=out, x=args.x, hue=args.hue, metric=args.metric, rows=ROW_SCHEMA
-    )
+        directory, out=out, x=args.x, hue=args.hue, metric=args.metric, rows=ROW_SCHEMA,
+        key=_sweep_key(),
+    )  # fmt: skip
     print(written[1].read_text().rstrip())  # summary.md
     if len(report.versions) > 1:
         print(f"\nnote: the runs were played with different versions: {report.versions}")
@@ -350,11 +367,17 @@ def reproduce_command(args: argparse.Namespace) -> int:
     """Run ``imitation-game reproduce``; return the exit status."""
     parameters = _parameters(args.set)
     experiments = _experiments(args.experiments)
-    out = _checked_out("--out", args.out)
     runs, games = args.runs, args.games
     if args.quick:
         runs = QUICK_RUNS if runs is None else runs
         games = QUICK_GAMES if games is None else games
+    try:
+        check_sizes(runs, games, args.jobs, args.seed)
+    except ValueError as error:
+        raise BadInput(f"--{error}") from None
+    if args.address is not None and args.backend != "ray":
+        raise BadInput("--address is for --backend ray")
+    out = _checked_out("--out", args.out)
     start = time.perf_counter()
     summary = reproduce(
         experiments,

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -27,9 +28,10 @@ from typing import Any
 import numpy as np
 
 from baselines.reproduction.experiments import PAPER, PAPER_RUNS
+from baselines.reproduction.runs import ROW_SCHEMA, resolve
 from baselines.reproduction.summary import compare_to_paper
-from baselines.sweep.report import sample_stats
-from baselines.sweep.store import RunStore
+from baselines.sweep.report import markdown_cell, plot_text, sample_stats, write_figure
+from baselines.sweep.store import InvalidRecordWarning, KeyFunction, RunStore, atomic_write_text
 
 __all__ = ["READINGS", "SWITCHES", "growth", "main", "markdown", "tabulate", "write"]
 
@@ -134,8 +136,16 @@ def growth(runs: Sequence[Sequence[dict[str, Any]]], span: int = 10000) -> dict[
     return {"from": start, "to": end, **stats, "z": z}
 
 
-def tabulate(directories: Sequence[str | Path]) -> list[dict[str, Any]]:
+def tabulate(
+    directories: Sequence[str | Path], key: KeyFunction | None = None
+) -> list[dict[str, Any]]:
     """Return one entry per reading found in the sweep ``directories`` (fig6 runs only).
+
+    Only valid records count, read as a sweep's are (:class:`~baselines.sweep.store.RunStore`
+    with :data:`~baselines.reproduction.runs.ROW_SCHEMA`; ``key``: its key function, if any); a
+    record without the values its run used (``resolved``, older records) gets them from its
+    parameters (:func:`~baselines.reproduction.runs.resolve`), and one whose values do not say
+    its reading is left out with an :class:`~baselines.sweep.store.InvalidRecordWarning`.
 
     Each entry: ``reading`` (the switches' values), ``label``, ``runs`` per games length,
     ``categories`` ``{games: {mean, sd, sem, runs}}`` over every run that reached those games,
@@ -146,10 +156,29 @@ def tabulate(directories: Sequence[str | Path]) -> list[dict[str, Any]]:
     """
     groups: dict[tuple[Any, ...], list[list[dict[str, Any]]]] = {}
     for directory in directories:
-        store = RunStore(directory)
+        store = RunStore(directory, ROW_SCHEMA, key)
         for record in store.records():
-            resolved = record["resolved"]
+            resolved = record.get("resolved")
+            if resolved is None:
+                try:
+                    resolved = resolve(record["parameters"])
+                except (TypeError, ValueError, KeyError) as error:
+                    warnings.warn(
+                        f"{store.path(record['key'])}: its parameters do not say its reading "
+                        f"({type(error).__name__}: {error}); not counted",
+                        InvalidRecordWarning,
+                        stacklevel=2,
+                    )
+                    continue
             if resolved.get("experiment") != "fig6" or resolved.get("num_agents") != 2:
+                continue
+            missing = [name for name in SWITCHES if name not in resolved]
+            if missing:
+                warnings.warn(
+                    f"{store.path(record['key'])}: resolved has no {missing}; not counted",
+                    InvalidRecordWarning,
+                    stacklevel=2,
+                )
                 continue
             groups.setdefault(_reading_of(resolved), []).append(record["rows"])
     if not groups:
@@ -232,7 +261,7 @@ def markdown(entries: Sequence[dict[str, Any]]) -> str:
             f"{at['success']['ours_mean']:.3f} +- {at['success']['ours_sd'] or 0:.3f}"
         )  # fmt: skip
         lines.append(
-            f"| {entry['label']} | {_fmt(c.get('5000'))} | {_fmt(c.get('10000'))} | "
+            f"| {markdown_cell(entry['label'])} | {_fmt(c.get('5000'))} | {_fmt(c.get('10000'))} | "
             f"{'-' if at is None else _z(at['categories'])} | {success} | "
             f"{'-' if at is None else _z(at['success'])} | {_fmt(c.get('20000'))} | "
             f"{_fmt(c.get('30000'))} | {_fmt(c.get('40000'))} | {_fmt(c.get('50000'))} | "
@@ -259,13 +288,14 @@ def write(entries: Sequence[dict[str, Any]], out: str | Path) -> list[Path]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "fig6_readings.md", out / "fig6_readings.json", out / "fig6_readings.png"]
-    paths[0].write_text(markdown(entries) + "\n")
-    paths[1].write_text(json.dumps(list(entries), indent=1) + "\n")
+    atomic_write_text(paths[0], markdown(entries) + "\n")
+    atomic_write_text(paths[1], json.dumps(list(entries), indent=1) + "\n")
     figure, axis = plt.subplots(figsize=(8, 4.5))
     for entry in entries:
         curve = entry["curve"]
         games, mean, sd = (np.asarray(curve[k], dtype=float) for k in ("games", "mean", "sd"))
-        (line,) = axis.plot(games, mean, label=f"{entry['label']} ({curve['runs']} runs)")
+        label = plot_text(f"{entry['label']} ({curve['runs']} runs)")
+        (line,) = axis.plot(games, mean, label=label)
         axis.fill_between(games, mean - sd, mean + sd, color=line.get_color(), alpha=0.15)
     axis.axhline(9.04, color="black", linestyle=":", label="paper at 10000: 9.04")
     axis.set_xlabel("games")
@@ -273,7 +303,7 @@ def write(entries: Sequence[dict[str, Any]], out: str | Path) -> list[Path]:
     axis.set_title("Figure 6 (no feedback, 2 agents) under each reading of sections 5.1/5.2")
     axis.legend(fontsize=7)
     figure.tight_layout()
-    figure.savefig(paths[2], dpi=110)
+    write_figure(figure, paths[2])
     plt.close(figure)
     return paths
 

@@ -61,12 +61,17 @@ from baselines.reproduction.summary import summarise
 from baselines.sweep.backends import default_jobs, play_runs, report_progress
 from baselines.sweep.spec import Run, run_key
 from baselines.sweep.store import RunStore, atomic_write_text
+from imitation_env.checks import integer
 
 __all__ = [
     "BLOCK_COLUMNS",
+    "MAX_GAMES",
+    "MAX_RUNS",
+    "check_sizes",
     "make_runs",
     "play_run",
     "read_rows",
+    "record_key",
     "reproduce",
     "warm_up",
     "write_rows",
@@ -78,6 +83,10 @@ BLOCK_COLUMNS = (
     "random_success",
 )  # fmt: skip
 """The columns of ``blocks.csv``: every row column but ``instruments`` (in ``instruments.json``)."""
+MAX_RUNS = 10_000
+"""The most runs per experiment :func:`reproduce` plays (the paper's most is 100)."""
+MAX_GAMES = 1_000_000
+"""The most games per run :func:`reproduce` plays (the paper's most is 10000)."""
 _INTS = ("run", "seed", "block", "games")
 _FLOATS = ("success", "categories", "distance")
 _OPTIONAL = (
@@ -184,6 +193,12 @@ def warm_up(runs: Sequence[Run], progress: bool = True) -> None:
         print(f"reproduce: kernels ready in {elapsed:.1f} s", file=sys.stderr, flush=True)
 
 
+def record_key(record: Mapping[str, Any]) -> str:
+    """Return the key a reproduction's run record's ``parameters`` and ``run_seed`` give (the
+    rule of :func:`make_runs`; its store checks every record against it on read)."""
+    return run_key(record["parameters"], record["run_seed"])
+
+
 def make_runs(
     played: Sequence[str],
     runs: int | None,
@@ -206,8 +221,22 @@ def make_runs(
             }
             derived = run_seed(seed, name, index)
             point = (("experiment", name), ("run", index))
-            result.append(Run(values, seed, run_key(values, derived), derived, point))
+            key = record_key({"parameters": values, "run_seed": derived})
+            result.append(Run(values, seed, key, derived, point))
     return result
+
+
+def check_sizes(
+    runs: int | None, games: int | None, jobs: int | None = None, seed: int = 0
+) -> None:
+    """Raise ValueError (naming the argument and its cap) unless ``runs`` is in [1,
+    :data:`MAX_RUNS`], ``games`` in [1, :data:`MAX_GAMES`], ``jobs`` >= 1 (None: the default)
+    and ``seed`` >= 0; TypeError for a value that is not an integer."""
+    for name, value, high in (("runs", runs, MAX_RUNS), ("games", games, MAX_GAMES),
+                              ("jobs", jobs, None)):  # fmt: skip
+        if value is not None:
+            integer(name, value, 1, high)
+    integer("seed", seed, 0)
 
 
 def reproduce(
@@ -228,19 +257,16 @@ def reproduce(
     ``runs`` and ``games`` override every experiment's (None: the paper's); ``jobs`` defaults to
     all available cores (Ray: all the cluster's CPUs); ``backend`` and ``address`` are
     :func:`~baselines.sweep.backends.play_runs`'. The returned dict is what ``summary.json``
-    holds. Raises ValueError for bad arguments, RuntimeError when runs failed (see the module
+    holds. Raises ValueError for bad arguments (``runs`` above :data:`MAX_RUNS`, ``games`` above
+    :data:`MAX_GAMES` included, before anything is written), RuntimeError when runs failed (see the module
     docstring), :class:`~baselines.sweep.store.SweepLocked` if another process writes into ``out``.
     """
-    for name, value in (("runs", runs), ("games", games), ("jobs", jobs)):
-        if value is not None and (
-            isinstance(value, bool) or not isinstance(value, int) or value < 1
-        ):
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    check_sizes(runs, games, jobs, seed)
     parameters = GameParameters() if parameters is None else parameters
     requested, played = resolve(list(experiments))
     out = Path(out)
     todo = make_runs(played, runs, games, seed, parameters)
-    store = RunStore(out, ROW_SCHEMA)
+    store = RunStore(out, ROW_SCHEMA, record_key)
     if backend == "local" and address is None:  # a worker is no use for one run at a time
         stored = store.finished()
         if (jobs or default_jobs()) == 1 or sum(run.key not in stored for run in todo) <= 1:
@@ -257,7 +283,7 @@ def reproduce(
     done = play_runs(
         order, out, play_run, backend, jobs, address, progress,
         name="reproduce", size=lambda run: run.parameters["games"], unit="game", rows=ROW_SCHEMA,
-        warm_up=lambda: warm_up(order, progress),
+        warm_up=lambda: warm_up(order, progress), key=record_key,
     )  # fmt: skip
     if done.failed:
         error = next(iter(done.failed.values())).strip()

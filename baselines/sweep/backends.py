@@ -59,7 +59,8 @@ from pathlib import Path
 from typing import Any
 
 from baselines.sweep.spec import Run, SweepSpec
-from baselines.sweep.store import RowSchema, RunStore, package_version
+from baselines.sweep.store import KeyFunction, RowSchema, RunStore, package_version
+from imitation_env.checks import is_integer
 
 __all__ = [
     "BACKENDS",
@@ -160,6 +161,34 @@ def _init_worker(parent: int) -> None:
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
+def _start_without_sigint(process: Any) -> None:
+    """Start ``process`` ignoring SIGINT from its first instruction on.
+
+    A Ctrl-C reaches the whole process group: a worker still importing (before
+    :func:`_init_worker` runs) would print a KeyboardInterrupt traceback of its imports. An
+    ignored signal stays ignored across the spawn's exec (a blocked mask does not: the spawn
+    resets it), and Python leaves an ignored SIGINT alone at start-up. The driver's main thread
+    blocks SIGINT meanwhile, so a Ctrl-C sent to it during the start stays pending (Linux keeps a
+    blocked signal even while it is ignored) and is delivered once the handler is back; one that
+    the kernel hands to another thread of the driver (e.g. tqdm's monitor) during those few
+    instants is lost, and a second Ctrl-C stops the sweep.
+    """
+    if threading.current_thread() is not threading.main_thread() or not hasattr(
+        signal, "pthread_sigmask"
+    ):  # signal handlers can only be set from the main thread; no masks on Windows
+        process.start()
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            process.start()
+        finally:
+            signal.signal(signal.SIGINT, handler)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
 # -- backends: each yields ("started", run) and ("finished", run, outcome) events --------------
 
 
@@ -225,7 +254,7 @@ def _local(
     def spawn() -> None:
         here, there = context.Pipe()
         process = context.Process(target=_worker, args=(there, os.getpid()), daemon=True)
-        process.start()
+        _start_without_sigint(process)
         there.close()  # only the worker holds its end now: its death is end-of-file here
         workers.append(process)
         idle.append((here, process))
@@ -426,11 +455,12 @@ def run_sweep(
     """Play every run of ``spec`` not yet stored in ``directory``; return what was done.
 
     :func:`play_runs` of ``spec.runs()``, storing the spec as ``sweep.json``; the arguments are
-    :func:`play_runs`'.
+    :func:`play_runs`'; every stored record is checked against the spec's keys
+    (:meth:`~baselines.sweep.spec.SweepSpec.record_key`).
     """
     return play_runs(
         spec.runs(), directory, function, backend, jobs, address, progress,
-        name=spec.name, spec=spec.to_dict(), rows=rows,
+        name=spec.name, spec=spec.to_dict(), rows=rows, key=spec.record_key,
     )  # fmt: skip
 
 
@@ -449,6 +479,7 @@ def play_runs(
     unit: str = "run",
     rows: RowSchema | None = None,
     warm_up: Callable[[], None] | None = None,
+    key: KeyFunction | None = None,
 ) -> SweepSummary:
     """Play every run of ``runs`` not yet stored in ``directory``, in their order; return what was done.
 
@@ -463,19 +494,21 @@ def play_runs(
     be other machines). ``rows``, the run function's row schema
     (:class:`~baselines.sweep.store.Column` by name), if given, validates every stored record: one
     that fails is moved to ``invalid/`` and played again, and a run whose rows fail is recorded as
-    failed, not stored. Raises ValueError for an unknown backend or a bad ``jobs``,
+    failed, not stored. ``key``, the rule that made the runs' keys from a record's fields, if
+    given, checks every stored record the same way (a record whose parameters were edited is
+    moved to ``invalid/`` and played again). Raises ValueError for an unknown backend or a bad ``jobs``,
     :class:`~baselines.sweep.store.SweepLocked` if another sweep writes there.
     """
     if backend not in _BACKENDS:
         raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
-    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+    if jobs is not None and not (is_integer(jobs) and jobs >= 1):
         raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
     if address is not None and backend != "ray":
         raise ValueError(f"address is for the ray backend, not {backend!r}")
     if backend == "serial":
         jobs = 1
     runs = list({run.key: run for run in runs}.values())  # a key names one run
-    store = RunStore(directory, rows)
+    store = RunStore(directory, rows, key)
     version = package_version()
     with store.lock():
         cleaned = store.clean()

@@ -16,8 +16,8 @@ as stored in its record) the table gives the number of runs and, per run measure
 sample standard deviation (ddof 1; empty for a single run).
 
 Outputs, in ``DIR/report/`` (or ``--out``): ``summary.csv`` (every run measure), ``summary.md``
-(the markdown table printed on stdout: the main measures as mean +- std), and figures (matplotlib,
-Agg backend, PNG):
+(the markdown table printed on stdout: the main measures as mean +- std, every cell escaped by
+:func:`markdown_cell`), and figures (matplotlib, Agg backend, PNG):
 
 * ``<metric>_vs_<x>[_by_<hue>].png``: the metric (mean over runs, std as error bars) against the
   parameter ``x``, one line per value of ``hue``; one panel per combination of the other varying
@@ -31,12 +31,20 @@ one that the others determine (``feedback`` when ``experiment`` varies) is left 
 one (none if there is no other), metrics ``success_final`` and ``categories_final``. The curves
 have one panel per combination of the varying parameters but ``x``, one line per value of ``x``.
 Unknown names give a ValueError listing the choices.
+
+Every output is written atomically (:func:`baselines.sweep.store.atomic_write_bytes`: a temporary
+file renamed onto the name, which replaces a symbolic link planted there instead of writing through
+it); a ``DIR/report`` that is a symbolic link is refused. The figures' file names come from names
+found in the records (parameters, measures): each is made by
+:func:`baselines.sweep.store.safe_name`, so no name can lead out of the output directory.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
+import unicodedata
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,7 +52,15 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from baselines.sweep.store import RowSchema, RunStore
+from baselines.sweep.store import (
+    KeyFunction,
+    RowSchema,
+    RunStore,
+    atomic_write_bytes,
+    atomic_write_text,
+    safe_name,
+)
+from imitation_env.checks import is_number
 
 __all__ = [
     "GridPoint",
@@ -52,7 +68,10 @@ __all__ = [
     "SampleStats",
     "build_report",
     "main_measures",
+    "markdown_cell",
+    "plot_text",
     "sample_stats",
+    "write_figure",
     "write_report",
 ]
 
@@ -141,10 +160,7 @@ class Report:
     def default_x(self) -> str | None:
         """Return the first varying parameter with numeric values (else the first one, or None)."""
         for i, name in enumerate(self.parameters):
-            if all(
-                isinstance(p.values[i], int | float) and not isinstance(p.values[i], bool)
-                for p in self.points
-            ):
+            if all(is_number(p.values[i]) for p in self.points):
                 return name
         return self.parameters[0] if self.parameters else None
 
@@ -166,15 +182,50 @@ class Report:
         """Return the table as markdown, each metric as ``mean ± std``."""
         if metrics is None:
             metrics = [m for m in _MAIN if m in self.metrics]
-        header = [*self.parameters, "runs", *metrics]
+        header = [markdown_cell(name) for name in [*self.parameters, "runs", *metrics]]
         lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         for point in self.points:
-            cells = [_text(value) for value in point.values] + [str(len(point.runs))]
+            cells = [markdown_cell(_text(value)) for value in point.values]
+            cells.append(str(len(point.runs)))
             for metric in metrics:
                 mean, std = point.mean_std(metric)
                 cells.append(_number(mean) + ("" if math.isnan(std) else f" ± {_number(std)}"))
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines)
+
+
+_MARKDOWN = {
+    "\\": "\\\\",
+    "|": "\\|",
+    "`": "\\`",
+    "*": "\\*",
+    "<": "&lt;",
+    ">": "&gt;",
+    "&": "&amp;",
+}
+
+
+def markdown_cell(text: str) -> str:
+    """Return ``text`` as one markdown table cell: ``\\ | ` * < > &`` escaped, every control
+    character (newlines, NUL, ...) a space, so that a value cannot end its cell, its row or its
+    table."""
+    return "".join(" " if unicodedata.category(c)[0] == "C" else _MARKDOWN.get(c, c) for c in text)
+
+
+def plot_text(text: str) -> str:
+    """Return ``text`` for a figure's title, label or legend: ``$`` escaped (no mathtext, which
+    refuses what it cannot parse) and control characters spaces."""
+    return "".join(
+        " " if unicodedata.category(c)[0] == "C" else ("\\$" if c == "$" else c) for c in text
+    )
+
+
+def write_figure(figure: Any, path: Path) -> Path:
+    """Save a matplotlib ``figure`` as a PNG to ``path`` atomically (dpi 110); return ``path``."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110)
+    atomic_write_bytes(path, buffer.getvalue())
+    return path
 
 
 def _text(value: Any) -> str:
@@ -190,9 +241,9 @@ def _number(value: float) -> str:
 def _sort_key(value: Any) -> tuple[int, Any]:
     if isinstance(value, bool):
         return (0, int(value))
-    if isinstance(value, int | float):
+    if is_number(value):
         return (1, value)
-    return (2, str(value))
+    return (2, repr(value))
 
 
 def _run_measures(rows: Sequence[Mapping[str, Any]], measures: Sequence[str]) -> dict[str, float]:
@@ -212,17 +263,18 @@ def _run_measures(rows: Sequence[Mapping[str, Any]], measures: Sequence[str]) ->
 
 
 def _float(value: Any) -> float:
-    if value is None or isinstance(value, bool | str):
-        return math.nan
-    return float(value)
+    return float(value) if is_number(value) else math.nan
 
 
-def build_report(directory: str | Path, rows: RowSchema | None = None) -> Report:
+def build_report(
+    directory: str | Path, rows: RowSchema | None = None, key: KeyFunction | None = None
+) -> Report:
     """Return the :class:`Report` of a sweep directory; ValueError if it holds no finished run.
 
-    Only valid records count (:mod:`baselines.sweep.store`; ``rows`` is the row schema, if any).
+    Only valid records count (:mod:`baselines.sweep.store`; ``rows`` is the row schema, ``key``
+    the key function, if any).
     """
-    store = RunStore(directory, rows)
+    store = RunStore(directory, rows, key)
     records = store.records()
     if not records:
         raise ValueError(f"{directory}: no finished runs (is it a sweep directory?)")
@@ -246,8 +298,7 @@ def build_report(directory: str | Path, rows: RowSchema | None = None) -> Report
     for record in records:
         for row in record["rows"]:
             for name, value in row.items():
-                numeric = isinstance(value, int | float) and not isinstance(value, bool)
-                if name not in _NOT_MEASURES and name not in measures and numeric:
+                if name not in _NOT_MEASURES and name not in measures and is_number(value):
                     measures.append(name)
     groups: dict[tuple[str, ...], tuple[tuple[Any, ...], list[dict[str, Any]]]] = {}
     for record, used in zip(records, values, strict=True):
@@ -277,7 +328,8 @@ def main_measures(report: Report) -> list[str]:
 
 
 def _label(names: Sequence[str], values: Sequence[Any]) -> str:
-    return ", ".join(f"{n}={_text(v)}" for n, v in zip(names, values, strict=True)) or "all runs"
+    text = ", ".join(f"{n}={_text(v)}" for n, v in zip(names, values, strict=True))
+    return plot_text(text or "all runs")
 
 
 def _panel_figure(report: Report, others: Sequence[int]) -> tuple[Any, Any, Any, dict]:
@@ -308,8 +360,10 @@ def _plot_metric(report: Report, metric: str, x: str, hue: str | None, path: Pat
     others = [i for i in range(len(report.parameters)) if i not in (ix, ih)]
     plt, figure, axes, panels = _panel_figure(report, others)
     count = len(panels)
-    xs_all = sorted({p.values[ix] for p in report.points}, key=_sort_key)
-    numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in xs_all)
+    xs_all = sorted(
+        {repr(p.values[ix]): p.values[ix] for p in report.points}.values(), key=_sort_key
+    )
+    numeric = all(is_number(v) for v in xs_all)
     position = {repr(v): (v if numeric else i) for i, v in enumerate(xs_all)}
     for axis, points in zip(axes.flat, panels.values(), strict=False):
         lines: dict[str, list[GridPoint]] = {}
@@ -323,25 +377,25 @@ def _plot_metric(report: Report, metric: str, x: str, hue: str | None, path: Pat
             axis.errorbar(
                 [position[repr(p.values[ix])] for p in members], stats[:, 0],
                 yerr=np.nan_to_num(stats[:, 1]), marker="o", capsize=3,
-                label=None if ih is None else f"{hue}={_text(members[0].values[ih])}",
+                label=None if ih is None else plot_text(f"{hue}={_text(members[0].values[ih])}"),
             )  # fmt: skip
         axis.set_title(
             _label([report.parameters[i] for i in others], [points[0].values[i] for i in others]),
             fontsize=9,
         )
-        axis.set_xlabel(x)
+        axis.set_xlabel(plot_text(x))
         if not numeric:
-            axis.set_xticks(range(len(xs_all)), [_text(v) for v in xs_all])
+            axis.set_xticks(range(len(xs_all)), [plot_text(_text(v)) for v in xs_all])
         axis.grid(alpha=0.3)
         if ih is not None:
             axis.legend(fontsize=8)
     for axis in axes.flat[count:]:
         axis.set_visible(False)
     for axis in axes[:, 0]:
-        axis.set_ylabel(metric)
-    figure.suptitle(f"{metric} (mean ± std over runs)")
+        axis.set_ylabel(plot_text(metric))
+    figure.suptitle(plot_text(f"{metric} (mean ± std over runs)"))
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    write_figure(figure, path)
     plt.close(figure)
 
 
@@ -367,7 +421,7 @@ def _plot_curves(report: Report, measure: str, x: str | None, path: Path) -> Non
         for point in points:
             mean, std = _column_stats(point.curves[measure])
             games = point.games[: mean.size]
-            label = "all runs" if ix is None else f"{x}={_text(point.values[ix])}"
+            label = "all runs" if ix is None else plot_text(f"{x}={_text(point.values[ix])}")
             (line,) = axis.plot(games, mean, label=label)
             axis.fill_between(games, mean - std, mean + std, color=line.get_color(), alpha=0.15)
         axis.set_title(
@@ -382,10 +436,10 @@ def _plot_curves(report: Report, measure: str, x: str | None, path: Path) -> Non
     for axis in axes.flat[count:]:
         axis.set_visible(False)
     for axis in axes[:, 0]:
-        axis.set_ylabel(f"{measure} (per 100-game block)")
-    figure.suptitle(f"{measure} per block (mean ± std over runs)")
+        axis.set_ylabel(plot_text(f"{measure} (per 100-game block)"))
+    figure.suptitle(plot_text(f"{measure} per block (mean ± std over runs)"))
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    write_figure(figure, path)
     plt.close(figure)
 
 
@@ -396,13 +450,15 @@ def write_report(
     hue: str | None = None,
     metric: str | None = None,
     rows: RowSchema | None = None,
+    key: KeyFunction | None = None,
 ) -> tuple[Report, list[Path]]:
     """Write the summary table and the figures of a sweep directory; return the report and files.
 
     ``out`` defaults to ``DIR/report``. Raises ValueError for names that are not varying parameters
-    or metrics (before writing anything). ``rows``: :func:`build_report`'s.
+    or metrics, and for a ``DIR/report`` that is a symbolic link (before writing anything).
+    ``rows``, ``key``: :func:`build_report`'s.
     """
-    report = build_report(directory, rows)
+    report = build_report(directory, rows, key)
     metrics = list(DEFAULT_METRICS) if metric is None else [report.metric(metric)]
     metrics = [m for m in metrics if m in report.metrics]
     if x is not None:
@@ -416,31 +472,35 @@ def write_report(
     if x is None and report.parameters:
         x = report.default_x()
         hue = next((name for name in report.parameters if name != x), None)
-    out = Path(directory) / "report" if out is None else Path(out)
+    if out is None:
+        out = Path(directory) / "report"
+        if out.is_symlink():  # it would lead the report out of the sweep directory
+            raise ValueError(f"{out}: is a symbolic link; refusing to write through it")
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
     header, table = report.table()
+    stream = io.StringIO()
+    writer = csv.writer(stream)
+    writer.writerow(header)
+    for row in table:
+        writer.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in row])
     path = out / "summary.csv"
-    with path.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(header)
-        for row in table:
-            writer.writerow(["" if isinstance(v, float) and math.isnan(v) else v for v in row])
+    atomic_write_text(path, stream.getvalue())
     written.append(path)
     shown = main_measures(report) + [m for m in metrics if m not in main_measures(report)]
-    markdown = report.markdown(shown)
     path = out / "summary.md"
-    path.write_text(markdown + "\n")
+    atomic_write_text(path, report.markdown(shown) + "\n")
     written.append(path)
     if x is not None:
         for name in metrics:
             suffix = f"_by_{hue}" if hue is not None else ""
-            path = out / f"{name}_vs_{x}{suffix}.png"
+            path = out / f"{safe_name(f'{name}_vs_{x}{suffix}')}.png"
             _plot_metric(report, name, x, hue, path)
             written.append(path)
     for name in metrics:
         measure = name.rsplit("_", 1)[0]
-        path = out / f"curves_{measure}.png"
+        path = out / f"{safe_name(f'curves_{measure}')}.png"
         _plot_curves(report, measure, x, path)
         written.append(path)
     return report, written

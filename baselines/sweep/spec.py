@@ -37,8 +37,13 @@ field, before anything runs, for: an unknown table or key, an unknown parameter 
 known names), a value of the wrong type or outside its choices, a grid entry that is not a non-empty
 list of distinct values, a parameter both fixed and in the grid, a required parameter missing, an
 environment argument the run function does not expose (with the reason), bad seeds (not non-negative integers
-below 2**63, duplicates, none at all), and, through the schema's ``check`` callable, a grid point the
-run function itself refuses (e.g. ``GameParameters.shift_rate`` outside (0, 1]).
+below 2**63, duplicates, none at all), a spec larger than its caps (more than :data:`MAX_SEEDS`
+seeds, more than :data:`MAX_GRID_VALUES` values for one parameter, more than :data:`MAX_RUNS`
+runs in all: refused before anything is expanded), and, through the schema's ``check`` callable,
+a value the run function itself refuses (e.g. ``GameParameters.shift_rate`` outside (0, 1]).
+``check`` is called once per distinct value of the grid, not once per grid point: with the fixed
+parameters and the first value of every other grid parameter (a combination of values that is
+refused only jointly fails its runs, recorded in ``failed/``).
 
 Runs and their keys
 -------------------
@@ -48,12 +53,16 @@ seed; parameters set to their schema default are left out of the key, so spellin
 not make a new run. The seed the run function receives (``run_seed``) is derived from the key
 (:func:`key_seed`), never from a position in a queue, so results depend neither on the backend nor
 on the number of workers.
+A stored record is checked against its key when it is read (:meth:`SweepSpec.record_key`,
+:func:`record_key`): a record whose parameters were edited by hand no longer matches and is
+played again.
 The key holds neither the package version nor the defaults: a run stored by an older version of the
 code is reused (its record says which version played it); sweep into a new directory to replay.
 """
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import dataclasses
 import difflib
@@ -74,8 +83,13 @@ try:
 except ModuleNotFoundError:  # Python 3.10: the same parser, from PyPI
     import tomli as tomllib  # type: ignore[no-redef]
 
+from imitation_env.checks import boolean, integer, is_integer, is_number
+
 __all__ = [
+    "MAX_GRID_VALUES",
+    "MAX_RUNS",
     "MAX_SEED",
+    "MAX_SEEDS",
     "Parameter",
     "Run",
     "Schema",
@@ -89,11 +103,18 @@ __all__ = [
     "parameters_from_dataclass",
     "parse_assignments",
     "parse_value",
+    "record_key",
     "run_key",
     "spec_from_flags",
 ]
 
 MAX_SEED = 2**63  # spec seeds are below this (numpy and gymnasium take any such integer)
+MAX_SEEDS = 100_000
+"""The most seeds a spec may give (a count, a range or a list)."""
+MAX_GRID_VALUES = 10_000
+"""The most values one grid parameter may take."""
+MAX_RUNS = 1_000_000
+"""The most runs (grid points times seeds) a spec may make."""
 RUN_SEED_BOUND = (
     2**32
 )  # derived seeds are below this: every seeding API takes them, even RandomState
@@ -119,11 +140,12 @@ class Parameter:
     def coerce(self, value: Any, where: str) -> Any:
         """Return ``value`` checked and normalised to this parameter's type; SpecError naming ``where``."""
         if self.kind is bool:
-            ok = isinstance(value, bool)
+            ok = _is_boolean(value)
+            value = bool(value) if ok else value
         elif self.kind is int:
-            ok = isinstance(value, int) and not isinstance(value, bool)
+            ok = is_integer(value)
         elif self.kind is float:
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            ok = is_number(value)
             if ok and not math.isfinite(value):
                 raise SpecError(f"{where}: must be a finite number, got {value!r}")
             value = float(value) if ok else value
@@ -139,6 +161,14 @@ class Parameter:
                 f"{where}: {self.name} must be one of {list(self.choices)}, got {value!r}"
             )
         return value
+
+
+def _is_boolean(value: Any) -> bool:
+    try:
+        boolean("value", value)
+    except TypeError:
+        return False
+    return True
 
 
 Checker = Callable[[Mapping[str, Any]], None]
@@ -241,6 +271,21 @@ def run_key(parameters: Mapping[str, Any], seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
+def _explicit(parameters: Mapping[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the parameters a run's key holds: those not set to their default."""
+    return {
+        name: value
+        for name, value in sorted(parameters.items())
+        if not (name in defaults and _same(defaults[name], value))
+    }
+
+
+def record_key(record: Mapping[str, Any], defaults: Mapping[str, Any]) -> str:
+    """Return the key a sweep's run record's ``parameters`` and ``seed`` give (``defaults``: the
+    schema's, :meth:`Schema.defaults`); a store checks every record against it on read."""
+    return run_key(_explicit(record["parameters"], defaults), record["seed"])
+
+
 def key_seed(key: str) -> int:
     """Return the seed a run's function receives, derived from its key (below 2**32)."""
     digest = hashlib.sha256(f"run-seed:{key}".encode()).digest()
@@ -284,16 +329,16 @@ class SweepSpec:
         result = []
         for point in self.points():
             merged = {**self.fixed, **point}
-            explicit = {
-                name: value
-                for name, value in sorted(merged.items())
-                if not (name in self.defaults and _same(self.defaults[name], value))
-            }
+            explicit = _explicit(merged, self.defaults)
             resolved = None if self.resolve is None else self.resolve(merged)
             for seed in self.seeds:
                 key = run_key(explicit, seed)
                 result.append(Run(merged, seed, key, key_seed(key), tuple(point.items()), resolved))
         return result
+
+    def record_key(self, record: Mapping[str, Any]) -> str:
+        """Return the key a stored record of this spec's runs must have (:func:`record_key`)."""
+        return record_key(record, self.defaults)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the spec as plain data (what a sweep directory's ``sweep.json`` holds)."""
@@ -323,11 +368,16 @@ def _unknown(name: str, schema: Schema, where: str) -> SpecError:
 
 def _seeds(value: Any, where: str = "sweep.seeds") -> list[int]:
     def one(seed: Any, at: str) -> int:
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise SpecError(f"{at}: a seed must be an integer, got {type(seed).__name__} {seed!r}")
-        if not 0 <= seed < MAX_SEED:
-            raise SpecError(f"{at}: a seed must be in [0, 2**63), got {seed}")
-        return seed
+        try:
+            return integer("a seed", seed, 0, MAX_SEED - 1)
+        except (TypeError, ValueError) as error:
+            raise SpecError(f"{at}: {error}") from None
+
+    def count_of(count: Any, at: str) -> int:
+        try:
+            return integer("a number of seeds", count, 1, MAX_SEEDS)
+        except (TypeError, ValueError) as error:
+            raise SpecError(f"{at}: {error} (MAX_SEEDS)") from None
 
     if isinstance(value, Mapping):
         unknown = set(value) - {"start", "count"}
@@ -336,21 +386,18 @@ def _seeds(value: Any, where: str = "sweep.seeds") -> list[int]:
                 f"{where}: a seed range is {{start = S, count = N}}, got keys {sorted(value)}"
             )
         start = one(value.get("start", 0), f"{where}.start")
-        count = value["count"]
-        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-            raise SpecError(f"{where}.count: must be a positive integer, got {count!r}")
-        seeds = list(range(start, start + count))
-        one(seeds[-1], f"{where}.count")
-        return seeds
-    if isinstance(value, int) and not isinstance(value, bool):
-        if value < 1:
-            raise SpecError(f"{where}: a number of seeds must be at least 1, got {value}")
-        return list(range(value))
+        count = count_of(value["count"], f"{where}.count")
+        one(start + count - 1, f"{where}.count")  # the last seed, before making the list
+        return list(range(start, start + count))
+    if is_integer(value):
+        return list(range(count_of(value, where)))
     if isinstance(value, list):
         if not value:
             raise SpecError(f"{where}: the list of seeds is empty")
+        if len(value) > MAX_SEEDS:
+            raise SpecError(f"{where}: {len(value)} seeds, more than MAX_SEEDS ({MAX_SEEDS})")
         seeds = [one(seed, f"{where}[{i}]") for i, seed in enumerate(value)]
-        duplicates = sorted({seed for seed in seeds if seeds.count(seed) > 1})
+        duplicates = sorted(seed for seed, n in collections.Counter(seeds).items() if n > 1)
         if duplicates:
             raise SpecError(f"{where}: duplicate seeds {duplicates}")
         return seeds
@@ -408,18 +455,31 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
             raise SpecError(f"{where}: must be a list of values, got {type(values).__name__}")
         if not values:
             raise SpecError(f"{where}: the list of values is empty (the grid would have no runs)")
+        if len(values) > MAX_GRID_VALUES:
+            raise SpecError(
+                f"{where}: {len(values)} values, more than MAX_GRID_VALUES ({MAX_GRID_VALUES})"
+            )
         coerced = [known[key].coerce(value, f"{where}[{i}]") for i, value in enumerate(values)]
+        seen: set[tuple[type, Any]] = set()
         for i, value in enumerate(coerced):
-            if value in coerced[:i]:
+            if (type(value), value) in seen:
                 raise SpecError(f"{where}[{i}]: duplicate value {value!r}")
+            seen.add((type(value), value))
         grid[key] = coerced
 
     for key, parameter in known.items():
         if parameter.required and key not in fixed and key not in grid:
             raise SpecError(f"fixed.{key}: required parameter missing ({parameter.source})")
+    runs = math.prod(len(values) for values in grid.values()) * len(seeds)
+    if runs > MAX_RUNS:
+        sizes = " x ".join(f"{len(values)} {name}" for name, values in grid.items())
+        raise SpecError(
+            f"grid: {sizes or '1 point'} x {len(seeds)} seeds = {runs} runs, more than MAX_RUNS "
+            f"({MAX_RUNS})"
+        )
     spec = SweepSpec(fixed, grid, seeds, name, description, schema.defaults(), schema.resolve)
     if schema.check is not None:
-        for point in spec.points():
+        for point in _check_points(grid):
             merged = {**fixed, **point}
             try:
                 schema.check(merged)
@@ -428,6 +488,16 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
                 where = "grid point " + label if point else label
                 raise SpecError(f"{where}: {error}") from None
     return spec
+
+
+def _check_points(grid: Mapping[str, list[Any]]) -> list[dict[str, Any]]:
+    """Return grid points that hold every value of the grid at least once: the first point, then
+    each other value with the first value of every other parameter."""
+    first = {name: values[0] for name, values in grid.items()}
+    points = [first]
+    for name, values in grid.items():
+        points += [{**first, name: value} for value in values[1:]]
+    return points
 
 
 def load_spec(
@@ -440,9 +510,13 @@ def load_spec(
     """
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as error:
         raise SpecError(f"{path}: cannot read the spec: {error.strerror or error}") from None
+    except UnicodeDecodeError as error:
+        raise SpecError(
+            f"{path}: not UTF-8 text (byte {error.start}); a spec is a TOML file"
+        ) from None
     except tomllib.TOMLDecodeError as error:
         raise SpecError(f"{path}: not valid TOML: {error}") from None
     return build_spec(merge(data, overrides or {}), schema, origin=str(path))

@@ -26,9 +26,14 @@ passes :func:`record_problem`: a JSON object whose ``key`` is its file name, ``s
 objects with JSON scalar values (no NaN, no nested values), the same names in every row, and, if
 the store was given a row schema (``rows=``, a mapping of column name to :class:`Column`; the
 reproduction's is :data:`baselines.reproduction.runs.ROW_SCHEMA`), every column of the schema in
-every row with a value of its type and in its range. A record is validated before it is written
-too (:meth:`RunStore.write` raises ValueError), so a run function returning bad rows fails its run
-instead of storing it.
+every row with a value of its type and in its range, ``resolved`` (when present) an object or
+null, and, if the store was given a key function (``key=``: the rule that made the run's key from
+its parameters and seed, e.g. :meth:`baselines.sweep.spec.SweepSpec.record_key`), a ``key`` equal
+to the one its parameters and seeds give, so that a hand-edited parameter makes the record invalid
+(and its run is played again) instead of adding a grid point nobody asked for. A record nested
+too deeply to parse (``json.loads`` raising RecursionError) is a record that does not parse. A
+record is validated before it is written too (:meth:`RunStore.write` raises ValueError), so a run
+function returning bad rows fails its run instead of storing it.
 
 Atomicity: a record is written to a temporary file ``.tmp-*`` in the same directory, flushed and
 ``fsync``-ed, then ``os.replace``-d onto its name and the directory ``fsync``-ed: a reader (or a
@@ -39,34 +44,47 @@ that does not parse or fails validation (a disk fault, a hand edit, an older for
 file can still be inspected. Only one
 sweep writes into a directory at a time (the lock; the kernel releases it when its holder dies), so
 cleaning never races a writer. Resuming means: the runs whose record exists and is valid are skipped.
+
+Every file the package writes into a sweep directory or a report goes through
+:func:`atomic_write_bytes` (the rename replaces a symbolic link planted at the target instead of
+following it), under a name made by :func:`safe_name` when any part of it comes from a record.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import warnings
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from imitation_env.checks import is_integer, is_number
+
 __all__ = [
     "FORMAT",
+    "SAFE_NAME_LENGTH",
     "Column",
     "InvalidRecordWarning",
+    "KeyFunction",
     "RowSchema",
     "RunStore",
     "SweepLocked",
+    "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_text",
     "package_version",
+    "read_json",
     "record_problem",
+    "safe_name",
 ]
 
 FORMAT = 1
@@ -100,9 +118,9 @@ class Column:
         if value is None:
             return None if self.optional else "missing (null)"
         if self.kind is float:
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            ok = is_number(value)
         elif self.kind is int:
-            ok = isinstance(value, int) and not isinstance(value, bool)
+            ok = is_integer(value)
         else:
             ok = isinstance(value, self.kind)
         if not ok:
@@ -115,10 +133,12 @@ class Column:
 
 
 RowSchema = Mapping[str, Column]
+KeyFunction = Callable[[Mapping[str, Any]], str]
+"""The key a (structurally valid) record's fields give: the rule that made its run's key."""
 
 
 def _is_index(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+    return is_integer(value) and value >= 0
 
 
 def _scalar(value: Any) -> bool:
@@ -127,10 +147,13 @@ def _scalar(value: Any) -> bool:
     return value is None or isinstance(value, str | int | bool)
 
 
-def record_problem(data: Any, key: str, rows: RowSchema | None = None) -> str | None:
+def record_problem(
+    data: Any, key: str, rows: RowSchema | None = None, key_of: KeyFunction | None = None
+) -> str | None:
     """Return what makes ``data`` an invalid record of run ``key`` (None if it is valid).
 
-    See the module docstring for what is checked; ``rows`` is the row schema, if any.
+    See the module docstring for what is checked; ``rows`` is the row schema, ``key_of`` the key
+    function, if any.
     """
     if not isinstance(data, dict):
         return f"not a JSON object but {type(data).__name__}"
@@ -144,6 +167,8 @@ def record_problem(data: Any, key: str, rows: RowSchema | None = None) -> str | 
             return f"{name} must be an integer >= 0, got {data[name]!r}"
     if not isinstance(data["parameters"], dict):
         return f"parameters must be an object, got {type(data['parameters']).__name__}"
+    if not isinstance(data.get("resolved"), dict | None):
+        return f"resolved must be an object or null, got {type(data['resolved']).__name__}"
     table = data["rows"]
     if not isinstance(table, list) or not table:
         return "rows must be a non-empty list (a run that finished has rows)"
@@ -164,6 +189,15 @@ def record_problem(data: Any, key: str, rows: RowSchema | None = None) -> str | 
             problem = column.problem(row[name])
             if problem is not None:
                 return f"rows[{index}].{name} {problem}"
+    if key_of is not None:
+        try:
+            expected = key_of(data)
+        except (TypeError, ValueError, KeyError, RecursionError) as error:
+            return f"its parameters give no key ({type(error).__name__}: {error})"
+        if expected != key:
+            return (
+                f"its parameters and seed give the key {expected!r}, not {key!r} (edited by hand?)"
+            )
     return None
 
 
@@ -206,15 +240,20 @@ def _umask() -> int:
 _MODE = 0o666 & ~_umask()  # what open() would give; mkstemp's files are private (0o600)
 
 
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically: temp file, fsync, replace."""
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically: temp file in the same directory, fsync, replace.
+
+    The rename replaces whatever ``path`` is, a symbolic link included, and never writes through
+    it; the temporary file is created exclusively (``mkstemp``), so a link planted under its name
+    is not followed either.
+    """
     path = Path(path)
     fd, temp = tempfile.mkstemp(dir=path.parent, prefix=_TEMP_PREFIX, suffix=path.suffix)
     try:
         with contextlib.suppress(AttributeError, OSError):  # no fchmod on Windows
             os.fchmod(fd, _MODE)
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(temp, path)
@@ -225,32 +264,79 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     _fsync_directory(path.parent)
 
 
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically (:func:`atomic_write_bytes`)."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]")
+SAFE_NAME_LENGTH = 80
+"""The longest name :func:`safe_name` returns (well below every file system's limit)."""
+
+
+def safe_name(text: str) -> str:
+    """Return ``text`` as a file name of ``[A-Za-z0-9_.-]`` only, not starting with a dot.
+
+    A name that already is one (and at most :data:`SAFE_NAME_LENGTH` long) is returned unchanged;
+    any other gets its unsafe characters replaced by ``_``, is cut short, and ends with 8 hex
+    digits of its SHA-256, so that two names that differ stay different: no ``/``, ``..`` or
+    NUL of a record's names reaches a path.
+    """
+    if (
+        text
+        and not _UNSAFE.search(text)
+        and not text.startswith(".")
+        and (len(text) <= SAFE_NAME_LENGTH)
+    ):
+        return text
+    digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+    stem = _UNSAFE.sub("_", text).lstrip(".")[: SAFE_NAME_LENGTH - 9]
+    return f"{stem}-{digest}" if stem else digest
+
+
 def atomic_write_json(path: Path, data: Mapping[str, Any]) -> None:
     """Write ``data`` as JSON to ``path`` atomically (see :func:`atomic_write_text`)."""
     atomic_write_text(path, json.dumps(data, default=_plain, indent=1, sort_keys=True))
 
 
-def _read(path: Path, rows: RowSchema | None) -> tuple[dict[str, Any] | None, str | None]:
-    """Return (record, None) for a valid record in ``path``, else (None, what is wrong with it)."""
-    if not path.is_file():
-        return None, "not a regular file"
+def read_json(path: Path) -> tuple[Any, str | None]:
+    """Return (the JSON data in ``path``, None), or (None, why it cannot be read or parsed).
+
+    Never raises for a file's content: a file that is not UTF-8, not JSON or nested too deeply
+    for the parser is a file that does not parse.
+    """
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as error:  # ValueError: not JSON, or not UTF-8
-        return None, f"unreadable ({type(error).__name__}: {error})"
-    problem = record_problem(data, path.stem, rows)
+        return json.loads(path.read_text(encoding="utf-8")), None
+    except (OSError, ValueError, RecursionError) as error:  # ValueError: not JSON or not UTF-8
+        text = str(error) if not isinstance(error, RecursionError) else "nested too deeply"
+        return None, f"unreadable ({type(error).__name__}: {text})"
+
+
+def _read(
+    path: Path, rows: RowSchema | None, key_of: KeyFunction | None = None
+) -> tuple[dict[str, Any] | None, str | None]:
+    """Return (record, None) for a valid record in ``path``, else (None, what is wrong with it)."""
+    if path.is_symlink() or not path.is_file():
+        return None, "not a regular file"
+    data, problem = read_json(path)
+    if problem is None:
+        problem = record_problem(data, path.stem, rows, key_of)
     return (None, problem) if problem is not None else (data, None)
 
 
 class RunStore:
     """The files of one sweep directory (see the module docstring)."""
 
-    def __init__(self, directory: str | Path, rows: RowSchema | None = None) -> None:
+    def __init__(
+        self, directory: str | Path, rows: RowSchema | None = None, key: KeyFunction | None = None
+    ) -> None:
+        """``rows``: the row schema, ``key``: the key function (see the module docstring)."""
         self.directory = Path(directory)
         self.runs_directory = self.directory / "runs"
         self.failed_directory = self.directory / "failed"
         self.invalid_directory = self.directory / _INVALID
         self.rows = rows
+        self.key = key
 
     def create(self) -> None:
         """Create the directory and its subdirectories if needed."""
@@ -291,7 +377,7 @@ class RunStore:
                     path.unlink()
                     temporary += 1
         for path in self._record_paths():
-            record, problem = _read(path, self.rows)
+            record, problem = _read(path, self.rows, self.key)
             if record is None:
                 self.invalid_directory.mkdir(parents=True, exist_ok=True)
                 target = self.invalid_directory / path.name
@@ -327,17 +413,17 @@ class RunStore:
 
     def load(self, key: str) -> dict[str, Any] | None:
         """Return run ``key``'s record, or None if it is missing or invalid."""
-        return _read(self.path(key), self.rows)[0]
+        return _read(self.path(key), self.rows, self.key)[0]
 
     def finished(self) -> set[str]:
         """Return the keys of every finished run (record present and valid)."""
-        return {path.stem for path in self._record_paths() if _read(path, self.rows)[0]}
+        return {path.stem for path in self._record_paths() if _read(path, self.rows, self.key)[0]}
 
     def records(self) -> list[dict[str, Any]]:
         """Return every valid record, sorted by key; an :class:`InvalidRecordWarning` per invalid one."""
         result = []
         for path in self._record_paths():
-            record, problem = _read(path, self.rows)
+            record, problem = _read(path, self.rows, self.key)
             if record is None:
                 warnings.warn(
                     f"{path}: invalid run record ({problem}); not counted",
@@ -363,7 +449,7 @@ class RunStore:
         data["rows"] = [_finite(row) for row in data["rows"]]
         # validate what a reader will see: the data after a round trip through JSON
         problem = record_problem(
-            json.loads(json.dumps(data, default=_plain)), str(record["key"]), self.rows
+            json.loads(json.dumps(data, default=_plain)), str(record["key"]), self.rows, self.key
         )
         if problem is not None:
             raise ValueError(f"run {record['key']}: refusing to store an invalid record: {problem}")
@@ -385,8 +471,9 @@ class RunStore:
             return []
         result = []
         for path in sorted(self.failed_directory.glob("*.json")):
-            with contextlib.suppress(OSError, ValueError):
-                result.append(json.loads(path.read_text(encoding="utf-8")))
+            data, problem = read_json(path)
+            if problem is None:
+                result.append(data)
         return result
 
     def write_spec(self, data: Mapping[str, Any]) -> None:
@@ -396,10 +483,7 @@ class RunStore:
 
     def read_spec(self) -> dict[str, Any] | None:
         """Return ``sweep.json``'s data, or None if there is none (or it does not parse)."""
-        try:
-            data = json.loads((self.directory / "sweep.json").read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return None
+        data, _ = read_json(self.directory / "sweep.json")
         return data if isinstance(data, dict) else None
 
 
