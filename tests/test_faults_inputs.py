@@ -3,6 +3,7 @@ checkpoints are refused or made harmless, and nothing is written outside the cho
 
 from __future__ import annotations
 
+import functools
 import json
 import multiprocessing
 import os
@@ -15,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from baselines import cli
-from baselines.reproduction.runs import ROW_SCHEMA
+from baselines.reproduction.runs import ROW_SCHEMA, default_schema
 from baselines.sweep import backends, spec, store
 from baselines.sweep.store import InvalidRecordWarning, RunStore
 
@@ -31,7 +32,7 @@ def block_row(block: int, **changes) -> dict:
 
 def write_records(directory: Path, parameter_sets, rows=None, **fields) -> list[str]:
     """Store one record per parameter set, keyed as the CLI's sweeps are; return the keys."""
-    key_of = cli._sweep_key()
+    key_of = functools.partial(spec.record_key, defaults=default_schema().defaults())
     runs = RunStore(directory)
     runs.create()
     keys = []
@@ -335,7 +336,7 @@ def test_a_worker_is_born_blocking_sigint():
     context = multiprocessing.get_context("spawn")
     process = context.Process(target=time.sleep, args=(1.0,))
     before = signal.pthread_sigmask(signal.SIG_BLOCK, set()), signal.getsignal(signal.SIGINT)
-    backends._start_without_sigint(process)
+    backends.start_without_sigint(process)
     after = signal.pthread_sigmask(signal.SIG_BLOCK, set()), signal.getsignal(signal.SIGINT)
     assert after == before  # the driver's mask and handler are back
     os.kill(process.pid, signal.SIGINT)  # during the child's start-up
@@ -343,19 +344,17 @@ def test_a_worker_is_born_blocking_sigint():
     assert process.exitcode == 0
 
 
-def test_a_ctrl_c_while_a_worker_starts_reaches_the_driver(monkeypatch):
-    from multiprocessing import popen_spawn_posix
+def test_a_ctrl_c_while_a_worker_starts_reaches_the_driver():
+    class Interrupted:
+        """A process whose start is interrupted by a Ctrl-C to the driver."""
 
-    context = multiprocessing.get_context("spawn")
-    process = context.Process(target=time.sleep, args=(0.1,))
-    launch = popen_spawn_posix.Popen._launch
+        def start(self) -> None:
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
-    def interrupted_launch(self, process_obj):
-        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)  # while it starts
-        return launch(self, process_obj)
-
-    monkeypatch.setattr(popen_spawn_posix.Popen, "_launch", interrupted_launch)
-    with pytest.raises(KeyboardInterrupt):
-        backends._start_without_sigint(process)
-    process.join(30)
-    assert process.exitcode == 0
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            backends.start_without_sigint(Interrupted())
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, handler)

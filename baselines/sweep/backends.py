@@ -73,6 +73,7 @@ __all__ = [
     "play_runs",
     "report_progress",
     "run_sweep",
+    "start_without_sigint",
 ]
 
 RunFunction = Callable[[Mapping[str, Any], int], list[dict[str, Any]]]
@@ -161,7 +162,7 @@ def _init_worker(parent: int) -> None:
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
-def _start_without_sigint(process: Any) -> None:
+def start_without_sigint(process: Any) -> None:
     """Start ``process`` ignoring SIGINT from its first instruction on.
 
     A Ctrl-C reaches the whole process group: a worker still importing (before
@@ -254,7 +255,7 @@ def _local(
     def spawn() -> None:
         here, there = context.Pipe()
         process = context.Process(target=_worker, args=(there, os.getpid()), daemon=True)
-        _start_without_sigint(process)
+        start_without_sigint(process)
         there.close()  # only the worker holds its end now: its death is end-of-file here
         workers.append(process)
         idle.append((here, process))
