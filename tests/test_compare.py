@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.reproduction.compare import at_size, differences, main, markdown, z_difference
+from baselines.reproduction.compare import at_size, differences, main, markdown, t_difference
 from baselines.sweep.report import GridPoint, Report
 
 
@@ -20,13 +20,18 @@ def _point(values: tuple, success: list[float], categories=None, cv=None, ecv=No
     return GridPoint(values, runs, curves, np.array([100, 200, 300]))
 
 
-def test_z_difference_is_the_difference_over_its_standard_error() -> None:
+def test_t_difference_is_the_difference_over_its_standard_error() -> None:
     a, b = [1.0, 2.0, 3.0], [0.0, 0.0, 3.0]
     se = math.sqrt(np.var(a, ddof=1) / 3 + np.var(b, ddof=1) / 3)
-    assert z_difference(a, b) == pytest.approx((2.0 - 1.0) / se)
-    assert z_difference([1.0], b) is None  # one run: no spread to measure
-    assert z_difference([1.0, 1.0], [2.0, 2.0]) is None  # no spread at all
-    assert z_difference([1.0, 2.0, math.nan], [0.0, 1.0]) == pytest.approx(math.sqrt(2.0))
+    test = t_difference(a, b)
+    assert test is not None
+    assert test.t == pytest.approx((2.0 - 1.0) / se)
+    assert t_difference([1.0], b) is None  # one run: no spread to measure
+    assert t_difference([1.0, 1.0], [2.0, 2.0]) is None  # no spread at all
+    nan_left_out = t_difference([1.0, 2.0, math.nan], [0.0, 1.0])
+    assert nan_left_out is not None
+    assert nan_left_out.t == pytest.approx(math.sqrt(2.0))
+    assert nan_left_out.df == pytest.approx(2.0)  # two samples of 2, equal spread: 1 + 1
 
 
 def test_differences_compare_each_value_with_the_previous_one_where_the_rest_is_fixed() -> None:
@@ -42,9 +47,11 @@ def test_differences_compare_each_value_with_the_previous_one_where_the_rest_is_
     )
     entries = differences(report, "num_agents", "success_overall", {"selection": "random"})
     assert [e["value"] for e in entries] == [2, 5]
-    assert entries[0]["z"] is None
+    assert entries[0]["t"] is None
     assert entries[1]["mean"] == pytest.approx(0.55)
-    assert entries[1]["z"] == pytest.approx(z_difference([0.6, 0.5], [0.9, 0.8]))
+    test = t_difference([0.6, 0.5], [0.9, 0.8])
+    assert test is not None
+    assert (entries[1]["t"], entries[1]["p"]) == pytest.approx((test.t, test.p))
     with pytest.raises(ValueError, match="several grid points"):
         differences(report, "num_agents", "success_overall")
     with pytest.raises(ValueError, match="not a parameter"):
@@ -72,10 +79,12 @@ def test_at_size_reads_the_first_block_that_reaches_the_size_in_every_run() -> N
     assert first["reached"] == 2
     assert first["games"]["mean"] == pytest.approx(150.0)
     assert first["ratio"]["mean"] == pytest.approx(0.25)
-    assert first["z"] is None
+    assert first["t"] is None
     # num_agents 5: run 0 at block 2 (0.6), run 1 at block 1 (0.6)
     assert second["ratio"]["mean"] == pytest.approx(0.6)
-    assert second["z"] == pytest.approx(z_difference([0.6, 0.6], [0.2, 0.3]))
+    test = t_difference([0.6, 0.6], [0.2, 0.3])
+    assert test is not None
+    assert second["t"] == pytest.approx(test.t)
     (_, unreached) = at_size(report, "num_agents", 35)
     assert unreached["reached"] == 0
     assert unreached["ratio"]["mean"] is None

@@ -60,7 +60,7 @@ def _rows(categories_at: dict[int, float]) -> list[dict[str, float]]:
     return [{"games": games, "categories": value} for games, value in sorted(categories_at.items())]
 
 
-def test_growth_is_the_rate_over_the_last_span_with_its_z_against_none() -> None:
+def test_growth_is_the_rate_over_the_last_span_with_its_t_against_none() -> None:
     runs = [
         _rows({10: 1.0, 20: 3.0, 30: 5.0, 40: 7.0}),  # 4 categories in the last 20 games
         _rows({10: 1.0, 20: 2.0, 30: 2.0, 40: 8.0}),  # 6
@@ -71,14 +71,15 @@ def test_growth_is_the_rate_over_the_last_span_with_its_z_against_none() -> None
     assert (rate["from"], rate["to"], rate["runs"]) == (20, 40, 3)
     assert rate["mean"] == pytest.approx(250.0)
     assert rate["sd"] == pytest.approx(50.0)
-    assert rate["z"] == pytest.approx(250.0 / (50.0 / np.sqrt(3)))
+    assert rate["t"] == pytest.approx(250.0 / (50.0 / np.sqrt(3)))
+    assert rate["p"] == pytest.approx(1 - rate["t"] / np.sqrt(2 + rate["t"] ** 2))  # df 2
 
 
 def test_growth_of_a_settled_repertoire_is_zero_and_short_runs_give_none() -> None:
     settled = [_rows({10: 4.0, 20: 4.0, 30: 4.0}), _rows({10: 7.0, 20: 7.0, 30: 7.0})]
     rate = growth(settled, span=10)
     assert rate["mean"] == 0.0
-    assert rate["z"] is None  # no spread: no z
+    assert rate["t"] is None  # no spread: no t
     assert growth(settled, span=20) is None  # 30 games are shorter than twice the span
     assert growth([], span=10) is None
 

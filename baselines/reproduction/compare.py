@@ -1,17 +1,18 @@
-"""Differences between the grid points of a sweep, with z-scores, and the CV at matched repertoire size.
+"""Differences between the grid points of a sweep, with Welch's t, and the CV at matched repertoire size.
 
 Two questions the sweep tables (:mod:`baselines.sweep.report`) leave to the reader:
 
 * Is the difference between two neighbouring grid points real? :func:`differences` gives, per
-  value of one parameter (the others fixed by ``where``), a run measure's mean, sd and runs and the
-  z-score of its difference to the previous value: (mean - previous mean) / the standard error of
-  the difference of the two means (:func:`z_difference`).
+  value of one parameter (the others fixed by ``where``), a run measure's mean, sd and runs and
+  Welch's t of its difference to the previous value: (mean - previous mean) / the standard error
+  of the difference of the two means, with its two-sided p from the t distribution
+  (:func:`t_difference`).
 * Do two populations share their categories equally well? The CV of a population depends strongly
   on the repertoire size (more categories in the same workspace are closer to each other), so CVs
   at different sizes do not compare. :func:`at_size` reads, per run, the first 100-game block
   where the agents' mean repertoire size reaches ``size`` and gives the CV, the ECV (the CV of
-  random categories of the same sizes) and CV / ECV there, across the runs of each value, with the
-  z-score of CV / ECV against the previous value.
+  random categories of the same sizes) and CV / ECV there, across the runs of each value, with
+  Welch's t of CV / ECV against the previous value.
 
 ``python -m baselines.reproduction.compare DIR --by PARAM [--where NAME=VALUE ...] [--metric M ...]
 [--size N ...]`` prints both as markdown tables. Units: CV and ECV are DTW distances (m); sizes
@@ -28,24 +29,36 @@ from typing import Any
 
 import numpy as np
 
-from baselines.sweep.report import GridPoint, Report, build_report, sample_stats
+from baselines.sweep.report import (
+    GridPoint,
+    Report,
+    TTest,
+    build_report,
+    sample_stats,
+    welch_t,
+)
 
-__all__ = ["at_size", "differences", "main", "markdown", "z_difference"]
+__all__ = ["at_size", "differences", "main", "markdown", "t_difference"]
 
 
-def z_difference(a: Sequence[float], b: Sequence[float]) -> float | None:
-    """Return (mean(a) - mean(b)) / sqrt(sd(a)^2 / n_a + sd(b)^2 / n_b) (sample sds, ddof 1).
+def t_difference(a: Sequence[float], b: Sequence[float]) -> TTest | None:
+    """Return Welch's t-test of mean(a) - mean(b) (:func:`baselines.sweep.report.welch_t`).
 
-    Non-finite values are left out; None if either side has fewer than 2 values or both have no
-    spread.
+    t = (mean(a) - mean(b)) / sqrt(sd(a)^2 / n_a + sd(b)^2 / n_b) (sample sds, ddof 1), with its
+    Welch degrees of freedom and two-sided p. Non-finite values are left out; None if either side
+    has fewer than 2 values or both have no spread.
     """
-    x = np.asarray(a, dtype=np.float64)
-    y = np.asarray(b, dtype=np.float64)
-    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
-    if x.size < 2 or y.size < 2:
+    x, y = sample_stats(a), sample_stats(b)
+    if x.n < 2 or y.n < 2:
         return None
-    se = math.sqrt(x.var(ddof=1) / x.size + y.var(ddof=1) / y.size)
-    return None if se == 0 else float((x.mean() - y.mean()) / se)
+    assert x.mean is not None
+    assert y.mean is not None
+    return welch_t(x.mean - y.mean, (x.sem, x.n), (y.sem, y.n))
+
+
+def _test(a: Sequence[float], previous: Sequence[float] | None) -> dict[str, float | None]:
+    test = None if previous is None else t_difference(a, previous)
+    return {"t": None, "p": None} if test is None else {"t": test.t, "p": test.p}
 
 
 def _matches(value: Any, wanted: str) -> bool:
@@ -86,16 +99,15 @@ def differences(
     """Return, per value of ``by`` (``where`` fixing the other parameters), a run measure's stats.
 
     Each entry: ``value``, ``mean``, ``sd``, ``runs`` of ``metric`` (a :class:`Report` run measure,
-    e.g. ``success_overall``) and ``z``, the :func:`z_difference` to the previous value (None for
-    the first).
+    e.g. ``success_overall``), ``t`` and ``p``: :func:`t_difference` to the previous value (None
+    for the first).
     """
     metric = report.metric(metric)
     entries: list[dict[str, Any]] = []
     previous: list[float] | None = None
     for value, point in _points(report, by, where):
         runs = [run.get(metric, math.nan) for run in point.runs]
-        z = None if previous is None else z_difference(runs, previous)
-        entries.append({"value": value, **_stats(runs), "z": z})
+        entries.append({"value": value, **_stats(runs), **_test(runs, previous)})
         previous = runs
     return entries
 
@@ -108,8 +120,8 @@ def at_size(
     Per run: the first block whose mean repertoire size (``categories``) is at least ``size`` and
     whose CV was measured; runs that never reach it are left out. Each entry: ``value``,
     ``reached`` (runs that reached it) of ``runs``, and the stats (mean, sd, runs) of ``games`` (the
-    block's end), ``cv``, ``ecv`` and ``ratio`` (CV / ECV per run), with ``z``: the
-    :func:`z_difference` of the ratio to the previous value that has one.
+    block's end), ``cv``, ``ecv`` and ``ratio`` (CV / ECV per run), with ``t`` and ``p``:
+    :func:`t_difference` of the ratio to the previous value that has one.
     """
     if isinstance(size, bool) or not isinstance(size, int | float) or not size > 0:
         raise ValueError(f"size must be a positive number of categories, got {size!r}")
@@ -137,10 +149,9 @@ def at_size(
             "runs": int(categories.shape[0]),
         }
         entry.update({name: _stats(values) for name, values in picked.items()})
-        entry["z"] = None
+        entry.update(t=None, p=None)
         if picked["ratio"]:
-            if previous is not None:
-                entry["z"] = z_difference(picked["ratio"], previous)
+            entry.update(_test(picked["ratio"], previous))
             previous = picked["ratio"]
         entries.append(entry)
     return entries
@@ -153,8 +164,10 @@ def _pm(stats: Mapping[str, Any], digits: int) -> str:
     return f"{stats['mean']:.{digits}f}{sd}"
 
 
-def _z(z: float | None) -> str:
-    return "-" if z is None else f"{z:+.1f}"
+def _t(entry: Mapping[str, Any]) -> str:
+    if entry["t"] is None:
+        return "-"
+    return f"{entry['t']:+.1f} (p {entry['p']:.2g})"
 
 
 def markdown(
@@ -168,23 +181,23 @@ def markdown(
         lines += [
             f"{metric}:",
             "",
-            f"| {by} | runs | mean +- sd | z vs previous |",
+            f"| {by} | runs | mean +- sd | Welch t vs previous (p) |",
             "|---|---|---|---|",
         ]
         for e in entries:
-            lines.append(f"| {e['value']} | {e['runs']} | {_pm(e, 4)} | {_z(e['z'])} |")
+            lines.append(f"| {e['value']} | {e['runs']} | {_pm(e, 4)} | {_t(e)} |")
         lines.append("")
     for size, entries in sizes.items():
         lines += [
             f"at a mean repertoire size of {size:g} categories:",
             "",
-            f"| {by} | runs reaching it | games | CV | ECV | CV / ECV | z vs previous |",
+            f"| {by} | runs reaching it | games | CV | ECV | CV / ECV | Welch t vs previous (p) |",
             "|---|---|---|---|---|---|---|",
         ]
         for e in entries:
             lines.append(
                 f"| {e['value']} | {e['reached']} of {e['runs']} | {_pm(e['games'], 0)} | "
-                f"{_pm(e['cv'], 3)} | {_pm(e['ecv'], 3)} | {_pm(e['ratio'], 3)} | {_z(e['z'])} |"
+                f"{_pm(e['cv'], 3)} | {_pm(e['ecv'], 3)} | {_pm(e['ratio'], 3)} | {_t(e)} |"
             )
         lines.append("")
     return "\n".join(lines)

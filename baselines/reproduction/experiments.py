@@ -100,6 +100,8 @@ __all__ = [
     "EXPERIMENTS",
     "NAMES",
     "PAPER",
+    "PAPER_COUNTS",
+    "PAPER_PRINTED",
     "PAPER_RUNS",
     "Experiment",
     "resolve",
@@ -203,15 +205,53 @@ DERIVED: dict[str, str] = {"fig4": "fig2", "fig5": "fig3"}
 NAMES: tuple[str, ...] = tuple(sorted([*EXPERIMENTS, *DERIVED]))
 """Every experiment, played or derived, in the order of the paper's figures (fig2 ... fig6_5agents)."""
 
+PAPER_PRINTED: dict[str, dict[str, tuple[str, str | None]]] = {
+    "fig2": {"categories": ("345.46", "2.34"), "success": ("0.95", "0.01")},
+    "fig3": {"success": ("0.80", None)},
+    "fig6": {"categories": ("9.04", "0.89"), "success": ("0.82", "0.01")},
+    "fig6_5agents": {"categories": ("1.28", "0.14")},
+}
+"""The paper's numbers as printed, (mean, +- or None): the digits give each one's rounding interval."""
+
 PAPER: dict[str, dict[str, Any]] = {
-    "fig2": {"categories": (345.46, 2.34), "success": (0.95, 0.01)},
-    "fig3": {"success": (0.80, None)},
+    **{
+        name: {
+            key: (float(mean), None if pm is None else float(pm))
+            for key, (mean, pm) in numbers.items()
+        }
+        for name, numbers in PAPER_PRINTED.items()
+    },
     "fig4": {"cv_below_ecv": "always"},
     "fig5": {"cv_below_ecv": "always"},
-    "fig6": {"categories": (9.04, 0.89), "success": (0.82, 0.01)},
-    "fig6_5agents": {"categories": (1.28, 0.14)},
 }
 """The paper's reported numbers: (mean, +- or None) per measure; fig4/5: CV below ECV."""
+
+PAPER_COUNTS: dict[str, dict[str, str]] = {
+    "fig2": {
+        "categories": "4: 'The number of action categories rises steadily and reaches (345.46 "
+        "+- 2.34) after 10000 games.'",
+    },
+    "fig6": {
+        "categories": "5.2: 'the agents are capable of developing a repertoire consisting of 9.04 "
+        "+- 0.89 action categories': the repertoire developed, read as the one reached at the end, "
+        "as the next sentence's 5-agent count is 'after 10000 interactions'.",
+        "categories_overall": "The same sentence has no 'after 10000 games' (fig2's has); it "
+        "pairs the count with 'the imitative success remains (0.82 +- 0.01)', a run average, and "
+        "the caption plots the 'Number of categories developed over 10000 games [...] averaged "
+        "per 100 games': read as the run average.",
+    },
+    "fig6_5agents": {
+        "categories": "5.2: 'the average number of categories for a population of 5 agents after "
+        "10000 interactions was found to be 1.28 +- 0.14'.",
+        "categories_overall": "The same number read as a run average, as for fig6; 'after 10000 "
+        "interactions' speaks for the end.",
+    },
+}
+"""Which category counts are compared with the paper's number, each with its textual grounds.
+
+``categories``: the repertoire size at the last block (the end of the run); ``categories_overall``:
+its mean over the run's blocks. fig2 is compared at the end only, as its text says.
+"""
 
 PAPER_RUNS: dict[str, tuple[int, str]] = {
     "fig2": (10, "the caption of figure 2"),

@@ -6,9 +6,10 @@ open. :data:`READINGS` names each choice, its values and the sentences that supp
 ``sweeps/fig6_long.toml``; any sweep directory of the ``fig6`` experiment) and gives, per reading
 (one combination of the switches), the number of categories over time (mean, sd, SEM across runs
 at 5000 games and every 10000 games), the growth of the repertoire over the last 10000 games of the
-longest runs (:func:`growth`, with its z-score against no growth), the success over the first 10000
-games, and the z-scores against the paper's
-9.04 +- 0.89 categories and 0.82 +- 0.01 success at 10000 games under both readings of its "+-"
+longest runs (:func:`growth`, with its t against no growth), the success over the first 10000
+games, and Welch's t against the paper's
+9.04 +- 0.89 categories and 0.82 +- 0.01 success at 10000 games under both readings of its "+-",
+at the end of its rounding interval nearer ours
 (:func:`baselines.reproduction.summary.compare_to_paper`, 100 runs).
 
 ``python -m baselines.reproduction.readings DIR [DIR ...] --out OUT`` writes ``OUT/fig6_readings.md``
@@ -27,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from baselines.reproduction.experiments import PAPER, PAPER_RUNS
+from baselines.reproduction.experiments import PAPER_PRINTED, PAPER_RUNS
 from baselines.reproduction.runs import ROW_SCHEMA, resolve
 from baselines.reproduction.summary import compare_to_paper
-from baselines.sweep.report import markdown_cell, plot_text, sample_stats, write_figure
+from baselines.sweep.report import markdown_cell, plot_text, sample_stats, welch_t, write_figure
 from baselines.sweep.store import InvalidRecordWarning, KeyFunction, RunStore, atomic_write_text
 
 __all__ = ["READINGS", "SWITCHES", "growth", "main", "markdown", "tabulate", "write"]
@@ -110,8 +111,9 @@ def growth(runs: Sequence[Sequence[dict[str, Any]]], span: int = 10000) -> dict[
     Per run: (categories at its last block - categories ``span`` games earlier) / (span / 1000);
     the runs must all have the same length, at least ``2 * span`` games (so the measured stretch is
     past the first ``span`` games), else None. Returns ``from``/``to`` (games), ``mean``, ``sd``,
-    ``sem``, ``runs`` of the per-run rates and ``z`` = mean / SEM (against a repertoire that no
-    longer grows; None for one run or no spread).
+    ``sem``, ``runs`` of the per-run rates, ``t`` = mean / SEM and its two-sided ``p`` (the
+    t-test against a repertoire that no longer grows, :func:`baselines.sweep.report.welch_t`;
+    None for one run or no spread).
     """
     if isinstance(span, bool) or not isinstance(span, int) or span < 1:
         raise ValueError(f"span must be a positive integer of games, got {span!r}")
@@ -132,8 +134,9 @@ def growth(runs: Sequence[Sequence[dict[str, Any]]], span: int = 10000) -> dict[
         rates.append((at[end] - at[start]) / (span / 1000))
     stats = _stats(rates)
     mean, sem = stats["mean"], stats["sem"]
-    z = float(mean / sem) if mean is not None and sem else None
-    return {"from": start, "to": end, **stats, "z": z}
+    test = None if mean is None else welch_t(mean, (sem, len(rates)))
+    t, p = (None, None) if test is None else (test.t, test.p)
+    return {"from": start, "to": end, **stats, "t": t, "p": p}
 
 
 def tabulate(
@@ -183,7 +186,8 @@ def tabulate(
             groups.setdefault(_reading_of(resolved), []).append(record["rows"])
     if not groups:
         raise ValueError(f"no runs of fig6 with 2 agents in {list(map(str, directories))}")
-    paper_categories, paper_success = PAPER["fig6"]["categories"], PAPER["fig6"]["success"]
+    paper_categories = PAPER_PRINTED["fig6"]["categories"]
+    paper_success = PAPER_PRINTED["fig6"]["success"]
     paper_runs = PAPER_RUNS["fig6"][0]
     entries = []
     for reading, runs in sorted(groups.items(), key=lambda item: _label(item[0]) != "default"):
@@ -236,7 +240,7 @@ def _fmt(stats: dict[str, Any] | None, digits: int = 1) -> str:
 
 
 def _z(comparison: dict[str, Any]) -> str:
-    sd, sem = comparison["z_if_pm_is_sd"], comparison["z_if_pm_is_sem"]
+    sd, sem = comparison["t_nearest_if_pm_is_sd"], comparison["t_nearest_if_pm_is_sem"]
     return "-" if sd is None else f"{sd:+.1f} / {sem:+.1f}"
 
 
@@ -244,15 +248,15 @@ def _growth_text(rate: dict[str, Any] | None) -> str:
     if rate is None:
         return "-"
     sd = "" if rate["sd"] is None else f" +- {rate['sd']:.2f}"
-    z = "" if rate["z"] is None else f" (z = {rate['z']:+.1f})"
-    return f"{rate['mean']:.2f}{sd}{z}"
+    t = "" if rate["t"] is None else f" (t = {rate['t']:+.1f})"
+    return f"{rate['mean']:.2f}{sd}{t}"
 
 
 def markdown(entries: Sequence[dict[str, Any]]) -> str:
     """Return the table of :func:`tabulate`'s entries as markdown."""
     lines = [
-        "| reading | categories at 5000 | at 10000 | z (sd / SEM) | success (first 10000) "
-        "| z (sd / SEM) | at 20000 | at 30000 | at 40000 | at 50000 | growth at the end (z) |",
+        "| reading | categories at 5000 | at 10000 | t (sd / SEM) | success (first 10000) "
+        "| t (sd / SEM) | at 20000 | at 30000 | at 40000 | at 50000 | growth at the end (t) |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for entry in entries:
@@ -270,10 +274,11 @@ def markdown(entries: Sequence[dict[str, Any]]) -> str:
     lines.append("")
     lines.append(
         "Categories: mean +- sd (runs) across runs at that game; paper at 10000: 9.04 +- 0.89 "
-        "categories, success 0.82 +- 0.01 (100 runs); z: (ours - paper) / standard error of the "
-        "difference, the paper's +- read as a standard deviation / as a standard error; growth: "
+        "categories, success 0.82 +- 0.01 (100 runs); t: Welch's t of (ours - paper) at the end "
+        "of the paper's rounding interval nearer ours (9.04: [9.035, 9.045]; 0.82: [0.815, 0.825]), "
+        "the paper's +- read as a standard deviation / as a standard error; growth: "
         "categories per 1000 games over the last 10000 games of the longest runs, mean +- sd, and "
-        "its z-score against no growth (mean / SEM)."
+        "its t against no growth (mean / SEM)."
     )
     return "\n".join(lines)
 

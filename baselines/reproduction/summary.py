@@ -5,6 +5,10 @@ For each played experiment (rows of :func:`baselines.reproduction.experiments.ru
 * ``runs``, ``games`` (games per run);
 * ``categories_mean``, ``categories_std``: the number of categories at the last block, mean and
   standard deviation across runs;
+* ``categories_overall_mean``, ``categories_overall_std``, ``categories_overall_sem``: each run's
+  number of categories averaged over its blocks (weighted by the block lengths), then mean, sd
+  and SEM across runs: the count "averaged over the run", the other reading of figure 6's number
+  (:data:`~baselines.reproduction.experiments.PAPER_COUNTS`);
 * ``success_mean``, ``success_std``: each run's imitative success over all its games (the block
   successes weighted by the block lengths), then mean and standard deviation across runs;
 * ``categories_sem``, ``success_sem``: the standard errors of those means (std / sqrt(runs)): the
@@ -14,7 +18,11 @@ For each played experiment (rows of :func:`baselines.reproduction.experiments.ru
 * ``instruments``: :func:`baselines.reproduction.instruments.summarise_instruments` (success by
   role and pair, turnover, alignment, convergence time, the random-repertoire success);
 * ``comparison``: for every measure the paper reports, :func:`compare_to_paper` (our mean, sd and
-  SEM, and the z-score of the difference under both readings of the paper's "+-").
+  SEM, and Welch's t of the difference at both ends of the paper's rounding interval, under both
+  readings of the paper's "+-"); for the category counts of
+  :data:`~baselines.reproduction.experiments.PAPER_COUNTS` one entry per count (``categories``:
+  at the end; ``categories_overall``: averaged over the run), each with ``text``, the sentences
+  that support that count.
 
 For a derived figure (``fig4`` of ``fig2``, ``fig5`` of ``fig3``): ``source``, ``runs``, ``games``,
 ``cv_below_ecv_fraction`` (over every (run, block) with both values, the fraction with CV < ECV),
@@ -34,76 +42,91 @@ from typing import Any
 
 import numpy as np
 
-from baselines.reproduction.experiments import DERIVED, PAPER, PAPER_RUNS
+from baselines.reproduction.experiments import (
+    DERIVED,
+    PAPER,
+    PAPER_COUNTS,
+    PAPER_PRINTED,
+    PAPER_RUNS,
+)
 from baselines.reproduction.instruments import summarise_instruments
-from baselines.sweep.report import sample_stats
+from baselines.sweep.report import sample_stats, welch_t
 
-__all__ = ["compare_to_paper", "format_table", "summarise"]
+__all__ = ["ALPHA", "compare_to_paper", "format_table", "rounding_interval", "summarise"]
 
-CONSISTENT_Z = 2.0
-"""|z| below which a difference from the paper is called consistent with chance (about p > 0.05)."""
+ALPHA = 0.05
+"""Two-sided p at or above which a difference from the paper is called consistent with chance."""
 
 CURVE_EVERY = 5000  # games between the points of categories_by_games
 
 
-def _z(difference: float, *errors: float | None) -> tuple[float | None, float | None]:
-    present = [error for error in errors if error is not None]
-    if len(present) < len(errors):
-        return None, None
-    scale = math.sqrt(sum(error**2 for error in present))
-    if scale == 0:
-        return None, None
-    z = difference / scale
-    from scipy import stats  # here, not at the top: sweep workers import this module unused
-
-    return z, float(2 * stats.norm.sf(abs(z)))
+def rounding_interval(printed: str) -> tuple[float, float]:
+    """Return the interval of the values that round to the number ``printed`` ("0.95": 0.945, 0.955)."""
+    text = printed.strip()
+    value = float(text)
+    decimals = len(text.partition(".")[2])
+    half = 0.5 * 10.0**-decimals
+    return round(value - half, decimals + 1), round(value + half, decimals + 1)
 
 
 def compare_to_paper(
-    values: Sequence[float], paper_mean: float, paper_pm: float | None, paper_runs: int
+    values: Sequence[float], paper_mean: str, paper_pm: str | None, paper_runs: int
 ) -> dict[str, Any]:
-    """Compare our per-run ``values`` with the paper's ``paper_mean`` +- ``paper_pm``.
+    """Compare our per-run ``values`` with the paper's ``paper_mean`` +- ``paper_pm``, as printed.
 
-    Returns a dict: ``paper``, ``paper_pm``, ``paper_runs``; ``ours_mean``, ``ours_sd`` (ddof 1),
-    ``ours_sem`` (sd / sqrt(runs)), ``runs``; ``difference`` (ours - paper); and the z-score of
-    the difference with its two-sided normal p-value under each reading of the paper's "+-":
-    ``z_if_pm_is_sd`` (the paper's +- is the sd of its ``paper_runs`` runs, so its standard error
-    is ``pm / sqrt(paper_runs)``) and ``z_if_pm_is_sem`` (its +- is already the standard error);
-    the standard error of the difference adds ours and the paper's in quadrature. Without a
-    paper +- (``None``), ``z_if_exact`` treats the paper's value as exact. ``consistent_*``:
-    ``|z| < CONSISTENT_Z``. Values are None where they cannot be computed (one run).
+    The paper's numbers are rounded: a printed "0.95" is any value in [0.945, 0.955]
+    (:func:`rounding_interval`). Returns a dict: ``paper`` (the printed mean as a number),
+    ``paper_interval`` ([low, high]), ``paper_pm``, ``paper_runs``; ``ours_mean``, ``ours_sd``
+    (ddof 1), ``ours_sem`` (sd / sqrt(runs)), ``runs``; ``difference`` (ours - paper); and, under
+    each reading of the paper's "+-", Welch's t-test of the difference
+    (:func:`baselines.sweep.report.welch_t`): ``if_pm_is_sd`` (the +- is the sd of its
+    ``paper_runs`` runs, so its standard error is +- / sqrt(paper_runs)), ``if_pm_is_sem`` (the
+    +- is already the standard error); without a +- (``None``), ``if_exact`` (the paper's mean
+    has no error beyond its rounding). Per reading: ``t_<reading>`` ([t against the interval's
+    low end, t against its high end]), ``t_nearest_<reading>`` (the one nearer 0; 0 when our mean
+    lies inside the interval), ``df_<reading>`` (Welch's degrees of freedom), ``p_<reading>``
+    (two-sided, at the nearest end) and ``consistent_<reading>`` (``p >= ALPHA``). The +-'s own
+    rounding is not widened. Values are None where they cannot be computed (one run).
     """
     array = np.asarray(values, dtype=np.float64)
     if array.ndim != 1 or array.size == 0 or not np.isfinite(array).all():
         raise ValueError("values must be a non-empty 1-D sequence of finite numbers")
     if isinstance(paper_runs, bool) or not isinstance(paper_runs, int) or paper_runs < 1:
         raise ValueError(f"paper_runs must be a positive integer, got {paper_runs!r}")
-    mean, sd, sem, _ = sample_stats(array.tolist())
+    low, high = rounding_interval(paper_mean)
+    mean, sd, sem, n = sample_stats(array.tolist())
     assert mean is not None  # the values were checked non-empty and finite
-    difference = mean - float(paper_mean)
+    pm = None if paper_pm is None else float(paper_pm)
     out: dict[str, Any] = {
         "paper": float(paper_mean),
-        "paper_pm": None if paper_pm is None else float(paper_pm),
+        "paper_interval": [low, high],
+        "paper_pm": pm,
         "paper_runs": paper_runs,
-        "runs": int(array.size),
+        "runs": n,
         "ours_mean": mean,
         "ours_sd": sd,
         "ours_sem": sem,
-        "difference": difference,
+        "difference": mean - float(paper_mean),
     }
-    readings: dict[str, tuple[float | None, ...]]
-    if paper_pm is None:
-        readings = {"if_exact": (sem,)}
+    readings: dict[str, float]
+    if pm is None:
+        readings = {"if_exact": 0.0}
     else:
-        readings = {
-            "if_pm_is_sd": (sem, float(paper_pm) / math.sqrt(paper_runs)),
-            "if_pm_is_sem": (sem, float(paper_pm)),
-        }
-    for reading, errors in readings.items():
-        z, p = _z(difference, *errors)
-        out[f"z_{reading}"] = z
-        out[f"p_{reading}"] = p
-        out[f"consistent_{reading}"] = None if z is None else bool(abs(z) < CONSISTENT_Z)
+        readings = {"if_pm_is_sd": pm / math.sqrt(paper_runs), "if_pm_is_sem": pm}
+    for reading, paper_se in readings.items():
+        at_low = welch_t(mean - low, (sem, n), (paper_se, paper_runs))
+        at_high = welch_t(mean - high, (sem, n), (paper_se, paper_runs))
+        if at_low is None or at_high is None:
+            out.update({f"{key}_{reading}": None for key in ("t", "t_nearest", "df", "p")})
+            out[f"consistent_{reading}"] = None
+            continue
+        inside = at_low.t >= 0 >= at_high.t
+        nearest = at_high if at_high.t > 0 else at_low
+        out[f"t_{reading}"] = [at_low.t, at_high.t]
+        out[f"t_nearest_{reading}"] = 0.0 if inside else nearest.t
+        out[f"df_{reading}"] = at_low.df
+        out[f"p_{reading}"] = 1.0 if inside else nearest.p
+        out[f"consistent_{reading}"] = bool(inside or nearest.p >= ALPHA)
     return out
 
 
@@ -118,14 +141,17 @@ def _by_run(rows: Sequence[dict[str, Any]]) -> dict[int, list[dict[str, Any]]]:
 
 def _played_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     runs = _by_run(rows)
-    last_categories, success = [], []
+    last_categories, success, overall_categories = [], [], []
     for blocks in runs.values():
         games = np.array([row["games"] for row in blocks], dtype=np.float64)
         lengths = np.diff(games, prepend=0.0)
         rates = np.array([row["success"] for row in blocks], dtype=np.float64)
         success.append(float(np.sum(rates * lengths) / np.sum(lengths)))
         last_categories.append(float(blocks[-1]["categories"]))
+        sizes = np.array([row["categories"] for row in blocks], dtype=np.float64)
+        overall_categories.append(float(np.sum(sizes * lengths) / np.sum(lengths)))
     categories_stats, success_stats = sample_stats(last_categories), sample_stats(success)
+    overall_stats = sample_stats(overall_categories)
     games_per_run = sorted({int(blocks[-1]["games"]) for blocks in runs.values()})
     by_games: dict[str, dict[str, float | None]] = {}
     marks = [*range(CURVE_EVERY, games_per_run[0], CURVE_EVERY), games_per_run[0]]
@@ -145,9 +171,16 @@ def _played_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "success_std": success_stats.sd,
         "categories_sem": categories_stats.sem,
         "success_sem": success_stats.sem,
+        "categories_overall_mean": overall_stats.mean,
+        "categories_overall_std": overall_stats.sd,
+        "categories_overall_sem": overall_stats.sem,
         "categories_by_games": by_games,
         "instruments": summarise_instruments(runs),
-        "values": {"categories": last_categories, "success": success},
+        "values": {
+            "categories": last_categories,
+            "categories_overall": overall_categories,
+            "success": success,
+        },
     }
 
 
@@ -180,6 +213,19 @@ def _derived_summary(source: str, rows: Sequence[dict[str, Any]]) -> dict[str, A
     return out
 
 
+def _comparisons(name: str, values: dict[str, list[float]]) -> dict[str, dict[str, Any]]:
+    """Every number of the paper for ``name`` against ours; categories under each count."""
+    comparisons: dict[str, dict[str, Any]] = {}
+    for key, (mean, pm) in PAPER_PRINTED.get(name, {}).items():
+        counts = PAPER_COUNTS.get(name, {}) if key == "categories" else {}
+        for measure in counts or [key]:
+            comparison = compare_to_paper(values[measure], mean, pm, PAPER_RUNS[name][0])
+            if measure in counts:
+                comparison["text"] = counts[measure]
+            comparisons[measure] = comparison
+    return comparisons
+
+
 def summarise(
     rows: Sequence[dict[str, Any]], requested: Sequence[str]
 ) -> dict[str, dict[str, Any]]:
@@ -195,10 +241,7 @@ def summarise(
         else:
             summary[name] = _played_summary(selected)
             values = summary[name].pop("values")
-            summary[name]["comparison"] = {
-                key: compare_to_paper(values[key], mean, pm, PAPER_RUNS[name][0])
-                for key, (mean, pm) in PAPER.get(name, {}).items()
-            }
+            summary[name]["comparison"] = _comparisons(name, values)
         summary[name]["paper"] = {
             key: (list(value) if isinstance(value, tuple) else value)
             for key, value in PAPER.get(name, {}).items()
@@ -214,29 +257,30 @@ def _pm(mean: float | None, std: float | None, digits: int) -> str:
     return f"{mean:.{digits}f} +- {std:.{digits}f}"
 
 
-def _paper_text(reported: Sequence[float | None]) -> str:
-    mean, spread = reported
-    return f"{mean}" if spread is None else f"{mean} +- {spread}"
-
-
-def _z_text(comparison: dict[str, Any] | None) -> str:
+def _paper_text(comparison: dict[str, Any] | None, printed: tuple[str, str | None]) -> str:
     if comparison is None:
         return "-"
-    if "z_if_exact" in comparison:
-        z = comparison["z_if_exact"]
-        return "-" if z is None else f"{z:+.1f} (exact)"
-    sd, sem = comparison["z_if_pm_is_sd"], comparison["z_if_pm_is_sem"]
+    mean, spread = printed
+    return mean if spread is None else f"{mean} +- {spread}"
+
+
+def _t_text(comparison: dict[str, Any] | None) -> str:
+    if comparison is None:
+        return "-"
+    if "t_nearest_if_exact" in comparison:
+        t = comparison["t_nearest_if_exact"]
+        return "-" if t is None else f"{t:+.1f} (exact)"
+    sd, sem = comparison["t_nearest_if_pm_is_sd"], comparison["t_nearest_if_pm_is_sem"]
     return "-" if sd is None else f"{sd:+.1f} / {sem:+.1f}"
 
 
 def format_table(summary: dict[str, dict[str, Any]]) -> str:
     """Return a plain-text table of the paper's numbers beside ours, one line per measure."""
     lines = [
-        f"{'experiment':<14}{'measure':<26}{'paper':<20}{'ours':<22}{'z (sd / SEM)':<18}"
+        f"{'experiment':<14}{'measure':<26}{'paper':<20}{'ours':<22}{'t (sd / SEM)':<18}"
         "runs x games"
     ]
     for name, entry in summary.items():
-        paper = entry.get("paper", {})
         size = f"{entry['runs']} x {entry['games']}"
         if name in DERIVED:
             fraction = entry["cv_below_ecv_fraction"]
@@ -249,18 +293,21 @@ def format_table(summary: dict[str, dict[str, Any]]) -> str:
                 f"{'-':<18}{size}"
             )
             continue
+        printed = PAPER_PRINTED.get(name, {})
         for key, label, digits in (
             ("categories", "categories (last block)", 2),
+            ("categories_overall", "categories (run average)", 2),
             ("success", "imitative success", 3),
         ):
-            reported = paper.get(key)
-            paper_text = "-" if reported is None else _paper_text(reported)
+            comparison = entry.get("comparison", {}).get(key)
+            paper_text = _paper_text(comparison, printed.get(key.partition("_")[0], ("-", None)))
             ours = _pm(entry[f"{key}_mean"], entry[f"{key}_std"], digits)
-            z = _z_text(entry.get("comparison", {}).get(key))
-            lines.append(f"{name:<14}{label:<26}{paper_text:<20}{ours:<22}{z:<18}{size}")
+            t = _t_text(comparison)
+            lines.append(f"{name:<14}{label:<26}{paper_text:<20}{ours:<22}{t:<18}{size}")
     lines.append(
         "ours: mean +- sample standard deviation across runs (summary.json also has the SEM); "
-        "z: (ours - paper) / standard error of the difference, reading the paper's +- as a "
-        "standard deviation / as a standard error; (exact): the paper gives no +-"
+        "t: Welch's t of (ours - paper) at the end of the paper's rounding interval nearer ours "
+        "(0 inside it), reading the paper's +- as a standard deviation / as a standard error; "
+        "(exact): the paper gives no +-"
     )
     return "\n".join(lines)

@@ -66,11 +66,13 @@ __all__ = [
     "GridPoint",
     "Report",
     "SampleStats",
+    "TTest",
     "build_report",
     "main_measures",
     "markdown_cell",
     "plot_text",
     "sample_stats",
+    "welch_t",
     "write_figure",
     "write_report",
 ]
@@ -106,6 +108,38 @@ def sample_stats(values: Iterable[float | None]) -> SampleStats:
         return SampleStats(mean, None, None, 1)
     sd = float(np.std(array, ddof=1))
     return SampleStats(mean, sd, sd / float(np.sqrt(n)), n)
+
+
+class TTest(NamedTuple):
+    """Welch's t-test of a difference of means (see :func:`welch_t`)."""
+
+    t: float  # the difference over its standard error
+    df: float  # the Welch-Satterthwaite degrees of freedom
+    p: float  # two-sided, from the t distribution with df degrees of freedom
+
+
+def welch_t(difference: float, *errors: tuple[float | None, int]) -> TTest | None:
+    """Return Welch's t-test of ``difference``, a difference of means with the given errors.
+
+    ``errors``: one (standard error, number of values) per mean in the difference; a standard error
+    of 0 is a value taken as exact (it adds nothing to the error nor to the degrees of freedom).
+    t = difference / sqrt(sum se^2); df = (sum se^2)^2 / sum(se^4 / (n - 1)) (Welch-Satterthwaite;
+    one mean against an exact value: n - 1); p = 2 P(T_df > |t|). With few runs the t distribution
+    is wider than the normal one (at df 9 |t| > 2.26 is needed for p < 0.05, not 1.96). None when a
+    standard error is None, a mean with spread has fewer than 2 values, or all errors are 0. The
+    one implementation of this test for the comparisons with the paper and between grid points.
+    """
+    if not errors or any(se is None or se < 0 for se, _ in errors):
+        return None
+    terms = [(float(se) ** 2, n) for se, n in errors if se]
+    if not terms or any(n < 2 for _, n in terms):
+        return None
+    variance = sum(v for v, _ in terms)
+    df = variance**2 / sum(v**2 / (n - 1) for v, n in terms)
+    t = float(difference) / math.sqrt(variance)
+    from scipy import stats  # here, not at the top: sweep workers import this module unused
+
+    return TTest(t, float(df), float(2 * stats.t.sf(abs(t), df)))
 
 
 @dataclass
