@@ -19,20 +19,20 @@ say 5% *of what*. :class:`Noise` implements three readings, selected by ``mode``
 
 * ``"physical"`` gives both noises a meaning on the physical set-up, independent of the coordinate
   frame that describes it. *Execution*: a real arm's position error comes from its joints; a small
-  joint-angle error ``dq`` moves the gripper by up to ``reach * dq``, in any direction. The noise
-  is a displacement uniform in a ball of radius ``level * reach`` (2.6 cm at 5% for the default arm,
-  reach 0.52 m): isotropic and additive, so its distribution is the same in every rigidly moved
-  frame. The ball is drawn from the three variates by inversion (``cos(theta) = u0``, ``phi = pi
-  u1``, radius ``((u2 + 1) / 2)^(1/3)``), which is exactly uniform in volume. *Observation*: a
-  stereo head triangulates depth along each viewing ray, and depth is what it measures worst; the
-  noise moves the point along the ray from the optical centre ``o`` by up to ``level`` times its
-  distance from ``o``. It depends only on where the point is relative to the camera, so it commutes
-  exactly with any rigid change of frame (move ``o`` and ``p`` together and the same variates give
-  the moved result). The lateral error of a stereo head is smaller than its depth error by the
-  ratio baseline / depth and is left out; a real head's depth error grows with the square of the
-  depth, and the linear law is used because it anchors "5%" to one stated quantity (the distance)
-  without a second, unstated reference depth. Only ``u0`` is used; ``u1`` and ``u2`` are drawn
-  and ignored, so the random stream advances as in the other modes.
+  joint-angle error ``dq`` moves the gripper by up to ``reach * dq``, in any direction. The noise is
+  a displacement uniform in a ball of radius ``level * reach`` (2.7 cm at 5% for the default arm,
+  reach 0.22 + 0.22 + 0.10 = 0.54 m): isotropic and additive, so its distribution is the same in
+  every rigidly moved frame. The ball is drawn from the three variates by inversion (``cos(theta) =
+  u0``, ``phi = pi u1``, radius ``((u2 + 1) / 2)^(1/3)``), which is exactly uniform in volume.
+  *Observation*: a stereo head triangulates depth along each viewing ray, and depth is what it
+  measures worst; the noise moves the point along the ray from the optical centre ``o`` by up to
+  ``level`` times its distance from ``o``. It depends only on where the point is relative to the
+  camera, so it commutes exactly with any rigid change of frame (move ``o`` and ``p`` together and
+  the same variates give the moved result). The lateral error of a stereo head is smaller than its
+  depth error by the ratio baseline / depth and is left out; a real head's depth error grows with
+  the square of the depth, and the linear law is used because it anchors "5%" to one stated quantity
+  (the distance) without a second, unstated reference depth. Only ``u0`` is used; ``u1`` and ``u2``
+  are drawn and ignored, so the random stream advances as in the other modes.
 * ``"range"`` is independent of where the frame's origin is, but each axis gets its own extent,
   so it depends on the frame's orientation: ``extent`` is the per-axis size of the workspace box.
 * ``"relative"`` is de Boer's reading in the vowel games (noise proportional to each formant). In
