@@ -35,11 +35,11 @@ from mpl_toolkits.mplot3d import Axes3D
 
 from imitation_env.robot import Arm
 
-__all__ = ["DEMONSTRATION_COLOUR", "IMITATION_COLOUR", "render_game"]
+__all__ = ["ARM_COLOUR", "DEMONSTRATION_COLOUR", "IMITATION_COLOUR", "render_game"]
 
 DEMONSTRATION_COLOUR = "#1f77b4"
 IMITATION_COLOUR = "#ff7f0e"
-_ARM_COLOUR = "0.45"
+ARM_COLOUR = "0.45"
 _DPI = 100
 _PAD = 0.03  # m of air around the workspace box, so that markers on its faces are not clipped
 
@@ -148,10 +148,10 @@ def _draw(
 
     handles = []
     if skeleton is not None:
-        ax.plot(*skeleton.T, color=_ARM_COLOUR, linewidth=5, solid_capstyle="round", zorder=1)
+        ax.plot(*skeleton.T, color=ARM_COLOUR, linewidth=5, solid_capstyle="round", zorder=1)
         ax.scatter(*skeleton[:1].T, color="0.25", s=90, marker="s", depthshade=False, zorder=2)
         ax.scatter(*skeleton[1:].T, color="0.15", s=22, depthshade=False, zorder=2)
-        handles.append(Line2D([], [], color=_ARM_COLOUR, linewidth=5, label="arm"))
+        handles.append(Line2D([], [], color=ARM_COLOUR, linewidth=5, label="arm"))
     for path, colour, label in (
         (demonstration, DEMONSTRATION_COLOUR, "demonstration"),
         (imitation, IMITATION_COLOUR, "imitation"),

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import pickle
 import re
+import warnings
 
+import matplotlib
 import numpy as np
 import pytest
 from gymnasium import spaces
@@ -21,6 +23,7 @@ import imitation_env
 from imitation_env import dtw, imitation_game_v0
 from imitation_env.body import CalibrationError
 from imitation_env.imitation_game_v0 import Phase, Verdict, make_action
+from imitation_env.rendering import ARM_COLOUR, render_game
 from imitation_env.vision import OBSERVATION_BOUND
 from imitation_env.wrappers import ClipAction, ClipActionParallel
 
@@ -488,3 +491,28 @@ def test_actions_as_lists_are_accepted():
     env.reset(seed=0)
     env.step([0.2, 0.0, 0.2, 0.3, 0.1, 0.1, 0.0])
     assert env.unwrapped.phase == Phase.IMITATE
+
+
+def _arm_pixels(frame: np.ndarray) -> int:
+    grey = np.round(255 * np.array(matplotlib.colors.to_rgb(ARM_COLOUR)))
+    return int((np.abs(frame.astype(int) - grey).sum(axis=-1) < 12).sum())
+
+
+def test_the_first_frame_after_reset_shows_the_arm():
+    env = imitation_game_v0.env(num_games=5, render_mode="rgb_array")
+    env.reset(seed=1)
+    frame = env.render()
+    empty = render_game(env.unwrapped.arm, None, None, None, title="no game played yet")
+    assert _arm_pixels(frame) > 200
+    assert _arm_pixels(frame) > 10 * max(_arm_pixels(empty), 1)
+
+
+def test_human_rendering_without_a_window_says_so_once():
+    matplotlib.use("Agg")  # what matplotlib falls back to without a display
+    env = imitation_game_v0.env(num_games=5, render_mode="human")
+    with pytest.warns(RuntimeWarning, match="rgb_array"):
+        env.reset(seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.step(env.action_space(env.agent_selection).sample())
+    env.close()

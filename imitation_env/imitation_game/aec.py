@@ -8,6 +8,7 @@ API; :func:`env` adds the order checks PettingZoo's environments come with
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, ClassVar
 
 import numpy as np
@@ -42,13 +43,27 @@ def checked_render_mode(render_mode: Any) -> str | None:
 
 
 def _show(frame: np.ndarray, state: dict[str, Any]) -> None:
-    """Show ``frame`` in a matplotlib window (render_mode="human"); a no-op on a headless backend."""
+    """Show ``frame`` in a matplotlib window (render_mode="human").
+
+    On a backend that cannot open a window (no display: matplotlib falls back to Agg), warn once
+    with a ``RuntimeWarning`` naming the backend and ``render_mode="rgb_array"``, then do nothing.
+    """
+    import matplotlib
     import matplotlib.pyplot as plt
+    from matplotlib.backend_bases import FigureManagerBase
 
     if "image" not in state:
         figure = plt.figure("imitation_game_v0")
         state["image"] = figure.add_subplot().imshow(frame)
         figure.axes[0].set_axis_off()
+        # Interactive backends subclass the manager; the non-interactive ones use the base class.
+        if type(figure.canvas.manager) is FigureManagerBase:
+            warnings.warn(
+                f"render_mode='human' shows nothing: matplotlib's backend {matplotlib.get_backend()!r}"
+                " cannot open a window (no display?); use render_mode='rgb_array' for the frames",
+                RuntimeWarning,
+                stacklevel=4,
+            )
     else:
         state["image"].set_data(frame)
     plt.pause(0.001)
@@ -134,6 +149,8 @@ class raw_env(GameReadouts, AECEnv):
         self.infos: dict[str, dict[str, Any]] = {agent: {} for agent in self.agents}
         self._infos_empty = True
         self.agent_selection = self.game.actor
+        if self.render_mode == "human":
+            self.render()
 
     def observe(self, agent: str) -> dict[str, Any] | np.ndarray:
         return self.game.observe(agent)

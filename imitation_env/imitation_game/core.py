@@ -374,7 +374,10 @@ class Game:
     # -- rendering -------------------------------------------------------------------------------
 
     def render_frame(self) -> np.ndarray:
-        """Return an RGB picture (H, W, 3) uint8 of the arm and of the latest game's trajectories."""
+        """Return an RGB picture (H, W, 3) uint8 of the arm and of the latest game's trajectories.
+
+        Before the first demonstration, the arm at rest and no trajectory.
+        """
         # Imported here, not at the top: it loads matplotlib, which an env that never renders
         # (every training and reproduction run) does not need.
         from imitation_env.rendering import render_game
@@ -383,7 +386,12 @@ class Game:
         if record is None or record.demonstration is None:
             record = self.last_record  # between games: show the one just played
         if record is None or record.demonstration is None:
-            return render_game(self.arm, None, None, None, title="no game played yet")
+            # At rest: the posture that reaches the point of the workspace nearest its centre.
+            centre = self.arm.reachable_point(
+                (self.arm.workspace_low + self.arm.workspace_high) / 2
+            )
+            rest = self.arm.inverse_kinematics(centre)
+            return render_game(self.arm, rest, None, None, title="no game played yet")
         latest = record.imitation if record.imitation is not None else record.demonstration
         verdict = (
             "" if record.success is None else (" (success)" if record.success else " (failure)")
