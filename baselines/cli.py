@@ -44,6 +44,18 @@ the run (failed runs, a full disk, a lost Ray cluster, another process holding t
 the same command resumes. Warnings (e.g. an invalid run record moved aside) are one line each
 too. See docs/FAILURES.md.
 
+``imitation-game evaluate-population PATH --kind marl|sb3|torch-export [--seeds S ...] [--games N]
+[--last N] [--agents N] [--intents M] [--num-samples T] [--identity] [--training-seeds S ...]``: a
+trained population's discrimination-task measures on held-out seeds, beside the paper's agents,
+the paper's agents with a judge that always says success, and random play on the same seeds
+(:func:`baselines.rl.evaluation.evaluate_population`). ``marl``: a checkpoint of
+:func:`baselines.rl.marl.save` (its config gives the agents, intents, samples and training seed);
+``sb3``: a Stable-Baselines3 PPO zip (``PPO.load``: pickle-based, only for files you trust), one
+shared policy; ``torch-export``: a ``torch.export.save`` program (e.g. a TorchRL or BenchMARL
+policy's network), a batch of one flat observation -> flat action, every seat. Load only files
+you trust. Exit status 2 for a missing file, a file of another kind or held-out seeds that
+overlap the training seeds.
+
 ``imitation-game fig6-readings DIR [DIR ...] --out OUT``: figure 6 under each reading of sections
 5.1/5.2 found in the sweep directories (:mod:`baselines.reproduction.readings`).
 ``imitation-game repertoire-map --experiment fig2 --seed 0 --games 10000 --at 1000 10000 [--gif
@@ -175,7 +187,121 @@ def build_parser() -> argparse.ArgumentParser:
         "--set", action="append", default=[], metavar="NAME=VALUE", help="override a parameter"
     )
     maps.set_defaults(handler=maps_command)
+    _register_evaluate_command(commands)
     return parser
+
+
+KINDS = ("marl", "sb3", "torch-export")
+
+
+def _register_evaluate_command(subparsers: Any) -> None:
+    """Add the ``evaluate-population`` subcommand."""
+    evaluate = subparsers.add_parser(
+        "evaluate-population",
+        help="a trained population on held-out seeds, beside the paper's agents and random play",
+    )
+    evaluate.add_argument("path", metavar="PATH", help="the saved policy")
+    evaluate.add_argument("--kind", required=True, choices=KINDS, help="what PATH holds")
+    evaluate.add_argument("--seeds", type=int, nargs="+", help="held-out seeds (default 1000-1004)")
+    evaluate.add_argument("--games", type=int, default=500, help="games per seed (default 500)")
+    evaluate.add_argument(
+        "--last", type=int, default=200, help="final games measured (default 200)"
+    )
+    evaluate.add_argument("--agents", type=int, help="population size (default: marl's, else 2)")
+    evaluate.add_argument("--intents", type=int, help="intent components (default: marl's, else 0)")
+    evaluate.add_argument("--num-samples", type=int, help="T (default: marl's, else 50)")
+    evaluate.add_argument(
+        "--identity", action="store_true", help="sb3: the model was trained with agent identity"
+    )
+    evaluate.add_argument(
+        "--training-seeds", type=int, nargs="+", default=[], help="refuse these as held-out seeds"
+    )
+    evaluate.set_defaults(handler=evaluate_command)
+    _add_debug(evaluate, argparse.SUPPRESS)
+
+
+def _load(kind: str, path: Path, args: argparse.Namespace) -> tuple[Any, dict[str, Any]]:
+    """Return ``(actor_for, settings)`` of the saved policy; BadInput if PATH is not of ``kind``.
+
+    ``settings``: the population's ``num_agents``, ``intents``, ``num_samples`` and
+    ``training_seeds`` that the file knows (a marl checkpoint's config).
+    """
+    if kind == "marl":
+        from baselines.rl.marl import load_population
+
+        try:
+            population, config = load_population(path)
+        except Exception as error:
+            raise BadInput(f"{path}: not a marl checkpoint ({_one_line(error)})") from None
+        known = {"num_agents": config.agents, "intents": config.intents}
+        for option, name in (("--agents", "num_agents"), ("--intents", "intents")):
+            given = getattr(args, option[2:])
+            if given is not None and given != known[name]:
+                raise BadInput(f"{option} {given}: the checkpoint's population has {known[name]}")
+        # its policies encode their intents (and identities) themselves
+        settings = {"num_agents": config.agents, "intents": 0, "num_samples": config.num_samples}
+        return population, {**settings, "training_seeds": [config.seed]}
+    agents = 2 if args.agents is None else args.agents
+    intents = 0 if args.intents is None else args.intents
+    settings = {"num_agents": agents, "intents": intents}
+    if args.num_samples is not None:
+        settings["num_samples"] = args.num_samples
+    if kind == "sb3":
+        from stable_baselines3 import PPO
+
+        from baselines.rl.marl import MarlConfig, sb3_population
+
+        try:
+            model = PPO.load(path, device="cpu")
+        except Exception as error:
+            raise BadInput(
+                f"{path}: not a Stable-Baselines3 PPO zip ({_one_line(error)})"
+            ) from None
+        config = MarlConfig(
+            library="sb3",
+            agents=agents,
+            intents=intents,
+            identity=args.identity,
+            num_samples=settings.get("num_samples", 50),
+        )
+        # sb3_population encodes the intents itself
+        return sb3_population(model, config), {**settings, "intents": 0, "training_seeds": []}
+    import torch
+
+    try:
+        module = torch.export.load(str(path)).module()
+    except Exception as error:
+        raise BadInput(f"{path}: not a torch.export program ({_one_line(error)})") from None
+    return (lambda agent: module), {**settings, "training_seeds": []}
+
+
+def evaluate_command(args: argparse.Namespace) -> int:
+    """Run ``imitation-game evaluate-population``; return the exit status."""
+    from baselines.rl.evaluation import HELD_OUT_SEEDS, evaluate_population, population_table
+
+    path = Path(args.path)
+    if not path.is_file():
+        raise BadInput(f"{path}: no such file")
+    if args.identity and args.kind != "sb3":
+        raise BadInput("--identity applies to --kind sb3 (a marl checkpoint knows its own)")
+    if args.num_samples is not None and args.kind == "marl":
+        raise BadInput("--num-samples: a marl checkpoint knows its own")
+    seeds = list(HELD_OUT_SEEDS) if args.seeds is None else args.seeds
+    actor_for, settings = _load(args.kind, path, args)
+    training = sorted({*settings.pop("training_seeds"), *args.training_seeds})
+    table = evaluate_population(
+        actor_for,
+        seeds=seeds,
+        num_games=args.games,
+        last=args.last,
+        training_seeds=training,
+        **settings,
+    )
+    print(
+        f"{path} ({args.kind}), held-out seeds {seeds}, {args.games} games each, last {args.last}"
+    )
+    print(population_table(table, name=f"{path.name}"))
+    return 0
 
 
 def readings_command(args: argparse.Namespace) -> int:

@@ -19,6 +19,10 @@ the way ``docs/LEARNED.md`` reports it:
   PNG, with matplotlib's Agg backend.
 * :func:`eval_callback`: a Stable-Baselines3 callback that measures every ``n`` steps and keeps the
   time it spends out of the training time.
+* :func:`evaluate_population`: any trained population on the discrimination task's measures
+  (:func:`baselines.reproduction.population.measure_over`), held out, beside the same seeds' reference
+  rows (the paper's agents, the paper's agents with a judge that always says success, random play);
+  :func:`population_table` formats it. ``imitation-game evaluate-population`` is its command.
 
 Stable-Baselines3 and matplotlib are imported only when used.
 """
@@ -27,24 +31,35 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from baselines.agents.learners import make_learner
 from baselines.agents.policy import Policy
+from baselines.agents.probes import FixedJudge
 from baselines.agents.random_policy import RandomPolicy
 from baselines.agents.rollout import evaluate
+from baselines.reproduction.population import measure_over
+from baselines.rl.intent import IntentPolicy
+from imitation_env import imitation_game_v0
+from imitation_env.body import ACTION_SIZE
 
 __all__ = [
     "HELD_OUT_SEEDS",
+    "REFERENCES",
     "HeldOut",
     "Panel",
     "add_arguments",
     "eval_callback",
+    "evaluate_population",
     "plot_curve",
+    "population_table",
     "print_tables",
     "seat_panels",
     "write_results",
@@ -54,6 +69,15 @@ HELD_OUT_SEEDS = (1000, 1001, 1002, 1003, 1004)
 """The held-out evaluation seeds of docs/LEARNED.md (the examples train from ``--seed 0``)."""
 
 Table = dict[str, dict[str, Any]]
+Actor = Callable[[np.ndarray], Any]
+"""A trained policy: a flat observation (D,) float32 in, a flat normalised action (7,) out."""
+
+REFERENCES: dict[str, Callable[[], Policy]] = {
+    "paper's agents": lambda: make_learner("imitator"),
+    "paper's agents, judge always success": lambda: FixedJudge(make_learner("imitator"), True),
+    "random": RandomPolicy,
+}
+"""The reference rows of :func:`evaluate_population`, one population of each on the same seeds."""
 
 
 def add_arguments(
@@ -288,3 +312,170 @@ def eval_callback(every: int, measure: Callable[[Any, int], None]):
             return True
 
     return EvalEvery()
+
+
+def _torch_actor(module: Any) -> Actor:
+    """A torch module (tensor (1, D) -> tensor (1, 7), or a tuple led by it) as an :data:`Actor`."""
+    import torch
+
+    def act(observation: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            out = module(torch.as_tensor(observation, dtype=torch.float32).unsqueeze(0))
+        if isinstance(out, tuple | list):  # e.g. (loc, scale) of a Gaussian head: its mean
+            out = out[0]
+        return np.asarray(out.detach().cpu().numpy(), dtype=np.float64).reshape(-1)
+
+    return act
+
+
+def _actor(seat: Any, agent: str) -> Policy | Actor:
+    """One seat's trained policy as a :class:`Policy` or an :data:`Actor` (TypeError otherwise)."""
+    if isinstance(seat, Policy):
+        return seat
+    torch = sys.modules.get("torch")  # a torch module implies torch is imported already
+    if torch is not None and isinstance(seat, torch.nn.Module):
+        return _torch_actor(seat)
+    if callable(seat):
+        return seat
+    raise TypeError(
+        f"the actor of {agent} must be callable (flat observation -> flat action), a torch "
+        f"module or a Policy, got {type(seat).__name__}"
+    )
+
+
+def _probe(actor: Actor, agent: str, size: int) -> None:
+    """Refuse an actor that does not map a flat observation (size,) to a flat action (7,)."""
+    try:
+        action = np.asarray(actor(np.zeros(size, dtype=np.float32)), dtype=np.float64)
+    except Exception as error:  # the actor's own error, with the shape it was given
+        raise ValueError(
+            f"the actor of {agent} fails on a flat observation of shape ({size},): "
+            f"{type(error).__name__}: {error} (are the intents and num_samples those of its "
+            "training?)"
+        ) from None
+    if action.shape != (ACTION_SIZE + 1,):
+        raise ValueError(
+            f"the actor of {agent} returned shape {action.shape} for a flat observation of shape "
+            f"({size},); expected a flat action ({ACTION_SIZE + 1},)"
+        )
+
+
+def evaluate_population(
+    actor_for: Callable[[str], Any] | Mapping[str, Any],
+    *,
+    num_agents: int = 2,
+    intents: int = 0,
+    seeds: Sequence[int] = HELD_OUT_SEEDS,
+    num_games: int = 500,
+    last: int = 200,
+    training_seeds: Sequence[int] = (),
+    frame: str | None = None,
+    references: bool = True,
+    **env_kwargs: Any,
+) -> Table:
+    """Return the discrimination task's measures of a trained population, and its reference rows.
+
+    ``actor_for(agent)`` (or ``actor_for[agent]``) is the seat's trained policy: a callable from
+    the flat observation of ``parallel_env(obs_type="flat", action_type="normalized")``
+    (``(14 + 3 T,)`` float32) with ``intents`` one-hot intent components appended
+    (:mod:`baselines.rl.intent`) to the flat normalised action ``(7,)``; or a torch module doing
+    the same on a batch of one; or a :class:`~baselines.agents.policy.Policy`, used as it is. It
+    plays deterministically in the AEC loop, every seat of ``num_agents``, on the held-out
+    ``seeds`` (:data:`HELD_OUT_SEEDS` by default), ``num_games`` games each, measured over the
+    ``last`` games. ``env_kwargs`` go to ``imitation_game_v0.env`` (``num_samples``,
+    ``calibrated``, ...; ``reward`` is always ``"discrimination"``); ``frame``: the observation's
+    trajectory frame as in training (default ``"action"`` when calibrated, else ``"camera"``).
+
+    Returns ``{"learned": ..., **reference rows}``, each row
+    :func:`~baselines.reproduction.population.measure_over`'s dict (bits per game, ground-truth
+    success, the initiators' own verdicts, distance in metres, distinguishable motions, CV and
+    ECV in metres and their ratio: ``"per_seed"``, ``"mean"``, ``"std"``); the reference rows
+    (:data:`REFERENCES`, unless ``references=False``) play the same seeds and games.
+
+    Raises ``ValueError`` before anything is played for seeds that overlap ``training_seeds``
+    (held out means never trained on), no seeds, or an actor that does not map a flat
+    observation of the expected size to a flat action; ``TypeError`` for a seat that is no actor.
+    """
+    seeds = [int(seed) for seed in seeds]
+    if not seeds:
+        raise ValueError("evaluate_population needs at least one held-out seed")
+    overlap = sorted(set(seeds) & {int(seed) for seed in training_seeds})
+    if overlap:
+        raise ValueError(
+            f"held-out seeds {overlap} are training seeds: evaluate on seeds never trained on "
+            f"(the default held-out seeds are {list(HELD_OUT_SEEDS)})"
+        )
+    # the flat game of training checks the arguments and gives the observation's size
+    flat = imitation_game_v0.parallel_env(
+        num_agents=num_agents,
+        **{**env_kwargs, "reward": "discrimination"},
+        obs_type="flat",
+        action_type="normalized",
+        frame=frame,
+    )
+    if frame is None:
+        frame = "action" if env_kwargs.get("calibrated", True) else "camera"
+    agents = [f"agent_{i}" for i in range(num_agents)]
+    if isinstance(actor_for, Mapping):
+        missing = [agent for agent in agents if agent not in actor_for]
+        if missing:
+            raise ValueError(f"actor_for has no actor for {missing}")
+        seats = {agent: actor_for[agent] for agent in agents}
+    elif callable(actor_for):
+        seats = {agent: actor_for(agent) for agent in agents}
+    else:
+        raise TypeError(
+            f"actor_for must map an agent to its actor (callable or mapping), "
+            f"got {type(actor_for).__name__}"
+        )
+    shape = flat.observation_space(agents[0]).shape
+    assert shape is not None  # a flat Box
+    size = shape[0] + int(intents)
+    population: dict[str, Policy] = {}
+    for agent, seat in seats.items():
+        actor = _actor(seat, agent)
+        if isinstance(actor, Policy):
+            population[agent] = actor
+        else:
+            _probe(actor, agent, size)
+            population[agent] = IntentPolicy(actor, intents, frame)
+    game = {"num_agents": num_agents, **env_kwargs}
+
+    def learned() -> Mapping[str, Policy]:
+        return population  # every seat is bound afresh at each seed's reset
+
+    table = {"learned": measure_over(learned, seeds, num_games, last, **game)}
+    if references:
+        for name, make in REFERENCES.items():
+
+            def fresh(make: Callable[[], Policy] = make) -> Mapping[str, Policy]:
+                return {agent: make() for agent in agents}
+
+            table[name] = measure_over(fresh, seeds, num_games, last, **game)
+    return table
+
+
+def population_table(table: Table, name: str = "learned") -> str:
+    """Return ``table`` (:func:`evaluate_population`'s) as Markdown: mean +- sd over the seeds.
+
+    ``name``: the label of the ``"learned"`` row. Distance in metres; CV / ECV with, in brackets,
+    the seeds where it is defined.
+    """
+
+    def cell(row: Mapping[str, Any], key: str, digits: int) -> str:
+        mean, std = row["mean"][key], row["std"][key]
+        return "undefined" if mean is None else f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+    lines = [
+        "| population | bits / game | ground-truth success | own verdicts | distance (m) "
+        "| motions | CV / ECV (seeds) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, row in table.items():
+        lines.append(
+            f"| {name if label == 'learned' else label} | {cell(row, 'bits', 2)} "
+            f"| {cell(row, 'ground_truth_success', 2)} | {cell(row, 'judged_success', 2)} "
+            f"| {cell(row, 'distance', 2)} | {cell(row, 'motions', 1)} "
+            f"| {cell(row, 'cv_ratio', 3)} ({row['mean']['cv_defined']}) |"
+        )
+    return "\n".join(lines)
