@@ -14,8 +14,8 @@ device=device)``: one group ``"agent"`` of every agent, continuous actions ``(7,
 state ``state()`` for centralised critics (MAPPO, MADDPG).
 
 ``config`` takes every keyword argument of ``parallel_env`` except ``obs_type`` and
-``action_type``, which the task sets, and ``render_mode`` (the task does not render). The env
-checks the config when the task is made (not later, inside an experiment's workers): an unknown
+``action_type``, which the task sets, and ``render_mode`` (the task does not render). The env's
+settings check the config when the task is made (not later, inside an experiment's workers): an unknown
 name raises its ``TypeError`` listing the valid ones, a bad value its own error naming the
 argument.
 
@@ -62,8 +62,8 @@ DEFAULT_CONFIG = Path(__file__).parent / "conf" / "task" / "imitation_game" / "i
 def checked_config(config: Mapping[str, Any] | None) -> dict[str, Any]:
     """Return the task config as a dict of env keyword arguments (without :data:`FIXED`), checked.
 
-    The env itself checks it (a game is built and dropped), so every argument the env takes is
-    accepted, and its errors are the env's: an unknown name raises ``TypeError`` listing the valid
+    The env's own settings check it (:meth:`GameConfig.from_kwargs`), so every argument the env
+    takes is accepted, and its errors are the env's: an unknown name raises ``TypeError`` listing the valid
     ones, a bad value ``TypeError`` or ``ValueError`` naming the argument. A name the task sets
     (:data:`FIXED`, ``render_mode``) or a config that is not a mapping raises ``TypeError``.
     """
@@ -78,7 +78,7 @@ def checked_config(config: Mapping[str, Any] | None) -> dict[str, Any]:
             "action_type, and does not render)"
         )
     try:
-        imitation_game_v0.parallel_env(**config, **FIXED)
+        GameConfig.from_kwargs(**config, **FIXED)
     except TypeError as error:
         raise TypeError(
             f"imitation game task config: {error} (obs_type and action_type are set by the task)"
