@@ -34,7 +34,7 @@ from imitation_env.noise import Noise, NoiseAnchor, NoiseRole, perturb_point
 from imitation_env.robot import Arm, trajectory_into
 from imitation_env.vision import OBSERVATION_BOUND, Camera, to_camera_into
 
-__all__ = ["ACTION_SIZE", "Body", "CalibrationError"]
+__all__ = ["ACTION_SIZE", "Body", "CalibrationError", "perform_kernel"]
 
 ACTION_SIZE = 6  # gripper start (x, y, z) then end (x, y, z), action frame, metres
 
@@ -118,6 +118,15 @@ def _kernels(sources: str):
 
 
 _perturb, _execute, _observe, _perform = _kernels(_SOURCES)
+
+perform_kernel = _perform
+"""Kernel of one game turn, for compiled code that steps many games (the vector env):
+``perform_kernel(arm, execution_vector, action, rotation, translation, observation_vector,
+bound, draws, trajectory, observation)`` executes ``action`` (6,) float64 with the execution noise
+and ``draws[:6]``, writes the trajectory (T, 3) float64, world frame, then the observer's view of it
+(its camera's ``rotation``, ``translation``, observation noise, ``draws[6:6 + 3 T]``, clip to
+``bound``) into ``observation`` (T, 3) float32; False (nothing valid) if ``action`` is not finite.
+The arguments of a body are :meth:`Body.kernel_arguments`; :meth:`Body.perform` is this call."""
 
 
 class CalibrationError(RuntimeError):
@@ -215,6 +224,16 @@ class Body:
         ):  # fmt: skip
             raise ValueError(f"action must be finite (no NaN or inf), got {action}")
         return trajectory, observation
+
+    def kernel_arguments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Return what :data:`perform_kernel` reads of this body: ``(arm record, execution noise
+        vector, camera rotation, camera translation, observation noise vector)`` (read-only).
+
+        For compiled code that steps many games (the vector env), not for policies: it holds the
+        camera's transform, which an uncalibrated agent must not use.
+        """
+        camera = self._camera
+        return self._arm, self._execution, camera.rotation, camera.translation, self._observation
 
     def execute_and_observe(self, action: ArrayLike) -> np.ndarray:
         """Execute ``action`` and observe it with the body's own stream: ``(T, 3)`` float32, camera frame."""

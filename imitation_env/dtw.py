@@ -121,7 +121,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["distance", "nearest", "nearest_many", "pairwise"]
+__all__ = ["distance", "distance_kernel", "nearest", "nearest_many", "pairwise"]
 
 _NOT_FINITE = -2  # index returned by the kernels when an input holds NaN or inf
 
@@ -257,11 +257,20 @@ def _dtw_sq(a, b):
 
 
 @numba.njit(cache=True)
+def distance_kernel(a, b):
+    """Kernel: :func:`distance` of float64 trajectories (n, 3) and (m, 3), nothing checked.
+
+    For numba code over trajectories it knows to be finite (the vector env's ground truth).
+    """
+    return math.sqrt(_dtw_sq(a, b))
+
+
+@numba.njit(cache=True)
 def _distance_checked(a, b):
     # One dispatch for the whole of distance(): NaN signals a non-finite input.
     if not (_all_finite(a) and _all_finite(b)):
         return np.nan
-    return math.sqrt(_dtw_sq(a, b))
+    return distance_kernel(a, b)
 
 
 @numba.njit(cache=True, inline="always")

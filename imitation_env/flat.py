@@ -73,6 +73,9 @@ __all__ = [
     "FlatSeatsParallel",
     "RoleCodec",
     "denormalise_action",
+    "denormalise_into",
+    "encode_any_into",
+    "encode_points_into",
     "normalise_points",
 ]
 
@@ -99,11 +102,14 @@ def _motion_box(action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
 
 
 @numba.njit(cache=True)
-def _denormalise_into(unit, low, span, box_low, box_high, out):
-    # The game's action of normalised ``unit`` (7,) float64 into ``out`` (7,): the motion clipped
-    # into [-1, 1], mapped onto the box (low, span: float64 (3,)) and rounded to float32, the
-    # clipped verdict rounded to float32, then each clipped into the float32 action box (the
-    # rounding of low + span may step past a bound by one ulp). False if ``unit`` is not finite.
+def denormalise_into(unit, low, span, box_low, box_high, out):
+    """Kernel: the game's action of a normalised action, into ``out`` (7,); False if not finite.
+
+    ``unit`` (7,) float32 or float64: the motion clipped into [-1, 1], mapped onto the box (low,
+    span: float64 (3,)) and rounded to float32, the clipped verdict rounded to float32, then each
+    clipped into the float32 action box ``box_low``, ``box_high`` (the rounding of low + span may
+    step past a bound by one ulp). Nothing else is checked.
+    """
     for i in range(ACTION_SIZE + 1):
         if not np.isfinite(unit[i]):
             return False
@@ -117,10 +123,12 @@ def _denormalise_into(unit, low, span, box_low, box_high, out):
 
 
 @numba.njit(cache=True)
-def _encode_points_into(points, low, span, action_frame, out, at):
-    # Trajectory points (T, 3) float64 into out[at : at + 3 T] (float32), encoded and clipped to
-    # +-OBSERVATION_LIMIT: normalised (action frame: 2 (p - low) / span - 1) or divided by the
-    # observation bound (camera frame; ``low`` and ``span`` are then unused).
+def encode_points_into(points, low, span, action_frame, out, at):
+    """Kernel: points (T, 3) float64 into ``out[at : at + 3 T]`` (float32), encoded and clipped.
+
+    Clipped to +-OBSERVATION_LIMIT after being normalised (action frame: ``2 (p - low) / span -
+    1``) or divided by the observation bound (camera frame; ``low`` and ``span`` are then unused).
+    """
     for i in range(points.shape[0]):
         for d in range(3):
             if action_frame:
@@ -129,6 +137,35 @@ def _encode_points_into(points, low, span, action_frame, out, at):
                 value = points[i, d] / OBSERVATION_BOUND
             value = min(max(value, -OBSERVATION_LIMIT), OBSERVATION_LIMIT)
             out[at + 3 * i + d] = np.float32(value)
+
+
+_ANY_VERDICT_AT = len(Phase)
+_ANY_DEMO_AT = len(Phase) + len(Verdict)
+_ANY_TRAJECTORY_AT = _ANY_DEMO_AT + ACTION_SIZE
+
+
+@numba.njit(cache=True)
+def encode_any_into(phase, verdict, points, motion, motion_in_metres, low, span, action_frame, out):
+    """Kernel: the ``role="any"`` encoding of one seat into ``out`` (float32 (14 + 3 T,)).
+
+    The phase and verdict one-hots; in IMITATE and JUDGE the trajectory ``points`` (T, 3) float64,
+    in the encoding's frame (:func:`encode_points_into`); in JUDGE the demonstrated ``motion`` (6,)
+    float64, normalised (``motion_in_metres=False``: clipped only) or in metres (normalised by
+    :func:`encode_points_into`); zeros elsewhere. Nothing is checked. :meth:`RoleCodec.encode`
+    and the vector env both assemble observations with it.
+    """
+    out[:] = 0.0
+    out[phase] = 1.0
+    out[_ANY_VERDICT_AT + verdict] = 1.0
+    if phase == 2 or phase == 3:  # Phase.IMITATE, Phase.JUDGE
+        encode_points_into(points, low, span, action_frame, out, _ANY_TRAJECTORY_AT)
+    if phase == 3:
+        if motion_in_metres:
+            encode_points_into(motion.reshape((2, 3)), low, span, True, out, _ANY_DEMO_AT)
+        else:
+            for i in range(ACTION_SIZE):
+                value = min(max(motion[i], -OBSERVATION_LIMIT), OBSERVATION_LIMIT)
+                out[_ANY_DEMO_AT + i] = np.float32(value)
 
 
 def normalise_points(points: Any, action_space: spaces.Box) -> np.ndarray:
@@ -153,7 +190,7 @@ def denormalise_action(unit: np.ndarray, action_space: spaces.Box) -> np.ndarray
     """
     low, span = _motion_box(action_space)
     out = np.empty(ACTION_SIZE + 1, dtype=np.float32)
-    if not _denormalise_into(
+    if not denormalise_into(
         _as_unit(unit, ACTION_SIZE + 1, "a normalised action"), low, span,
         np.asarray(action_space.low, dtype=np.float32),
         np.asarray(action_space.high, dtype=np.float32), out,
@@ -228,6 +265,12 @@ class RoleCodec:
         self._low, self._span = _motion_box(action_space)
         self._box_low = np.asarray(action_space.low, dtype=np.float32)
         self._box_high = np.asarray(action_space.high, dtype=np.float32)
+        views = []
+        for array in (self._low, self._span, self._box_low, self._box_high):
+            view = array.view()
+            view.flags.writeable = False
+            views.append(view)
+        self._kernel_arguments = (views[0], views[1], views[2], views[3])
         self._flags: dict[tuple[int, int], np.ndarray] = {}
         self.reset()
 
@@ -239,6 +282,11 @@ class RoleCodec:
     def reset(self) -> None:
         """Forget the current game (the demonstrated motion)."""
         self._demonstrated = np.zeros(ACTION_SIZE, dtype=np.float64)
+
+    def kernel_arguments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Return the boxes the kernels read: ``(low, span)`` float64 (3,) of the motion box and
+        ``(box low, box high)`` float32 (7,) of the game's action box (read-only views)."""
+        return self._kernel_arguments
 
     def normalise_points(self, points: np.ndarray) -> np.ndarray:
         """Return action-frame points ``(..., 3)`` (metres) in normalised units (float64)."""
@@ -275,7 +323,7 @@ class RoleCodec:
             )
         if out.dtype not in _FLOATS:
             raise ValueError(f"the output must be float32 or float64, got {out.dtype}")
-        ok = _denormalise_into(unit, self._low, self._span, self._box_low, self._box_high, out)
+        ok = denormalise_into(unit, self._low, self._span, self._box_low, self._box_high, out)
         return out if ok else None
 
     def _flags_of(self, phase: int, verdict: int) -> np.ndarray:
@@ -284,9 +332,12 @@ class RoleCodec:
         if self.role == "initiator":
             if phase in (Phase.DEMONSTRATE, Phase.JUDGE):
                 flat[0 if phase == Phase.DEMONSTRATE else 1] = 1.0
-        elif self._phase_at is not None and self._verdict_at is not None:  # role "any"
-            flat[self._phase_at + phase] = 1.0
-            flat[self._verdict_at + verdict] = 1.0
+        elif self.role == "any":  # a phase without trajectory nor motion (the others: encode)
+            no_points = np.zeros((self.num_samples, 3))
+            no_motion = np.zeros(ACTION_SIZE)
+            encode_any_into(
+                phase, verdict, no_points, no_motion, False, self._low, self._span, True, flat
+            )
         return flat
 
     def _points(self, trajectory: Any, body: Body) -> np.ndarray:
@@ -320,6 +371,23 @@ class RoleCodec:
         """
         phase = int(observation["phase"])
         verdict = int(observation["verdict"]) if self._verdict_at is not None else 0
+        if self.role == "any" and (phase == Phase.IMITATE or phase == Phase.JUDGE):
+            if not 0 <= verdict < len(Verdict):
+                raise ValueError(f"observation verdict must be a Verdict, got {verdict}")
+            motion = np.ascontiguousarray(
+                self._demonstrated if demonstrated is None else demonstrated, dtype=np.float64
+            )
+            if motion.shape != (ACTION_SIZE,):
+                raise ValueError(
+                    f"the demonstrated motion must have shape (6,), got {motion.shape}"
+                )
+            flat = np.empty(self.observation_space.shape, dtype=np.float32)
+            points = self._points(observation["trajectory"], body)
+            encode_any_into(
+                phase, verdict, points, motion, False, self._low, self._span,
+                self.frame == "action", flat,
+            )  # fmt: skip
+            return flat
         flags = self._flags.get((phase, verdict))
         if flags is None:
             if not (0 <= phase < len(Phase) and 0 <= verdict < len(Verdict)):
@@ -328,11 +396,13 @@ class RoleCodec:
                     f"got {phase}, {verdict}"
                 )
             flags = self._flags[(phase, verdict)] = self._flags_of(phase, verdict)
+        if self.role == "any":
+            return flags.copy()  # no trajectory nor motion: the kernel's encoding, cached
         flat = flags.copy()
         if phase in (Phase.IMITATE, Phase.JUDGE):
             points = self._points(observation["trajectory"], body)
             action_frame = self.frame == "action"
-            _encode_points_into(
+            encode_points_into(
                 points, self._low, self._span, action_frame, flat, self._trajectory_at
             )
         if phase == Phase.JUDGE and self._demo_at is not None:
@@ -357,7 +427,7 @@ class RoleCodec:
         out = np.empty(ACTION_SIZE + 1, dtype=np.float32)
         # The kernel checks the motion's finiteness and clips it; the verdict is checked here
         # (only its sign is passed on).
-        if not _denormalise_into(
+        if not denormalise_into(
             unit, self._low, self._span, self._box_low, self._box_high, out
         ) or (self.role != "imitator" and not math.isfinite(action[VERDICT_INDEX])):
             raise ValueError(f"{self.role} action contains NaN or infinity: {action.tolist()}")

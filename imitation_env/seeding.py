@@ -17,13 +17,28 @@ depends on the parent's seed sequence and on how many children it spawned before
 result of the environment and of its reference agents was produced with this draw: another
 derivation would change them all. ``tests/test_seeding.py`` scans the source tree so that no module
 draws a child seed by hand (a copy of the rule can drift: another bound, another integer type).
+
+**In compiled code:** a game's stream is numpy's PCG64 ``Generator``. Code that steps many games in
+one numba loop (the vector env) draws the game's uniform doubles with :func:`pcg64_random_into` from
+the same 128-bit state, moved between a Generator and a row of a uint64 array by
+:func:`pcg64_state` and :func:`set_pcg64_state`: the same values as ``Generator.random``, bit for
+bit (``tests/test_seeding.py``).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-__all__ = ["child_seed", "named_stream"]
+__all__ = [
+    "PCG64_WORDS",
+    "child_seed",
+    "named_stream",
+    "pcg64_next_uint64",
+    "pcg64_random_into",
+    "pcg64_state",
+    "set_pcg64_state",
+]
 
 
 def child_seed(rng: np.random.Generator) -> int:
@@ -38,3 +53,87 @@ def named_stream(seed: int, name: int) -> np.random.Generator:
     ``default_rng(seed)``, so a named stream shares no draw with it, nor with another name's.
     """
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(name),)))
+
+
+# -- the game's stream in compiled code ----------------------------------------------------------
+#
+# A game's stream is numpy's PCG64 Generator, and during an episode it only draws uniform doubles
+# (``Generator.random``). Compiled code that steps many games at once (the vector env) draws them
+# with the kernels below from the same 128-bit state, so its draws are numpy's, bit for bit; the
+# state moves between a Generator and a row of a uint64 array with :func:`pcg64_state` and
+# :func:`set_pcg64_state`.
+
+PCG64_WORDS = 4
+"""A PCG64 state as a row of uint64: ``[state high, state low, increment high, increment low]``."""
+
+_MASK64 = (1 << 64) - 1
+_U32 = np.uint64(0xFFFFFFFF)
+_S32 = np.uint64(32)
+# numpy's PCG64 multiplier (PCG's default 128-bit multiplier), as two 64-bit halves
+_MULTIPLIER_HIGH = np.uint64(2549297995355413924)
+_MULTIPLIER_LOW = np.uint64(4865540595714422341)
+_DOUBLE_SHIFT = np.uint64(11)
+_DOUBLE_UNIT = 1.0 / 9007199254740992.0  # 2**-53
+
+
+@numba.njit(cache=True, inline="always")
+def _multiply_high(a, b):
+    # The high 64 bits of the 128-bit product of two uint64, from their 32-bit halves.
+    a_low, a_high = a & _U32, a >> _S32
+    b_low, b_high = b & _U32, b >> _S32
+    low_low = a_low * b_low
+    high_low = a_high * b_low
+    low_high = a_low * b_high
+    high_high = a_high * b_high
+    middle = (low_low >> _S32) + (high_low & _U32) + low_high
+    return high_high + (high_low >> _S32) + (middle >> _S32)
+
+
+@numba.njit(cache=True)
+def pcg64_next_uint64(state):
+    """Kernel: advance a PCG64 ``state`` row (:data:`PCG64_WORDS` uint64, in place) and return
+    its next 64-bit output, as numpy's ``PCG64`` does (the 128-bit LCG step, then XSL-RR)."""
+    high, low = state[0], state[1]
+    # state = state * multiplier + increment (mod 2**128)
+    new_low = low * _MULTIPLIER_LOW
+    new_high = (
+        _multiply_high(low, _MULTIPLIER_LOW) + low * _MULTIPLIER_HIGH + high * _MULTIPLIER_LOW
+    )
+    low = new_low + state[3]
+    high = new_high + state[2] + (np.uint64(1) if low < new_low else np.uint64(0))
+    state[0], state[1] = high, low
+    value = high ^ low
+    rotation = high >> np.uint64(58)
+    return (value >> rotation) | (value << ((np.uint64(64) - rotation) & np.uint64(63)))
+
+
+@numba.njit(cache=True)
+def pcg64_random_into(state, out):
+    """Kernel: fill ``out`` (float64) with ``Generator.random(len(out))``'s values from ``state``.
+
+    Each value is ``(next_uint64 >> 11) * 2**-53``, numpy's double of a 64-bit output.
+    """
+    for i in range(out.shape[0]):
+        out[i] = np.float64(pcg64_next_uint64(state) >> _DOUBLE_SHIFT) * _DOUBLE_UNIT
+
+
+def pcg64_state(rng: np.random.Generator, out: np.ndarray) -> None:
+    """Write the PCG64 state of ``rng`` into ``out`` (uint64 (:data:`PCG64_WORDS`,)).
+
+    ``ValueError`` unless ``rng``'s bit generator is a ``PCG64``.
+    """
+    state = rng.bit_generator.state
+    if state.get("bit_generator") != "PCG64":
+        raise ValueError(f"need a PCG64 Generator, got {state.get('bit_generator')!r}")
+    value, increment = state["state"]["state"], state["state"]["inc"]
+    out[0], out[1] = value >> 64, value & _MASK64
+    out[2], out[3] = increment >> 64, increment & _MASK64
+
+
+def set_pcg64_state(rng: np.random.Generator, words: np.ndarray) -> None:
+    """Set the PCG64 state of ``rng`` to ``words`` (a row written by :func:`pcg64_state` and
+    advanced by the kernels); its buffered 32-bit half (``has_uint32``) is kept."""
+    state = dict(rng.bit_generator.state)
+    high, low, increment_high, increment_low = (int(w) for w in words)
+    state["state"] = {"state": (high << 64) | low, "inc": (increment_high << 64) | increment_low}
+    rng.bit_generator.state = state

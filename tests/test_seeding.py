@@ -13,7 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from imitation_env.seeding import child_seed, named_stream
+from imitation_env.seeding import (
+    PCG64_WORDS,
+    child_seed,
+    named_stream,
+    pcg64_random_into,
+    pcg64_state,
+    set_pcg64_state,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 FOLDERS = ("imitation_env", "baselines", "examples", "benchmarks", "tests")
@@ -165,3 +172,39 @@ def test_every_named_stream_of_the_source_tree_has_a_name_of_its_own() -> None:
     ]
     assert len(names) >= 5, names  # the scan sees the calls
     assert len(names) == len(set(names)), sorted(names)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 7, 12345, 2**32 + 5, 2**63 - 1, 2**64 + 17])
+def test_the_pcg64_kernel_draws_numpys_doubles(seed: int) -> None:
+    # The vector env draws the game's doubles with this kernel from the Generator's state.
+    rng = np.random.default_rng(seed)
+    words = np.zeros(PCG64_WORDS, dtype=np.uint64)
+    for length in (0, 1, 2, 36, 156, 1000):
+        pcg64_state(rng, words)
+        drawn = np.empty(length)
+        pcg64_random_into(words, drawn)
+        assert np.array_equal(drawn, rng.random(length))  # the same values, bit for bit
+        copy = np.random.default_rng(0)
+        set_pcg64_state(copy, words)
+        assert copy.bit_generator.state == rng.bit_generator.state
+
+
+def test_the_pcg64_kernel_keeps_the_buffered_half_and_follows_other_draws() -> None:
+    rng = np.random.default_rng(3)
+    rng.integers(0, 2**32, dtype=np.uint32)  # a 32-bit draw leaves a buffered half
+    rng.standard_normal(5)
+    words = np.zeros(PCG64_WORDS, dtype=np.uint64)
+    pcg64_state(rng, words)
+    twin = np.random.default_rng(0)
+    twin.bit_generator.state = rng.bit_generator.state
+    drawn = np.empty(10)
+    pcg64_random_into(words, drawn)
+    assert np.array_equal(drawn, twin.random(10))
+    set_pcg64_state(rng, words)
+    assert rng.bit_generator.state == twin.bit_generator.state
+    assert rng.integers(0, 2**32, dtype=np.uint32) == twin.integers(0, 2**32, dtype=np.uint32)
+
+
+def test_the_pcg64_state_needs_a_pcg64_generator() -> None:
+    with pytest.raises(ValueError, match="PCG64"):
+        pcg64_state(np.random.Generator(np.random.MT19937(0)), np.zeros(PCG64_WORDS, np.uint64))

@@ -23,6 +23,7 @@ from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.flat import OBSERVATION_LIMIT, RoleCodec
 from imitation_env.imitation_game.actions import ActionReader, action_bounds
 from imitation_env.imitation_game.config import GameConfig, checked_seed
+from imitation_env.imitation_game.kernels import pair_of, state_into
 from imitation_env.motions import RecentDemonstrations, same_motion_threshold
 from imitation_env.noise import Noise
 from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict
@@ -112,6 +113,7 @@ class Game:
         self.recent: dict[str, RecentDemonstrations] = {}
         self.agents = [f"agent_{i}" for i in range(self.num_agents)]
         self._agent_names = frozenset(self.agents)
+        self._agent_index = {agent: i for i, agent in enumerate(self.agents)}
         self.arm = Arm()
         self.observation_space: spaces.Dict | spaces.Box = spaces.Dict(
             {
@@ -123,6 +125,8 @@ class Game:
             }
         )
         self._zeros = np.zeros((self.num_samples, 3), dtype=np.float32)
+        self._no_points = np.zeros((self.num_samples, 3))
+        self._no_motion = np.zeros(ACTION_SIZE)
         self.obs_type = config.obs_type
         self.action_type = config.action_type
         self.max_cycles = config.max_cycles
@@ -135,6 +139,7 @@ class Game:
         metres_space = spaces.Box(*action_bounds(self.arm), dtype=np.float32)
         self.codec = RoleCodec("any", self.num_samples, metres_space, self.frame)
         self.actions = ActionReader(self.action_type, self.codec, self._phase_name)
+        self._low, self._span = self.codec.kernel_arguments()[:2]
         self.action_space = self.actions.space
         self.metres_space = metres_space
         # What an agent observes and how its action is read, bound once for the env's modes so
@@ -173,12 +178,23 @@ class Game:
             raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
         if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
-        rng = self.np_random
-        self.bodies = {}
+        self.bodies = self.draw_bodies(self.np_random)
+        if self.motion_threshold is not None:
+            self.recent = {a: RecentDemonstrations(self.motion_threshold) for a in self.agents}
+        self.games_played = 0
+        self.steps = 0
+        self.record = self.last_record = None
+        self._start_game()
+        self._update_turn()
+
+    def draw_bodies(self, rng: np.random.Generator) -> dict[str, Body]:
+        """Return every agent's body, drawn from ``rng`` as :meth:`reset` draws them from the game's
+        stream: agent by agent, its camera (``Camera.random``), then its own stream's seed."""
+        bodies = {}
         for agent in self.agents:
             camera = Camera.random(rng, max_translation=_CAMERA_TRANSLATION)
             body_rng = np.random.default_rng(child_seed(rng))
-            self.bodies[agent] = Body(
+            bodies[agent] = Body(
                 self.arm,
                 camera,
                 self.num_samples,
@@ -187,13 +203,7 @@ class Game:
                 self.calibrated,
                 body_rng,
             )
-        if self.motion_threshold is not None:
-            self.recent = {a: RecentDemonstrations(self.motion_threshold) for a in self.agents}
-        self.games_played = 0
-        self.steps = 0
-        self.record = self.last_record = None
-        self._start_game()
-        self._update_turn()
+        return bodies
 
     @property
     def over(self) -> bool:
@@ -206,11 +216,8 @@ class Game:
         else:
             # Two uniform doubles scaled to the sizes (an ordered pair of different agents, uniform
             # up to 2**-53): a fraction of the cost of rng.choice(n, 2, replace=False).
-            n = self.num_agents
             first, second = self.np_random.random(2).tolist()
-            initiator = min(int(first * n), n - 1)
-            imitator = min(int(second * (n - 1)), n - 2)
-            imitator += imitator >= initiator
+            initiator, imitator = pair_of(first, second, self.num_agents)
         self.record = GameRecord(self.games_played, self.agents[initiator], self.agents[imitator])
         self.phase = Phase.DEMONSTRATE
 
@@ -272,37 +279,27 @@ class Game:
 
     def state(self) -> np.ndarray:
         """Return the global state (float32, in ``state_space``; see imitation_env.imitation_game_v0)."""
-        n, record = self.num_agents, self.record
-        state = np.zeros(self.state_space.shape, dtype=np.float64)
-        phase = _IDLE if self.over else self.phase
-        state[int(phase)] = 1.0
-        at = len(Phase)
-        if record is not None:
-            state[at + self.agents.index(record.initiator)] = 1.0
-            state[at + n + self.agents.index(record.imitator)] = 1.0
-        at += 2 * n
+        record = self.record
         judged = record if record is not None and record.success is not None else self.last_record
         verdict = Verdict.NONE if judged is None else _verdict(bool(judged.success))
-        state[at + int(verdict)] = 1.0
-        at += len(Verdict)
-        elapsed = self.games_played / self.num_games
-        if self.max_cycles is not None:
-            elapsed = max(elapsed, self.steps / self.max_cycles)
-        state[at] = elapsed
-        at += 1
-        normalise = self.codec.normalise_points
-        if record is not None and record.motion is not None:
-            state[at : at + ACTION_SIZE] = normalise(record.motion.reshape(2, 3)).ravel()
-        at += ACTION_SIZE
-        size = 3 * self.num_samples
-        for trajectory in (
-            None if record is None else record.demonstration,
-            None if record is None else record.imitation,
-        ):
-            if trajectory is not None:
-                state[at : at + size] = normalise(trajectory).ravel()
-            at += size
-        return np.clip(state, self.state_space.low, self.state_space.high).astype(np.float32)
+        initiator = imitator = -1
+        motion = demonstration = imitation = None
+        if record is not None:
+            initiator = self._agent_index[record.initiator]
+            imitator = self._agent_index[record.imitator]
+            motion, demonstration, imitation = record.motion, record.demonstration, record.imitation
+        out = np.empty(self.state_space.shape, dtype=np.float32)
+        no_points = self._no_points
+        state_into(
+            int(_IDLE if self.over else self.phase), initiator, imitator, self.num_agents,
+            int(verdict), self.games_played, self.num_games, self.steps,
+            0 if self.max_cycles is None else self.max_cycles,
+            self._no_motion if motion is None else motion, motion is not None,
+            no_points if demonstration is None else demonstration, demonstration is not None,
+            no_points if imitation is None else imitation, imitation is not None,
+            self._low, self._span, out,
+        )  # fmt: skip
+        return out
 
     @functools.cached_property
     def state_space(self) -> spaces.Box:
