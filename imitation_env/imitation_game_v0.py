@@ -4,6 +4,7 @@
 |--------------------|----------------------------------------------------------|
 | Actions            | Continuous                                               |
 | Parallel API       | Yes (``imitation_game_v0.parallel_env``)                 |
+| Vector API         | Yes (``imitation_game_v0.vector_env``, flat modes)       |
 | Agents             | ``agents = ["agent_0", ..., "agent_{N-1}"]``             |
 | Action shape       | ``(7,)``                                                 |
 | Observation        | ``Dict(phase, trajectory, verdict)``; flat ``Box``       |
@@ -163,6 +164,9 @@ Version history
   ``"metres"``) are unchanged: same seeds, same observations, same results.
 * v0, later: :class:`GameConfig` and ``make(config)``; every real action dtype is accepted
   (float16 and longdouble are read as float64). Same seeds, same results.
+* v0, later: ``vector_env(num_envs, **kwargs)`` (:class:`ImitationGameVectorEnv`), N copies of
+  the flat, normalised parallel env stepped together by compiled kernels, each copy bit for bit
+  its ``parallel_env``; ``reward="discrimination"`` not yet. Same seeds, same results.
 """
 
 from __future__ import annotations
@@ -190,6 +194,7 @@ from imitation_env.imitation_game.config import (
 from imitation_env.imitation_game.core import GameRecord
 from imitation_env.imitation_game.order import OrderEnforcing
 from imitation_env.imitation_game.parallel import parallel_env
+from imitation_env.imitation_game.vector import ImitationGameVectorEnv, vector_env
 from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict, make_action
 
 __all__ = [
@@ -206,6 +211,7 @@ __all__ = [
     "VERDICT_INDEX",
     "GameConfig",
     "GameRecord",
+    "ImitationGameVectorEnv",
     "Phase",
     "Verdict",
     "action_bounds",
@@ -216,6 +222,7 @@ __all__ = [
     "make_action",
     "parallel_env",
     "raw_env",
+    "vector_env",
 ]
 
 APIS = ("aec", "raw", "parallel")
