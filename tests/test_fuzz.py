@@ -7,7 +7,12 @@ Properties:
   naming the argument (PettingZoo's own order errors before the first reset aside), and the state
   is unchanged;
 * the store never counts an invalid record and never loses a file;
-* the CLI never prints a traceback and fails with one line.
+* the CLI never prints a traceback and fails with one line;
+* crafted sweep directories (records with parameter and column names that try to leave the
+  directory, markdown, control characters, JSON nested past the parser's limit, a symbolic link
+  planted in ``report/``) and random specs make ``sweep-report``, ``fig6-readings`` and ``sweep
+  --dry-run`` write nothing outside ``--out`` (the store's own moves into ``invalid/`` aside), and
+  fail with one line and exit status 2.
 
 Profiles: ``FUZZ_PROFILE=ci`` (default: derandomised, a fixed set of examples, well under two
 minutes on 2 cores) and ``FUZZ_PROFILE=nightly`` (random, 50 times as many examples)::
@@ -19,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import functools
 import inspect
 import io
 import json
@@ -699,3 +705,173 @@ def test_the_cli_never_prints_a_traceback(tokens, outcome):
         assert len(lines) == 1, err
         assert lines[0].startswith("imitation-game")
         assert ("error:" in lines[0]) or ("interrupted" in lines[0] and status == 130)
+
+
+# -- sweep directories and specs as untrusted input ----------------------------------------------
+
+# Names a record or a spec may carry: plain ones, ones that try to leave the directory, control
+# characters, markdown and non-ASCII text.
+NAMES = st.one_of(
+    st.sampled_from(
+        ["noise", "shift_rate", "/../../ESCAPED", "..", "a/b", "x\x00y", "|<b>", "é∂", ".hidden"]
+    ),
+    st.text(max_size=12),
+)
+PARAMETER_VALUES = st.one_of(
+    st.none(), st.booleans(), st.integers(-(10**20), 10**20), st.floats(), st.text(max_size=8)
+)
+
+
+@st.composite
+def sweep_directory_files(draw: Callable[..., Any]) -> dict[str, bytes]:
+    """The files of a sweep directory's runs/: valid records whose parameter and column names are
+    crafted (so that they reach the report's tables and file names), and broken ones beside them."""
+    from baselines.reproduction.runs import default_schema
+    from baselines.sweep.spec import record_key
+
+    key_of = functools.partial(record_key, defaults=default_schema().defaults())
+    parameter, column = draw(NAMES), draw(NAMES)
+    files: dict[str, bytes] = {}
+    for index in range(draw(st.integers(2, 4))):
+        record = good_record("")
+        record["parameters"] = {"experiment": "fig6"}
+        if draw(st.booleans()):  # a run without it is one fig6-readings can read
+            record["parameters"][parameter] = draw(PARAMETER_VALUES)
+        record["resolved"] = None
+        for row in record["rows"]:
+            row["experiment"] = "fig6"
+            row[column] = draw(st.sampled_from([0.5, 1.5, "|<b>|", None]))
+        broken = draw(st.sampled_from([None, None, None, "key", "resolved", "deep"]))
+        if broken == "resolved":
+            record["resolved"] = draw(st.sampled_from(["oops", [1], 3]))
+        record["key"] = f"run{index}"
+        if broken != "key":
+            with contextlib.suppress(ValueError):  # NaN or inf: no key of the sweep's
+                record["key"] = key_of(record)
+        text = json.dumps(record)
+        if broken == "deep":  # past the JSON parser's recursion limit
+            text = text[:-1] + ', "deep": ' + "[" * 2000 + "]" * 2000 + "}"
+        files[f"{record['key']}.json"] = text.encode()
+    return files
+
+
+def snapshot(root: Path, leave_out: Path) -> dict[str, bytes]:
+    """Every file under ``root`` but those under ``leave_out``, by relative path, with its bytes."""
+    return {
+        str(path.relative_to(root)): path.read_bytes() if path.is_file() else b"<dir>"
+        for path in sorted(root.rglob("*"))
+        if leave_out not in path.parents and path != leave_out
+    }
+
+
+def is_utf8(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:  # a lone surrogate: no text a file can hold
+        return False
+    return True
+
+
+def one_line_or_success(status: int, err: str) -> None:
+    assert "Traceback" not in err, err
+    if status != 0:
+        assert status == 2, err
+        assert len(err.splitlines()) == 1, err
+
+
+@fuzz(25)
+@given(
+    sweep_directory_files(),
+    st.sampled_from(["sweep-report", "fig6-readings"]),
+    st.sampled_from([None, "success_final", "categories_overall", "/../../ESCAPED", "a/b_final"]),
+)
+def test_crafted_sweep_directories_write_only_into_out(files, command, metric):
+    with tempfile.TemporaryDirectory() as name, warnings_ignored():
+        root = Path(name)
+        sweep, out = root / "sweep", root / "out"
+        (sweep / "runs").mkdir(parents=True)
+        (root / "victim.txt").write_text("untouched")
+        for file_name, content in files.items():
+            path = sweep / "runs" / file_name
+            if path.parent != sweep / "runs":
+                continue  # a key with a slash is no file name of runs/: the store's own check
+            with contextlib.suppress(OSError, ValueError):  # NUL, too long: no such file
+                path.write_bytes(content)
+        (sweep / "report").mkdir()
+        (sweep / "report" / "summary.md").symlink_to(root / "victim.txt")
+        before = snapshot(root, out)
+        argv = [command, str(sweep), "--out", str(out)]
+        if command == "sweep-report" and metric is not None:
+            argv += ["--metric", metric]
+        stderr = io.StringIO()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
+            status = cli.main(argv)
+        one_line_or_success(status, stderr.getvalue())
+        after = snapshot(root, out)
+        # The store may move invalid records aside into the sweep's invalid/; nothing else changes.
+        moved = {path for path in set(before) ^ set(after) if path.startswith("sweep/")}
+        assert all(
+            path.startswith(("sweep/runs/", "sweep/invalid")) or path == "sweep/.lock"
+            for path in moved
+        ), moved
+        assert (root / "victim.txt").read_text() == "untouched"
+        assert {p: b for p, b in after.items() if not p.startswith("sweep/")} == {
+            p: b for p, b in before.items() if not p.startswith("sweep/")
+        }
+        if out.exists():
+            for path in out.rglob("*"):
+                assert path.resolve().is_relative_to(out.resolve()), path
+
+
+def toml_string(text: str) -> str:
+    """``text`` as a TOML basic string (json's escapes are TOML's, DEL aside)."""
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007F")
+
+
+TOML_VALUES = st.one_of(
+    st.integers(-(10**13), 10**13).map(str),
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.text(st.characters(exclude_categories=["Cs"]), max_size=8).map(toml_string),
+    st.sampled_from(["true", "[]", "[1, 2]", '["fig2", "fig6"]', "{ a = 1 }", "nan", "inf"]),
+)
+
+
+@st.composite
+def spec_texts(draw: Callable[..., Any]) -> str:
+    """A TOML spec: the tables with random fields, names and values (often on top of a valid
+    spec, so that the values reach the checks), or text that is no TOML."""
+    if draw(st.integers(0, 9)) == 0:
+        return draw(st.text(max_size=40))
+    tables: dict[str, dict[str, str]] = {"sweep": {}, "fixed": {}, "grid": {}}
+    if draw(st.integers(0, 3)):
+        tables["sweep"]["seeds"] = draw(st.sampled_from(["2", "1000000000000", "[1, 1]", "0"]))
+        tables["fixed"]["experiment"] = '"fig2"'
+    parameters = ["experiment", "games", "noise", "num_agents", "shift_rate", "feedback"]
+    for _ in range(draw(st.integers(0, 4))):
+        table = draw(st.sampled_from(["sweep", "fixed", "grid"] * 4 + ["other"]))
+        fields = ["seeds", "name", "description"] if table == "sweep" else parameters
+        field = draw(st.one_of(st.sampled_from(fields), NAMES.filter(is_utf8)))
+        value = draw(TOML_VALUES)
+        if table == "grid" and draw(st.booleans()):
+            value = f"[{value}, {draw(TOML_VALUES)}]"
+        tables.setdefault(table, {})[field] = value
+    return "".join(
+        f"[{table}]\n" + "".join(f"{toml_string(k)} = {v}\n" for k, v in fields_.items())
+        for table, fields_ in tables.items()
+    )
+
+
+@fuzz(60)
+@given(spec_texts())
+def test_random_specs_are_refused_in_one_line_and_write_nothing(text):
+    with tempfile.TemporaryDirectory() as name:
+        root = Path(name)
+        (root / "spec.toml").write_text(text, encoding="utf-8")
+        before = snapshot(root, root / "out")
+        stderr = io.StringIO()
+        argv = ["sweep", str(root / "spec.toml"), "--out", str(root / "out"), "--dry-run"]
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(stderr):
+            status = cli.main(argv)
+        one_line_or_success(status, stderr.getvalue())
+        assert snapshot(root, root / "out") == before
+        assert not (root / "out").exists()
