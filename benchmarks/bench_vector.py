@@ -1,0 +1,205 @@
+"""The vector env: copy-steps per second at N copies, against parallel_env stepped in a Python loop.
+
+A *copy-step* is one step of one copy of the game (one phase of one game): ``vector_env(num_envs=N)``
+does N of them per ``step``, ``parallel_env`` one. Contenders, for 2 agents with feedback and 5
+without, T = 10 and T = 50, reward ``"verdict"`` (the default), ``num_games=10000`` (the paper's
+episode; resets are as rare as in training):
+
+* ``parallel_env(obs_type="flat", action_type="normalized")`` stepped by a Python loop: the
+  baseline, what a trainer without the vector env runs;
+* ``vector_env(num_envs=N)`` with the same settings, N = 1, 64 and 1024;
+* VMAS's ``simple_spread`` on CPU with as many agents, at the same N, when ``vmas`` is installed
+  (another simulator entirely, vectorised in PyTorch: a yardstick of what vectorised multi-agent
+  simulators do per copy-step, not a like-for-like game). torch runs on one thread, as the vector
+  env's loop does.
+
+Actions are drawn before the clock starts (pools of random actions). Measured in rounds: each round
+runs every contender once, in an order that rotates from round to round, each for about the same
+number of copy-steps, timed by the thread's CPU time (``time.thread_time``: what this process ran,
+which other processes on a shared machine do not inflate). Reported per contender: the median and
+the best (the minimum time) over the rounds of the copy-steps per second, and the ratio to the
+baseline of the same settings, taken within each round (median, and min-max over the rounds).
+Then the resident memory before and after a long run at N = 1024 (no growth expected). Run by
+hand::
+
+    python benchmarks/bench_vector.py            # every table
+    python benchmarks/bench_vector.py --quick    # a few rounds
+
+Target: the vector env at N = 1024, 2 agents, T = 10 >= 10 x parallel_env's copy-steps per second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import time
+from collections.abc import Callable
+
+import numpy as np
+from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
+
+from imitation_env import imitation_game_v0
+
+POOL = 16  # distinct action batches per contender, cycled
+SIZES = (1, 64, 1024)
+SETTINGS = {
+    "2 agents, feedback, T=10": {"num_agents": 2, "num_samples": 10},
+    "2 agents, feedback, T=50": {"num_agents": 2, "num_samples": 50},
+    "5 agents, no feedback, T=10": {"num_agents": 5, "feedback": False, "num_samples": 10},
+    "5 agents, no feedback, T=50": {"num_agents": 5, "feedback": False, "num_samples": 50},
+}
+BASELINE = "parallel_env, Python loop"
+
+Runner = Callable[[int], float]  # runs that many steps, returns CPU seconds
+
+
+def rotated(names: list[str], r: int) -> list[str]:
+    """Return ``names`` in round ``r``'s order: rotated by ``r``, so each leads in turn."""
+    return names[r % len(names) :] + names[: r % len(names)]
+
+
+def parallel_runner(settings: dict) -> Runner:
+    env = imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **settings)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    pool = [
+        {a: rng.uniform(-1, 1, 7).astype(np.float32) for a in env.possible_agents}
+        for _ in range(POOL * 16)
+    ]
+
+    def run(steps: int) -> float:
+        cpu0 = time.thread_time()
+        for k in range(steps):
+            env.step(pool[k % len(pool)])
+            if not env.agents:
+                env.reset()
+        return time.thread_time() - cpu0
+
+    return run
+
+
+def vector_runner(settings: dict, num_envs: int) -> Runner:
+    venv = imitation_game_v0.vector_env(num_envs=num_envs, **settings)
+    venv.reset(seed=0)
+    rng = np.random.default_rng(0)
+    shape = (num_envs, venv.num_agents, 7)
+    pool = [rng.uniform(-1, 1, shape).astype(np.float32) for _ in range(POOL)]
+
+    def run(steps: int) -> float:
+        cpu0 = time.thread_time()
+        for k in range(steps):
+            venv.step(pool[k % POOL])
+        return time.thread_time() - cpu0
+
+    return run
+
+
+def vmas_runner(num_agents: int, num_envs: int) -> Runner | None:
+    try:
+        import torch
+        import vmas
+    except ImportError:
+        return None
+    torch.set_num_threads(1)
+    env = vmas.make_env(
+        "simple_spread",
+        num_envs=num_envs,
+        device="cpu",
+        continuous_actions=True,
+        n_agents=num_agents,
+        seed=0,
+    )
+    env.reset()
+    generator = torch.Generator().manual_seed(0)
+    pool = [
+        [torch.rand((num_envs, 2), generator=generator) * 2 - 1 for _ in range(num_agents)]
+        for _ in range(POOL)
+    ]
+
+    def run(steps: int) -> float:
+        cpu0 = time.thread_time()
+        with torch.no_grad():
+            for k in range(steps):
+                env.step(pool[k % POOL])
+        return time.thread_time() - cpu0
+
+    return run
+
+
+def rss_mib() -> float:
+    """The process's peak resident memory so far, MiB (Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def machine() -> None:
+    import gymnasium
+    import numba
+    import pettingzoo
+
+    modules = [np, numba, pettingzoo, gymnasium]
+    try:
+        import torch
+        import vmas
+
+        modules += [torch, vmas]
+    except ImportError:
+        pass
+    print_machine(*modules)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer copy-steps and rounds")
+    args = parser.parse_args()
+    budget, rounds = (2_000, 3) if args.quick else (4_000, 7)
+
+    machine()
+    no_vmas = False
+    for title, settings in SETTINGS.items():
+        runners: dict[str, tuple[Runner, int]] = {BASELINE: (parallel_runner(settings), 1)}
+        for n in SIZES:
+            runners[f"vector_env, N={n}"] = (vector_runner(settings, n), n)
+        for n in SIZES:
+            runner = vmas_runner(settings["num_agents"], n)
+            if runner is None:
+                no_vmas = True
+                break
+            runners[f"VMAS simple_spread (CPU), N={n}"] = (runner, n)
+        steps = {name: max(10, budget // n) for name, (_, n) in runners.items()}
+        for name, (run, _) in runners.items():  # warm-up: numba kernels (from the cache), caches
+            run(max(2, steps[name] // 10))
+        rates: dict[str, list[float]] = {name: [] for name in runners}
+        for r in range(rounds):
+            for name in rotated(list(runners), r):
+                run, n = runners[name]
+                rates[name].append(steps[name] * n / run(steps[name]))
+        print(f"\n## {title}: copy-steps per second, CPU time ({rounds} rounds)\n")
+        print(
+            "| contender | copy-steps/s (median) | best | us per copy-step | "
+            "ratio to parallel_env (median) | min-max |"
+        )
+        print("|---|---|---|---|---|---|")
+        for name, values in rates.items():
+            ratios = sorted(a / b for a, b in zip(values, rates[BASELINE], strict=True))
+            median = statistics.median(values)
+            print(
+                f"| {name} | {median:,.0f} | {max(values):,.0f} | {1e6 / median:.2f} | "
+                f"{statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
+            )
+    if no_vmas:
+        print("\n(vmas is not installed: no VMAS rows)")
+
+    print("\n## memory: vector_env, N=1024, 2 agents, T=10, num_games=20 (many resets)\n")
+    run = vector_runner({"num_samples": 10, "num_games": 20}, 1024)
+    run(200)
+    before = rss_mib()
+    long_steps = 1_000 if args.quick else 5_000
+    run(long_steps)
+    print(f"- peak RSS after warm-up: {before:.0f} MiB; after {long_steps:,} more steps "
+          f"({long_steps * 1024:,} copy-steps): {rss_mib():.0f} MiB")  # fmt: skip
+    print_end()
+
+
+if __name__ == "__main__":
+    main()
