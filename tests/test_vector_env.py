@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from imitation_env import imitation_game_v0
+from imitation_env import imitation_game_v0, seeding
 
 _NO_MASK: dict[str, Any] = {}
 
@@ -319,3 +319,23 @@ def test_no_memory_growth_over_many_steps(steps: int, num_games: int) -> None:
     finally:
         tracemalloc.stop()
     assert grown < 32 * 1024  # bytes: no per-step nor per-episode leak
+
+
+def test_the_pcg64_kernel_matches_numpy_for_many_seeds_and_lengths() -> None:
+    # The rows of one (N, 4) state array, as the vector env keeps them, each advanced alone.
+    entropy = np.random.SeedSequence(20261223)
+    seeds = [int(s) for s in entropy.generate_state(200, dtype=np.uint64)]
+    lengths = np.random.default_rng(0).integers(0, 400, len(seeds))
+    generators = [np.random.default_rng(s) for s in seeds]
+    words = np.zeros((len(seeds), seeding.PCG64_WORDS), dtype=np.uint64)
+    for row, rng in enumerate(generators):
+        seeding.pcg64_state(rng, words[row])
+    for _ in range(3):
+        for row, (rng, length) in enumerate(zip(generators, lengths, strict=True)):
+            drawn = np.empty(int(length))
+            seeding.pcg64_random_into(words[row], drawn)
+            assert np.array_equal(drawn, rng.random(int(length)))
+    for row, rng in enumerate(generators):
+        copy = np.random.default_rng(0)
+        seeding.set_pcg64_state(copy, words[row])
+        assert copy.bit_generator.state == rng.bit_generator.state

@@ -35,8 +35,8 @@ available: ``reward="discrimination"`` (``ValueError``). No rendering.
 API (Gymnasium's vector conventions, with an agent axis)
 --------------------------------------------------------
 * ``reset(seed=None, options=None) -> (obs, infos)``: ``seed`` an int ``s`` (copy ``i`` gets
-  ``s + i``, Gymnasium's rule), a sequence of N ints, or None (every copy continues its stream;
-  unseeded copies start from fresh entropy). ``infos`` is ``{}``.
+  ``s + i``, Gymnasium's rule), a sequence of N seeds (an int or None each), or None (every copy
+  continues its stream; a never-seeded copy starts from fresh entropy). ``infos`` is ``{}``.
 * ``step(actions) -> (obs, rewards, terminations, truncations, infos)``: ``actions`` (N, A, 7), one
   normalised action per seat (``Box(-1, 1)``; a finite value outside is clipped; only the acting
   seat's is read, the others' must still be finite). ``rewards`` (N, A) float64,
@@ -82,7 +82,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding as gym_seeding
 
-from imitation_env import body, checks, dtw, flat, seeding
+from imitation_env import body, checks, dtw, flat, noise, robot, seeding, vision
 from imitation_env.body import ACTION_SIZE, perform_kernel
 from imitation_env.dtw import distance_kernel
 from imitation_env.flat import denormalise_into, encode_any_into
@@ -121,7 +121,8 @@ _DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK_PHASE = (
 
 def _kernels(sources: str):
     """The vector env's kernels; ``sources`` only keys numba's cache (see
-    :mod:`imitation_env.kernel_cache`: they call the kernels of the modules it digests)."""
+    :mod:`imitation_env.kernel_cache`: they inline the kernels of the modules it digests, and
+    those modules' own)."""
 
     @numba.njit(cache=True)
     def first_not_finite(actions):
@@ -309,7 +310,7 @@ def _kernels(sources: str):
     _step,
     _start,
     _states,
-) = _kernels(source_digest(body, dtw, flat, kernels, seeding))
+) = _kernels(source_digest(body, noise, robot, vision, dtw, flat, kernels, seeding))
 
 
 class ImitationGameVectorEnv:
