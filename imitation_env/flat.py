@@ -44,6 +44,12 @@ points flattened x0, y0, z0, x1, ...: O1 in IMITATE, O2 in JUDGE, zeros otherwis
 the agent legitimately knows in its current phase: a judge must know what it demonstrated. Action
 ``Box(-1, 1, (7,), float32)``: normalised motion, verdict.
 
+Intents
+-------
+``intents=M > 0`` (a codec of an environment built with ``intents=M``): ``M`` components in
+``[0, 1]`` appended at the end of the observation, the Dict observation's ``"intent"`` as it is
+(the one-hot of the game's intent for the initiator in ``DEMONSTRATE``, zeros otherwise).
+
 ``role="imitator"``: observation ``(3 T,)``, O1 only; action ``(6,)``, the normalised motion.
 ``role="initiator"``: observation ``(8 + 3 T,)`` = ``[is DEMONSTRATE, is JUDGE, the demonstrated
 motion (6, in JUDGE), O2 (3 T, in JUDGE)]``; action ``(7,)`` as for ``"any"``.
@@ -189,8 +195,10 @@ class RoleCodec:
         num_samples: int,
         action_space: spaces.Box,
         frame: str = "action",
+        intents: int = 0,
     ) -> None:
-        """``action_space``: the environment's (7,) action box in metres; ``num_samples``: T."""
+        """``action_space``: the environment's (7,) action box in metres; ``num_samples``: T;
+        ``intents``: M, the components of the observation's ``"intent"`` appended at the end."""
         if role not in ROLES:
             raise ValueError(f"role must be one of {ROLES}, got {role!r}")
         if frame not in FRAMES:
@@ -203,8 +211,11 @@ class RoleCodec:
             raise ValueError(
                 f"action_space must be the game's Box of shape (7,), got {action_space}"
             )
+        if isinstance(intents, bool) or not isinstance(intents, int | np.integer) or intents < 0:
+            raise ValueError(f"intents must be an integer >= 0, got {intents!r}")
         self.role = role
         self.frame = frame
+        self.intents = int(intents)
         self.num_samples = int(num_samples)
         self.env_action_space = action_space
         # where each part of the observation starts (None: the role does not see it)
@@ -217,9 +228,14 @@ class RoleCodec:
             self._phase_at, self._verdict_at = 0, len(Phase)
             self._demo_at = len(Phase) + len(Verdict)
             self._trajectory_at = self._demo_at + ACTION_SIZE
-        size = self._trajectory_at + 3 * self.num_samples
-        self.observation_space = spaces.Box(
-            -OBSERVATION_LIMIT, OBSERVATION_LIMIT, (size,), dtype=np.float32
+        self._intent_at = self._trajectory_at + 3 * self.num_samples
+        low = np.full(self._intent_at + self.intents, -OBSERVATION_LIMIT, dtype=np.float32)
+        high = np.full(self._intent_at + self.intents, OBSERVATION_LIMIT, dtype=np.float32)
+        low[self._intent_at :], high[self._intent_at :] = 0.0, 1.0
+        self.observation_space = (
+            spaces.Box(low, high, dtype=np.float32)
+            if self.intents
+            else spaces.Box(-OBSERVATION_LIMIT, OBSERVATION_LIMIT, low.shape, dtype=np.float32)
         )
         width = ACTION_SIZE if role == "imitator" else ACTION_SIZE + 1
         self.action_space = spaces.Box(-1.0, 1.0, (width,), dtype=np.float32)
@@ -316,7 +332,7 @@ class RoleCodec:
         ``frame="action"``, its calibration), ``demonstrated`` the normalised motion (6,) the seat
         demonstrated in this game (default: the one :meth:`decode` remembered). The trajectory is
         encoded in IMITATE (O1) and JUDGE (O2) only, zeros otherwise; the demonstrated motion in
-        JUDGE only.
+        JUDGE only; with ``intents`` the observation's ``"intent"`` (M,) last.
         """
         phase = int(observation["phase"])
         verdict = int(observation["verdict"]) if self._verdict_at is not None else 0
@@ -340,6 +356,13 @@ class RoleCodec:
             flat[self._demo_at : self._demo_at + ACTION_SIZE] = np.clip(
                 np.asarray(motion, dtype=np.float64), -OBSERVATION_LIMIT, OBSERVATION_LIMIT
             )
+        if self.intents:
+            if "intent" not in observation:
+                raise ValueError(
+                    f"a codec with intents={self.intents} needs the observation's 'intent' "
+                    "(build the environment with the same intents)"
+                )
+            flat[self._intent_at :] = observation["intent"]
         return flat
 
     def decode(self, action: Any, phase: int) -> np.ndarray:
@@ -367,9 +390,11 @@ class RoleCodec:
 
 
 def _seat_codecs(raw: Any, frame: str) -> dict[str, RoleCodec]:
-    """Return one ``role="any"`` :class:`RoleCodec` per agent of the unwrapped env ``raw``."""
+    """Return one ``role="any"`` :class:`RoleCodec` per agent of the unwrapped env ``raw`` (with its
+    intents, if it has any)."""
+    intents = getattr(raw, "intents", 0)
     return {
-        agent: RoleCodec("any", raw.num_samples, raw.action_space(agent), frame)
+        agent: RoleCodec("any", raw.num_samples, raw.action_space(agent), frame, intents=intents)
         for agent in raw.possible_agents
     }
 

@@ -58,6 +58,18 @@ reports it, divided by ``OBSERVATION_BOUND``); default ``None``: ``"action"`` wh
 axis as ``2 (p - low) / (high - low) - 1`` with ``low, high`` the motion part of the action box in
 metres.
 
+``intents=M > 0`` (default 0: none of this, the spaces above unchanged): every game draws, when it
+starts, an *intent* uniformly in ``[0, M)`` from a stream of its own
+(:func:`~imitation_env.seeding.named_stream` of the ``reset`` seed, named
+:data:`~imitation_env.imitation_game.core.INTENT_STREAM`; a reset without a seed continues it, as
+the game's stream). The initiator observes it in ``DEMONSTRATE``: the paper's initiator "selects a
+random action category" from its own stream, which a deterministic learned policy does not have,
+and without it demonstrates one motion. The Dict observation has one more key, ``"intent"``:
+``Box(0, 1, (M,), float32)`` (a Box, as the flat encoding, rather than ``MultiBinary``: it is a
+one-hot to feed a network), the one-hot of the game's intent for the initiator in ``DEMONSTRATE``,
+zeros at every other turn and for every other agent. The flat observation appends the same ``M``
+components at its end, each in ``[0, 1]``: ``Box(low, high, (14 + 3 T + M,), float32)``.
+
 Action space (the same object for every agent)
 ----------------------------------------------
 ``Box(low, high, (7,), float32)``: ``[x0, y0, z0, x1, y1, z1, verdict]``. The first six are the
@@ -99,12 +111,24 @@ Both players of a game get the same reward; idle agents get 0.
   earns more (up to ``log2(16) = 4`` bits with the window of 32). The verdict action is still read,
   observed in ``FEEDBACK`` and reported as ``"success"``, but does not enter this reward.
 
+*Similarity shaping* (``reward="discrimination"`` only; default off): with ``similarity=w > 0``
+both players' reward at the step that ends a game also gets ``-w_t * distance`` (the game's DTW
+distance, metres, as in the info). The bits are zero until imitators copy and initiators repeat
+distinct motions, so a learner starting at random sees no gradient; this dense term teaches copying
+first (alone it rewards a single motion, which the bits do not). ``w_t``, the weight of the
+environment's step ``t`` counted from 0 over its whole life (every reset, not per episode; a refused
+step is not counted), is ``w + (similarity_end - w) * min(1, t / similarity_horizon)``:
+``similarity_end`` (default None: ``w`` throughout) anneals it linearly, so that the shaping can
+leave the motions to the bits later. ``env.unwrapped.similarity_weight`` is the next step's.
+
 Infos
 -----
 At the step that ends a game, every agent's info is ``{"game": k, "initiator": name, "imitator": name,
 "success": bool, "distance": float}`` (``k`` counts from 0; ``distance`` as in the similarity reward,
 positive); ``{}`` at every other step. With ``reward="discrimination"`` the info also has
-``"ground_truth": bool`` (the imitation succeeds by ground truth) and ``"bits": float`` (the reward).
+``"ground_truth": bool`` (the imitation succeeds by ground truth) and ``"bits": float`` (the reward,
+without the similarity shaping). With ``intents > 0`` it also has ``"intent": int``, the game's
+intent.
 
 Global state (``state()``, ``state_space``)
 -------------------------------------------
@@ -147,7 +171,10 @@ False: section 5.2), ``calibrated`` (default True), ``num_games`` (default 10000
 run), ``num_samples`` (T, default 50), ``execution_noise`` and ``observation_noise`` (default 0.05,
 the paper's "noise (e.g. 5%)"), ``noise_mode`` (``"physical"``, default, ``"range"`` or
 ``"relative"``: see :mod:`imitation_env.noise`), ``reward``, ``pairing``, ``obs_type``,
-``action_type``, ``frame``, ``max_cycles``: :class:`GameConfig` documents each.
+``action_type``, ``frame``, ``max_cycles``, ``intents`` (default 0, at most
+:data:`MAX_INTENTS`), ``similarity`` (default 0.0), ``similarity_end`` (default None) and
+``similarity_horizon`` (default 1): :class:`GameConfig` documents each. A shaping weight with a
+reward other than ``"discrimination"`` raises ValueError.
 Booleans must be ``bool`` (or ``numpy.bool_``), integers any integral type but a bool; a value of
 the wrong type raises TypeError, one out of range ValueError, naming the argument; an unknown
 argument raises TypeError listing the valid ones. ``reset(seed=...)`` takes ``None`` or any
@@ -163,6 +190,10 @@ Version history
   ``"metres"``) are unchanged: same seeds, same observations, same results.
 * v0, later: :class:`GameConfig` and ``make(config)``; every real action dtype is accepted
   (float16 and longdouble are read as float64). Same seeds, same results.
+* v0, later options for the learned-population task: ``intents`` (the initiator's intent in its
+  ``DEMONSTRATE`` observation, the ``"intent"`` info) and the similarity shaping (``similarity``,
+  ``similarity_end``, ``similarity_horizon``). The defaults (0, 0.0, None, 1) are unchanged: same
+  spaces, same seeds, same results.
 """
 
 from __future__ import annotations
@@ -177,6 +208,7 @@ from imitation_env.imitation_game.aec import env, raw_env
 from imitation_env.imitation_game.config import (
     ACTION_TYPES,
     FRAMES,
+    MAX_INTENTS,
     MAX_NUM_AGENTS,
     MAX_NUM_SAMPLES,
     NOISE_MODES,
@@ -197,6 +229,7 @@ __all__ = [
     "ACTION_TYPES",
     "APIS",
     "FRAMES",
+    "MAX_INTENTS",
     "MAX_NUM_AGENTS",
     "MAX_NUM_SAMPLES",
     "NOISE_MODES",

@@ -95,6 +95,10 @@ class raw_env(GameReadouts, AECEnv):
         action_type: str = "metres",
         frame: str | None = None,
         max_cycles: int | None = None,
+        intents: int = 0,
+        similarity: float = 0.0,
+        similarity_end: float | None = None,
+        similarity_horizon: int = 1,
     ) -> None:
         config = GameConfig(
             num_agents=num_agents,
@@ -111,6 +115,10 @@ class raw_env(GameReadouts, AECEnv):
             action_type=action_type,
             frame=frame,
             max_cycles=max_cycles,
+            intents=intents,
+            similarity=similarity,
+            similarity_end=similarity_end,
+            similarity_horizon=similarity_horizon,
         )
         super().__init__()
         self.render_mode = checked_render_mode(render_mode)

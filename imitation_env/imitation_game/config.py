@@ -19,6 +19,7 @@ from imitation_env.noise import NoiseMode
 __all__ = [
     "ACTION_TYPES",
     "FRAMES",
+    "MAX_INTENTS",
     "MAX_NUM_AGENTS",
     "MAX_NUM_SAMPLES",
     "NOISE_MODES",
@@ -41,6 +42,10 @@ MAX_NUM_AGENTS = 1000
 MAX_NUM_SAMPLES = 2000
 """The largest ``num_samples`` (T) accepted: a game computes DTW in O(T^2) (see
 ``benchmarks/bench_dtw.py`` for what that costs)."""
+MAX_INTENTS = 1024
+"""The largest ``intents`` accepted (each adds an observation component; the discrimination
+reward's window tells apart at most 16 repeated motions, so a policy never needs more than a few
+dozen)."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +90,19 @@ class GameConfig:
     None: ``"action"`` when calibrated, else ``"camera"``."""
     max_cycles: int | None = None
     """Truncate after this many steps (>= 1), or None: ``num_games`` alone ends the episode."""
+    intents: int = 0
+    """M, 0 to :data:`MAX_INTENTS`: when > 0 the initiator observes in ``DEMONSTRATE`` a one-hot of
+    an intent drawn uniformly in ``[0, M)`` once per game (the random draw a learned initiator
+    needs to demonstrate more than one motion); 0: no intent, the spaces of the other options."""
+    similarity: float = 0.0
+    """The similarity shaping's weight w (1 / m, finite, >= 0; ``reward="discrimination"`` only):
+    both players' reward at the step that ends a game also gets ``-w * distance`` (m)."""
+    similarity_end: float | None = None
+    """The weight the shaping anneals to (finite, >= 0), linearly over ``similarity_horizon``
+    steps; None: ``similarity`` throughout."""
+    similarity_horizon: int = 1
+    """The steps (>= 1) over which the weight moves from ``similarity`` to ``similarity_end``,
+    counted over the environment's life (every reset), not per episode."""
 
     def __post_init__(self) -> None:
         for name, value in self._checked().items():
@@ -112,7 +130,19 @@ class GameConfig:
             "max_cycles": None
             if self.max_cycles is None
             else checks.integer("max_cycles", self.max_cycles, 1),
+            "intents": checks.integer("intents", self.intents, 0, MAX_INTENTS),
+            "similarity": checks.number("similarity", self.similarity, 0.0),
+            "similarity_end": None
+            if self.similarity_end is None
+            else checks.number("similarity_end", self.similarity_end, 0.0),
+            "similarity_horizon": checks.integer("similarity_horizon", self.similarity_horizon, 1),
         }
+        shaping = result["similarity"] != 0.0 or result["similarity_end"] not in (None, 0.0)
+        if shaping and result["reward"] != "discrimination":
+            raise ValueError(
+                'similarity shaping (similarity, similarity_end) applies to reward="discrimination" '
+                f"only, got reward={result['reward']!r}"
+            )
         if result["pairing"] == "fixed" and result["num_agents"] != 2:
             raise ValueError(f'pairing="fixed" needs num_agents=2, got {result["num_agents"]}')
         if result["frame"] is not None and result["obs_type"] != "flat":
@@ -153,6 +183,16 @@ class GameConfig:
                 f"unknown argument(s) {unknown}; expected some of {list(self.field_names())}"
             )
         return replace(self, **changes)
+
+    def similarity_weight(self, step: int) -> float:
+        """Return the shaping weight (1 / m) of the environment's step ``step`` (0 first).
+
+        ``similarity + (similarity_end - similarity) * min(1, step / similarity_horizon)``:
+        ``similarity`` at step 0, ``similarity_end`` from step ``similarity_horizon`` on.
+        """
+        end = self.similarity if self.similarity_end is None else self.similarity_end
+        progress = min(1.0, step / self.similarity_horizon)
+        return self.similarity + (end - self.similarity) * progress
 
     def as_kwargs(self) -> dict[str, Any]:
         """Return the settings as a dict of keyword arguments (plain values, JSON-ready)."""

@@ -27,10 +27,16 @@ from imitation_env.motions import RecentDemonstrations, same_motion_threshold
 from imitation_env.noise import Noise
 from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict
 from imitation_env.robot import Arm
-from imitation_env.seeding import child_seed
+from imitation_env.seeding import child_seed, named_stream
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
-__all__ = ["Game", "GameReadouts", "GameRecord"]
+__all__ = ["INTENT_STREAM", "Game", "GameReadouts", "GameRecord"]
+
+INTENT_STREAM = 0x17E
+"""The name of the intents' stream (:func:`~imitation_env.seeding.named_stream`): ``reset(seed)``
+also seeds the game's own stream, and the same seed must not give the intents the numbers of the
+game's cameras and noise. The name the intents had when a baseline wrapper drew them, so that the
+same seeds draw the same intents."""
 
 
 # Module-level aliases of the phases the step path compares against (enum attribute lookups cost
@@ -68,9 +74,11 @@ class GameRecord:
     distance: float = float("nan")
     success: bool | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    intent: int | None = None  # the initiator's intent in [0, intents); None when intents=0
 
     def info(self) -> dict[str, Any]:
-        return {
+        """Return the info of the finished game (see imitation_env.imitation_game_v0, Infos)."""
+        info = {
             "game": self.index,
             "initiator": self.initiator,
             "imitator": self.imitator,
@@ -78,6 +86,9 @@ class GameRecord:
             "distance": float(self.distance),
             **self.extra,
         }
+        if self.intent is not None:
+            info["intent"] = self.intent
+        return info
 
 
 def _recorded(value: np.ndarray | None, what: str, phase: Phase) -> np.ndarray:
@@ -85,6 +96,13 @@ def _recorded(value: np.ndarray | None, what: str, phase: Phase) -> np.ndarray:
     if value is None:
         raise RuntimeError(f"phase {phase.name} needs the game's {what}, which was never recorded")
     return value
+
+
+def _recorded_intent(intent: int | None) -> int:
+    """Return the game's intent; RuntimeError if none was drawn (``intents=0``)."""
+    if intent is None:
+        raise RuntimeError("the game has no intent: the environment was built with intents=0")
+    return intent
 
 
 class Game:
@@ -113,15 +131,24 @@ class Game:
         self.agents = [f"agent_{i}" for i in range(self.num_agents)]
         self._agent_names = frozenset(self.agents)
         self.arm = Arm()
-        self.observation_space: spaces.Dict | spaces.Box = spaces.Dict(
-            {
-                "phase": spaces.Discrete(len(Phase)),
-                "trajectory": spaces.Box(
-                    -OBSERVATION_BOUND, OBSERVATION_BOUND, (self.num_samples, 3), dtype=np.float32
-                ),
-                "verdict": spaces.Discrete(len(Verdict)),
-            }
+        self.intents = config.intents
+        parts: dict[str, spaces.Space] = {
+            "phase": spaces.Discrete(len(Phase)),
+            "trajectory": spaces.Box(
+                -OBSERVATION_BOUND, OBSERVATION_BOUND, (self.num_samples, 3), dtype=np.float32
+            ),
+            "verdict": spaces.Discrete(len(Verdict)),
+        }
+        if self.intents:
+            parts["intent"] = spaces.Box(0.0, 1.0, (self.intents,), dtype=np.float32)
+        self.observation_space: spaces.Dict | spaces.Box = spaces.Dict(parts)
+        # Unseeded until a reset with a seed, as the game's stream (None: no intents, no stream).
+        self.intent_rng: np.random.Generator | None = (
+            np.random.default_rng() if self.intents else None
         )
+        # The shaping's weights are those of the env's steps counted over every reset.
+        self.shaped = config.similarity != 0.0 or config.similarity_end not in (None, 0.0)
+        self.lifetime_steps = 0
         self._zeros = np.zeros((self.num_samples, 3), dtype=np.float32)
         self.obs_type = config.obs_type
         self.action_type = config.action_type
@@ -133,7 +160,9 @@ class Game:
         self.frame = frame if frame is not None else ("action" if self.calibrated else "camera")
         # One codec for every agent: the env passes each agent's remembered motion explicitly.
         metres_space = spaces.Box(*action_bounds(self.arm), dtype=np.float32)
-        self.codec = RoleCodec("any", self.num_samples, metres_space, self.frame)
+        self.codec = RoleCodec(
+            "any", self.num_samples, metres_space, self.frame, intents=self.intents
+        )
         self.actions = ActionReader(self.action_type, self.codec, self._phase_name)
         self.action_space = self.actions.space
         self.metres_space = metres_space
@@ -141,6 +170,9 @@ class Game:
         # that the default (Dict, metres) path keeps its one method call.
         self.observe: Callable[[str], dict[str, Any] | np.ndarray] = self.observation
         self.game_action: Callable[[str, Any], np.ndarray] = self.actions.read
+        self.dict_observation: Callable[[str], dict[str, Any]] = self.observation
+        if self.intents:
+            self.observe = self.dict_observation = self.intent_observation
         if self.obs_type == "flat":
             self.observation_space = self.codec.observation_space
             self.observe = self.flat_observation
@@ -173,6 +205,8 @@ class Game:
             raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
         if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
+            if self.intents:
+                self.intent_rng = named_stream(seed, INTENT_STREAM)
         rng = self.np_random
         self.bodies = {}
         for agent in self.agents:
@@ -212,6 +246,9 @@ class Game:
             imitator = min(int(second * (n - 1)), n - 2)
             imitator += imitator >= initiator
         self.record = GameRecord(self.games_played, self.agents[initiator], self.agents[imitator])
+        if self.intent_rng is not None:
+            # drawn once per game, when it starts: observing twice does not draw again
+            self.record.intent = int(self.intent_rng.integers(self.intents))
         self.phase = Phase.DEMONSTRATE
 
     # -- turns -----------------------------------------------------------------------------------
@@ -260,9 +297,19 @@ class Game:
             verdict = 2 if record.success else 1  # Verdict.SUCCESS, Verdict.FAILURE
         return {"phase": int(phase), "trajectory": trajectory.copy(), "verdict": verdict}
 
+    def intent_observation(self, agent: str) -> dict[str, Any]:
+        """Return :meth:`observation` with the ``"intent"`` (``intents > 0``): float32 (M,), the
+        one-hot of the game's intent for the initiator in ``DEMONSTRATE``, zeros otherwise."""
+        observation = self.observation(agent)
+        intent = np.zeros(self.intents, dtype=np.float32)
+        if observation["phase"] == _DEMONSTRATE:
+            intent[_recorded_intent(self.playing().intent)] = 1.0
+        observation["intent"] = intent
+        return observation
+
     def flat_observation(self, agent: str) -> np.ndarray:
         """Return ``agent``'s flat observation (``obs_type="flat"``, see imitation_env.imitation_game_v0)."""
-        observation = self.observation(agent)
+        observation = self.dict_observation(agent)
         demonstrated = None
         if observation["phase"] == _JUDGE:
             # the judge's own commanded motion, normalised
@@ -328,6 +375,8 @@ class Game:
         phase = self.phase
         finished = None
         self.steps += 1
+        step = self.lifetime_steps
+        self.lifetime_steps += 1
         if phase is _DEMONSTRATE:
             record.motion = action[:ACTION_SIZE]
             # One fused call: the initiator's execution (game stream) and the imitator's view.
@@ -358,6 +407,11 @@ class Game:
                 finished = self._end_game(record)
         else:  # FEEDBACK: the imitator has observed the verdict; its action is ignored
             finished = self._end_game(record)
+        if finished is not None and self.shaped:
+            weight = self.config.similarity_weight(step)
+            if weight:
+                for agent in (record.initiator, record.imitator):
+                    rewards[agent] -= weight * finished["distance"]
         self._update_turn()
         return rewards, finished
 
@@ -440,6 +494,16 @@ class GameReadouts:
     def cycle_limit(self) -> int | None:
         """The constructor's ``max_cycles``: the steps after which every agent is truncated, or None."""
         return self.game.max_cycles
+
+    @property
+    def intents(self) -> int:
+        """M, the number of intents of the initiator's ``DEMONSTRATE`` observation (0: none)."""
+        return self.game.intents
+
+    @property
+    def similarity_weight(self) -> float:
+        """The similarity shaping's weight (1 / m) of the next step (0 without shaping)."""
+        return self.game.config.similarity_weight(self.game.lifetime_steps)
 
     @property
     def games_played(self) -> int:
