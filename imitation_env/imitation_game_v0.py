@@ -61,7 +61,7 @@ metres.
 ``intents=M > 0`` (default 0: none of this, the spaces above unchanged): every game draws, when it
 starts, an *intent* uniformly in ``[0, M)`` from a stream of its own
 (:func:`~imitation_env.seeding.named_stream` of the ``reset`` seed, named
-:data:`~imitation_env.imitation_game.core.INTENT_STREAM`; a reset without a seed continues it, as
+:data:`INTENT_STREAM`; a reset without a seed continues it, as
 the game's stream). The initiator observes it in ``DEMONSTRATE``: the paper's initiator "selects a
 random action category" from its own stream, which a deterministic learned policy does not have,
 and without it demonstrates one motion. The Dict observation has one more key, ``"intent"``:
@@ -219,7 +219,7 @@ from imitation_env.imitation_game.config import (
     checked_arguments,
     checked_seed,
 )
-from imitation_env.imitation_game.core import GameRecord
+from imitation_env.imitation_game.core import INTENT_STREAM, GameRecord
 from imitation_env.imitation_game.order import OrderEnforcing
 from imitation_env.imitation_game.parallel import parallel_env
 from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict, make_action
@@ -229,6 +229,7 @@ __all__ = [
     "ACTION_TYPES",
     "APIS",
     "FRAMES",
+    "INTENT_STREAM",
     "MAX_INTENTS",
     "MAX_NUM_AGENTS",
     "MAX_NUM_SAMPLES",

@@ -93,11 +93,13 @@ SIZES = {
     "num_games": (1, None),
     "num_samples": (2, imitation_game_v0.MAX_NUM_SAMPLES),
     "max_cycles": (1, None),
+    "intents": (0, imitation_game_v0.MAX_INTENTS),
+    "similarity_horizon": (1, None),
 }
-OPTIONAL = ("max_cycles",)  # None is valid too
+OPTIONAL = ("max_cycles", "similarity_end")  # None is valid too
 # The env's public property reading each argument back, where its name differs from the argument's.
 READBACK = {"num_agents": "max_num_agents", "max_cycles": "cycle_limit"}
-NOISES = ("execution_noise", "observation_noise")
+NOISES = ("execution_noise", "observation_noise", "similarity", "similarity_end")  # numbers >= 0
 
 
 def test_the_harness_knows_every_argument():
@@ -162,7 +164,8 @@ def valid_value(name: str) -> st.SearchStrategy[Any]:
         low, high = SIZES[name]
         sizes = st.integers(low, high if high is not None else 10**6)
         return st.one_of(st.none(), sizes) if name in OPTIONAL else sizes
-    return st.floats(0.0, 1.0)
+    numbers = st.floats(0.0, 1.0)
+    return st.one_of(st.none(), numbers) if name in OPTIONAL else numbers
 
 
 @fuzz(500)
@@ -176,6 +179,10 @@ def test_the_constructor_accepts_exactly_the_valid_arguments(kwargs, parallel):
         bad = ["frame"]  # the frame of the flat observation only
     if not bad and frame == "action" and not kwargs.get("calibrated", True):
         bad = ["frame", "calibrated"]
+    shaping = [kwargs.get("similarity"), kwargs.get("similarity_end")]
+    shaped = any(w is not None and float(w) != 0.0 for w in shaping)
+    if not bad and shaped and kwargs.get("reward", "verdict") != "discrimination":
+        bad = ["similarity", "reward"]  # a shaping of the discrimination reward only
     make = imitation_game_v0.parallel_env if parallel else imitation_game_v0.raw_env
     env, error = attempt(make, **kwargs)
     if error is not None:
@@ -186,7 +193,9 @@ def test_the_constructor_accepts_exactly_the_valid_arguments(kwargs, parallel):
     assert not bad, f"invalid {bad} accepted: {kwargs}"
     for name in [*BOOLEANS, *SIZES]:
         if kwargs.get(name) is not None:
-            value = getattr(env, READBACK.get(name, name))
+            value = getattr(env, READBACK.get(name, name), None)
+            if value is None:  # no property of its own: the env's settings
+                value = getattr(env.config, name)
             assert type(value) is (bool if name in BOOLEANS else int)
             assert value == kwargs[name]
     assert env.possible_agents == [f"agent_{i}" for i in range(kwargs.get("num_agents", 2))]

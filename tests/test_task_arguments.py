@@ -12,8 +12,7 @@ from pettingzoo.test import api_test, parallel_api_test
 
 from imitation_env import imitation_game_v0
 from imitation_env.flat import FlatSeatsParallel
-from imitation_env.imitation_game.core import INTENT_STREAM
-from imitation_env.imitation_game_v0 import GameConfig, Phase
+from imitation_env.imitation_game_v0 import INTENT_STREAM, GameConfig, Phase
 from imitation_env.seeding import named_stream
 
 T = 10

@@ -79,6 +79,11 @@ ENV_NOT_SWEPT = {
     "action_type": "the paper's agents act in metres (normalised actions are for MARL learners)",
     "frame": "applies to the flat observation only, which the paper's agents do not read",
     "max_cycles": "run_once plays whole games: set games",
+    "intents": "the paper's initiators draw their own categories (intents are for MARL learners)",
+    "similarity": "a training shaping of reward='discrimination', which the category learners "
+    "do not read",
+    "similarity_end": "anneals the similarity shaping (for MARL learners)",
+    "similarity_horizon": "anneals the similarity shaping (for MARL learners)",
 }
 """Environment arguments a sweep of run_once cannot set, and why."""
 

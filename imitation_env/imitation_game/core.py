@@ -496,6 +496,11 @@ class GameReadouts:
         return self.game.max_cycles
 
     @property
+    def config(self) -> GameConfig:
+        """The environment's settings (frozen: read them, or ``replace`` them into a new env's)."""
+        return self.game.config
+
+    @property
     def intents(self) -> int:
         """M, the number of intents of the initiator's ``DEMONSTRATE`` observation (0: none)."""
         return self.game.intents
