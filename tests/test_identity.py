@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from baselines.rl.identity import IdentityParallel, with_identity
-from baselines.rl.intent import IntentParallel
 from baselines.rl.marl import MarlConfig, intent_observations, parallel_game, sb3_population
 from imitation_env import imitation_game_v0
 from imitation_env.flat import FlatSeatsParallel
@@ -29,8 +28,9 @@ def test_identity_is_the_one_hot_of_the_agent_index():
 
 def test_the_wrapper_appends_each_agents_identity_and_nothing_else_changes():
     def game():
-        flat = FlatSeatsParallel(imitation_game_v0.parallel_env(num_agents=3, num_games=4))
-        return IntentParallel(flat, 2)
+        return FlatSeatsParallel(
+            imitation_game_v0.parallel_env(num_agents=3, num_games=4, intents=2)
+        )
 
     plain, marked = game(), IdentityParallel(game())
     assert marked.observation_space("agent_1").shape == (

@@ -1,65 +1,60 @@
-"""Intents for learned initiators: the encoding, the parallel wrapper and the AEC adapter."""
+"""Intents for learned initiators in the AEC loop: the adapter of a trained actor."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from baselines.agents.rollout import play
 from baselines.reproduction.population import measure
-from baselines.rl.intent import IntentParallel, IntentPolicy, with_intent
+from baselines.rl.intent import IntentPolicy
 from imitation_env import imitation_game_v0
-from imitation_env.flat import FlatSeatsParallel
 from imitation_env.imitation_game_v0 import Phase
 
 T = 50
 TRAJECTORY_AT = 14  # phase (5), verdict (3), own demonstration (6)
 
 
-def test_intent_is_a_one_hot_in_demonstrate_only():
-    rng = np.random.default_rng(0)
-    flat = np.arange(4, dtype=np.float32)
-    out = with_intent(flat, Phase.DEMONSTRATE, 3, rng)
-    assert out.shape == (7,)
-    np.testing.assert_array_equal(out[:4], flat)
-    assert out[4:].sum() == 1.0
-    for phase in (Phase.IDLE, Phase.IMITATE, Phase.JUDGE, Phase.FEEDBACK):
-        assert with_intent(flat, phase, 3, rng)[4:].sum() == 0.0
-    assert with_intent(flat, Phase.DEMONSTRATE, 0, rng).shape == (4,)
-    with pytest.raises(ValueError, match="intents"):
-        IntentPolicy(lambda x: x, intents=-1)
+def test_the_seat_sees_the_environments_flat_encoding_with_its_intent():
+    seen: list[np.ndarray] = []
+
+    def actor(observation):
+        seen.append(observation)
+        return np.zeros(7, dtype=np.float32)
+
+    env = imitation_game_v0.env(num_games=6, intents=3)
+    flat_space = imitation_game_v0.env(num_games=6, intents=3, obs_type="flat").observation_space
+    infos: list[dict] = []
+    play(env, {a: IntentPolicy(actor, 3) for a in env.possible_agents}, 2, infos.append)
+    assert len(seen) == 6 * 4
+    for observation in seen:  # the env's intent, where the env's flat encoding has it
+        assert observation in flat_space("agent_0")
+        demonstrating = observation[Phase.DEMONSTRATE] == 1.0
+        assert observation[-3:].sum() == (1.0 if demonstrating else 0.0)
+    demonstrated = [int(np.argmax(o[-3:])) for o in seen if o[Phase.DEMONSTRATE] == 1.0]
+    assert demonstrated == [info["intent"] for info in infos]
 
 
-def test_parallel_wrapper_extends_the_space_and_repeats_under_a_seed():
-    def run(seed):
-        env = IntentParallel(FlatSeatsParallel(imitation_game_v0.parallel_env(num_games=6)), 4)
-        assert env.observation_space("agent_0").shape == (14 + 3 * T + 4,)
-        observations, _ = env.reset(seed=seed)
-        seen = []
-        while env.agents:
-            for obs in observations.values():
-                assert obs in env.observation_space("agent_0")
-                assert obs[-4:].sum() == (1.0 if obs[Phase.DEMONSTRATE] == 1.0 else 0.0)
-            seen.append(np.concatenate([observations[a][-4:] for a in sorted(observations)]))
-            actions = {a: np.zeros(7, dtype=np.float32) for a in env.agents}
-            observations, *_ = env.step(actions)
+def test_without_the_environments_intent_the_seat_draws_its_own_in_demonstrate_only():
+    seen: list[np.ndarray] = []
+
+    def actor(observation):
+        seen.append(observation)
+        return np.zeros(7, dtype=np.float32)
+
+    def run():
+        seen.clear()
+        seats = {f"agent_{i}": IntentPolicy(actor, 4) for i in range(2)}
+        play(imitation_game_v0.env(num_games=8), seats, 5, lambda info: None)
         return np.stack(seen)
 
-    np.testing.assert_array_equal(run(3), run(3))
-    assert not np.array_equal(run(3), run(4))
-
-
-def test_the_wrappers_intents_are_not_drawn_from_the_games_stream():
-    # reset(seed) seeds the game's stream too; intents drawn from a copy of it would repeat the
-    # numbers of the game's cameras and noise
-    env = IntentParallel(FlatSeatsParallel(imitation_game_v0.parallel_env(num_games=6)), 4)
-    env.reset(seed=7)
-    drawn = env.rng.integers(4, size=64)
-    game_stream = np.random.default_rng(7).integers(4, size=64)  # the game's: gymnasium seeding
-    assert not np.array_equal(drawn, game_stream)
-    env.reset(seed=7)
-    np.testing.assert_array_equal(env.rng.integers(4, size=64), drawn)
-    with pytest.raises(ValueError, match="seed"):
-        env.reset(seed=-1)
+    first = run()
+    assert first.shape == (8 * 4, TRAJECTORY_AT + 3 * T + 4)
+    demonstrating = first[:, Phase.DEMONSTRATE] == 1.0
+    np.testing.assert_array_equal(first[:, -4:].sum(axis=1), demonstrating.astype(np.float32))
+    np.testing.assert_array_equal(run(), first)  # seeded from the bodies' streams
+    with pytest.raises(ValueError, match="intents"):
+        IntentPolicy(lambda x: x, intents=-1)
 
 
 MOTIONS = np.array(  # four distinct normalised motions (start, end)

@@ -35,49 +35,26 @@ def test_config_rejects_what_it_cannot_train(kwargs):
         MarlConfig(**kwargs)
 
 
-def test_similarity_bonus_subtracts_the_weighted_distance_from_both_players():
-    def rewards(weight):
-        env = parallel_game(MarlConfig(similarity=weight, games_per_episode=3, num_samples=10))
-        env.reset(seed=0)
-        out = []
-        while env.agents:
-            _, reward, _, _, infos = env.step({a: np.zeros(7, np.float32) for a in env.agents})
-            info = next((i for i in infos.values() if i), None)
-            out.append((dict(reward), info))
-        return out, env.totals
-
-    plain, _ = rewards(0.0)
-    shaped, totals = rewards(2.0)
-    assert totals["games"] == 3
-    for (r0, info), (r1, _) in zip(plain, shaped, strict=True):
-        for agent in r0:
-            players = info is not None and agent in (info["initiator"], info["imitator"])
-            expected = r0[agent] - (2.0 * info["distance"] if players else 0.0)
-            assert r1[agent] == pytest.approx(expected)
-
-
-def test_an_annealed_shaping_weight_moves_linearly_to_its_end_over_the_horizon():
-    def game(**kwargs):
-        return parallel_game(MarlConfig(frames=40, games_per_episode=6, **kwargs), copies=4)
-
-    plain, annealed = game(similarity=0.0), game(similarity=1.0, similarity_end=0.0)
-    assert annealed.horizon == 10  # each of the 4 copies makes 10 of the 40 steps
-    plain.reset(seed=0)
-    annealed.reset(seed=0)
-    weights = []
-    while annealed.agents:
-        weights.append(annealed.current_weight())
-        actions = {a: np.zeros(7, np.float32) for a in annealed.agents}
-        _, r0, *_ = plain.step(actions)
-        _, r1, _, _, infos = annealed.step(actions)
+def test_the_training_game_is_the_environments_task_through_flat_seats():
+    config = MarlConfig(
+        agents=3, intents=4, similarity=1.0, similarity_end=0.0, frames=40, num_samples=10,
+        games_per_episode=6,
+    )  # fmt: skip
+    env = parallel_game(config, copies=4)
+    game = env.unwrapped.config
+    assert (game.reward, game.intents, game.num_games) == ("discrimination", 4, 6)
+    assert (game.similarity, game.similarity_end) == (1.0, 0.0)
+    assert game.similarity_horizon == 10  # each of the 4 copies makes 10 of the 40 steps
+    assert env.observation_space("agent_0").shape == (14 + 3 * 10 + 4,)
+    env.reset(seed=0)
+    shaping = 0.0
+    while env.agents:
+        _, rewards, _, _, infos = env.step({a: np.zeros(7, np.float32) for a in env.agents})
         info = next((i for i in infos.values() if i), None)
-        for agent in r0:
-            players = info is not None and agent in (info["initiator"], info["imitator"])
-            shaping = weights[-1] * info["distance"] if players else 0.0
-            assert r1[agent] == pytest.approx(r0[agent] - shaping)
-    assert len(weights) == 24  # 6 games of 4 steps
-    np.testing.assert_allclose(weights, [1.0 - 0.1 * t for t in range(11)] + [0.0] * 13)
-    assert game(similarity=0.5).current_weight() == 0.5  # constant without an end
+        if info is not None:
+            shaping += rewards[info["initiator"]]
+    assert env.totals["games"] == 6  # the totals count the games, their unshaped bits
+    assert shaping < 0.0
     with pytest.raises(ValueError, match="similarity_end"):
         MarlConfig(similarity_end=-1.0)
 
@@ -88,15 +65,15 @@ def test_mappo_critic_reads_the_environments_state_and_nothing_else():
     from baselines.rl.marl import build_modules, make_env, spec_sizes
 
     config = MarlConfig(critic="mappo", agents=3, num_samples=10, games_per_episode=4)
-    env, bonus = make_env(config, 0)
+    env, game = make_env(config, 0)
     observation_size, state_size = spec_sizes(env)
-    assert state_size == bonus.unwrapped.state_space.shape[0] == 15 + 2 * 3 + 6 * 10
+    assert state_size == game.unwrapped.state_space.shape[0] == 15 + 2 * 3 + 6 * 10
     actor, critic = build_modules(config, observation_size, state_size=state_size)
     assert critic.in_keys == ["state"]
     td = env.reset()
     for _ in range(3):  # into the game: the state holds the demonstration
         td = env.step(actor(td))["next"]
-        np.testing.assert_array_equal(td["state"].numpy(), bonus.state())
+        np.testing.assert_array_equal(td["state"].numpy(), game.state())
     values = critic(td.clone())["agent", "state_value"]
     assert values.shape == (3, 1)
     blind = td.clone()

@@ -24,8 +24,6 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-from baselines.rl.intent import extended_space
-
 __all__ = ["IdentityParallel", "with_identity"]
 
 
@@ -59,7 +57,10 @@ class IdentityParallel(BaseParallelWrapper):
                 raise ValueError(
                     f"IdentityParallel needs flat Box observations, got {space!r} for {agent}"
                 )
-            self._spaces[agent] = extended_space(space, len(self._index))
+            # each identity component in [0, 1]
+            low = np.concatenate([space.low, np.zeros(len(self._index), dtype=np.float32)])
+            high = np.concatenate([space.high, np.ones(len(self._index), dtype=np.float32)])
+            self._spaces[agent] = spaces.Box(low, high, dtype=np.float32)
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self._spaces[agent]

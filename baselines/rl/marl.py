@@ -1,9 +1,9 @@
 """Multi-agent PPO on the discrimination task: IPPO and MAPPO (TorchRL), shared IPPO (SB3 + SuperSuit).
 
 The population plays the parallel game with ``reward="discrimination"``
-(:mod:`imitation_env.motions`), every seat through the flat encoding
-(:class:`~imitation_env.flat.FlatSeatsParallel`) with an intent
-(:class:`~baselines.rl.intent.IntentParallel`), wrapped by TorchRL's ``PettingZooWrapper`` into
+(:mod:`imitation_env.motions`), the environment's intents (``intents=``) and its similarity
+shaping (``similarity=``, :func:`parallel_game`), every seat through the flat encoding
+(:class:`~imitation_env.flat.FlatSeatsParallel`), wrapped by TorchRL's ``PettingZooWrapper`` into
 one group ``"agent"`` of ``N`` agents. The networks are TorchRL's ``MultiAgentMLP``:
 
 * the actor: per-agent input (its own observation), a ``TanhNormal`` head on the ``[-1, 1]^7``
@@ -58,14 +58,14 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from baselines.rl.identity import IdentityParallel, with_identity
-from baselines.rl.intent import IntentParallel, IntentPolicy
+from baselines.rl.intent import IntentPolicy
 from imitation_env import imitation_game_v0
 from imitation_env.flat import FlatSeatsParallel
 from imitation_env.seeding import named_stream
 
 __all__ = [
+    "GameTotals",
     "MarlConfig",
-    "SimilarityBonus",
     "build_modules",
     "fit_intents",
     "intent_motions",
@@ -93,8 +93,9 @@ LIBRARIES = ("torchrl", "sb3")
 class MarlConfig:
     """One training run. ``frames``: environment steps (one phase of one game each).
 
-    ``similarity``: the weight of the training's similarity shaping (:class:`SimilarityBonus`),
-    annealed linearly to ``similarity_end`` over the ``frames`` when that is set.
+    ``similarity``: the weight of the training's similarity shaping (the environment's
+    ``similarity`` argument), annealed linearly to ``similarity_end`` over the ``frames`` when that
+    is set.
     """
 
     library: str = "torchrl"
@@ -150,60 +151,30 @@ class MarlConfig:
             raise ValueError("intent_init needs at least 2 intents")
 
 
-class SimilarityBonus(BaseParallelWrapper):
-    """Training shaping: both players also get ``-weight * distance`` (m) when their game ends.
+class GameTotals(BaseParallelWrapper):
+    """Counts the games of a parallel game, their bits and their distances (m), from the infos.
 
-    The bits of the discrimination reward are zero until the imitators copy and the initiators
-    repeat distinct motions, so PPO starting from random policies sees no gradient; the similarity
-    term (the environment's ground-truth imitation distance, from the game's info) is dense and
-    teaches copying first. It is training only: every held-out number is the environment's bits
-    and the population measures. On its own it rewards a single motion (``docs/LEARNED.md``), which
-    the bits do not, and beside them it merges motions.
-
-    ``final_weight`` (default: ``weight``) anneals it: the weight of this env's step ``t`` (counted
-    over every reset) is ``weight + (final_weight - weight) * min(1, t / horizon)``, so that the
-    shaping can teach copying first and leave the motions to the bits later.
+    ``totals``: ``{"games", "bits", "distance"}`` summed over every game finished since it was
+    made (every reset); the environment's own rewards and observations pass unchanged.
     """
 
-    def __init__(
-        self,
-        env: ParallelEnv,
-        weight: float,
-        final_weight: float | None = None,
-        horizon: int = 1,
-    ) -> None:
+    def __init__(self, env: ParallelEnv) -> None:
         super().__init__(env)
-        self.weight = float(weight)
-        self.final_weight = self.weight if final_weight is None else float(final_weight)
-        if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1:
-            raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
-        self.horizon = horizon
-        self.steps = 0
-        self.totals = {"games": 0, "bits": 0.0, "distance": 0.0}  # over every game played
-
-    def current_weight(self) -> float:
-        """Return the shaping weight of the next step (1 / m)."""
-        progress = min(1.0, self.steps / self.horizon)
-        return self.weight + (self.final_weight - self.weight) * progress
+        self.totals = {"games": 0, "bits": 0.0, "distance": 0.0}
 
     def step(self, actions: dict[str, Any]):
-        weight = self.current_weight()
-        self.steps += 1
         observations, rewards, terminations, truncations, infos = self.env.step(actions)
         info = next((i for i in infos.values() if i), None)
         if info is not None:
             self.totals["games"] += 1
             self.totals["bits"] += info["bits"]
             self.totals["distance"] += info["distance"]
-            if weight:
-                rewards = dict(rewards)
-                for agent in (info["initiator"], info["imitator"]):
-                    rewards[agent] -= weight * info["distance"]
         return observations, rewards, terminations, truncations, infos
 
 
-def parallel_game(config: MarlConfig, copies: int = 1) -> SimilarityBonus:
-    """The training game: parallel, flat seats with intents (and identities), similarity shaping.
+def parallel_game(config: MarlConfig, copies: int = 1) -> GameTotals:
+    """The training game: parallel, the environment's intents and similarity shaping, flat seats
+    (and identities), its games counted (:class:`GameTotals`).
 
     ``copies``: how many copies of it the training steps side by side (each makes
     ``config.frames / copies`` steps, the horizon of an annealed shaping weight).
@@ -213,12 +184,18 @@ def parallel_game(config: MarlConfig, copies: int = 1) -> SimilarityBonus:
         num_games=config.games_per_episode,
         num_samples=config.num_samples,
         reward="discrimination",
+        intents=config.intents,
+        similarity=config.similarity,
+        similarity_end=config.similarity_end,
+        similarity_horizon=max(1, config.frames // copies),
     )
-    seats: ParallelEnv = IntentParallel(FlatSeatsParallel(game), config.intents)
+    # The seats' wrapper, not the env's obs_type="flat": it shows a judge the normalised motion it
+    # commanded, the env the motion after its round trip through metres (an ulp apart at times),
+    # and the trained populations' results were produced with the wrapper's.
+    seats: ParallelEnv = FlatSeatsParallel(game)
     if config.identity:
         seats = IdentityParallel(seats)
-    horizon = max(1, config.frames // copies)
-    return SimilarityBonus(seats, config.similarity, config.similarity_end, horizon)
+    return GameTotals(seats)
 
 
 INTENT_MARGIN = 0.9
@@ -322,19 +299,19 @@ def fit_intents(
 
 
 def make_env(config: MarlConfig, seed: int):
-    """Return ``(env, bonus)``: the TorchRL env of the training game and its
-    :class:`SimilarityBonus` (whose ``totals`` count the games played, their bits and distances)."""
+    """Return ``(env, game)``: the TorchRL env of the training game and the game
+    (:func:`parallel_game`, whose ``totals`` count the games played, their bits and distances)."""
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
-    bonus = parallel_game(config)
+    game = parallel_game(config)
     env = PettingZooWrapper(
-        env=bonus,
+        env=game,
         categorical_actions=False,
         use_mask=False,
         return_state=config.critic == "mappo",
         seed=seed,
     )
-    return env, bonus
+    return env, game
 
 
 def spec_sizes(env: Any) -> tuple[int, int | None]:
@@ -443,8 +420,8 @@ def train(
 
     set_composite_lp_aggregate(False).set()
     torch.manual_seed(config.seed)
-    env, bonus = make_env(config, config.seed)
-    seen = dict(bonus.totals)
+    env, game = make_env(config, config.seed)
+    seen = dict(game.totals)
     observation_size, state_size = spec_sizes(env)
     actor, critic = build_modules(config, observation_size, state_size=state_size)
     residual = None
@@ -513,7 +490,7 @@ def train(
                 optimiser.step()
         collector.update_policy_weights_()
         frames += batch.numel()
-        totals = dict(bonus.totals)
+        totals = dict(game.totals)
         games = max(totals["games"] - seen["games"], 1)
         bits = (totals["bits"] - seen["bits"]) / games
         distance = (totals["distance"] - seen["distance"]) / games
