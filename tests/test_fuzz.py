@@ -180,8 +180,8 @@ def test_the_constructor_accepts_exactly_the_valid_arguments(kwargs, parallel):
     if not bad and frame == "action" and not kwargs.get("calibrated", True):
         bad = ["frame", "calibrated"]
     shaping = [kwargs.get("similarity"), kwargs.get("similarity_end")]
-    shaped = any(w is not None and float(w) != 0.0 for w in shaping)
-    if not bad and shaped and kwargs.get("reward", "verdict") != "discrimination":
+    shaped = not bad and any(w is not None and float(w) != 0.0 for w in shaping)
+    if shaped and kwargs.get("reward", "verdict") != "discrimination":
         bad = ["similarity", "reward"]  # a shaping of the discrimination reward only
     make = imitation_game_v0.parallel_env if parallel else imitation_game_v0.raw_env
     env, error = attempt(make, **kwargs)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -124,10 +126,15 @@ def test_the_infos_intents_are_the_named_streams_draws_one_per_game_across_reset
 
 def test_seeded_intents_repeat_in_another_process():
     code = (
-        "import json, sys; sys.path.insert(0, '.'); from tests.test_task_arguments import "
-        "_intents; print(json.dumps(_intents(11, resets=2)))"
+        "import json; from tests.test_task_arguments import _intents; "
+        "print(json.dumps(_intents(11, resets=2)))"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    root = Path(__file__).resolve().parents[1]  # this tree's code, whatever the working directory
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), *sys.path])}
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout) == _intents(11, resets=2)
 
 

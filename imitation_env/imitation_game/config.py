@@ -137,12 +137,6 @@ class GameConfig:
             else checks.number("similarity_end", self.similarity_end, 0.0),
             "similarity_horizon": checks.integer("similarity_horizon", self.similarity_horizon, 1),
         }
-        shaping = result["similarity"] != 0.0 or result["similarity_end"] not in (None, 0.0)
-        if shaping and result["reward"] != "discrimination":
-            raise ValueError(
-                'similarity shaping (similarity, similarity_end) applies to reward="discrimination" '
-                f"only, got reward={result['reward']!r}"
-            )
         if result["pairing"] == "fixed" and result["num_agents"] != 2:
             raise ValueError(f'pairing="fixed" needs num_agents=2, got {result["num_agents"]}')
         if result["frame"] is not None and result["obs_type"] != "flat":
@@ -153,6 +147,12 @@ class GameConfig:
             raise ValueError(
                 'frame="action" needs calibrated=True (an uncalibrated agent cannot map what it '
                 'sees to its action frame); use frame="camera"'
+            )
+        shaping = result["similarity"] != 0.0 or result["similarity_end"] not in (None, 0.0)
+        if shaping and result["reward"] != "discrimination":
+            raise ValueError(
+                'similarity shaping (similarity, similarity_end) applies to reward="discrimination" '
+                f"only, got reward={result['reward']!r}"
             )
         return result
 
