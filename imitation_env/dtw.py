@@ -59,7 +59,7 @@ cost of query point i against prototype point j.
    earlier search) ``best`` starts instead at the largest squared distance whose square root is
    ``<= bound``, held by no prototype yet, and every candidate, that one included, goes to step 2.
 2. The others whose LB_Kim can still beat or tie ``best`` are visited in increasing LB_Kim order
-   (a binary heap); the visit stops at the first bound above ``best``.
+   (a binary heap); the visit stops at the first bound that cannot tie ``best``.
 3. Corner layers: layer ``l`` is the set of cells with ``max(i, j) = l``. A step raises ``max(i, j)``
    by at most 1, so every path has a cell on every layer, and likewise on the layers
    ``max(n-1-i, m-1-j) = l`` counted from the end. The first and last ``r = min(3, n // 2, m // 2)``
@@ -80,9 +80,13 @@ cost of query point i against prototype point j.
    so every path has a cell on diagonal ``k`` or ``k + 1``; when no cell of two consecutive
    diagonals can beat or tie ``best``, the prototype cannot win and is abandoned.
 
-A bound prunes prototype ``k`` only when it is larger than ``best``, or equal to it and ``k`` is above
-the index of the best so far (that tie is lost anyway): equal distances are always resolved by index,
-whatever the order of the visit.
+Ties are on the distance ``D``, not on ``D^2``: ``sqrt`` maps two or three consecutive floats to one, so
+two prototypes with distinct ``D^2`` can be at the same distance, and the lower index wins. A bound
+prunes prototype ``k`` only when it is above a ceiling a few ulps above ``best`` that no tie of ``best``
+exceeds, or, if ``k`` is above the best so far's index (that tie is lost anyway), when it is
+``>= best`` (a higher index must be nearer, and ``sqrt`` is monotone). A prototype whose DTW is not
+pruned wins on its distance (the ``sqrt``), then on its index. Equal distances are always resolved by
+index, whatever the order of the visit.
 
 Why the bounds hold in floating point: IEEE addition, subtraction and multiplication are correctly
 rounded, hence monotone (``x <= x'`` implies ``fl(x + y) <= fl(x' + y)``), and adding a non-negative
@@ -343,10 +347,12 @@ def _back_layer(q, protos, k, layer):
 
 
 @numba.njit(cache=True, inline="always")
-def _cannot_win(bound, best, k, best_k):
-    # A prototype whose lower bound exceeds the best so far, or equals it while the best so far has
-    # a lower index (the tie would go to the best so far), cannot become the nearest.
-    return bound > best or (bound == best and k > best_k)
+def _tie_ceiling(best):
+    # A squared distance above which no prototype ties best: ties are on the distance, not on its
+    # square, and sqrt maps a few consecutive floats to one. If fl(sqrt(x)) = fl(sqrt(best)) = r
+    # then x - best < 2 r ulp(r) + ulp(r)^2 / 4 <= best 2^-51 (1 + 2^-50) for a normal best; the
+    # absolute term covers subnormal squares. Loose by a few ulps, so pruning keeps a few more.
+    return best * (1.0 + 2.0**-50) + 1e-320
 
 
 @numba.njit(cache=True, inline="always")
@@ -438,14 +444,18 @@ def nearest_squared(q, protos, bound):
         best = _limit_sq(bound)
         best_k = num
         first = num
+    # The cuts: a prototype of index below best_k may tie best (up to hi); one above must beat it.
+    root = math.sqrt(best)
+    hi = _tie_ceiling(best)
+    below = np.nextafter(best, -np.inf)
 
     # The others that might beat or tie the seed, visited in increasing LB_Kim (a heap: the visit
     # usually stops long before the last candidate). The order of equal bounds does not matter: the
-    # loop stops only at a bound strictly above the best, and ties are decided by _cannot_win.
+    # loop stops only at a bound above every tie of the best, and ties are decided by the cuts.
     heap = np.empty(num, dtype=np.int64)
     size = 0
     for k in range(num):
-        if k != first and not _cannot_win(lb_kim[k], best, k, first):
+        if k != first and lb_kim[k] <= (hi if k < first else below):
             heap[size] = k
             size += 1
     for pos in range(size // 2 - 1, -1, -1):
@@ -456,9 +466,11 @@ def nearest_squared(q, protos, bound):
         size -= 1
         heap[0] = heap[size]
         _sift_down(heap, lb_kim, 0, size)
-        if lb_kim[k] > best:
+        if lb_kim[k] > hi:
             break
-        if _cannot_win(lb_kim[k], best, k, best_k):
+        # Every bound prunes k when above cut; the exact decision, on distances, follows the DTW.
+        cut = hi if k < best_k else below
+        if lb_kim[k] > cut:
             continue
         # Stage 2: corner layers, one pair at a time. Each bound sums cell costs in path order:
         # front layers 0..l, then back layers l..0.
@@ -474,7 +486,7 @@ def nearest_squared(q, protos, bound):
                 lb = head
                 for b in range(layer, -1, -1):
                     lb = lb + back[b]
-                if _cannot_win(lb, best, k, best_k):
+                if lb > cut:
                     pruned = True
                     break
             if pruned:
@@ -485,20 +497,25 @@ def nearest_squared(q, protos, bound):
         lb = _box_sum(protos, k, r, m - r, q_lo, q_hi, head)
         for b in range(r - 1, -1, -1):
             lb = lb + back[b]
-        if _cannot_win(lb, best, k, best_k):
+        if lb > cut:
             continue
         _bounding_box(protos, k, p_lo, p_hi)
         lb = _box_sum(q3, 0, r, n - r, p_lo, p_hi, head)
         for b in range(r - 1, -1, -1):
             lb = lb + back[b]
-        if _cannot_win(lb, best, k, best_k):
+        if lb > cut:
             continue
         # Stage 4: DTW, abandoned as soon as it cannot win.
         _reversed_padded(protos[k], n, rb)
-        d = _dtw_diag(qs, n, rb, m, best, k < best_k, d0, d1, d2)
-        if d < best or (d == best and k < best_k):
-            best = d
-            best_k = k
+        d = _dtw_diag(qs, n, rb, m, cut, True, d0, d1, d2)
+        if d <= cut:
+            d_root = math.sqrt(d)
+            if d_root < root or (d_root == root and k < best_k):
+                best = d
+                best_k = k
+                root = d_root
+                hi = _tie_ceiling(best)
+                below = np.nextafter(best, -np.inf)
     if best_k == num:
         return -1, np.inf
     return best_k, best

@@ -164,6 +164,25 @@ def test_nearest_ties_go_to_lowest_index(query, protos):
     assert dtw.nearest(query, protos) == brute_force_nearest(query, protos)
 
 
+def test_nearest_ties_on_the_distance_not_its_square():
+    # D(q, p0)^2 and D(q, p2)^2 are one ulp apart but have the same square root: p0 must win,
+    # whichever of them the search visits first.
+    q = np.full((9, 3), -0.11494443)
+    p0 = np.full((4, 3), 0.6875)
+    p0[3, 0] = 0.0
+    p1 = np.full((4, 3), 0.6875)
+    p2 = p1.copy()
+    p2[1, 0] = 0.0
+    protos = np.stack([p0, p1, p2])
+    assert dtw.distance(q, p0) == dtw.distance(q, p2) < dtw.distance(q, p1)
+    assert dtw.nearest(q, protos) == (0, dtw.distance(q, p0))
+    assert dtw.nearest(q, protos[[2, 0]]) == (0, dtw.distance(q, p0))
+    assert dtw.nearest(q, protos[[0, 2]]) == (0, dtw.distance(q, p0))
+    assert dtw.nearest(q, protos, bound=dtw.distance(q, p0)) == (0, dtw.distance(q, p0))
+    indices, _ = dtw.nearest_many(q[None], protos)
+    assert indices.tolist() == [0]
+
+
 @SETTINGS
 @given(case=adversarial_set())
 def test_pruning_never_changes_the_result(case):
