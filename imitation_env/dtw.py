@@ -102,8 +102,11 @@ The only O(K T) pass left in a search is the NaN/inf check of the prototypes; ``
 skips it (see :func:`nearest`).
 
 Every search runs one kernel, ``nearest_squared`` (numba; the index and the *squared* distance,
-nothing checked). It is public for numba code that composes many small searches over data it
-knows to be finite into one compiled call; everything else calls the checked functions above.
+nothing checked), and every distance one kernel, ``squared_distance`` (numba; the squared
+distance, nothing checked; ``squared_distance_within`` abandons it past a bound). They are public
+for numba code that composes many small searches or distances over data it knows to be finite
+into one compiled call (the discrimination verdict of :mod:`imitation_env.motions`); everything
+else calls the checked functions above.
 
 The set operations run in parallel over both cores (numba ``prange``): ``nearest_many`` over the
 queries, ``pairwise`` over the rows (over the pairs of the upper triangle when both arguments are the
@@ -261,11 +264,56 @@ def _dtw_sq(a, b):
 
 
 @numba.njit(cache=True)
+def squared_distance(a, b):
+    """The distance kernel: ``D(a, b)^2`` of ``a`` (T, 3) and ``b`` (U, 3), unchecked.
+
+    For numba code that composes many small DTWs over data it knows to be finite (module
+    docstring); :func:`distance` is its square root, checked. ``a`` and ``b`` are float64 or
+    float32 arrays of at least one point; returns a float in the squared units of the input.
+    """
+    return _dtw_sq(a, b)
+
+
+@numba.njit(cache=True)
+def squared_distance_within(a, b, bound):
+    """``D(a, b)^2`` if ``D(a, b) <= bound`` (a distance >= 0, or inf), else inf; unchecked.
+
+    As :func:`squared_distance`, but the DTW is abandoned as soon as it provably exceeds the bound
+    (LB_Kim first, then the early abandoning of the search), so a far pair costs little; a pair
+    within the bound gets exactly :func:`squared_distance`'s value.
+    """
+    n = a.shape[0]
+    m = b.shape[0]
+    limit = np.inf if bound == np.inf else _limit_sq(bound)
+    lb = _cost(a, 0, b, 0)
+    if not (n == 1 and m == 1):
+        lb = lb + _cost(a, n - 1, b, m - 1)
+    if lb > limit:
+        return np.inf
+    qs = np.empty((3, n))
+    _soa(a, qs)
+    rb = _new_padded(n, m)
+    _reversed_padded(b, n, rb)
+    diagonals = np.empty((3, n + 1))
+    d = _dtw_diag(qs, n, rb, m, limit, True, diagonals[0], diagonals[1], diagonals[2])
+    return d if d <= limit else np.inf
+
+
+@numba.njit(cache=True)
 def _distance_checked(a, b):
     # One dispatch for the whole of distance(): NaN signals a non-finite input.
     if not (_all_finite(a) and _all_finite(b)):
         return np.nan
     return math.sqrt(_dtw_sq(a, b))
+
+
+@numba.njit(cache=True, inline="always")
+def _cost(a, i, b, j):
+    # c(i, j) between point i of a and point j of b; same expression as in _dtw_diag.
+    dx = np.float64(a[i, 0]) - np.float64(b[j, 0])
+    dy = np.float64(a[i, 1]) - np.float64(b[j, 1])
+    dz = np.float64(a[i, 2]) - np.float64(b[j, 2])
+    return dx * dx + dy * dy + dz * dz
 
 
 @numba.njit(cache=True, inline="always")

@@ -14,10 +14,11 @@ policies) is judged the same way. Everything here is in the world frame, metres.
     ``theta = 0``. Deterministic: the same arguments give the same float in every process.
 
 *Distinct motions* (:func:`cluster_motions`)
-    Single-linkage clustering (:func:`scipy.cluster.hierarchy.linkage`) cut at ``theta``: two
-    trajectories share a cluster when a chain of trajectories, each within ``theta`` of the next,
-    joins them (the connected components of the same-motion relation). Labels are numbered in
-    order of first appearance, so they do not depend on scipy's internal order.
+    Single-linkage clustering cut at ``theta``: two trajectories share a cluster when a chain of
+    trajectories, each within ``theta`` (``<=``) of the next, joins them: the connected components
+    of the same-motion relation, which is what scipy's ``fcluster(linkage(..., "single"), theta,
+    criterion="distance")`` gives (a merge at a height ``<= theta`` joins). Labels are numbered in
+    order of first appearance.
 
 *Discrimination* (:class:`RecentDemonstrations`)
     An initiator's repertoire, seen from outside, is what it has recently demonstrated. Of the
@@ -37,21 +38,30 @@ policies) is judged the same way. Everything here is in the world frame, metres.
        motions gets up to ``log2(min(K, (window + 1) // 2))`` (4 bits for the default window).
 
     Then d joins the window (the oldest demonstration leaves when it is full).
+
+The verdict is one compiled call per game (numba): the DTWs from d to the window, the window's
+distance matrix kept from game to game, the clusters (the same components kernel as
+:func:`cluster_motions`), m's nearest member and the counts. Only whether a distance is within
+``theta`` decides a cluster, so d's DTWs stop as soon as they exceed it
+(:func:`imitation_env.dtw.squared_distance_within`), and m's nearest member is one search of
+:func:`imitation_env.dtw.nearest_squared`, whose pruning never changes its result; the verdicts are
+exactly those of one full DTW per pair. The window lives in preallocated arrays: a ring of
+``window + 1`` slots, so that d always has a free slot beside the members.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from collections import deque
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.cluster.hierarchy import fcluster, linkage
-from scipy.spatial.distance import squareform
 
 from imitation_env import dtw
+from imitation_env.checks import integer, number
+from imitation_env.kernel_cache import source_digest
 from imitation_env.noise import Noise, NoiseAnchor
 from imitation_env.robot import Arm
 
@@ -104,12 +114,39 @@ def _threshold(noise: Noise, num_samples: int, quantile: float, samples: int) ->
     return float(np.quantile(distances, quantile))
 
 
+@numba.njit(cache=True)
+def _components(distances, order, n, threshold, labels, stack):
+    # Connected components of {(a, b): distances[order[a], order[b]] <= threshold} over the nodes
+    # 0..n-1, into labels[:n], numbered by first appearance (a node of a new component is the
+    # lowest unlabelled one); returns their number. Depth-first, O(n^2) reads: n is small.
+    for a in range(n):
+        labels[a] = -1
+    count = 0
+    for first in range(n):
+        if labels[first] >= 0:
+            continue
+        labels[first] = count
+        stack[0] = first
+        top = 1
+        while top > 0:
+            top -= 1
+            row = order[stack[top]]
+            for b in range(n):
+                if labels[b] < 0 and distances[row, order[b]] <= threshold:
+                    labels[b] = count
+                    stack[top] = b
+                    top += 1
+        count += 1
+    return count
+
+
 def cluster_motions(distances: ArrayLike, threshold: float) -> np.ndarray:
     """Return the distinct-motion labels ``(n,)`` int64 of ``n`` trajectories, numbered from 0.
 
     ``distances``: their symmetric ``(n, n)`` DTW matrix (m); single linkage cut at
     ``threshold`` (m), so two trajectories share a label when a chain of members, each within
-    ``threshold`` of the next, joins them. Labels are numbered in order of first appearance.
+    ``threshold`` (``<=``) of the next, joins them. Labels are numbered in order of first
+    appearance.
     """
     matrix = np.asarray(distances, dtype=np.float64)
     if matrix.ndim != 2 or matrix.shape[0] != matrix.shape[1]:
@@ -121,13 +158,14 @@ def cluster_motions(distances: ArrayLike, threshold: float) -> np.ndarray:
     if not (isinstance(threshold, float | int) and math.isfinite(threshold) and threshold >= 0):
         raise ValueError(f"threshold must be a finite number >= 0, got {threshold!r}")
     n = matrix.shape[0]
-    if n <= 1:
-        return np.zeros(n, dtype=np.int64)
-    condensed = squareform((matrix + matrix.T) / 2.0, checks=False)
-    raw = fcluster(linkage(condensed, method="single"), t=threshold, criterion="distance")
-    _, first, inverse = np.unique(raw, return_index=True, return_inverse=True)
-    order = np.argsort(np.argsort(first))  # rank of each raw label by first appearance
-    return order[inverse].astype(np.int64)
+    labels = np.empty(n, dtype=np.int64)
+    if n == 0:
+        return labels
+    # Within allclose's tolerance a matrix may be asymmetric: both halves count alike.
+    symmetric = np.ascontiguousarray((matrix + matrix.T) / 2.0)
+    order = np.arange(n, dtype=np.int64)
+    _components(symmetric, order, n, float(threshold), labels, np.empty(n, dtype=np.int64))
+    return labels
 
 
 @dataclass(frozen=True)
@@ -145,53 +183,151 @@ class Discrimination:
     bits: float
 
 
+# The verdict's kernel inlines dtw's distance kernel: it closes over dtw's digest (the rule of
+# imitation_env.kernel_cache), or numba's cache would keep it through a change of dtw.py.
+_DTW_SOURCE = source_digest(dtw)
+
+# Codes the kernel returns instead of a verdict: the input it refused, before changing anything.
+_BAD_DEMONSTRATION = -1
+_BAD_IMITATION = -2
+
+
+def _verdict_kernel(source: str):
+    """The verdict's kernel (module docstring); ``source`` only keys numba's cache."""
+
+    @numba.njit(cache=True)
+    def finite(x):
+        total = 0.0
+        for v in x.reshape(-1):
+            total += v * 0.0  # 0 for a finite v, NaN for NaN or inf, and NaN stays
+        return total == 0.0
+
+    @numba.njit(cache=True)
+    def judge(trajectories, lengths, distances, state, scratch, d, m, threshold):
+        # One game -> (code, success, repeated, categories); a _BAD_* code changes nothing.
+        # The window is a ring of slots = window + 1 slots (state: the oldest member's slot, the
+        # number of members), so that d has a free slot. Each trajectory is stored twice, at
+        # slot s and s + slots, so that the members and d, oldest first, are one contiguous
+        # block for dtw.nearest_squared; distances and lengths are indexed by slot.
+        if source == "":  # never true: it puts dtw's digest into the cache key
+            return _BAD_DEMONSTRATION, False, False, 0
+        if not finite(d):
+            return _BAD_DEMONSTRATION, False, False, 0
+        if not finite(m):
+            return _BAD_IMITATION, False, False, 0
+        slots = lengths.shape[0]
+        start = state[0]
+        h = state[1]
+        new = (start + h) % slots
+        order = scratch[0]
+        labels = scratch[1]
+        stack = scratch[2]
+        sizes = scratch[3]
+        # Only whether a distance is <= theta matters (the clusters), so the DTWs from d are
+        # abandoned past theta and stored as inf.
+        for a in range(h):
+            slot = (start + a) % slots
+            order[a] = slot
+            to_d = math.sqrt(
+                dtw.squared_distance_within(d, trajectories[slot, : lengths[slot]], threshold)
+            )
+            distances[new, slot] = to_d
+            distances[slot, new] = to_d
+        order[h] = new
+        distances[new, new] = 0.0
+        length = d.shape[0]
+        trajectories[new, :length] = d
+        trajectories[new + slots, :length] = d
+        lengths[new] = length
+        # m's nearest of the members and d (d last): lowest index among equal distances.
+        uniform = True
+        for a in range(h + 1):
+            uniform = uniform and lengths[order[a]] == trajectories.shape[1]
+        if uniform:
+            nearest, _ = dtw.nearest_squared(m, trajectories[start : start + h + 1], np.inf)
+        else:  # trajectories of several lengths: one full DTW each, first minimum kept
+            nearest = 0
+            best = np.inf
+            for a in range(h + 1):
+                slot = order[a]
+                dist = math.sqrt(dtw.squared_distance(m, trajectories[slot, : lengths[slot]]))
+                if a == 0 or dist < best:
+                    nearest = a
+                    best = dist
+        count = _components(distances, order, h + 1, threshold, labels, stack)
+        for c in range(count):
+            sizes[c] = 0
+        for a in range(h + 1):
+            sizes[labels[a]] += 1
+        categories = 0
+        for c in range(count):
+            if sizes[c] >= 2:
+                categories += 1
+        success = labels[nearest] == labels[h]
+        repeated = sizes[labels[h]] >= 2
+        # d joins the window; the oldest leaves when it is full.
+        if h == slots - 1:
+            state[0] = (start + 1) % slots
+        else:
+            state[1] = h + 1
+        return 0, success, repeated, categories
+
+    return judge
+
+
+_judge = _verdict_kernel(_DTW_SOURCE)
+
+
+def _trajectory(x: ArrayLike, name: str) -> np.ndarray:
+    arr = np.ascontiguousarray(x, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] < 1:
+        raise ValueError(f"{name} must be a (T, 3) trajectory with T >= 1, got shape {arr.shape}")
+    return arr
+
+
 class RecentDemonstrations:
     """An initiator's last ``window`` executed demonstrations (world frame) and their distances."""
 
     def __init__(self, threshold: float, window: int = DISCRIMINATION_WINDOW) -> None:
         """``threshold``: ``theta`` in metres (:func:`same_motion_threshold`)."""
-        if not (isinstance(threshold, float | int) and math.isfinite(threshold) and threshold >= 0):
-            raise ValueError(f"threshold must be a finite number >= 0, got {threshold!r}")
-        if isinstance(window, bool) or not isinstance(window, int | np.integer) or window < 1:
-            raise ValueError(f"window must be a positive integer, got {window!r}")
-        self.threshold = float(threshold)
-        self.window = int(window)
-        self._trajectories: deque[np.ndarray] = deque(maxlen=self.window)
-        self._distances = np.zeros((0, 0))  # DTW between the window's members, in window order
+        self.threshold = number("threshold", threshold, 0.0)
+        self.window = integer("window", window, 1)
+        slots = self.window + 1  # the members and this game's demonstration
+        # Each slot twice (the kernel's comment); grows to the longest demonstration.
+        self._trajectories = np.empty((2 * slots, 0, 3))
+        self._lengths = np.zeros(slots, dtype=np.int64)
+        self._distances = np.zeros((slots, slots))  # DTW between the slots' trajectories (m)
+        self._state = np.zeros(2, dtype=np.int64)  # oldest member's slot, number of members
+        self._scratch = np.empty((4, slots), dtype=np.int64)
 
     def __len__(self) -> int:
-        return len(self._trajectories)
+        return int(self._state[1])
 
     def judge(self, demonstration: ArrayLike, imitation: ArrayLike) -> Discrimination:
         """Return the verdict on ``imitation`` of ``demonstration`` (both ``(T, 3)``, world, m).
 
-        Then ``demonstration`` joins the window.
+        Then ``demonstration`` joins the window. Raises ValueError for a trajectory of another
+        shape or with NaN or infinite values (the window is then unchanged).
         """
-        d = np.asarray(demonstration, dtype=np.float64)
-        m = np.asarray(imitation, dtype=np.float64)
-        h = len(self._trajectories)
-        # One distance at a time: at most 2 x 32 small DTWs per game, for which the threads of
-        # dtw.pairwise cost far more than they save.
-        to_past = np.array(
-            [[dtw.distance(x, past) for past in self._trajectories] for x in (d, m)]
-        ).reshape(2, h)
-        m_to_d = dtw.distance(m, d)
-        full = np.empty((h + 1, h + 1))
-        full[:h, :h] = self._distances
-        full[h, :h] = full[:h, h] = to_past[0]
-        full[h, h] = 0.0
-        labels = cluster_motions(full, self.threshold)
-        sizes = np.bincount(labels)
-        m_to_all = np.append(to_past[1], m_to_d)
-        nearest = int(np.argmin(m_to_all))  # lowest index among ties; d is last
-        success = bool(labels[nearest] == labels[h])
-        repeated = bool(sizes[labels[h]] >= 2)
-        categories = int(np.count_nonzero(sizes >= 2))
+        d = _trajectory(demonstration, "demonstration")
+        m = _trajectory(imitation, "imitation")
+        if d.shape[0] > self._trajectories.shape[1]:
+            grown = np.empty((2 * (self.window + 1), d.shape[0], 3))
+            grown[:, : self._trajectories.shape[1]] = self._trajectories
+            self._trajectories = grown
+        code, success, repeated, categories = _judge(
+            self._trajectories,
+            self._lengths,
+            self._distances,
+            self._state,
+            self._scratch,
+            d,
+            m,
+            self.threshold,
+        )
+        if code == _BAD_DEMONSTRATION:
+            raise ValueError("demonstration contains NaN or infinite values")
+        if code == _BAD_IMITATION:
+            raise ValueError("imitation contains NaN or infinite values")
         bits = math.log2(categories) if success and repeated and categories > 1 else 0.0
-        self._add(d, full)
-        return Discrimination(success, repeated, categories, bits)
-
-    def _add(self, d: np.ndarray, full: np.ndarray) -> None:
-        self._trajectories.append(d)
-        start = full.shape[0] - len(self._trajectories)  # 1 when the oldest fell out
-        self._distances = full[start:, start:].copy()
+        return Discrimination(bool(success), bool(repeated), int(categories), bits)

@@ -471,3 +471,18 @@ def test_accepts_views_ints_and_mixed_dtypes():
         assert dtw.distance(tagged[0], tagged[1]) == dtw.distance(
             protos.astype(base)[0], protos.astype(base)[1]
         )
+
+
+def test_squared_distance_within_is_the_squared_distance_or_inf():
+    rng = np.random.default_rng(9)
+    for t, u in [(50, 50), (10, 13), (1, 1), (1, 6)]:
+        a, b = rng.random((t, 3)), rng.random((u, 3))
+        full = dtw.squared_distance(a, b)
+        at = dtw.distance(a, b)
+        assert math.sqrt(full) == at
+        assert dtw.squared_distance_within(a, b, math.inf) == full
+        assert dtw.squared_distance_within(a, b, at) == full  # the bound counts, as in nearest
+        assert dtw.squared_distance_within(a, b, 2.0 * at) == full
+        assert dtw.squared_distance_within(a, b, math.nextafter(at, 0.0)) == math.inf
+        assert dtw.squared_distance_within(a, b, 0.0) == math.inf
+        assert dtw.squared_distance_within(a, a, 0.0) == 0.0
