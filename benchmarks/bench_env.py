@@ -27,12 +27,19 @@ A second table steps the parallel API in the configuration multi-agent learners 
 ``rps_v2.parallel_env()``, in the same interleaved rounds: one parallel step is every agent's action
 in, every agent's encoded observation out.
 
+A third table prices the discrimination reward: the same parallel configuration with
+``reward="discrimination"`` against ``reward="verdict"`` (the default), 2 agents with feedback and
+5 without, trajectories of ``num_samples`` T = 10 and 50 points, every pair interleaved in the same
+rounds; the ratio is the discrimination env's step rate over the verdict env's, taken within each
+round (median and minimum over the rounds).
+
 A last table times making an environment and its first reset (``env()`` then ``reset(seed=0)``)
 against rps_v2's, interleaved the same way: what a vectorised trainer or a sweep pays per copy.
 
 rps_v2 needs pygame at import (in the ``bench`` extra: ``pip install -e .[bench]``).
 Targets: ours through ``env()`` >= 0.8 x ``rps_v2.env()`` with 2 agents and with 5, and ours
-through ``raw_env()`` (2 agents) >= 1.0 x ``rps_v2.env()``.
+through ``raw_env()`` (2 agents) >= 1.0 x ``rps_v2.env()``; ``reward="discrimination"`` >= 0.7 x
+``reward="verdict"`` in every row of the third table.
 """
 
 from __future__ import annotations
@@ -227,6 +234,50 @@ def main() -> None:
             f"| {name} | {c:,.0f} | {1e6 / c:.1f} | {statistics.median(spread):.2f} "
             f"({spread[0]:.2f}-{spread[-1]:.2f}) |"
         )
+
+    rewards = {}
+    for num_agents in (2, 5):
+        for num_samples in (10, 50):
+            for reward in ("verdict", "discrimination"):
+                rewards[num_agents, num_samples, reward] = imitation_game_v0.parallel_env(
+                    obs_type="flat", action_type="normalized", reward=reward,
+                    num_agents=num_agents, feedback=num_agents == 2, num_samples=num_samples,
+                    num_games=10**6,
+                )  # fmt: skip
+    reward_pools = {}
+    for key, env in rewards.items():
+        env.reset(seed=0)
+        reward_pools[key] = action_pool(env)
+        timed_parallel_steps(env, 500, reward_pools[key])  # warm-up: kernels, threshold cache
+    reward_steps = steps // 2
+    rcpu: dict[tuple, list[float]] = {key: [] for key in rewards}
+    for r in range(rounds):
+        for key in rotated(list(rewards), r):
+            rcpu[key].append(
+                reward_steps / timed_parallel_steps(rewards[key], reward_steps, reward_pools[key])
+            )
+    print(
+        f"\n## reward='discrimination' against reward='verdict', parallel_env({marl}) "
+        f"({rounds} rounds of {reward_steps:,} steps)\n"
+    )
+    print(
+        "| agents | T | verdict us/step, CPU | discrimination us/step, CPU "
+        "| ratio discrimination/verdict, median (min) | target >= 0.7 |"
+    )
+    print("|---|---|---|---|---|---|")
+    for num_agents in (2, 5):
+        for num_samples in (10, 50):
+            verdict_rates = rcpu[num_agents, num_samples, "verdict"]
+            discrimination_rates = rcpu[num_agents, num_samples, "discrimination"]
+            ratios = [a / b for a, b in zip(discrimination_rates, verdict_rates, strict=True)]
+            value = statistics.median(ratios)
+            verdict = "met" if value >= 0.7 else f"MISSED by {0.7 / value:.2f}x"
+            print(
+                f"| {num_agents}{' (feedback)' if num_agents == 2 else ''} | {num_samples} "
+                f"| {1e6 / statistics.median(verdict_rates):.1f} "
+                f"| {1e6 / statistics.median(discrimination_rates):.1f} "
+                f"| {value:.2f} ({min(ratios):.2f}) | {verdict} |"
+            )
 
     makers = {
         "imitation_game_v0.env() (2 agents, feedback)": imitation_game_v0.env,
