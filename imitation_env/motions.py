@@ -40,12 +40,12 @@ policies) is judged the same way. Everything here is in the world frame, metres.
     Then d joins the window (the oldest demonstration leaves when it is full).
 
 The verdict is one compiled call per game (numba): the DTWs from d to the window, the window's
-distance matrix kept from game to game, the clusters (the same components kernel as
-:func:`cluster_motions`), m's nearest member and the counts. Only whether a distance is within
-``theta`` decides a cluster, so d's DTWs stop as soon as they exceed it
-(:func:`imitation_env.dtw.squared_distance_within`), and m's nearest member is one search of
-:func:`imitation_env.dtw.nearest_squared`, whose pruning never changes its result; the verdicts are
-exactly those of one full DTW per pair. The window lives in preallocated arrays: a ring of
+distance matrix kept from game to game (distances within ``theta``, inf beyond), the clusters
+(the same components kernel as :func:`cluster_motions`), m's nearest member and the counts. Only
+whether a distance is within ``theta`` decides a cluster, so d's DTWs stop as soon as they exceed
+it (:func:`imitation_env.dtw.squared_distance_within`), and m's nearest member is one search of
+:func:`imitation_env.dtw.nearest_squared`, whose pruning never changes its result; the verdicts
+are exactly those of one full DTW per pair. The window lives in preallocated arrays: a ring of
 ``window + 1`` slots, so that d always has a free slot beside the members.
 """
 
@@ -192,15 +192,20 @@ _BAD_DEMONSTRATION = -1
 _BAD_IMITATION = -2
 
 
-def _verdict_kernel(source: str):
-    """The verdict's kernel (module docstring); ``source`` only keys numba's cache."""
+@numba.njit(cache=True)
+def _finite(x):
+    total = 0.0
+    for v in x.reshape(-1):
+        total += v * 0.0  # 0 for a finite v, NaN for NaN or inf, and NaN stays
+    return total == 0.0
 
-    @numba.njit(cache=True)
-    def finite(x):
-        total = 0.0
-        for v in x.reshape(-1):
-            total += v * 0.0  # 0 for a finite v, NaN for NaN or inf, and NaN stays
-        return total == 0.0
+
+def _verdict_kernel(source: str):
+    """The verdict's kernel (module docstring); ``source`` only keys numba's cache.
+
+    The kernel calls the module's other kernels through its globals, not through this
+    function's scope: a closure holding a function would change the cache key in every process.
+    """
 
     @numba.njit(cache=True)
     def judge(trajectories, lengths, distances, state, scratch, d, m, threshold):
@@ -211,9 +216,9 @@ def _verdict_kernel(source: str):
         # block for dtw.nearest_squared; distances and lengths are indexed by slot.
         if source == "":  # never true: it puts dtw's digest into the cache key
             return _BAD_DEMONSTRATION, False, False, 0
-        if not finite(d):
+        if not _finite(d):
             return _BAD_DEMONSTRATION, False, False, 0
-        if not finite(m):
+        if not _finite(m):
             return _BAD_IMITATION, False, False, 0
         slots = lengths.shape[0]
         start = state[0]
@@ -296,7 +301,8 @@ class RecentDemonstrations:
         # Each slot twice (the kernel's comment); grows to the longest demonstration.
         self._trajectories = np.empty((2 * slots, 0, 3))
         self._lengths = np.zeros(slots, dtype=np.int64)
-        self._distances = np.zeros((slots, slots))  # DTW between the slots' trajectories (m)
+        # DTW between the slots' trajectories (m), inf above the threshold
+        self._distances = np.zeros((slots, slots))
         self._state = np.zeros(2, dtype=np.int64)  # oldest member's slot, number of members
         self._scratch = np.empty((4, slots), dtype=np.int64)
 
