@@ -22,7 +22,8 @@ draws a child seed by hand (a copy of the rule can drift: another bound, another
 one numba loop (the vector env) draws the game's uniform doubles with :func:`pcg64_random_into` from
 the same 128-bit state, moved between a Generator and a row of a uint64 array by
 :func:`pcg64_state` and :func:`set_pcg64_state`: the same values as ``Generator.random``, bit for
-bit (``tests/test_seeding.py``).
+bit, and ``Generator.integers(m)`` for small ``m`` (:func:`pcg64_integer_below`; the intents) as
+well (``tests/test_seeding.py``).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ __all__ = [
     "PCG64_WORDS",
     "child_seed",
     "named_stream",
+    "pcg64_integer_below",
+    "pcg64_next_uint32",
     "pcg64_next_uint64",
     "pcg64_random_into",
     "pcg64_state",
@@ -63,8 +66,10 @@ def named_stream(seed: int, name: int) -> np.random.Generator:
 # state moves between a Generator and a row of a uint64 array with :func:`pcg64_state` and
 # :func:`set_pcg64_state`.
 
-PCG64_WORDS = 4
-"""A PCG64 state as a row of uint64: ``[state high, state low, increment high, increment low]``."""
+PCG64_WORDS = 6
+"""A PCG64 state as a row of uint64: ``[state high, state low, increment high, increment low,
+has_uint32, uinteger]`` (the last two: numpy's buffered upper half of a 64-bit output, which its
+32-bit draws use)."""
 
 _MASK64 = (1 << 64) - 1
 _U32 = np.uint64(0xFFFFFFFF)
@@ -117,6 +122,40 @@ def pcg64_random_into(state, out):
         out[i] = np.float64(pcg64_next_uint64(state) >> _DOUBLE_SHIFT) * _DOUBLE_UNIT
 
 
+@numba.njit(cache=True)
+def pcg64_next_uint32(state):
+    """Kernel: the next 32-bit output of ``state``, as numpy's PCG64 gives it: the buffered upper
+    half of the last 64-bit output if there is one, else the lower half of a new one (whose upper
+    half is buffered)."""
+    if state[4] != 0:
+        state[4] = np.uint64(0)
+        return state[5]
+    value = pcg64_next_uint64(state)
+    state[4] = np.uint64(1)
+    state[5] = value >> _S32
+    return value & _U32
+
+
+@numba.njit(cache=True)
+def pcg64_integer_below(state, bound):
+    """Kernel: ``Generator.integers(bound)`` (int64) for ``1 <= bound < 2**32``, from ``state``.
+
+    numpy's method for a range that fits in 32 bits: Lemire's multiply-and-reject over buffered
+    32-bit outputs; ``bound == 1`` draws nothing.
+    """
+    if bound <= 1:
+        return 0
+    excluded = np.uint64(bound)
+    product = pcg64_next_uint32(state) * excluded
+    leftover = product & _U32
+    if leftover < excluded:
+        threshold = (_U32 - (excluded - np.uint64(1))) % excluded
+        while leftover < threshold:
+            product = pcg64_next_uint32(state) * excluded
+            leftover = product & _U32
+    return np.int64(product >> _S32)
+
+
 def pcg64_state(rng: np.random.Generator, out: np.ndarray) -> None:
     """Write the PCG64 state of ``rng`` into ``out`` (uint64 (:data:`PCG64_WORDS`,)).
 
@@ -128,12 +167,16 @@ def pcg64_state(rng: np.random.Generator, out: np.ndarray) -> None:
     value, increment = state["state"]["state"], state["state"]["inc"]
     out[0], out[1] = value >> 64, value & _MASK64
     out[2], out[3] = increment >> 64, increment & _MASK64
+    out[4], out[5] = state["has_uint32"], state["uinteger"]
 
 
 def set_pcg64_state(rng: np.random.Generator, words: np.ndarray) -> None:
-    """Set the PCG64 state of ``rng`` to ``words`` (a row written by :func:`pcg64_state` and
-    advanced by the kernels); its buffered 32-bit half (``has_uint32``) is kept."""
-    state = dict(rng.bit_generator.state)
-    high, low, increment_high, increment_low = (int(w) for w in words)
-    state["state"] = {"state": (high << 64) | low, "inc": (increment_high << 64) | increment_low}
-    rng.bit_generator.state = state
+    """Set the PCG64 state of ``rng`` (a PCG64 Generator) to ``words``, a row written by
+    :func:`pcg64_state` and advanced by the kernels."""
+    high, low, increment_high, increment_low, has_uint32, uinteger = (int(w) for w in words)
+    rng.bit_generator.state = {
+        "bit_generator": "PCG64",
+        "state": {"state": (high << 64) | low, "inc": (increment_high << 64) | increment_low},
+        "has_uint32": has_uint32,
+        "uinteger": uinteger,
+    }

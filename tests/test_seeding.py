@@ -17,6 +17,7 @@ from imitation_env.seeding import (
     PCG64_WORDS,
     child_seed,
     named_stream,
+    pcg64_integer_below,
     pcg64_random_into,
     pcg64_state,
     set_pcg64_state,
@@ -208,3 +209,21 @@ def test_the_pcg64_kernel_keeps_the_buffered_half_and_follows_other_draws() -> N
 def test_the_pcg64_state_needs_a_pcg64_generator() -> None:
     with pytest.raises(ValueError, match="PCG64"):
         pcg64_state(np.random.Generator(np.random.MT19937(0)), np.zeros(PCG64_WORDS, np.uint64))
+
+
+@pytest.mark.parametrize("seed", [0, 3, 99, 2**40 + 1])
+def test_the_bounded_integer_kernel_draws_numpys_integers(seed: int) -> None:
+    # Generator.integers(m) for the intents: 32-bit outputs, buffered halves, Lemire's rejection
+    # (a bound just above 2**31 rejects often), mixed with doubles that leave the buffer alone.
+    rng = np.random.default_rng(seed)
+    words = np.zeros(PCG64_WORDS, dtype=np.uint64)
+    pcg64_state(rng, words)
+    for bound in (1, 2, 3, 5, 16, 1000, 1024, 2**31 + 1, 2**32 - 1):
+        for _ in range(5):
+            assert pcg64_integer_below(words, bound) == rng.integers(bound)
+        drawn = np.empty(3)
+        pcg64_random_into(words, drawn)
+        assert np.array_equal(drawn, rng.random(3))
+    copy = np.random.default_rng(0)
+    set_pcg64_state(copy, words)
+    assert copy.bit_generator.state == rng.bit_generator.state

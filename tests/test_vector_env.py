@@ -33,10 +33,12 @@ def _assert_game_info(infos: dict[str, Any], i: int, expected: dict[str, Any], a
     if not expected:
         assert not infos.get("_game", np.zeros(i + 1, dtype=bool))[i]
         return
-    assert set(expected) == {"game", "initiator", "imitator", "success", "distance"}
+    assert set(expected) - {"intent"} == {"game", "initiator", "imitator", "success", "distance"}
+    assert ("intent" in infos) == ("intent" in expected)
     for key in expected:
         assert infos[f"_{key}"][i]
     got = {
+        **({"intent": int(infos["intent"][i])} if "intent" in expected else {}),
         "game": int(infos["game"][i]),
         "initiator": agents[int(infos["initiator"][i])],
         "imitator": agents[int(infos["imitator"][i])],
@@ -127,6 +129,11 @@ CONFIGS = [
     pytest.param(
         {"num_samples": 10, "num_games": 3, "noise_mode": "range", "execution_noise": 0.2},
         id="range-noise",
+    ),
+    pytest.param({"num_samples": 10, "num_games": 3, "intents": 4}, id="intents"),
+    pytest.param(
+        {"num_agents": 3, "num_samples": 10, "num_games": 4, "intents": 1, "feedback": False},
+        id="one-intent",
     ),
 ]
 

@@ -31,13 +31,19 @@ from imitation_env.robot import Arm
 from imitation_env.seeding import child_seed, named_stream
 from imitation_env.vision import OBSERVATION_BOUND, Camera
 
-__all__ = ["INTENT_STREAM", "Game", "GameReadouts", "GameRecord"]
+__all__ = ["INTENT_STREAM", "Game", "GameReadouts", "GameRecord", "intent_stream"]
 
 INTENT_STREAM = 0x17E
 """The name of the intents' stream (:func:`~imitation_env.seeding.named_stream`): ``reset(seed)``
 also seeds the game's own stream, and the same seed must not give the intents the numbers of the
 game's cameras and noise. The name the intents had when a baseline wrapper drew them, so that the
 same seeds draw the same intents."""
+
+
+def intent_stream(seed: int) -> np.random.Generator:
+    """Return the intents' stream of ``seed``: :func:`~imitation_env.seeding.named_stream` of
+    :data:`INTENT_STREAM` (the game's and the vector env's resets both seed it so)."""
+    return named_stream(seed, INTENT_STREAM)
 
 
 # Module-level aliases of the phases the step path compares against (enum attribute lookups cost
@@ -211,7 +217,7 @@ class Game:
         if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
             if self.intents:
-                self.intent_rng = named_stream(seed, INTENT_STREAM)
+                self.intent_rng = intent_stream(seed)
         self.bodies = self.draw_bodies(self.np_random)
         if self.motion_threshold is not None:
             self.recent = {a: RecentDemonstrations(self.motion_threshold) for a in self.agents}

@@ -4,7 +4,7 @@
 |---------------|----------------------------------------------------------------------|
 | Make          | ``imitation_game_v0.vector_env(num_envs=N, **kwargs)``               |
 | Class         | :class:`ImitationGameVectorEnv`                                      |
-| Observations  | ``(N, A, 14 + 3 T)`` float32 (A = ``num_agents``)                    |
+| Observations  | ``(N, A, 14 + 3 T + M)`` float32 (A agents, M ``intents``)           |
 | Actions       | ``(N, A, 7)`` float32 or float64, normalised                         |
 | Rewards       | ``(N, A)`` float64                                                   |
 | State         | ``(N, 15 + 2 A + 6 T)`` float32                                      |
@@ -29,8 +29,12 @@ whatever N and whatever the other copies do, also across its automatic resets (a
 checks it.
 
 The keyword arguments are :class:`~imitation_env.imitation_game.config.GameConfig`'s fields but
-``obs_type`` and ``action_type``, which can only be ``"flat"`` and ``"normalized"``. Not yet
-available: ``reward="discrimination"`` (``ValueError``). No rendering.
+``obs_type`` and ``action_type``, which can only be ``"flat"`` and ``"normalized"``; with
+``intents=M`` the observations end with the intent's M components, each copy's intents drawn by the
+kernels from its intents' stream (``core.intent_stream(seed)``, as the per-copy game
+draws them, numpy's ``Generator.integers``: :func:`imitation_env.seeding.pcg64_integer_below`).
+Not yet available: ``reward="discrimination"`` (``ValueError``), hence no similarity shaping
+either (it applies to that reward only). No rendering.
 
 API (Gymnasium's vector conventions, with an agent axis)
 --------------------------------------------------------
@@ -50,8 +54,9 @@ API (Gymnasium's vector conventions, with an agent axis)
 * Game-end infos, as the per-copy env gives them at the step that ends a game, as arrays (N,) with a
   mask each (Gymnasium's ``_add_info`` layout): ``infos["game"]`` (int64, the game's index),
   ``infos["initiator"]`` and ``infos["imitator"]`` (int64: agent ``k`` is
-  ``possible_agents[k]``), ``infos["success"]`` (bool), ``infos["distance"]`` (float64), and
-  ``infos["_game"]``, ``infos["_initiator"]``, ... (bool (N,): which copies ended a game). Present
+  ``possible_agents[k]``), ``infos["success"]`` (bool), ``infos["distance"]`` (float64), with
+  ``intents`` ``infos["intent"]`` (int64), and ``infos["_game"]``, ``infos["_initiator"]``, ...
+  (bool (N,): which copies ended a game). Present
   only at a step where some copy ended a game; a copy reset at this step has them in
   ``final_info`` instead (its top-level info is its reset's, empty), as Gymnasium does.
 * ``active`` (N, A) bool: which seat acts at the next step of each copy (exactly one per copy);
@@ -88,11 +93,11 @@ from imitation_env.dtw import distance_kernel
 from imitation_env.flat import denormalise_into, encode_any_into
 from imitation_env.imitation_game import kernels
 from imitation_env.imitation_game.config import GameConfig, checked_seed
-from imitation_env.imitation_game.core import Game
+from imitation_env.imitation_game.core import Game, intent_stream
 from imitation_env.imitation_game.kernels import pair_of, state_into
 from imitation_env.kernel_cache import source_digest
 from imitation_env.protocol import VERDICT_INDEX, Phase
-from imitation_env.seeding import pcg64_random_into
+from imitation_env.seeding import pcg64_integer_below, pcg64_random_into
 from imitation_env.vision import OBSERVATION_BOUND, to_world_into
 
 __all__ = ["MAX_NUM_ENVS", "ImitationGameVectorEnv", "vector_env"]
@@ -102,12 +107,13 @@ MAX_NUM_ENVS = 1 << 20
 
 _FIXED_MODES = {"obs_type": "flat", "action_type": "normalized"}
 _REWARDS = ("verdict", "similarity")  # what the kernel computes (an index into this)
-_INFO_KEYS = ("game", "initiator", "imitator", "success", "distance")
+_INFO_KEYS = ("game", "initiator", "imitator", "success", "distance", "intent")
 
 # the game's scalars as the kernels read them: one int64 array
-_NUM_AGENTS, _NUM_GAMES, _STEP_LIMIT, _MAX_CYCLES, _FEEDBACK, _REWARD, _FIXED, _ACTION_FRAME = (
-    range(8)
-)
+(
+    _NUM_AGENTS, _NUM_GAMES, _STEP_LIMIT, _MAX_CYCLES, _FEEDBACK, _REWARD, _FIXED, _ACTION_FRAME,
+    _INTENTS,
+) = range(9)  # fmt: skip
 # the flags of each copy's game: whether its record holds a motion, a demonstration, an imitation
 _HAS_MOTION, _HAS_DEMONSTRATION, _HAS_IMITATION = range(3)
 
@@ -147,20 +153,24 @@ def _kernels(sources: str):
         return imitator[i]
 
     @numba.njit(cache=True)
-    def start_game(i, rng, initiator, imitator, phase, success, has, scalars, pair):
-        # A new game of copy i: its pair (two doubles from its stream unless fixed), DEMONSTRATE.
+    def start_game(i, rng, intent_rng, intent, initiator, imitator, phase, success, has, scalars,
+                   pair):  # fmt: skip
+        # A new game of copy i: its pair (two doubles from its stream unless fixed), its intent
+        # (from the intents' stream, with intents > 0), DEMONSTRATE.
         if scalars[_FIXED]:
             initiator[i], imitator[i] = 0, 1
         else:
             pcg64_random_into(rng[i], pair)
             initiator[i], imitator[i] = pair_of(pair[0], pair[1], scalars[_NUM_AGENTS])
+        if scalars[_INTENTS] > 0:
+            intent[i] = pcg64_integer_below(intent_rng[i], scalars[_INTENTS])
         phase[i] = _DEMONSTRATE
         success[i] = -1
         has[i, :] = False
 
     @numba.njit(cache=True)
-    def observe(i, scalars, phase, initiator, imitator, success, games, steps, motion, o1, o2,
-                rotation, translation, low, span, points, world, active, acting, obs):  # fmt: skip
+    def observe(i, scalars, phase, initiator, imitator, success, intent, games, steps, motion, o1,
+                o2, rotation, translation, low, span, points, world, active, acting, obs):  # fmt: skip
         # Every seat's observation of copy i into obs[i]; the acting seat into active and acting.
         num_agents = scalars[_NUM_AGENTS]
         action_frame = scalars[_ACTION_FRAME] != 0
@@ -188,13 +198,16 @@ def _kernels(sources: str):
             elif p == _FEEDBACK_PHASE:
                 verdict = 2 if success[i] == 1 else 1
             encode_any_into(p, verdict, seen, motion[i], True, low, span, action_frame, obs[i, a])
+            if p == _DEMONSTRATE and scalars[_INTENTS] > 0:  # the intent's one-hot, last
+                obs[i, a, obs.shape[2] - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
-    def step(actions, scalars, rng, phase, initiator, imitator, success, last_success, games,
+    def step(actions, scalars, rng, intent_rng, intent, phase, initiator, imitator, success,
+             last_success, games,
              steps, has, motion, demonstration, imitation, o1, o2, distance, arm, execution,
              rotation, translation, seen_noise, low, span, box_low, box_high, rewards, ended,
-             ended_game, ended_initiator, ended_imitator, ended_success, ended_distance, done,
-             active, acting, obs):  # fmt: skip
+             ended_game, ended_initiator, ended_imitator, ended_success, ended_distance,
+             ended_intent, done, active, acting, obs):  # fmt: skip
         # One step of every copy (the parallel env's step, copy by copy), then its observations.
         num_samples = demonstration.shape[1]
         draws = np.empty(ACTION_SIZE + 3 * num_samples)
@@ -249,20 +262,26 @@ def _kernels(sources: str):
                 ended_initiator[i], ended_imitator[i] = init, imit
                 ended_success[i] = success[i] == 1
                 ended_distance[i] = distance[i]
+                ended_intent[i] = intent[i]
                 last_success[i] = success[i]
                 games[i] += 1
                 if _over(i, games, steps, scalars):
                     phase[i] = 0  # IDLE
                 else:
-                    _start_game(i, rng, initiator, imitator, phase, success, has, scalars, pair)
+                    _start_game(
+                        i, rng, intent_rng, intent, initiator, imitator, phase, success, has,
+                        scalars, pair,
+                    )  # fmt: skip
             done[i] = _over(i, games, steps, scalars)
             _observe(
-                i, scalars, phase, initiator, imitator, success, games, steps, motion, o1, o2,
+                i, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
+                o1, o2,
                 rotation, translation, low, span, points, world, active, acting, obs,
             )  # fmt: skip
 
     @numba.njit(cache=True)
-    def start(copies, scalars, rng, phase, initiator, imitator, success, last_success, games,
+    def start(copies, scalars, rng, intent_rng, intent, phase, initiator, imitator, success,
+              last_success, games,
               steps, has, motion, o1, o2, rotation, translation, low, span, active, acting,
               obs):  # fmt: skip
         # The first game of the listed copies (their cameras and streams already drawn).
@@ -275,9 +294,13 @@ def _kernels(sources: str):
             steps[i] = 0
             last_success[i] = -1
             motion[i, :] = 0.0
-            _start_game(i, rng, initiator, imitator, phase, success, has, scalars, pair)
+            _start_game(
+                i, rng, intent_rng, intent, initiator, imitator, phase, success, has, scalars,
+                pair,
+            )  # fmt: skip
             _observe(
-                i, scalars, phase, initiator, imitator, success, games, steps, motion, o1, o2,
+                i, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
+                o1, o2,
                 rotation, translation, low, span, points, world, active, acting, obs,
             )  # fmt: skip
 
@@ -357,6 +380,7 @@ class ImitationGameVectorEnv:
                 _REWARDS.index(config.reward),
                 config.pairing == "fixed",
                 game.frame == "action",
+                game.intents,
             ],
             dtype=np.int64,
         )
@@ -369,6 +393,12 @@ class ImitationGameVectorEnv:
         # kernels advance it (the Generator is brought up to date before each reset's draws).
         self._generators = [gym_seeding.np_random(None)[0] for _ in range(n)]
         self._rng = np.zeros((n, seeding.PCG64_WORDS), dtype=np.uint64)
+        # The intents' streams (intents > 0): drawn only by the kernels, seeded at reset.
+        self._intent_rng = np.zeros((n, seeding.PCG64_WORDS), dtype=np.uint64)
+        if game.intents:
+            for i in range(n):
+                seeding.pcg64_state(np.random.default_rng(), self._intent_rng[i])
+        self._intent = np.zeros(n, dtype=np.int64)
         self._rotation = np.zeros((n, a, 3, 3))
         self._translation = np.zeros((n, a, 3))
         self._seen_noise = np.zeros((n, a, self._execution.shape[0]))
@@ -476,16 +506,18 @@ class ImitationGameVectorEnv:
         success = np.zeros(n, dtype=np.bool_)
         distance = np.zeros(n)
         done = np.zeros(n, dtype=np.bool_)
+        intent = np.zeros(n, dtype=np.int64)
         obs = self._obs
         _step(
-            actions, self._scalars, self._rng, self._phase, self._initiator, self._imitator,
+            actions, self._scalars, self._rng, self._intent_rng, self._intent, self._phase,
+            self._initiator, self._imitator,
             self._success, self._last_success, self._games, self._steps, self._has, self._motion,
             self._demonstration, self._imitation, self._o1, self._o2, self._distance, self._arm,
             self._execution, self._rotation, self._translation, self._seen_noise, self._low,
             self._span, self._box_low, self._box_high, rewards, ended, game, initiator, imitator,
-            success, distance, done, self._active, self._acting, obs,
+            success, distance, intent, done, self._active, self._acting, obs,
         )  # fmt: skip
-        values = (game, initiator, imitator, success, distance)
+        values = (game, initiator, imitator, success, distance, intent)
         infos: dict[str, Any] = {}
         truncations = np.repeat(done[:, None], a, axis=1)
         terminations = np.zeros((n, a), dtype=np.bool_)
@@ -493,7 +525,9 @@ class ImitationGameVectorEnv:
             final_obs = np.zeros_like(obs)
             final_obs[done] = obs[done]
             final_ended = ended & done
-            final_info = _game_infos(values, final_ended) if final_ended.any() else {}
+            final_info = (
+                _game_infos(values, final_ended, self._game.intents) if final_ended.any() else {}
+            )
             copies = np.flatnonzero(done)
             for i in copies:
                 self._draw_copy(int(i), None)
@@ -502,7 +536,7 @@ class ImitationGameVectorEnv:
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
             ended = ended & ~done
         if ended.any():
-            infos.update(_game_infos(values, ended))
+            infos.update(_game_infos(values, ended, self._game.intents))
         return obs.copy(), rewards, terminations, truncations, infos
 
     def close(self) -> None:
@@ -537,6 +571,8 @@ class ImitationGameVectorEnv:
         """Draw copy ``i``'s cameras and body streams from its stream (reseeded by ``seed``)."""
         if seed is not None:
             self._generators[i] = gym_seeding.np_random(seed)[0]
+            if self._game.intents:
+                seeding.pcg64_state(intent_stream(seed), self._intent_rng[i])
         elif self._started:  # bring the Generator up to the kernels' draws
             seeding.set_pcg64_state(self._generators[i], self._rng[i])
         rng = self._generators[i]
@@ -549,7 +585,8 @@ class ImitationGameVectorEnv:
 
     def _start_arguments(self) -> tuple:
         return (
-            self._scalars, self._rng, self._phase, self._initiator, self._imitator,
+            self._scalars, self._rng, self._intent_rng, self._intent, self._phase,
+            self._initiator, self._imitator,
             self._success, self._last_success, self._games, self._steps, self._has, self._motion,
             self._o1, self._o2, self._rotation, self._translation, self._low, self._span,
             self._active, self._acting, self._obs,
@@ -592,10 +629,15 @@ def _batched(space: spaces.Box, shape: tuple[int, ...]) -> spaces.Box:
     return spaces.Box(low, high, dtype=space.dtype)  # type: ignore[arg-type]
 
 
-def _game_infos(values: tuple[np.ndarray, ...], mask: np.ndarray) -> dict[str, np.ndarray]:
-    """The game-end infos of the copies in ``mask``: each key's array (zeros elsewhere) and mask."""
+def _game_infos(
+    values: tuple[np.ndarray, ...], mask: np.ndarray, intents: int
+) -> dict[str, np.ndarray]:
+    """The game-end infos of the copies in ``mask``: each key's array (zeros elsewhere) and mask
+    (``"intent"`` with intents only)."""
     infos: dict[str, np.ndarray] = {}
     for key, value in zip(_INFO_KEYS, values, strict=True):
+        if key == "intent" and not intents:
+            continue
         infos[key] = np.where(mask, value, np.zeros((), dtype=value.dtype))
         infos[f"_{key}"] = mask.copy()
     return infos
