@@ -48,7 +48,8 @@ API (Gymnasium's vector conventions, with an agent axis)
   ``num_games`` games or ``max_cycles`` steps; nothing terminates).
 * Automatic reset in the same step (Gymnasium's ``AutoresetMode.SAME_STEP``): a copy whose episode
   ended at this step is reset inside it; ``obs`` holds its new first observation,
-  ``infos["final_obs"]`` (N, A, D) its last one, with the mask ``infos["_final_obs"]`` (N,), and
+  ``infos["final_obs"]`` (N, A, D) its last one, with the mask ``infos["_final_obs"]`` (N,),
+  ``infos["final_state"]`` (N, S) its last ``state()`` (zeros for the other copies), and
   ``infos["final_info"]`` the game-end infos of its last step (a dict as below), with the mask
   ``infos["_final_info"]``. These keys are present only at a step where some copy ended.
 * Game-end infos, as the per-copy env gives them at the step that ends a game, as arrays (N,) with a
@@ -524,6 +525,8 @@ class ImitationGameVectorEnv:
         if done.any():
             final_obs = np.zeros_like(obs)
             final_obs[done] = obs[done]
+            final_state = np.zeros((n, *self._game.state_space.shape), dtype=np.float32)
+            final_state[done] = self.state()[done]
             final_ended = ended & done
             final_info = (
                 _game_infos(values, final_ended, self._game.intents) if final_ended.any() else {}
@@ -533,6 +536,7 @@ class ImitationGameVectorEnv:
                 self._draw_copy(int(i), None)
             _start(copies, *self._start_arguments())
             infos["final_obs"], infos["_final_obs"] = final_obs, done
+            infos["final_state"] = final_state
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
             ended = ended & ~done
         if ended.any():

@@ -1,0 +1,124 @@
+"""imitation_env.torchrl: the vector game as one batched TorchRL env."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torchrl")
+
+import torch
+from tensordict import TensorDict
+from torchrl.collectors import SyncDataCollector
+from torchrl.envs.utils import check_env_specs
+
+from imitation_env import imitation_game_v0
+from imitation_env.torchrl import ImitationGameTorchRLEnv
+
+SMALL = {"num_agents": 2, "num_samples": 10, "num_games": 2}
+
+
+def test_check_env_specs_and_the_keys_shapes() -> None:
+    env = ImitationGameTorchRLEnv(num_envs=3, **{**SMALL, "num_agents": 3})
+    env.set_seed(0)
+    check_env_specs(env)
+    td = env.reset()
+    assert env.batch_size == torch.Size([3])
+    assert td["agent", "observation"].shape == (3, 3, 14 + 3 * 10)
+    assert td["agent", "active"].shape == (3, 3, 1)
+    assert td["agent", "active"].sum(dim=1).flatten().tolist() == [1, 1, 1]
+    assert td["state"].shape == (3, 15 + 2 * 3 + 6 * 10)
+    assert env.full_action_spec["agent", "action"].shape == (3, 3, 7)
+    assert env.full_reward_spec["agent", "reward"].shape == (3, 3, 1)
+    assert env.full_done_spec["agent", "truncated"].shape == (3, 3, 1)
+    assert env.full_done_spec["done"].shape == (3, 1)
+    assert env.group_map == {"agent": ["agent_0", "agent_1", "agent_2"]}
+
+
+def test_a_rollout_is_the_vector_envs_with_the_last_observation_and_state_at_done() -> None:
+    # 2 games of 4 steps: every copy ends its episode at step 8; TorchRL resets it (rollout with
+    # break_when_any_done=False) and the next episode is the vector env's automatic reset.
+    env = ImitationGameTorchRLEnv(num_envs=2, **SMALL)
+    game = imitation_game_v0.vector_env(2, **SMALL)
+    env.set_seed(5)
+    obs, _ = game.reset(seed=5)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (12, 2, 2, 7)).astype(np.float32)
+    td = env.reset()
+    for t in range(12):
+        np.testing.assert_array_equal(td["agent", "observation"].numpy(), obs)
+        np.testing.assert_array_equal(td["agent", "active"][..., 0].numpy(), game.active)
+        np.testing.assert_array_equal(td["state"].numpy(), game.state())
+        td["agent", "action"] = torch.as_tensor(actions[t])
+        td = env.step(td)
+        obs, rewards, _, truncations, infos = game.step(actions[t])
+        nxt = td["next"]
+        np.testing.assert_array_equal(nxt["agent", "reward"][..., 0].numpy(), rewards)
+        np.testing.assert_array_equal(nxt["agent", "truncated"][..., 0].numpy(), truncations)
+        assert nxt["done"][:, 0].tolist() == [t == 7] * 2
+        if t == 7:
+            np.testing.assert_array_equal(nxt["agent", "observation"].numpy(), infos["final_obs"])
+            np.testing.assert_array_equal(nxt["state"].numpy(), infos["final_state"])
+            assert not nxt["agent", "active"].any()
+        td = env.step_mdp(td)
+        if t == 7:
+            td = env.reset(td.set("_reset", torch.ones(2, 1, dtype=torch.bool)))
+
+
+def test_the_final_state_is_the_parallel_envs_last_state() -> None:
+    game = imitation_game_v0.vector_env(1, **SMALL)
+    penv = imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **SMALL)
+    game.reset(seed=3)
+    penv.reset(seed=3)
+    action = np.zeros(7, dtype=np.float32)
+    for _ in range(8):
+        _, _, _, _, infos = game.step(np.tile(action, (1, 2, 1)))
+        penv.step(dict.fromkeys(penv.agents, action))
+    np.testing.assert_array_equal(infos["final_state"][0], penv.state())
+    assert infos["_final_obs"].tolist() == [True]
+
+
+def test_a_partial_reset_of_a_running_copy_is_refused() -> None:
+    env = ImitationGameTorchRLEnv(num_envs=2, **SMALL)
+    env.reset()
+    with pytest.raises(RuntimeError, match="middle of an episode"):
+        env.reset(TensorDict({"_reset": torch.tensor([[True], [False]])}, batch_size=[2]))
+
+
+def test_a_sync_data_collector_with_a_random_policy_runs() -> None:
+    env = ImitationGameTorchRLEnv(num_envs=4, **SMALL)
+    env.set_seed(1)
+    collector = SyncDataCollector(env, None, frames_per_batch=40, total_frames=120)
+    batches = list(collector)
+    collector.shutdown()
+    assert len(batches) == 3
+    batch = batches[-1]
+    assert batch.batch_size == torch.Size([4, 10])
+    # every copy ended an episode every 8 steps: 30 steps per copy, reset each time
+    assert batch["next", "done"].any()
+    assert (batch["agent", "active"].sum(dim=2) == 1).all()
+
+
+@pytest.mark.parametrize(
+    ("module", "missing", "extra"),
+    [
+        ("imitation_env.torchrl", "torchrl", "marl"),
+        ("imitation_env.sb3", "stable_baselines3", "rl"),
+    ],
+)
+def test_without_the_extra_the_import_error_names_it(module: str, missing: str, extra: str) -> None:
+    code = (
+        "import sys\n"
+        f"sys.modules[{missing!r}] = None\n"  # as if the library were not installed
+        "try:\n"
+        f"    import {module}\n"
+        "except ImportError as error:\n"
+        "    print(error)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert f'pip install "imitation-env[{extra}]"' in result.stdout
