@@ -14,7 +14,14 @@ device=device)``: one group ``"agent"`` of every agent, continuous actions ``(7,
 state ``state()`` for centralised critics (MAPPO, MADDPG).
 
 ``config`` takes every keyword argument of ``parallel_env`` except ``obs_type`` and
-``action_type``, which the task sets, and ``render_mode`` (the task does not render). The env's
+``action_type``, which the task sets, and ``render_mode`` (the task does not render), and the task's
+own key ``vectorised`` (a bool, default False): with ``vectorised: true`` the task builds one
+batched env of ``batch_size=[num_envs]`` instead,
+:class:`imitation_env.torchrl.ImitationGameTorchRLEnv` over ``vector_env(num_envs, **config)``
+(the same keys, plus the acting mask ``("agent", "active")``; its specs are handed to BenchMARL
+unbatched), which BenchMARL steps as it steps VMAS's batched envs, with no ``SerialEnv`` or
+``ParallelEnv`` of per-copy envs; it needs a setting the vector env has (not yet
+``reward="discrimination"``, the default config's: a ``ValueError`` when the task is made). The env's
 settings check the config when the task is made (not later, inside an experiment's workers): an unknown
 name raises its ``TypeError`` listing the valid ones, a bad value its own error naming the
 argument.
@@ -41,19 +48,30 @@ try:
     import yaml
     from benchmarl.environments.common import Task
     from benchmarl.environments.pettingzoo.common import PettingZooClass
+    from torchrl.data import Composite
     from torchrl.envs import EnvBase, PettingZooWrapper
 except ImportError as error:  # the marl extra is optional: say which one brings it
     raise ImportError(
         f'imitation_env.benchmarl needs BenchMARL and TorchRL ({error}): pip install "imitation-env[marl]"'
     ) from error
 
-from imitation_env import imitation_game_v0
+from imitation_env import checks, imitation_game_v0
 from imitation_env.imitation_game_v0 import GameConfig
 
-__all__ = ["DEFAULT_CONFIG", "FIXED", "ImitationGameClass", "ImitationGameTask", "checked_config"]
+__all__ = [
+    "DEFAULT_CONFIG",
+    "FIXED",
+    "VECTORISED",
+    "ImitationGameClass",
+    "ImitationGameTask",
+    "checked_config",
+]
 
 FIXED = {"obs_type": "flat", "action_type": "normalized"}
 """The env arguments the task sets: the flat modes every MARL library takes."""
+
+VECTORISED = "vectorised"
+"""The task's own config key (not an env argument): build one batched env over ``vector_env``."""
 
 DEFAULT_CONFIG = Path(__file__).parent / "conf" / "task" / "imitation_game" / "imitation_game.yaml"
 """The task's default config (package data), read by :meth:`ImitationGameTask.get_from_yaml`."""
@@ -77,13 +95,24 @@ def checked_config(config: Mapping[str, Any] | None) -> dict[str, Any]:
             f"imitation game task config: {taken} not accepted (the task sets obs_type and "
             "action_type, and does not render)"
         )
+    game = game_kwargs(config)
     try:
-        GameConfig.from_kwargs(**config, **FIXED)
+        GameConfig.from_kwargs(**game, **FIXED)
     except TypeError as error:
         raise TypeError(
             f"imitation game task config: {error} (obs_type and action_type are set by the task)"
         ) from None
+    if checks.boolean(VECTORISED, config.get(VECTORISED, False)):
+        try:
+            imitation_game_v0.vector_env(1, **game)
+        except ValueError as error:
+            raise ValueError(f"imitation game task config, {VECTORISED}: {error}") from None
     return dict(config)
+
+
+def game_kwargs(config: Mapping[str, Any]) -> dict[str, Any]:
+    """The env keyword arguments of a task config: all of it but :data:`VECTORISED`."""
+    return {name: value for name, value in config.items() if name != VECTORISED}
 
 
 class ImitationGameClass(PettingZooClass):
@@ -95,14 +124,60 @@ class ImitationGameClass(PettingZooClass):
     def __init__(self, name: str, config: Mapping[str, Any] | None) -> None:
         super().__init__(name=name, config=checked_config(config))
 
+    @property
+    def vectorised(self) -> bool:
+        """Whether the task builds one batched env over ``vector_env`` (config ``vectorised``)."""
+        return bool(self.config.get(VECTORISED, False))
+
     def get_env_fun(
         self, num_envs: int, continuous_actions: bool, seed: int | None, device: Any
     ) -> Callable[[], EnvBase]:
-        """Return a function that builds one TorchRL env of the game (BenchMARL batches them)."""
+        """Return a function that builds one TorchRL env of the game: one copy (BenchMARL batches
+        them), or with ``vectorised`` all ``num_envs`` copies in one env of that batch size."""
+        if self.vectorised:
+            from imitation_env.torchrl import ImitationGameTorchRLEnv
+
+            game = game_kwargs(self.config)
+
+            def batched() -> EnvBase:
+                env = ImitationGameTorchRLEnv(num_envs=num_envs, device=device, **game)
+                if seed is not None:
+                    env.set_seed(seed)
+                return env
+
+            return batched
         game = {**self.config, **FIXED}
         return lambda: PettingZooWrapper(
             imitation_game_v0.parallel_env(**game), return_state=True, seed=seed, device=device
         )
+
+    # The specs BenchMARL builds its models from: one copy's. A vectorised task's env is batched:
+    # its unbatched specs, else BenchMARL's PettingZoo ones.
+
+    def observation_spec(self, env: EnvBase) -> Composite:
+        if not self.vectorised:
+            return super().observation_spec(env)
+        return _only(env.full_observation_spec_unbatched.clone(), "observation")
+
+    def info_spec(self, env: EnvBase) -> Composite | None:
+        if not self.vectorised:
+            return super().info_spec(env)
+        return _only(env.full_observation_spec_unbatched.clone(), "info")
+
+    def action_mask_spec(self, env: EnvBase) -> Composite | None:
+        if not self.vectorised:
+            return super().action_mask_spec(env)
+        return None  # the acting mask ("agent", "active") masks no action: a loss may weight by it
+
+    def state_spec(self, env: EnvBase) -> Composite | None:
+        if not self.vectorised:
+            return super().state_spec(env)
+        return Composite({"state": env.full_observation_spec_unbatched["state"].clone()})
+
+    def action_spec(self, env: EnvBase) -> Composite:
+        if not self.vectorised:
+            return super().action_spec(env)
+        return env.full_action_spec_unbatched
 
     def supports_continuous_actions(self) -> bool:
         return True
@@ -127,6 +202,17 @@ class ImitationGameClass(PettingZooClass):
     @staticmethod
     def env_name() -> str:
         return "imitation_game"
+
+
+def _only(spec: Composite, key: str) -> Composite:
+    """``spec`` with only ``key`` in each group and no state (BenchMARL's PettingZoo layout)."""
+    if "state" in list(spec.keys()):
+        del spec["state"]
+    for group in list(spec.keys()):
+        for name in list(spec[group].keys()):
+            if name != key:
+                del spec[group][name]
+    return spec
 
 
 class ImitationGameTask(Task):

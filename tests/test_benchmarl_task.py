@@ -172,3 +172,65 @@ def test_a_tiny_mappo_experiment_runs(tmp_path: Path) -> None:
     experiment.run()
     assert experiment.total_frames == 200
     assert experiment.max_steps == 20
+
+
+VECTOR = {"num_agents": 2, "num_games": 5, "num_samples": 10, "reward": "similarity"}
+
+
+def test_the_vectorised_task_builds_one_batched_env_and_gives_one_copys_specs() -> None:
+    task = TASK.get_task(config={**VECTOR, "vectorised": True})
+    assert task.vectorised
+    env = task.get_env_fun(4, True, 0, "cpu")()
+    assert env.batch_size == torch.Size([4])
+    assert task.group_map(env) == {"agent": ["agent_0", "agent_1"]}
+    assert task.observation_spec(env)["agent", "observation"].shape == (2, 14 + 3 * 10)
+    assert list(task.observation_spec(env)["agent"].keys()) == ["observation"]
+    assert task.state_spec(env)["state"].shape == (15 + 2 * 2 + 6 * 10,)
+    assert task.action_spec(env)["agent", "action"].shape == (2, 7)
+    assert task.action_mask_spec(env) is None
+    # the same seed, the same games; another seed, others
+    first = [task.get_env_fun(4, True, seed, "cpu")().reset()["state"] for seed in (0, 0, 1)]
+    assert torch.equal(first[0], env.reset()["state"])
+    assert torch.equal(first[0], first[1])
+    assert not torch.equal(first[0], first[2])
+    assert not TASK.get_task(config=VECTOR).vectorised
+
+
+def test_the_vectorised_task_refuses_what_the_vector_env_lacks() -> None:
+    with pytest.raises(ValueError, match=r"vectorised.*discrimination"):
+        TASK.get_task(config={**VECTOR, "reward": "discrimination", "vectorised": True})
+    with pytest.raises(TypeError, match="vectorised"):
+        TASK.get_task(config={**VECTOR, "vectorised": "yes"})
+
+
+@pytest.mark.slow
+def test_a_tiny_mappo_experiment_runs_on_the_vectorised_task(tmp_path: Path) -> None:
+    from benchmarl.algorithms import MappoConfig
+    from benchmarl.experiment import Experiment, ExperimentConfig
+    from benchmarl.models.mlp import MlpConfig
+
+    config = ExperimentConfig.get_from_yaml()
+    config.max_n_frames = 400
+    config.on_policy_collected_frames_per_batch = 200
+    config.on_policy_n_envs_per_worker = 10
+    config.on_policy_n_minibatch_iters = 1
+    config.on_policy_minibatch_size = 100
+    config.evaluation = True
+    config.evaluation_interval = 200
+    config.evaluation_episodes = 2
+    config.loggers = []
+    config.checkpoint_at_end = False
+    config.create_json = False
+    config.save_folder = str(tmp_path)
+    config.sampling_device = config.train_device = "cpu"
+    experiment = Experiment(
+        task=TASK.get_task(config={**VECTOR, "vectorised": True}),
+        algorithm_config=MappoConfig.get_from_yaml(),
+        model_config=MlpConfig.get_from_yaml(),
+        critic_model_config=MlpConfig.get_from_yaml(),
+        seed=0,
+        config=config,
+    )
+    assert experiment.test_env.batch_size == torch.Size([2])
+    experiment.run()
+    assert experiment.total_frames == 400
