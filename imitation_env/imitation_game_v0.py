@@ -197,7 +197,7 @@ Version history
   spaces, same seeds, same results.
 * v0, later: ``vector_env(num_envs, **kwargs)`` (:class:`ImitationGameVectorEnv`), N copies of
   the flat, normalised parallel env stepped together by compiled kernels, each copy bit for bit
-  its ``parallel_env``; ``reward="discrimination"`` not yet. Same seeds, same results.
+  its ``parallel_env``. Same seeds, same results.
 """
 
 from __future__ import annotations

@@ -70,6 +70,8 @@ __all__ = [
     "Discrimination",
     "RecentDemonstrations",
     "cluster_motions",
+    "discrimination_bits",
+    "judge_kernel",
     "same_motion_threshold",
 ]
 
@@ -282,6 +284,26 @@ def _verdict_kernel(source: str):
 
 _judge = _verdict_kernel(_DTW_SOURCE)
 
+judge_kernel = _judge
+"""The verdict's kernel, for compiled code that keeps many windows (the vector env):
+``judge_kernel(trajectories, lengths, distances, state, scratch, d, m, threshold)`` judges
+imitation ``m`` of demonstration ``d`` (float64 (T, 3), world frame) against one initiator's window
+and adds ``d`` to it, returning ``(code, success, repeated, categories)`` (``code`` 0, or negative
+for a non-finite input, which changes nothing). The window's arrays are those of
+:class:`RecentDemonstrations` (a ring of ``window + 1`` slots): ``trajectories`` (2 (window + 1),
+T, 3) float64, ``lengths`` (window + 1,) int64, ``distances`` (window + 1, window + 1) float64,
+``state`` (2,) int64 (zeros: an empty window), ``scratch`` (4, window + 1) int64;
+:func:`discrimination_bits` turns the verdict into the game's bits."""
+
+
+@numba.njit(cache=True)
+def discrimination_bits(success, repeated, categories):
+    """Kernel: the game's bits of a verdict, ``log2(categories)`` if it succeeds and repeats a
+    motion of more than one category, else 0 (the module docstring)."""
+    if success and repeated and categories > 1:
+        return math.log2(categories)
+    return 0.0
+
 
 def _trajectory(x: ArrayLike, name: str) -> np.ndarray:
     arr = np.ascontiguousarray(x, dtype=np.float64)
@@ -335,5 +357,5 @@ class RecentDemonstrations:
             raise ValueError("demonstration contains NaN or infinite values")
         if code == _BAD_IMITATION:
             raise ValueError("imitation contains NaN or infinite values")
-        bits = math.log2(categories) if success and repeated and categories > 1 else 0.0
-        return Discrimination(bool(success), bool(repeated), int(categories), bits)
+        bits = discrimination_bits(bool(success), bool(repeated), int(categories))
+        return Discrimination(bool(success), bool(repeated), int(categories), float(bits))

@@ -33,12 +33,16 @@ def _assert_game_info(infos: dict[str, Any], i: int, expected: dict[str, Any], a
     if not expected:
         assert not infos.get("_game", np.zeros(i + 1, dtype=bool))[i]
         return
-    assert set(expected) - {"intent"} == {"game", "initiator", "imitator", "success", "distance"}
-    assert ("intent" in infos) == ("intent" in expected)
+    optional = {"intent", "ground_truth", "bits"}
+    assert set(expected) - optional == {"game", "initiator", "imitator", "success", "distance"}
+    for key in optional:
+        assert (key in infos) == (key in expected)
     for key in expected:
         assert infos[f"_{key}"][i]
     got = {
         **({"intent": int(infos["intent"][i])} if "intent" in expected else {}),
+        **({"ground_truth": bool(infos["ground_truth"][i])} if "ground_truth" in expected else {}),
+        **({"bits": float(infos["bits"][i])} if "bits" in expected else {}),
         "game": int(infos["game"][i]),
         "initiator": agents[int(infos["initiator"][i])],
         "imitator": agents[int(infos["imitator"][i])],
@@ -50,10 +54,16 @@ def _assert_game_info(infos: dict[str, Any], i: int, expected: dict[str, Any], a
 
 
 def _play_against_parallel(
-    num_envs: int, kwargs: dict[str, Any], seed: int, steps: int, action_seed: int = 0
+    num_envs: int,
+    kwargs: dict[str, Any],
+    seed: int,
+    steps: int,
+    action_seed: int = 0,
+    motions: int = 0,
 ) -> int:
-    """Step a vector env and ``num_envs`` parallel envs with the same random actions; assert
-    every output equal. Return how many episodes ended (auto-resets checked)."""
+    """Step a vector env and ``num_envs`` parallel envs with the same random actions (``motions >
+    0``: each action one of that many, so that motions repeat); assert every output equal.
+    Return how many episodes ended (auto-resets checked)."""
     vector = imitation_game_v0.vector_env(num_envs=num_envs, **kwargs)
     envs = [_parallel(kwargs) for _ in range(num_envs)]
     agents = envs[0].possible_agents
@@ -67,10 +77,13 @@ def _play_against_parallel(
         assert np.array_equal(obs[i], _stacked(expected, agents))
         assert np.array_equal(state[i], env.state())
     rng = np.random.default_rng(action_seed)
+    repertoire = rng.uniform(-1, 1, (max(motions, 1), 7))
     resets = 0
     for step in range(steps):
         # beyond the box (clipped) half the time; float32 and float64 alternately
         actions = rng.uniform(-1.2, 1.2, (num_envs, len(agents), 7))
+        if motions:
+            actions = repertoire[rng.integers(motions, size=(num_envs, len(agents)))]
         if step % 2:
             actions = actions.astype(np.float32)
         active = vector.active
@@ -143,6 +156,39 @@ CONFIGS = [
 def test_every_copy_is_its_parallel_env_bit_for_bit(kwargs: dict[str, Any], seed: int) -> None:
     resets = _play_against_parallel(3, kwargs, seed, steps=30, action_seed=seed)
     assert resets >= 3  # every copy went through an automatic reset into its next episode
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        pytest.param({"num_samples": 10, "num_games": 40}, id="2-agents-T10"),
+        pytest.param(
+            {"num_agents": 5, "num_samples": 50, "num_games": 12, "feedback": False},
+            id="5-agents-T50",
+        ),
+        pytest.param(
+            {
+                "num_samples": 10,
+                "num_games": 30,
+                "similarity": 2.0,
+                "similarity_end": 0.5,
+                "similarity_horizon": 100,
+                "intents": 2,
+            },
+            id="shaping-annealed-intents",
+        ),
+        pytest.param(
+            {"num_samples": 10, "num_games": 25, "execution_noise": 0.0, "similarity": 1.0},
+            id="no-noise-shaping",
+        ),
+    ],
+)
+def test_the_discrimination_reward_is_its_parallel_envs_bit_for_bit(kwargs) -> None:
+    # Three motions per seat, so that demonstrations repeat: windows fill, categories form, bits
+    # are earned; long enough (> 32 games) for a window to wrap round, then auto-reset.
+    kwargs = {**kwargs, "reward": "discrimination"}
+    steps = 4 * kwargs["num_games"] + 12
+    assert _play_against_parallel(2, kwargs, 3, steps=steps, motions=3) >= 2
 
 
 def test_a_copy_does_not_depend_on_the_batch() -> None:
@@ -252,7 +298,7 @@ def test_bad_seeds_are_refused_and_change_nothing(seed, error) -> None:
         ({"num_envs": True}, TypeError, "num_envs"),
         ({"num_envs": 2, "obs_type": "dict"}, ValueError, "obs_type"),
         ({"num_envs": 2, "action_type": "metres"}, ValueError, "action_type"),
-        ({"num_envs": 2, "reward": "discrimination"}, ValueError, "not yet available"),
+        ({"num_envs": 2, "similarity": 0.5}, ValueError, "similarity"),
         ({"num_envs": 2, "num_agents": 1}, ValueError, "num_agents"),
         ({"num_envs": 2, "render_mode": "human"}, TypeError, "unknown argument"),
     ],

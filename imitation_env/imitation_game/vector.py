@@ -15,7 +15,8 @@ Description
 ``imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **kwargs)``, every copy
 stepped at every step, in one compiled loop over the copies (numba) that calls the very kernels the
 per-copy game calls: the arm's execution and the camera's view (:data:`imitation_env.body.
-perform_kernel`), the DTW distance (:func:`imitation_env.dtw.distance_kernel`), the action decoding
+perform_kernel`), the DTW distance (:func:`imitation_env.dtw.distance_kernel`), the discrimination
+verdict (:data:`imitation_env.motions.judge_kernel`), the action decoding
 and the observation encoding (:mod:`imitation_env.flat`'s kernels), the pairing and the global
 state (:mod:`imitation_env.imitation_game.kernels`). Each copy's game stream is numpy's PCG64
 ``Generator``; during an episode the game only draws uniform doubles, which the loop draws from the
@@ -33,8 +34,12 @@ The keyword arguments are :class:`~imitation_env.imitation_game.config.GameConfi
 ``intents=M`` the observations end with the intent's M components, each copy's intents drawn by the
 kernels from its intents' stream (``core.intent_stream(seed)``, as the per-copy game
 draws them, numpy's ``Generator.integers``: :func:`imitation_env.seeding.pcg64_integer_below`).
-Not yet available: ``reward="discrimination"`` (``ValueError``), hence no similarity shaping
-either (it applies to that reward only). No rendering.
+``reward="discrimination"`` keeps, per copy and agent, the arrays of one
+:class:`~imitation_env.motions.RecentDemonstrations` window and judges with its kernel
+(:data:`imitation_env.motions.judge_kernel`): N x A x 2 (W + 1) x T x 3 float64 of trajectories
+(W = 32; 32 MB at N = 1024, A = 2, T = 10). The similarity shaping's weight is that of the env's
+step counted since construction, as the per-copy env counts its steps over every reset.
+No rendering.
 
 API (Gymnasium's vector conventions, with an agent axis)
 --------------------------------------------------------
@@ -56,7 +61,8 @@ API (Gymnasium's vector conventions, with an agent axis)
   ``infos["initiator"]`` and ``infos["imitator"]`` (int64: agent ``k`` is
   ``possible_agents[k]``), ``infos["success"]`` (bool), ``infos["distance"]`` (float64), with
   ``intents`` ``infos["intent"]`` (int64), and ``infos["_game"]``, ``infos["_initiator"]``, ...
-  (bool (N,): which copies ended a game). Present
+  (bool (N,): which copies ended a game); with ``reward="discrimination"`` also
+  ``infos["ground_truth"]`` (bool) and ``infos["bits"]`` (float64). Present
   only at a step where some copy ended a game; a copy reset at this step has them in
   ``final_info`` instead (its top-level info is its reset's, empty), as Gymnasium does.
 * ``active`` (N, A) bool: which seat acts at the next step of each copy (exactly one per copy);
@@ -87,7 +93,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding as gym_seeding
 
-from imitation_env import body, checks, dtw, flat, noise, robot, seeding, vision
+from imitation_env import body, checks, dtw, flat, motions, noise, robot, seeding, vision
 from imitation_env.body import ACTION_SIZE, perform_kernel
 from imitation_env.dtw import distance_kernel
 from imitation_env.flat import denormalise_into, encode_any_into
@@ -96,6 +102,7 @@ from imitation_env.imitation_game.config import GameConfig, checked_seed
 from imitation_env.imitation_game.core import Game, intent_stream
 from imitation_env.imitation_game.kernels import pair_of, state_into
 from imitation_env.kernel_cache import source_digest
+from imitation_env.motions import DISCRIMINATION_WINDOW, discrimination_bits, judge_kernel
 from imitation_env.protocol import VERDICT_INDEX, Phase
 from imitation_env.seeding import pcg64_integer_below, pcg64_random_into
 from imitation_env.vision import OBSERVATION_BOUND, to_world_into
@@ -105,9 +112,11 @@ __all__ = ["MAX_NUM_ENVS", "ImitationGameVectorEnv", "vector_env"]
 MAX_NUM_ENVS = 1 << 20
 """The most copies one vector env holds."""
 
+_DISCRIMINATION_KEYS = ("ground_truth", "bits")
 _FIXED_MODES = {"obs_type": "flat", "action_type": "normalized"}
-_REWARDS = ("verdict", "similarity")  # what the kernel computes (an index into this)
-_INFO_KEYS = ("game", "initiator", "imitator", "success", "distance", "intent")
+_REWARDS = ("verdict", "similarity", "discrimination")  # the kernel's codes: indices into this
+_INFO_KEYS = ("game", "initiator", "imitator", "success", "distance", "intent", "ground_truth",
+              "bits")  # fmt: skip
 
 # the game's scalars as the kernels read them: one int64 array
 (
@@ -202,12 +211,13 @@ def _kernels(sources: str):
                 obs[i, a, obs.shape[2] - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
-    def step(actions, scalars, rng, intent_rng, intent, phase, initiator, imitator, success,
-             last_success, games,
+    def step(actions, scalars, weight, threshold, windows, window_lengths, window_distances,
+             window_states, window_scratch, ground_truth, bits, rng, intent_rng, intent, phase,
+             initiator, imitator, success, last_success, games,
              steps, has, motion, demonstration, imitation, o1, o2, distance, arm, execution,
              rotation, translation, seen_noise, low, span, box_low, box_high, rewards, ended,
              ended_game, ended_initiator, ended_imitator, ended_success, ended_distance,
-             ended_intent, done, active, acting, obs):  # fmt: skip
+             ended_intent, ended_ground_truth, ended_bits, done, active, acting, obs):  # fmt: skip
         # One step of every copy (the parallel env's step, copy by copy), then its observations.
         num_samples = demonstration.shape[1]
         draws = np.empty(ACTION_SIZE + 3 * num_samples)
@@ -244,6 +254,15 @@ def _kernels(sources: str):
                 distance[i] = distance_kernel(demonstration[i], imitation[i])
                 if scalars[_REWARD] == 1:  # similarity
                     rewards[i, init] = rewards[i, imit] = -distance[i]
+                elif scalars[_REWARD] == 2:  # discrimination: the initiator's window judges
+                    _, judged, repeated, categories = judge_kernel(
+                        windows[i, init], window_lengths[i, init], window_distances[i, init],
+                        window_states[i, init], window_scratch, demonstration[i], imitation[i],
+                        threshold,
+                    )  # fmt: skip
+                    ground_truth[i] = judged
+                    bits[i] = discrimination_bits(judged, repeated, categories)
+                    rewards[i, init] = rewards[i, imit] = bits[i]
                 phase[i] = _JUDGE
             elif p == _JUDGE:
                 judged = action[VERDICT_INDEX] > 0
@@ -263,6 +282,11 @@ def _kernels(sources: str):
                 ended_success[i] = success[i] == 1
                 ended_distance[i] = distance[i]
                 ended_intent[i] = intent[i]
+                ended_ground_truth[i] = ground_truth[i]
+                ended_bits[i] = bits[i]
+                if weight != 0.0:  # the similarity shaping, at the step that ends the game
+                    rewards[i, init] -= weight * distance[i]
+                    rewards[i, imit] -= weight * distance[i]
                 last_success[i] = success[i]
                 games[i] += 1
                 if _over(i, games, steps, scalars):
@@ -333,7 +357,7 @@ def _kernels(sources: str):
     _step,
     _start,
     _states,
-) = _kernels(source_digest(body, noise, robot, vision, dtw, flat, kernels, seeding))
+) = _kernels(source_digest(body, noise, robot, vision, dtw, flat, kernels, motions, seeding))
 
 
 class ImitationGameVectorEnv:
@@ -353,12 +377,8 @@ class ImitationGameVectorEnv:
                     f"got {kwargs[name]!r}"
                 )
         config = GameConfig.from_kwargs(**{**kwargs, **_FIXED_MODES})
-        if config.reward not in _REWARDS:
-            raise ValueError(
-                f"reward={config.reward!r} is not yet available in the vector env; "
-                f"use one of {_REWARDS} (or parallel_env for {config.reward!r})"
-            )
         self.config = config
+        self._shaped = config.similarity != 0.0 or config.similarity_end not in (None, 0.0)
         self.num_envs = num_envs
         self._game = game = Game(config)  # the per-copy game: spaces, codec, how bodies are drawn
         self.num_agents = game.num_agents
@@ -399,6 +419,20 @@ class ImitationGameVectorEnv:
             for i in range(n):
                 seeding.pcg64_state(np.random.default_rng(), self._intent_rng[i])
         self._intent = np.zeros(n, dtype=np.int64)
+        # The discrimination reward's windows: one RecentDemonstrations' arrays per (copy, agent)
+        # (a ring of W + 1 slots, each trajectory twice); empty arrays for the other rewards.
+        slots = DISCRIMINATION_WINDOW + 1
+        windowed = self._windowed = config.reward == "discrimination"
+        w_n, w_a = (n, a) if windowed else (0, 0)
+        self._threshold = 0.0 if game.motion_threshold is None else float(game.motion_threshold)
+        self._windows = np.zeros((w_n, w_a, 2 * slots, t, 3))
+        self._window_lengths = np.zeros((w_n, w_a, slots), dtype=np.int64)
+        self._window_distances = np.zeros((w_n, w_a, slots, slots))
+        self._window_states = np.zeros((w_n, w_a, 2), dtype=np.int64)
+        self._window_scratch = np.zeros((4, slots), dtype=np.int64)
+        self._ground_truth = np.zeros(n, dtype=np.bool_)
+        self._bits = np.zeros(n)
+        self._lifetime_steps = 0  # the shaping's weights are those of the steps since construction
         self._rotation = np.zeros((n, a, 3, 3))
         self._translation = np.zeros((n, a, 3))
         self._seen_noise = np.zeros((n, a, self._execution.shape[0]))
@@ -507,17 +541,24 @@ class ImitationGameVectorEnv:
         distance = np.zeros(n)
         done = np.zeros(n, dtype=np.bool_)
         intent = np.zeros(n, dtype=np.int64)
+        ground_truth = np.zeros(n, dtype=np.bool_)
+        bits = np.zeros(n)
+        config = self.config
+        weight = config.similarity_weight(self._lifetime_steps) if self._shaped else 0.0
         obs = self._obs
         _step(
-            actions, self._scalars, self._rng, self._intent_rng, self._intent, self._phase,
-            self._initiator, self._imitator,
+            actions, self._scalars, weight, self._threshold, self._windows,
+            self._window_lengths, self._window_distances, self._window_states,
+            self._window_scratch, self._ground_truth, self._bits, self._rng, self._intent_rng,
+            self._intent, self._phase, self._initiator, self._imitator,
             self._success, self._last_success, self._games, self._steps, self._has, self._motion,
             self._demonstration, self._imitation, self._o1, self._o2, self._distance, self._arm,
             self._execution, self._rotation, self._translation, self._seen_noise, self._low,
             self._span, self._box_low, self._box_high, rewards, ended, game, initiator, imitator,
-            success, distance, intent, done, self._active, self._acting, obs,
+            success, distance, intent, ground_truth, bits, done, self._active, self._acting, obs,
         )  # fmt: skip
-        values = (game, initiator, imitator, success, distance, intent)
+        self._lifetime_steps += 1
+        values = (game, initiator, imitator, success, distance, intent, ground_truth, bits)
         infos: dict[str, Any] = {}
         truncations = np.repeat(done[:, None], a, axis=1)
         terminations = np.zeros((n, a), dtype=np.bool_)
@@ -526,7 +567,9 @@ class ImitationGameVectorEnv:
             final_obs[done] = obs[done]
             final_ended = ended & done
             final_info = (
-                _game_infos(values, final_ended, self._game.intents) if final_ended.any() else {}
+                _game_infos(values, final_ended, self._game.intents, self._windowed)
+                if final_ended.any()
+                else {}
             )
             copies = np.flatnonzero(done)
             for i in copies:
@@ -536,7 +579,7 @@ class ImitationGameVectorEnv:
             infos["final_info"], infos["_final_info"] = final_info, done.copy()
             ended = ended & ~done
         if ended.any():
-            infos.update(_game_infos(values, ended, self._game.intents))
+            infos.update(_game_infos(values, ended, self._game.intents, self._windowed))
         return obs.copy(), rewards, terminations, truncations, infos
 
     def close(self) -> None:
@@ -582,6 +625,9 @@ class ImitationGameVectorEnv:
             self._translation[i, a] = translation
             self._seen_noise[i, a] = seen_noise
         seeding.pcg64_state(rng, self._rng[i])
+        if self._window_states.shape[0]:  # every initiator's window empty, as a new game's
+            self._window_states[i] = 0
+            self._window_lengths[i] = 0
 
     def _start_arguments(self) -> tuple:
         return (
@@ -630,13 +676,13 @@ def _batched(space: spaces.Box, shape: tuple[int, ...]) -> spaces.Box:
 
 
 def _game_infos(
-    values: tuple[np.ndarray, ...], mask: np.ndarray, intents: int
+    values: tuple[np.ndarray, ...], mask: np.ndarray, intents: int, windowed: bool
 ) -> dict[str, np.ndarray]:
     """The game-end infos of the copies in ``mask``: each key's array (zeros elsewhere) and mask
     (``"intent"`` with intents only)."""
     infos: dict[str, np.ndarray] = {}
     for key, value in zip(_INFO_KEYS, values, strict=True):
-        if key == "intent" and not intents:
+        if (key == "intent" and not intents) or (key in _DISCRIMINATION_KEYS and not windowed):
             continue
         infos[key] = np.where(mask, value, np.zeros((), dtype=value.dtype))
         infos[f"_{key}"] = mask.copy()
