@@ -2,16 +2,16 @@
 
 A *copy-step* is one step of one copy of the game (one phase of one game): ``vector_env(num_envs=N)``
 does N of them per ``step``, ``parallel_env`` one. Contenders, for 2 agents with feedback and 5
-without, T = 10 and T = 50, reward ``"verdict"`` (the default), ``num_games=10000`` (the paper's
-episode; resets are as rare as in training):
+without, T = 10 and T = 50, reward ``"verdict"`` (the default) and ``"discrimination"``,
+``num_games=10000`` (the paper's episode; resets are as rare as in training):
 
 * ``parallel_env(obs_type="flat", action_type="normalized")`` stepped by a Python loop: the
   baseline, what a trainer without the vector env runs;
 * ``vector_env(num_envs=N)`` with the same settings, N = 1, 64 and 1024;
-* VMAS's ``simple_spread`` on CPU with as many agents, at the same N, when ``vmas`` is installed
-  (another simulator entirely, vectorised in PyTorch: a yardstick of what vectorised multi-agent
-  simulators do per copy-step, not a like-for-like game). torch runs on one thread, as the vector
-  env's loop does.
+* VMAS's ``simple_spread`` on CPU with as many agents, at the same N, when ``vmas`` is installed,
+  in the verdict tables (another simulator entirely, vectorised in PyTorch: a yardstick of what
+  vectorised multi-agent simulators do per copy-step, not a like-for-like game). torch runs on one
+  thread, as the vector env's loop does.
 
 Actions are drawn before the clock starts (pools of random actions). Measured in rounds: each round
 runs every contender once, in an order that rotates from round to round, each for about the same
@@ -49,6 +49,12 @@ SETTINGS = {
     "5 agents, no feedback, T=10": {"num_agents": 5, "feedback": False, "num_samples": 10},
     "5 agents, no feedback, T=50": {"num_agents": 5, "feedback": False, "num_samples": 50},
 }
+SETTINGS.update(
+    {
+        f"{title}, discrimination": {**kw, "reward": "discrimination"}
+        for title, kw in SETTINGS.items()
+    }
+)
 BASELINE = "parallel_env, Python loop"
 
 Runner = Callable[[int], float]  # runs that many steps, returns CPU seconds
@@ -160,7 +166,7 @@ def main() -> None:
         runners: dict[str, tuple[Runner, int]] = {BASELINE: (parallel_runner(settings), 1)}
         for n in SIZES:
             runners[f"vector_env, N={n}"] = (vector_runner(settings, n), n)
-        for n in SIZES:
+        for n in SIZES if "reward" not in settings else ():
             runner = vmas_runner(settings["num_agents"], n)
             if runner is None:
                 no_vmas = True
