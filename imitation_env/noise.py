@@ -77,6 +77,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
+from imitation_env import checks
 from imitation_env.robot import Arm
 
 __all__ = [
@@ -198,12 +199,7 @@ class NoiseAnchor:
             raise ValueError(f"extent must be >= 0, got {extent}")
         centre = _vector(self.optical_centre, "optical_centre")
         reach = self.reach
-        if (
-            isinstance(reach, bool)
-            or not isinstance(reach, int | float | np.floating)
-            or not math.isfinite(reach)
-            or reach <= 0
-        ):
+        if not checks.is_number(reach) or not math.isfinite(reach) or reach <= 0:
             raise ValueError(f"reach must be a finite number > 0 (m), got {reach!r}")
         object.__setattr__(self, "extent", extent)
         object.__setattr__(self, "reach", float(reach))
@@ -251,12 +247,11 @@ class Noise:
     mode: NoiseMode = "physical"
 
     def __post_init__(self) -> None:
-        if isinstance(self.level, bool) or not isinstance(self.level, int | float | np.floating):
+        if not checks.is_number(self.level):
             raise ValueError(f"Noise level must be a number, got {self.level!r}")
         if not math.isfinite(self.level) or self.level < 0:
             raise ValueError(f"Noise level must be finite and >= 0, got {self.level!r}")
-        if self.mode not in get_args(NoiseMode):
-            raise ValueError(f"Noise mode must be one of {get_args(NoiseMode)}, got {self.mode!r}")
+        checks.choice("Noise mode", self.mode, get_args(NoiseMode))
 
     def kernel_arguments(
         self, anchor: NoiseAnchor, *, role: NoiseRole
@@ -265,8 +260,7 @@ class Noise:
         the point and its draws, for ``role`` and points in ``anchor``'s frame."""
         if not isinstance(anchor, NoiseAnchor):
             raise ValueError(f"anchor must be a NoiseAnchor, got {type(anchor).__name__}")
-        if role not in get_args(NoiseRole):
-            raise ValueError(f"noise role must be one of {get_args(NoiseRole)}, got {role!r}")
+        checks.choice("noise role", role, get_args(NoiseRole))
         return (
             MODE_CODES[(self.mode, role)],
             float(self.level),  # the float64 value numpy would broadcast

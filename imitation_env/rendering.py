@@ -33,6 +33,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import MultipleLocator
 from mpl_toolkits.mplot3d import Axes3D
 
+from imitation_env import checks
 from imitation_env.robot import Arm
 
 __all__ = ["ARM_COLOUR", "DEMONSTRATION_COLOUR", "IMITATION_COLOUR", "render_game"]
@@ -64,7 +65,7 @@ def _as_size(size: tuple[int, int]) -> tuple[int, int]:
     except (TypeError, ValueError) as error:
         raise ValueError(f"size must be a (width, height) pair of pixels, got {size!r}") from error
     for value in (width, height):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 64:
+        if not checks.is_integer(value) or value < 64:
             raise ValueError(f"size must hold two integers >= 64 (pixels), got {size!r}")
     return int(width), int(height)
 

@@ -108,13 +108,14 @@ from __future__ import annotations
 
 import functools
 import math
-import numbers
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike
+
+from imitation_env import checks
 
 __all__ = [
     "ARM_RECORD",
@@ -302,10 +303,6 @@ def _deg(value: float) -> float:
     return math.radians(value)
 
 
-def _is_real(value: object) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
-
-
 @dataclass(frozen=True)
 class ArmGeometry:
     """Teach-robot-like 5-DOF arm: link lengths (m), joint limits (rad), lowest gripper height (m).
@@ -327,18 +324,18 @@ class ArmGeometry:
         """Validate: positive lengths, 5 ordered limits, a non-empty workspace at every reach."""
         for name in ("base_height", "upper_arm", "forearm", "hand"):
             value = getattr(self, name)
-            if not (_is_real(value) and math.isfinite(value) and value > 0):
+            if not (checks.is_number(value) and math.isfinite(value) and value > 0):
                 raise ValueError(
                     f"ArmGeometry.{name} must be a positive finite number, got {value!r}"
                 )
-        if not (_is_real(self.min_height) and math.isfinite(self.min_height)):
+        if not (checks.is_number(self.min_height) and math.isfinite(self.min_height)):
             raise ValueError(f"ArmGeometry.min_height must be finite, got {self.min_height!r}")
         for name in ("joint_low", "joint_high"):
             limits = getattr(self, name)
             if not (
                 isinstance(limits, tuple | list)
                 and len(limits) == 5
-                and all(_is_real(v) and math.isfinite(v) for v in limits)
+                and all(checks.is_number(v) and math.isfinite(v) for v in limits)
             ):
                 raise ValueError(
                     f"ArmGeometry.{name} must hold 5 finite angles (rad), got {limits!r}"
@@ -434,7 +431,7 @@ def _as_joints(value: ArrayLike, name: str) -> np.ndarray:
 
 
 def _as_num_samples(value: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+    if not checks.is_integer(value):
         raise ValueError(f"num_samples must be an integer >= 2, got {value!r}")
     if value < 2:
         raise ValueError(f"num_samples must be >= 2 (both ends are included), got {value}")
@@ -558,7 +555,7 @@ class Arm:
     def is_reachable(self, point: ArrayLike, tol: float = 1e-9) -> bool:
         """Return whether the gripper reaches ``point`` (3,), world frame, to within ``tol`` (m)."""
         target = np.array(_as_point(point, "point"))
-        if not (isinstance(tol, int | float) and math.isfinite(tol) and tol >= 0):
+        if not (checks.is_number(tol) and math.isfinite(tol) and tol >= 0):
             raise ValueError(f"tol must be a finite number >= 0 (m), got {tol!r}")
         return bool(np.linalg.norm(self.reachable_point(target) - target) <= tol)
 
@@ -593,7 +590,7 @@ class Arm:
         """
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 0:
+        if not checks.is_integer(size) or size < 0:
             raise ValueError(f"size must be an integer >= 0, got {size!r}")
         out = np.empty((size, 3))
         found = 0

@@ -60,6 +60,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
+from imitation_env import checks
+
 __all__ = ["OBSERVATION_BOUND", "Camera", "to_camera_into", "to_world_into"]
 
 OBSERVATION_BOUND: float = 1.5
@@ -176,8 +178,7 @@ class Camera:
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         if (
-            isinstance(max_translation, bool)
-            or not isinstance(max_translation, int | float | np.floating)
+            not checks.is_number(max_translation)
             or not math.isfinite(max_translation)
             or max_translation < 0
         ):

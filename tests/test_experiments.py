@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import replace
+from dataclasses import asdict, replace
 
 import numpy as np
 import pytest
@@ -76,6 +76,22 @@ def test_run_once_refuses_bad_arguments():
         run_once("fig2", games=0)
     with pytest.raises(ValueError, match="failure_rule"):
         Experiment("x", 2, True, True, "initiator", failure_rule="never")
+
+
+def test_configs_take_numpy_integers_as_plain_ints_and_refuse_bools():
+    # The integer rule of imitation_env.checks: numpy integers count, bools do not; what is stored
+    # is a plain int, so that asdict() of a config stays JSON.
+    experiment = Experiment("x", np.int64(3), True, True, "initiator", games=np.int32(100))
+    parameters = GameParameters(num_samples=np.int64(20), removal_uses=np.uint8(3))
+    json.dumps([asdict(experiment), asdict(parameters)])
+    assert type(experiment.num_agents) is int
+    assert type(parameters.num_samples) is int
+    with pytest.raises(ValueError, match=r"Experiment\.runs must be a positive integer"):
+        Experiment("x", 2, True, True, "initiator", runs=True)
+    with pytest.raises(ValueError, match=r"GameParameters\.removal_uses must be an integer"):
+        GameParameters(removal_uses=True)
+    with pytest.raises(ValueError, match=r"GameParameters\.noise_mode must be one of"):
+        GameParameters(noise_mode="loud")
 
 
 def test_run_seeds_are_stable_and_distinct():

@@ -63,6 +63,7 @@ import numpy as np
 
 from baselines.agents.category_learner import CategoryLearner, Selection
 from baselines.agents.parameters import GameParameters
+from imitation_env import checks
 
 __all__ = ["FailureRule", "InitiatorLearner", "SuccessRule"]
 
@@ -87,16 +88,8 @@ class InitiatorLearner(CategoryLearner):
         if not isinstance(imitator_random_add, bool):
             raise ValueError(f"imitator_random_add must be a bool, got {imitator_random_add!r}")
         self.imitator_random_add = imitator_random_add
-        if failure_rule not in get_args(FailureRule):
-            raise ValueError(
-                f"failure_rule must be one of {get_args(FailureRule)}, got {failure_rule!r}"
-            )
-        self.failure_rule = failure_rule
-        if success_rule not in get_args(SuccessRule):
-            raise ValueError(
-                f"success_rule must be one of {get_args(SuccessRule)}, got {success_rule!r}"
-            )
-        self.success_rule = success_rule
+        self.failure_rule = checks.choice("failure_rule", failure_rule, get_args(FailureRule))
+        self.success_rule = checks.choice("success_rule", success_rule, get_args(SuccessRule))
 
     def imitate(self, o1: np.ndarray) -> np.ndarray:
         """Imitator: categorise O1 and return that category's action (6,), m; no learning.

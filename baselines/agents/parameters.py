@@ -20,6 +20,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any, get_args
 
+from imitation_env import checks
 from imitation_env.noise import NoiseMode
 
 __all__ = ["GameParameters"]
@@ -62,20 +63,19 @@ class GameParameters:
     def __post_init__(self) -> None:
         for name in ("noise", "shift_rate", "high_success", "removal_success"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
+            if not checks.is_number(value):
                 raise ValueError(f"GameParameters.{name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"GameParameters.{name} must be finite, got {value!r}")
         if self.noise < 0:
             raise ValueError(f"GameParameters.noise must be >= 0, got {self.noise}")
-        if self.noise_mode not in _NOISE_MODES:
-            raise ValueError(
-                f"GameParameters.noise_mode must be one of {_NOISE_MODES}, got {self.noise_mode!r}"
-            )
+        checks.choice("GameParameters.noise_mode", self.noise_mode, _NOISE_MODES)
         for name in ("num_samples", "removal_uses"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
+            if not checks.is_integer(value):
                 raise ValueError(f"GameParameters.{name} must be an integer, got {value!r}")
+            # A plain int, so that asdict() and the JSON records never hold a numpy integer.
+            object.__setattr__(self, name, int(value))
         if self.num_samples < 2:
             raise ValueError(f"GameParameters.num_samples (T) must be >= 2, got {self.num_samples}")
         if self.removal_uses < 1:
@@ -88,7 +88,7 @@ class GameParameters:
                     f"GameParameters.{name} must be in [0, 1], got {getattr(self, name)}"
                 )
         p = self.random_add_probability
-        if isinstance(p, bool) or not isinstance(p, int | float) or not 0.0 <= p <= 1.0:
+        if not checks.is_number(p) or not 0.0 <= p <= 1.0:
             raise ValueError(f"GameParameters.random_add_probability must be in [0, 1], got {p!r}")
 
     def env_kwargs(self) -> dict[str, Any]:

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from baselines.agents.policy import Policy
 from baselines.agents.random_policy import RandomPolicy
-from imitation_env import dtw
+from imitation_env import checks, dtw
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase, make_action
 from imitation_env.robot import Arm
@@ -46,7 +46,7 @@ __all__ = [
 
 def shared_motions(count: int, seed: int, arm: Arm | None = None) -> np.ndarray:
     """Return ``count`` random motions ``(count, 6)`` (two reachable points each, m) from ``seed``."""
-    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+    if not checks.is_integer(count) or count < 1:
         raise ValueError(f"count must be a positive integer, got {count!r}")
     arm = Arm() if arm is None else arm
     return arm.sample_reachable(np.random.default_rng(seed), 2 * int(count)).reshape(
@@ -169,7 +169,7 @@ class FixedRepertoire(Policy):
             motions = np.asarray(motions, dtype=np.float64)
             if motions.ndim != 2 or motions.shape[1] != ACTION_SIZE or len(motions) == 0:
                 raise ValueError(f"motions must have shape (K >= 1, 6), got {motions.shape}")
-        elif isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+        elif count is None or not checks.is_integer(count) or count < 1:
             raise ValueError(f"count must be a positive integer, got {count!r}")
         self.fixed: np.ndarray | None = motions
         self.count = 0 if count is None else int(count)

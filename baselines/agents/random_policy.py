@@ -28,6 +28,7 @@ import numpy as np
 from gymnasium import spaces
 
 from baselines.agents.policy import Policy
+from imitation_env import checks
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game_v0 import VERDICT_INDEX, Phase
 from imitation_env.robot import Arm
@@ -77,7 +78,7 @@ def random_category_sets(
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     checked = []
     for size in sizes:
-        if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 0:
+        if not checks.is_integer(size) or size < 0:
             raise ValueError(f"category set sizes must be integers >= 0, got {size!r}")
         checked.append(int(size))
     arm = Arm() if arm is None else arm
@@ -89,7 +90,7 @@ class RandomPopulation:
 
     def __init__(self, num_agents: int, rng: np.random.Generator, arm: Arm | None = None) -> None:
         """``num_agents`` empty random agents drawing from ``rng`` only."""
-        if isinstance(num_agents, bool) or not isinstance(num_agents, int) or num_agents < 1:
+        if not checks.is_integer(num_agents) or num_agents < 1:
             raise ValueError(f"num_agents must be a positive integer, got {num_agents!r}")
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -102,7 +103,7 @@ class RandomPopulation:
         if len(sizes) != len(self.sets):
             raise ValueError(f"expected {len(self.sets)} sizes, got {len(sizes)}")
         for i, size in enumerate(sizes):
-            if isinstance(size, bool) or not isinstance(size, int | np.integer) or size < 0:
+            if not checks.is_integer(size) or size < 0:
                 raise ValueError(f"category set sizes must be integers >= 0, got {size!r}")
             current = self.sets[i]
             if size > len(current):

@@ -45,7 +45,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from imitation_env import dtw
+from imitation_env import checks, dtw
 from imitation_env.body import ACTION_SIZE
 
 __all__ = ["ORIGINS", "Repertoire"]
@@ -98,11 +98,11 @@ class Repertoire:
 
     def __init__(self, num_samples: int, capacity: int = _MIN_CAPACITY) -> None:
         """Create an empty repertoire for observations of ``num_samples`` (T >= 2) points."""
-        if isinstance(num_samples, bool) or not isinstance(num_samples, int | np.integer):
+        if not checks.is_integer(num_samples):
             raise ValueError(f"num_samples must be an integer, got {num_samples!r}")
         if num_samples < 2:
             raise ValueError(f"num_samples (T) must be >= 2, got {num_samples}")
-        if isinstance(capacity, bool) or not isinstance(capacity, int | np.integer) or capacity < 1:
+        if not checks.is_integer(capacity) or capacity < 1:
             raise ValueError(f"capacity must be a positive integer, got {capacity!r}")
         self.num_samples = int(num_samples)
         self._size = 0
@@ -200,8 +200,7 @@ class Repertoire:
         ``action`` is ``(6,)`` (action frame, m), ``observation`` ``(T, 3)`` (camera frame, m); both
         must be finite. ``origin``: one of :data:`ORIGINS` (the ledger, module docstring).
         """
-        if origin not in ORIGINS:
-            raise ValueError(f"origin must be one of {ORIGINS}, got {origin!r}")
+        checks.choice("origin", origin, ORIGINS)
         action = np.asarray(action, dtype=np.float64)
         observation = np.asarray(observation)
         if action.shape != (ACTION_SIZE,):
@@ -329,7 +328,7 @@ class Repertoire:
         self._successes[index] += bool(success)
 
     def _check_index(self, index: int) -> None:
-        if isinstance(index, bool) or not isinstance(index, int | np.integer):
+        if not checks.is_integer(index):
             raise ValueError(f"category index must be an integer, got {index!r}")
         if not 0 <= index < self._size:
             raise ValueError(f"category index {index} out of range for {self._size} categories")

@@ -30,7 +30,7 @@ import numpy as np
 from pettingzoo import AECEnv
 
 from baselines.agents.policy import Policy
-from imitation_env import imitation_game_v0
+from imitation_env import checks, imitation_game_v0
 
 __all__ = ["evaluate", "play", "rollout"]
 
@@ -73,9 +73,9 @@ def rollout(
     ``env_kwargs`` go to ``imitation_game_v0.env`` (``num_agents`` defaults to the number of
     policies). Raises ``ValueError`` when the policies do not match the agents one to one.
     """
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+    if not checks.is_integer(seed) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-    if isinstance(num_games, bool) or not isinstance(num_games, int | np.integer) or num_games < 1:
+    if not checks.is_integer(num_games) or num_games < 1:
         raise ValueError(f"num_games must be a positive integer, got {num_games!r}")
     for agent, policy in policies.items():
         if not isinstance(policy, Policy):

@@ -37,6 +37,7 @@ from baselines.sweep.report import (
     sample_stats,
     welch_t,
 )
+from imitation_env import checks
 
 __all__ = ["at_size", "differences", "main", "markdown", "t_difference"]
 
@@ -123,7 +124,7 @@ def at_size(
     block's end), ``cv``, ``ecv`` and ``ratio`` (CV / ECV per run), with ``t`` and ``p``:
     :func:`t_difference` of the ratio to the previous value that has one.
     """
-    if isinstance(size, bool) or not isinstance(size, int | float) or not size > 0:
+    if not checks.is_number(size) or not size > 0:
         raise ValueError(f"size must be a positive number of categories, got {size!r}")
     missing = [m for m in ("categories", "cv", "ecv") if m not in report.measures]
     if missing:

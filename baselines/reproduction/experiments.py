@@ -90,7 +90,7 @@ from baselines.reproduction.metrics import (
     number_of_categories,
     single_threaded,
 )
-from imitation_env import imitation_game_v0
+from imitation_env import checks, imitation_game_v0
 from imitation_env.noise import Noise
 from imitation_env.seeding import named_stream
 
@@ -134,30 +134,22 @@ class Experiment:
     success_rule: SuccessRule = "none"
 
     def __post_init__(self) -> None:
-        if self.learner not in get_args(Learner):
-            raise ValueError(
-                f"Experiment.learner must be one of {get_args(Learner)}, got {self.learner!r}"
-            )
-        if self.selection not in get_args(Selection):
-            raise ValueError(
-                f"Experiment.selection must be one of {get_args(Selection)}, got {self.selection!r}"
-            )
-        if self.failure_rule not in get_args(FailureRule):
-            raise ValueError(
-                f"Experiment.failure_rule must be one of {get_args(FailureRule)}, got {self.failure_rule!r}"
-            )
-        if self.success_rule not in get_args(SuccessRule):
-            raise ValueError(
-                f"Experiment.success_rule must be one of {get_args(SuccessRule)}, got "
-                f"{self.success_rule!r}"
-            )
+        for name, kinds in (
+            ("learner", Learner),
+            ("selection", Selection),
+            ("failure_rule", FailureRule),
+            ("success_rule", SuccessRule),
+        ):
+            checks.choice(f"Experiment.{name}", getattr(self, name), get_args(kinds))
         for name in ("feedback", "calibrated", "imitator_random_add"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"Experiment.{name} must be a bool, got {getattr(self, name)!r}")
         for name in ("num_agents", "games", "runs"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if not checks.is_integer(value) or value < 1:
                 raise ValueError(f"Experiment.{name} must be a positive integer, got {value!r}")
+            # A plain int, so that asdict() and the JSON records never hold a numpy integer.
+            object.__setattr__(self, name, int(value))
         if self.num_agents < 2:
             raise ValueError(f"Experiment.num_agents must be >= 2, got {self.num_agents}")
         # A switch the learner does not read would make a sweep dimension that changes nothing.
@@ -279,9 +271,9 @@ def resolve(names: list[str]) -> tuple[list[str], list[str]]:
 
 def run_seed(base_seed: int, experiment: str, run: int) -> int:
     """Return the seed (int in [0, 2**63)) of run ``run`` of ``experiment`` for ``base_seed``."""
-    if isinstance(base_seed, bool) or not isinstance(base_seed, int | np.integer) or base_seed < 0:
+    if not checks.is_integer(base_seed) or base_seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {base_seed!r}")
-    if isinstance(run, bool) or not isinstance(run, int | np.integer) or run < 0:
+    if not checks.is_integer(run) or run < 0:
         raise ValueError(f"run index must be an integer >= 0, got {run!r}")
     key = zlib.crc32(experiment.encode("utf-8"))  # stable across processes, unlike hash()
     sequence = np.random.SeedSequence(int(base_seed), spawn_key=(key, int(run)))
@@ -333,9 +325,9 @@ def run_once(
     if not isinstance(parameters, GameParameters):
         raise ValueError(f"parameters must be a GameParameters, got {type(parameters).__name__}")
     games = experiment.games if games is None else games
-    if isinstance(games, bool) or not isinstance(games, int | np.integer) or games < 1:
+    if not checks.is_integer(games) or games < 1:
         raise ValueError(f"games must be a positive integer, got {games!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+    if not checks.is_integer(seed) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
 
     with single_threaded():

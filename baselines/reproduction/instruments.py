@@ -50,7 +50,7 @@ import numpy as np
 from baselines.agents.repertoire import ORIGINS, Repertoire
 from baselines.reproduction.metrics import CategoryVariance, TrajectoryDistance
 from baselines.sweep.report import sample_stats
-from imitation_env import dtw
+from imitation_env import checks, dtw
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.noise import Noise, NoiseAnchor
 from imitation_env.robot import Arm
@@ -94,7 +94,7 @@ def role_success(
     rates, ``None`` for an agent with no such game), ``pairwise`` (num_agents x num_agents rates,
     initiator row, imitator column) and ``pairwise_games`` (the counts).
     """
-    if isinstance(num_agents, bool) or not isinstance(num_agents, int) or num_agents < 2:
+    if not checks.is_integer(num_agents) or num_agents < 2:
         raise ValueError(f"num_agents must be an integer >= 2, got {num_agents!r}")
     a = np.asarray(initiators, dtype=np.int64)
     b = np.asarray(imitators, dtype=np.int64)
@@ -145,7 +145,7 @@ def alignment(
     ``dtw.nearest_many`` gives them from set i's trajectories to set j's, i and j counting the
     non-empty sets only; the pairs it holds are not searched again.
     """
-    if not (isinstance(radius, int | float) and math.isfinite(radius) and radius >= 0):
+    if not (checks.is_number(radius) and math.isfinite(radius) and radius >= 0):
         raise ValueError(f"radius must be a finite number >= 0 (m), got {radius!r}")
     distance = TrajectoryDistance() if distance is None else distance
     sets = [np.asarray(s, dtype=np.float64).reshape(-1, ACTION_SIZE) for s in population]
@@ -191,7 +191,7 @@ def noise_radius(
 ) -> float:
     """Return the median DTW distance (m) between random actions' noise-free trajectories and the
     trajectories of the same actions moved by the execution ``noise`` (world frame), from ``rng``."""
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+    if not checks.is_integer(samples) or samples < 1:
         raise ValueError(f"samples must be a positive integer, got {samples!r}")
     anchor = NoiseAnchor.of_arm(arm)
     actions = arm.sample_reachable(rng, 2 * samples).reshape(samples, ACTION_SIZE)
@@ -310,7 +310,7 @@ def random_repertoire_success(
         raise ValueError(
             f"expected one category set per body, got {len(category_sets)} and {len(bodies)}"
         )
-    if isinstance(games, bool) or not isinstance(games, int) or games < 1:
+    if not checks.is_integer(games) or games < 1:
         raise ValueError(f"games must be a positive integer, got {games!r}")
     agents = [i for i, s in enumerate(category_sets) if len(s) > 0]
     if len(agents) < 2:

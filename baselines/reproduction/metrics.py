@@ -46,7 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.agents.random_policy import random_category_sets
-from imitation_env import dtw
+from imitation_env import checks, dtw
 from imitation_env.body import ACTION_SIZE
 from imitation_env.kernel_cache import source_digest
 from imitation_env.robot import Arm, trajectory_into
@@ -89,13 +89,13 @@ class TrajectoryDistance:
 
     def __init__(self, arm: Arm | None = None, num_samples: int = 50, cache_size: int = 0) -> None:
         """Trajectories of ``num_samples`` points of ``arm`` (default: the environment's arm)."""
-        if isinstance(num_samples, bool) or not isinstance(num_samples, int) or num_samples < 2:
+        if not checks.is_integer(num_samples) or num_samples < 2:
             raise ValueError(f"num_samples must be an integer >= 2, got {num_samples!r}")
-        if isinstance(cache_size, bool) or not isinstance(cache_size, int) or cache_size < 0:
+        if not checks.is_integer(cache_size) or cache_size < 0:
             raise ValueError(f"cache_size must be an integer >= 0, got {cache_size!r}")
         self.arm = Arm() if arm is None else arm
-        self.num_samples = num_samples
-        self.cache_size = cache_size
+        self.num_samples = int(num_samples)
+        self.cache_size = int(cache_size)
         # The memoised trajectories are rows of one table, so that a set is gathered in one
         # indexing operation; _rows maps an action's bytes to its row.
         self._rows: dict[bytes, int] = {}

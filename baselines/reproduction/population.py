@@ -53,7 +53,7 @@ from baselines.reproduction.metrics import (
     expected_category_variance,
     single_threaded,
 )
-from imitation_env import dtw, imitation_game_v0
+from imitation_env import checks, dtw, imitation_game_v0
 from imitation_env.body import ACTION_SIZE, Body
 from imitation_env.imitation_game_v0 import Phase
 from imitation_env.motions import cluster_motions, same_motion_threshold
@@ -167,10 +167,10 @@ def measure(
     """
     if "reward" in env_kwargs and env_kwargs["reward"] != "discrimination":
         raise ValueError("measure plays reward='discrimination' (its ground truth); drop reward=")
-    if isinstance(num_games, bool) or not isinstance(num_games, int) or num_games < 1:
+    if not checks.is_integer(num_games) or num_games < 1:
         raise ValueError(f"num_games must be a positive integer, got {num_games!r}")
     last = num_games if last is None else last
-    if isinstance(last, bool) or not isinstance(last, int) or not 1 <= last <= num_games:
+    if not checks.is_integer(last) or not 1 <= last <= num_games:
         raise ValueError(f"last must be an integer in [1, num_games={num_games}], got {last!r}")
     env_kwargs = {"num_agents": len(policies), **env_kwargs, "reward": "discrimination"}
     with single_threaded():

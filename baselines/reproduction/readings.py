@@ -33,6 +33,7 @@ from baselines.reproduction.runs import ROW_SCHEMA, resolve
 from baselines.reproduction.summary import compare_to_paper
 from baselines.sweep.report import markdown_cell, plot_text, sample_stats, welch_t, write_figure
 from baselines.sweep.store import InvalidRecordWarning, KeyFunction, RunStore, atomic_write_text
+from imitation_env import checks
 
 __all__ = ["READINGS", "SWITCHES", "growth", "main", "markdown", "tabulate", "write"]
 
@@ -115,7 +116,7 @@ def growth(runs: Sequence[Sequence[dict[str, Any]]], span: int = 10000) -> dict[
     t-test against a repertoire that no longer grows, :func:`baselines.sweep.report.welch_t`;
     None for one run or no spread).
     """
-    if isinstance(span, bool) or not isinstance(span, int) or span < 1:
+    if not checks.is_integer(span) or span < 1:
         raise ValueError(f"span must be a positive integer of games, got {span!r}")
     if not runs:
         return None

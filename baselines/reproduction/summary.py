@@ -51,6 +51,7 @@ from baselines.reproduction.experiments import (
 )
 from baselines.reproduction.instruments import summarise_instruments
 from baselines.sweep.report import sample_stats, welch_t
+from imitation_env import checks
 
 __all__ = ["ALPHA", "compare_to_paper", "format_table", "rounding_interval", "summarise"]
 
@@ -91,7 +92,7 @@ def compare_to_paper(
     array = np.asarray(values, dtype=np.float64)
     if array.ndim != 1 or array.size == 0 or not np.isfinite(array).all():
         raise ValueError("values must be a non-empty 1-D sequence of finite numbers")
-    if isinstance(paper_runs, bool) or not isinstance(paper_runs, int) or paper_runs < 1:
+    if not checks.is_integer(paper_runs) or paper_runs < 1:
         raise ValueError(f"paper_runs must be a positive integer, got {paper_runs!r}")
     low, high = rounding_interval(paper_mean)
     mean, sd, sem, n = sample_stats(array.tolist())
