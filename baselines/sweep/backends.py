@@ -53,7 +53,7 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Container, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -500,14 +500,7 @@ def play_runs(
     moved to ``invalid/`` and played again). Raises ValueError for an unknown backend or a bad ``jobs``,
     :class:`~baselines.sweep.store.SweepLocked` if another sweep writes there.
     """
-    if backend not in _BACKENDS:
-        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
-    if jobs is not None and not (is_integer(jobs) and jobs >= 1):
-        raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
-    if address is not None and backend != "ray":
-        raise ValueError(f"address is for the ray backend, not {backend!r}")
-    if backend == "serial":
-        jobs = 1
+    jobs = _checked_jobs(backend, jobs, address)
     runs = list({run.key: run for run in runs}.values())  # a key names one run
     store = RunStore(directory, rows, key)
     version = package_version()
@@ -521,54 +514,111 @@ def play_runs(
         stored = store.finished()
         todo = [run for run in runs if run.key not in stored]
         summary = SweepSummary(len(runs), len(runs) - len(todo), cleaned=cleaned)
-        weigh = size or (lambda run: 1)
         if todo and warm_up is not None and backend != "ray":
             warm_up()
-        bar = _progress(
-            name, summary, len(todo), progress, unit, scale=size is not None,
-            total=sum(map(weigh, runs)), initial=sum(weigh(run) for run in runs if run.key in stored),
-        )  # fmt: skip
+        bar = _RunsBar(name, summary, runs, todo, stored, progress, unit, size)
         running = 0
-        by_key = {run.key: run for run in todo}
-        reported: dict[str, int] = {}
-
-        def on_progress(key: str, units: int) -> None:
-            # units of a run still playing (a late message of a finished run is dropped)
-            if key in by_key:
-                units = min(units, weigh(by_key[key]) - reported.get(key, 0))
-                reported[key] = reported.get(key, 0) + units
-                bar.update(units)
-
         try:
-            for event in _BACKENDS[backend](todo, function, jobs, address, on_progress):
+            for event in _BACKENDS[backend](todo, function, jobs, address, bar.on_progress):
                 if event[0] == "started":
                     running += 1
                 else:
                     _, run, outcome = event
                     running -= 1
-                    error = outcome.error
-                    if error is None:
-                        try:
-                            store.write(_record(run, outcome, version, function))
-                            summary.finished += 1
-                        except ValueError as invalid:  # the run function's rows are invalid
-                            error = str(invalid)
-                    if error is not None:
-                        store.write_failure(
-                            run.key,
-                            {"parameters": run.parameters, "seed": run.seed,
-                             "run_seed": run.run_seed, "error": error, "version": version},
-                        )  # fmt: skip
-                        summary.failed[run.key] = error
-                    del by_key[run.key]
-                    bar.update(weigh(run) - reported.pop(run.key, 0))
-                left = len(todo) - summary.finished - len(summary.failed) - running
-                bar.set_postfix_str(
-                    f"running={running} left={left} failed={len(summary.failed)}", refresh=False
-                )
+                    _store_outcome(store, run, outcome, version, function, summary)
+                    bar.run_done(run)
+                bar.show(summary, running)
         finally:
             bar.close()
     return summary
+
+
+def _checked_jobs(backend: str, jobs: int | None, address: str | None) -> int | None:
+    """Check play_runs' backend arguments; return the runs at once (one for ``serial``)."""
+    if backend not in _BACKENDS:
+        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
+    if jobs is not None and not (is_integer(jobs) and jobs >= 1):
+        raise ValueError(f"jobs must be a positive integer, got {jobs!r}")
+    if address is not None and backend != "ray":
+        raise ValueError(f"address is for the ray backend, not {backend!r}")
+    return 1 if backend == "serial" else jobs
+
+
+def _store_outcome(
+    store: RunStore,
+    run: Run,
+    outcome: Outcome,
+    version: str,
+    function: RunFunction,
+    summary: SweepSummary,
+) -> None:
+    """Store a played run's record, or its failure if it raised or its rows are invalid."""
+    error = outcome.error
+    if error is None:
+        try:
+            store.write(_record(run, outcome, version, function))
+            summary.finished += 1
+        except ValueError as invalid:  # the run function's rows are invalid
+            error = str(invalid)
+    if error is not None:
+        store.write_failure(
+            run.key,
+            {"parameters": run.parameters, "seed": run.seed,
+             "run_seed": run.run_seed, "error": error, "version": version},
+        )  # fmt: skip
+        summary.failed[run.key] = error
+
+
+class _RunsBar:
+    """play_runs' progress bar: ``size(run)`` units a run, moved by a playing run's reports.
+
+    A run's reports never move the bar past its size, and what they moved is deducted when it
+    ends, so the bar counts each run exactly once whatever its reports said.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        summary: SweepSummary,
+        runs: Sequence[Run],
+        todo: Sequence[Run],
+        stored: Container[str],
+        enabled: bool,
+        unit: str,
+        size: Callable[[Run], int] | None,
+    ) -> None:
+        self._weigh = size or (lambda run: 1)
+        self._bar = _progress(
+            name, summary, len(todo), enabled, unit, scale=size is not None,
+            total=sum(map(self._weigh, runs)),
+            initial=sum(self._weigh(run) for run in runs if run.key in stored),
+        )  # fmt: skip
+        self._todo = len(todo)
+        self._playing = {run.key: run for run in todo}
+        self._reported: dict[str, int] = {}
+
+    def on_progress(self, key: str, units: int) -> None:
+        """Move the bar by ``units`` of run ``key``, if it is still playing."""
+        # a late message of a finished run is dropped
+        if key in self._playing:
+            units = min(units, self._weigh(self._playing[key]) - self._reported.get(key, 0))
+            self._reported[key] = self._reported.get(key, 0) + units
+            self._bar.update(units)
+
+    def run_done(self, run: Run) -> None:
+        """Move the bar by what is left of ``run``'s units."""
+        del self._playing[run.key]
+        self._bar.update(self._weigh(run) - self._reported.pop(run.key, 0))
+
+    def show(self, summary: SweepSummary, running: int) -> None:
+        """Show the runs playing, left to start and failed."""
+        left = self._todo - summary.finished - len(summary.failed) - running
+        self._bar.set_postfix_str(
+            f"running={running} left={left} failed={len(summary.failed)}", refresh=False
+        )
+
+    def close(self) -> None:
+        self._bar.close()
 
 
 def _record(run: Run, outcome: Outcome, version: str, function: RunFunction) -> dict[str, Any]:
