@@ -43,7 +43,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -454,62 +454,100 @@ def summarise_instruments(runs: Mapping[int, Sequence[Mapping[str, Any]]]) -> di
     """
     last_values: dict[str, list[float | None]] = {"aligned": [], "mutual": [], "random_success": []}
     convergence: list[int | None] = []
-    as_init, as_imit, pairwise, role_gap, pair_spread = [], [], [], [], []
-    additions: dict[str, list[float | None]] = {o: [] for o in ORIGINS}
-    removals, lifetimes, used5 = [], [], []
+    roles: list[_RoleReadings] = []
+    turnovers: list[_TurnoverReadings] = []
     for blocks in runs.values():
         for key, values in last_values.items():
-            measured = [row.get(key) for row in blocks if row.get(key) is not None]
-            values.append(measured[-1] if measured else None)
+            values.append(_last_measured(blocks, key))
         convergence.append(convergence_games(blocks))
         summary = blocks[-1].get("instruments")
         if isinstance(summary, str):
             summary = json.loads(summary)
         if not summary:
             continue
-        roles = summary.get("roles")
-        if roles:
-            as_init.append(_agent_mean(roles["as_initiator"]))
-            as_imit.append(_agent_mean(roles["as_imitator"]))
-            gaps = [
-                abs(a - b)
-                for a, b in zip(roles["as_initiator"], roles["as_imitator"], strict=True)
-                if a is not None and b is not None
-            ]
-            role_gap.append(max(gaps) if gaps else None)
-            cells = [v for line in roles["pairwise"] for v in line if v is not None]
-            pair_spread.append(max(cells) - min(cells) if cells else None)
-            pairwise.append(
-                [[math.nan if v is None else v for v in line] for line in roles["pairwise"]]
-            )
-        turnover = summary.get("turnover")
-        if turnover:
-            for origin in ORIGINS:
-                additions[origin].append(float(np.mean([t["additions"][origin] for t in turnover])))
-            removals.append(float(np.mean([t["removals"] for t in turnover])))
-            lifetimes.append(_agent_mean([t["lifetime_mean"] for t in turnover]))
-            used5.append(_agent_mean([t["share_used_5_times"] for t in turnover]))
+        if summary.get("roles"):
+            roles.append(_role_readings(summary["roles"]))
+        if summary.get("turnover"):
+            turnovers.append(_turnover_readings(summary["turnover"]))
     converged = [c for c in convergence if c is not None]
-    matrix = None
-    if pairwise and len({len(p) for p in pairwise}) == 1:
-        with np.errstate(invalid="ignore"):
-            stacked = np.array(pairwise, dtype=np.float64)
-            counts = np.sum(~np.isnan(stacked), axis=0)
-            sums = np.nansum(stacked, axis=0)
-            mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
-        matrix = [[None if math.isnan(v) else float(v) for v in line] for line in mean]
     return {
-        "success_as_initiator": _mean_sd(as_init),
-        "success_as_imitator": _mean_sd(as_imit),
-        "pairwise_success": matrix,
-        "role_gap_max": _mean_sd(role_gap),
-        "pairwise_spread": _mean_sd(pair_spread),
-        "additions_per_agent": {o: _mean_sd(v) for o, v in additions.items()},
-        "removals_per_agent": _mean_sd(removals),
-        "lifetime_mean_games": _mean_sd(lifetimes),
-        "share_used_5_times": _mean_sd(used5),
+        "success_as_initiator": _mean_sd([r.as_initiator for r in roles]),
+        "success_as_imitator": _mean_sd([r.as_imitator for r in roles]),
+        "pairwise_success": _cell_means([r.pairwise for r in roles]),
+        "role_gap_max": _mean_sd([r.role_gap for r in roles]),
+        "pairwise_spread": _mean_sd([r.spread for r in roles]),
+        "additions_per_agent": {o: _mean_sd([t.additions[o] for t in turnovers]) for o in ORIGINS},
+        "removals_per_agent": _mean_sd([t.removals for t in turnovers]),
+        "lifetime_mean_games": _mean_sd([t.lifetime for t in turnovers]),
+        "share_used_5_times": _mean_sd([t.used_5_times for t in turnovers]),
         "convergence_games": _mean_sd(converged) | {"runs_converged": len(converged)},
         "aligned_last": _mean_sd(last_values["aligned"]),
         "mutual_last": _mean_sd(last_values["mutual"]),
         "random_success_last": _mean_sd(last_values["random_success"]),
     }
+
+
+def _last_measured(blocks: Sequence[Mapping[str, Any]], key: str) -> Any:
+    """Return the last block's value of ``key`` among the blocks that measured it (else None)."""
+    measured = [row.get(key) for row in blocks if row.get(key) is not None]
+    return measured[-1] if measured else None
+
+
+class _RoleReadings(NamedTuple):
+    # One run's role readings, averaged over its agents where they are per agent.
+    as_initiator: float | None
+    as_imitator: float | None
+    role_gap: float | None  # the largest gap between an agent's two success ratios
+    spread: float | None  # the range of the pairwise matrix's cells
+    pairwise: list[list[float]]  # NaN where a pair never played
+
+
+def _role_readings(roles: Mapping[str, Any]) -> _RoleReadings:
+    """Return one run's :class:`_RoleReadings` from its summary's ``roles``."""
+    gaps = [
+        abs(a - b)
+        for a, b in zip(roles["as_initiator"], roles["as_imitator"], strict=True)
+        if a is not None and b is not None
+    ]
+    cells = [v for line in roles["pairwise"] for v in line if v is not None]
+    return _RoleReadings(
+        _agent_mean(roles["as_initiator"]),
+        _agent_mean(roles["as_imitator"]),
+        max(gaps) if gaps else None,
+        max(cells) - min(cells) if cells else None,
+        [[math.nan if v is None else v for v in line] for line in roles["pairwise"]],
+    )
+
+
+class _TurnoverReadings(NamedTuple):
+    # One run's category turnover, per agent: averaged over its agents.
+    additions: dict[str, float]  # by origin
+    removals: float
+    lifetime: float | None
+    used_5_times: float | None
+
+
+def _turnover_readings(turnover: Sequence[Mapping[str, Any]]) -> _TurnoverReadings:
+    """Return one run's :class:`_TurnoverReadings` from its summary's ``turnover`` (per agent)."""
+    return _TurnoverReadings(
+        {o: float(np.mean([t["additions"][o] for t in turnover])) for o in ORIGINS},
+        float(np.mean([t["removals"] for t in turnover])),
+        _agent_mean([t["lifetime_mean"] for t in turnover]),
+        _agent_mean([t["share_used_5_times"] for t in turnover]),
+    )
+
+
+def _cell_means(matrices: Sequence[list[list[float]]]) -> list[list[float | None]] | None:
+    """Return the cell-by-cell mean of the runs' pairwise matrices, ignoring NaN cells.
+
+    None without a matrix, or when the runs' matrices differ in size (runs of different numbers
+    of agents); a cell no run measured is None.
+    """
+    if not matrices or len({len(m) for m in matrices}) != 1:
+        return None
+    with np.errstate(invalid="ignore"):
+        stacked = np.array(matrices, dtype=np.float64)
+        counts = np.sum(~np.isnan(stacked), axis=0)
+        sums = np.nansum(stacked, axis=0)
+        mean = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+    return [[None if math.isnan(v) else float(v) for v in line] for line in mean]
