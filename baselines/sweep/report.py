@@ -313,11 +313,28 @@ def build_report(
     if not records:
         raise ValueError(f"{directory}: no finished runs (is it a sweep directory?)")
     values = [record.get("resolved") or record["parameters"] for record in records]
-    names: list[str] = []
     spec = store.read_spec() or {}
-    for name in [*spec.get("grid", {}), *sorted({n for v in values for n in v})]:
+    varying = _varying(_parameter_names(spec.get("grid", {}), values), values)
+    measures = _row_measures(records)
+    points = [
+        _grid_point(point, members, measures)
+        for point, members in _group_by_point(records, values, varying)
+    ]
+    versions = sorted({str(record.get("version")) for record in records})
+    return Report(varying, points, measures, versions)
+
+
+def _parameter_names(grid: Iterable[str], values: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Return the spec's grid parameters, in its order, then the runs' other ones, sorted."""
+    names: list[str] = []
+    for name in [*grid, *sorted({n for v in values for n in v})]:
         if name not in names:
             names.append(name)
+    return names
+
+
+def _varying(names: Sequence[str], values: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Return the ``names`` that are grid dimensions of the runs' parameter ``values``."""
     varying: list[str] = []
     for name in names:
         # a parameter that the ones kept so far determine (e.g. feedback, by experiment) adds
@@ -328,32 +345,49 @@ def build_report(
         if any(repr(used.get(name)) != seen[tuple(repr(used.get(n)) for n in varying)]
                for used in values):  # fmt: skip
             varying.append(name)
+    return varying
+
+
+def _row_measures(records: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Return the numeric row fields of the records, in the order they first appear."""
     measures: list[str] = []
     for record in records:
         for row in record["rows"]:
             for name, value in row.items():
                 if name not in _NOT_MEASURES and name not in measures and is_number(value):
                     measures.append(name)
+    return measures
+
+
+def _group_by_point(
+    records: Sequence[dict[str, Any]],
+    values: Sequence[Mapping[str, Any]],
+    varying: Sequence[str],
+) -> list[tuple[tuple[Any, ...], list[dict[str, Any]]]]:
+    """Return ``(point, its records)`` per grid point (the ``varying`` values), sorted by point."""
     groups: dict[tuple[str, ...], tuple[tuple[Any, ...], list[dict[str, Any]]]] = {}
     for record, used in zip(records, values, strict=True):
         point = tuple(used.get(name) for name in varying)
         groups.setdefault(tuple(repr(v) for v in point), (point, []))[1].append(record)
-    points = []
-    for point, members in sorted(groups.values(), key=lambda g: [_sort_key(v) for v in g[0]]):
-        members.sort(key=lambda record: record["seed"])
-        runs = [_run_measures(record["rows"], measures) for record in members]
-        blocks = max(len(record["rows"]) for record in members)
-        curves = {}
-        for measure in measures:
-            curve = np.full((len(members), blocks), np.nan)
-            for i, record in enumerate(members):
-                curve[i, : len(record["rows"])] = [_float(r.get(measure)) for r in record["rows"]]
-            curves[measure] = curve
-        longest = max(members, key=lambda record: len(record["rows"]))
-        games = np.array([row.get("games", i + 1) for i, row in enumerate(longest["rows"])])
-        points.append(GridPoint(point, runs, curves, games))
-    versions = sorted({str(record.get("version")) for record in records})
-    return Report(varying, points, measures, versions)
+    return sorted(groups.values(), key=lambda g: [_sort_key(v) for v in g[0]])
+
+
+def _grid_point(
+    point: tuple[Any, ...], members: list[dict[str, Any]], measures: Sequence[str]
+) -> GridPoint:
+    """Return the :class:`GridPoint` of ``point``'s records, its runs in seed order."""
+    members.sort(key=lambda record: record["seed"])
+    runs = [_run_measures(record["rows"], measures) for record in members]
+    blocks = max(len(record["rows"]) for record in members)
+    curves = {}
+    for measure in measures:
+        curve = np.full((len(members), blocks), np.nan)
+        for i, record in enumerate(members):
+            curve[i, : len(record["rows"])] = [_float(r.get(measure)) for r in record["rows"]]
+        curves[measure] = curve
+    longest = max(members, key=lambda record: len(record["rows"]))
+    games = np.array([row.get("games", i + 1) for i, row in enumerate(longest["rows"])])
+    return GridPoint(point, runs, curves, games)
 
 
 def main_measures(report: Report) -> list[str]:
