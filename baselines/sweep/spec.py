@@ -413,7 +413,21 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
     The schema's ``check``, called once per grid point with its merged parameters, raises
     ValueError for values the run function refuses; its message is prefixed with the grid point.
     """
-    known = schema.parameters
+    sweep, fixed_in, grid_in = _tables(data, origin)
+    seeds, name, description = _sweep_table(sweep)
+    fixed = _fixed_table(fixed_in, schema)
+    grid = {key: _grid_values(key, values, schema, fixed) for key, values in grid_in.items()}
+    _check_complete(schema, fixed, grid, seeds)
+    spec = SweepSpec(fixed, grid, seeds, name, description, schema.defaults(), schema.resolve)
+    if schema.check is not None:
+        _check_points_with(schema.check, fixed, grid)
+    return spec
+
+
+def _tables(
+    data: Any, origin: str
+) -> tuple[Mapping[str, Any], Mapping[str, Any], Mapping[str, Any]]:
+    """Return the spec's ``[sweep]``, ``[fixed]`` and ``[grid]`` tables (empty when absent)."""
     if not isinstance(data, Mapping):
         raise SpecError(f"{origin}: a spec is a table, got {type(data).__name__}")
     for table in data:
@@ -422,11 +436,16 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
                 f"{origin}: unknown table [{table}]; a spec has [sweep], [fixed], [grid]"
             )
     sweep = data.get("sweep", {})
-    fixed_in = data.get("fixed", {})
-    grid_in = data.get("grid", {})
-    for table, value in (("sweep", sweep), ("fixed", fixed_in), ("grid", grid_in)):
+    fixed = data.get("fixed", {})
+    grid = data.get("grid", {})
+    for table, value in (("sweep", sweep), ("fixed", fixed), ("grid", grid)):
         if not isinstance(value, Mapping):
             raise SpecError(f"{table}: must be a table, got {type(value).__name__}")
+    return sweep, fixed, grid
+
+
+def _sweep_table(sweep: Mapping[str, Any]) -> tuple[list[int], str, str]:
+    """Return the ``[sweep]`` table's seeds, name and description."""
     for key in sweep:
         if key not in _SWEEP_KEYS:
             raise SpecError(f"sweep.{key}: unknown key; [sweep] has {', '.join(_SWEEP_KEYS)}")
@@ -438,36 +457,51 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
     for key, value in (("name", name), ("description", description)):
         if not isinstance(value, str):
             raise SpecError(f"sweep.{key}: must be a string, got {type(value).__name__}")
+    return seeds, name, description
 
-    fixed: dict[str, Any] = {}
-    for key, value in fixed_in.items():
+
+def _fixed_table(fixed: Mapping[str, Any], schema: Schema) -> dict[str, Any]:
+    """Return the ``[fixed]`` parameters, each coerced by its schema parameter."""
+    known = schema.parameters
+    result: dict[str, Any] = {}
+    for key, value in fixed.items():
         if key not in known:
             raise _unknown(key, schema, f"fixed.{key}")
-        fixed[key] = known[key].coerce(value, f"fixed.{key}")
-    grid: dict[str, list[Any]] = {}
-    for key, values in grid_in.items():
-        where = f"grid.{key}"
-        if key not in known:
-            raise _unknown(key, schema, where)
-        if key in fixed:
-            raise SpecError(f"{where}: {key} is both fixed and in the grid; keep one")
-        if not isinstance(values, list):
-            raise SpecError(f"{where}: must be a list of values, got {type(values).__name__}")
-        if not values:
-            raise SpecError(f"{where}: the list of values is empty (the grid would have no runs)")
-        if len(values) > MAX_GRID_VALUES:
-            raise SpecError(
-                f"{where}: {len(values)} values, more than MAX_GRID_VALUES ({MAX_GRID_VALUES})"
-            )
-        coerced = [known[key].coerce(value, f"{where}[{i}]") for i, value in enumerate(values)]
-        seen: set[tuple[type, Any]] = set()
-        for i, value in enumerate(coerced):
-            if (type(value), value) in seen:
-                raise SpecError(f"{where}[{i}]: duplicate value {value!r}")
-            seen.add((type(value), value))
-        grid[key] = coerced
+        result[key] = known[key].coerce(value, f"fixed.{key}")
+    return result
 
-    for key, parameter in known.items():
+
+def _grid_values(key: str, values: Any, schema: Schema, fixed: Mapping[str, Any]) -> list[Any]:
+    """Return the coerced values of the grid parameter ``key``: a list, bounded, no duplicates."""
+    where = f"grid.{key}"
+    if key not in schema.parameters:
+        raise _unknown(key, schema, where)
+    if key in fixed:
+        raise SpecError(f"{where}: {key} is both fixed and in the grid; keep one")
+    if not isinstance(values, list):
+        raise SpecError(f"{where}: must be a list of values, got {type(values).__name__}")
+    if not values:
+        raise SpecError(f"{where}: the list of values is empty (the grid would have no runs)")
+    if len(values) > MAX_GRID_VALUES:
+        raise SpecError(
+            f"{where}: {len(values)} values, more than MAX_GRID_VALUES ({MAX_GRID_VALUES})"
+        )
+    parameter = schema.parameters[key]
+    coerced = [parameter.coerce(value, f"{where}[{i}]") for i, value in enumerate(values)]
+    # by type too: 1 and 1.0 (or True) are equal but different values of a parameter
+    seen: set[tuple[type, Any]] = set()
+    for i, value in enumerate(coerced):
+        if (type(value), value) in seen:
+            raise SpecError(f"{where}[{i}]: duplicate value {value!r}")
+        seen.add((type(value), value))
+    return coerced
+
+
+def _check_complete(
+    schema: Schema, fixed: Mapping[str, Any], grid: Mapping[str, list[Any]], seeds: Sequence[int]
+) -> None:
+    """Refuse a spec missing a required parameter or with more than MAX_RUNS runs."""
+    for key, parameter in schema.parameters.items():
         if parameter.required and key not in fixed and key not in grid:
             raise SpecError(f"fixed.{key}: required parameter missing ({parameter.source})")
     runs = math.prod(len(values) for values in grid.values()) * len(seeds)
@@ -477,17 +511,22 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
             f"grid: {sizes or '1 point'} x {len(seeds)} seeds = {runs} runs, more than MAX_RUNS "
             f"({MAX_RUNS})"
         )
-    spec = SweepSpec(fixed, grid, seeds, name, description, schema.defaults(), schema.resolve)
-    if schema.check is not None:
-        for point in _check_points(grid):
-            merged = {**fixed, **point}
-            try:
-                schema.check(merged)
-            except (TypeError, ValueError) as error:
-                label = ", ".join(f"{k}={v!r}" for k, v in point.items()) or "the fixed parameters"
-                where = "grid point " + label if point else label
-                raise SpecError(f"{where}: {error}") from None
-    return spec
+
+
+def _check_points_with(
+    check: Checker,
+    fixed: Mapping[str, Any],
+    grid: Mapping[str, list[Any]],
+) -> None:
+    """Call the schema's ``check`` on each of :func:`_check_points`; SpecError naming the point."""
+    for point in _check_points(grid):
+        merged = {**fixed, **point}
+        try:
+            check(merged)
+        except (TypeError, ValueError) as error:
+            label = ", ".join(f"{k}={v!r}" for k, v in point.items()) or "the fixed parameters"
+            where = "grid point " + label if point else label
+            raise SpecError(f"{where}: {error}") from None
 
 
 def _check_points(grid: Mapping[str, list[Any]]) -> list[dict[str, Any]]:
