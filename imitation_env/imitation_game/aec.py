@@ -12,7 +12,6 @@ import warnings
 from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium import spaces
 from pettingzoo import AECEnv
 
 from imitation_env.body import Body
@@ -125,19 +124,6 @@ class raw_env(GameReadouts, AECEnv):
         self.game = Game(config)
         self.possible_agents = list(self.game.agents)
         self._human: dict[str, Any] = {}
-
-    @classmethod
-    def from_config(cls, config: GameConfig, render_mode: str | None = None) -> raw_env:
-        """Return the AEC environment of ``config`` (not order-enforced; see :func:`env`)."""
-        if not isinstance(config, GameConfig):
-            raise TypeError(f"config must be a GameConfig, got {type(config).__name__}")
-        return cls(render_mode=render_mode, **config.as_kwargs())
-
-    def observation_space(self, agent: str) -> spaces.Dict | spaces.Box:
-        return self.game.observation_space
-
-    def action_space(self, agent: str) -> spaces.Box:
-        return self.game.action_space
 
     def body(self, agent: str) -> Body:
         """Return ``agent``'s body (arm, camera, noise, own stream); valid until the next reset."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from gymnasium import spaces
@@ -457,10 +457,30 @@ class Game:
         )
 
 
+_Environment = TypeVar("_Environment", bound="GameReadouts")
+
+
 class GameReadouts:
     """Read-only views of the game, shared by the AEC and the parallel environment."""
 
     game: Game
+
+    @classmethod
+    def from_config(
+        cls: type[_Environment], config: GameConfig, render_mode: str | None = None
+    ) -> _Environment:
+        """Return the environment of ``config`` (an instance of the class it is called on)."""
+        if not isinstance(config, GameConfig):
+            raise TypeError(f"config must be a GameConfig, got {type(config).__name__}")
+        return cls(render_mode=render_mode, **config.as_kwargs())  # type: ignore[call-arg]
+
+    def observation_space(self, agent: str) -> spaces.Dict | spaces.Box:
+        """Every agent's observation space (one for all: agents differ only in their bodies)."""
+        return self.game.observation_space
+
+    def action_space(self, agent: str) -> spaces.Box:
+        """Every agent's action space (metres, or normalized, as ``action_type`` says)."""
+        return self.game.action_space
 
     @property
     def arm(self) -> Arm:

@@ -11,7 +11,6 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
-from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from imitation_env.body import Body
@@ -43,19 +42,6 @@ class parallel_env(GameReadouts, ParallelEnv):
         self.render_mode = render_mode
         self.possible_agents = list(self.game.agents)
         self.agents: list[str] = []
-
-    @classmethod
-    def from_config(cls, config: GameConfig, render_mode: str | None = None) -> parallel_env:
-        """Return the parallel environment of ``config``."""
-        if not isinstance(config, GameConfig):
-            raise TypeError(f"config must be a GameConfig, got {type(config).__name__}")
-        return cls(render_mode=render_mode, **config.as_kwargs())
-
-    def observation_space(self, agent: str) -> spaces.Dict | spaces.Box:
-        return self.game.observation_space
-
-    def action_space(self, agent: str) -> spaces.Box:
-        return self.game.action_space
 
     def body(self, agent: str) -> Body:
         """Return ``agent``'s body (arm, camera, noise, own stream); valid until the next reset."""
