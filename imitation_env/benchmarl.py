@@ -20,8 +20,7 @@ batched env of ``batch_size=[num_envs]`` instead,
 :class:`imitation_env.torchrl.ImitationGameTorchRLEnv` over ``vector_env(num_envs, **config)``
 (the same keys, plus the acting mask ``("agent", "active")``; its specs are handed to BenchMARL
 unbatched), which BenchMARL steps as it steps VMAS's batched envs, with no ``SerialEnv`` or
-``ParallelEnv`` of per-copy envs; it needs a setting the vector env has (not yet
-``reward="discrimination"``, the default config's: a ``ValueError`` when the task is made). The env's
+``ParallelEnv`` of per-copy envs (the vector env checks the config when the task is made). The env's
 settings check the config when the task is made (not later, inside an experiment's workers): an unknown
 name raises its ``TypeError`` listing the valid ones, a bad value its own error naming the
 argument.

@@ -48,8 +48,9 @@ the copy is reset inside the step (the vector env's same-step reset), ``dones[i]
 returned observation is the new episode's first, and ``infos[i]`` holds ``"terminal_observation"``
 (the last observation of the seat that acted at that step) and ``"TimeLimit.truncated": True``, as
 SB3's own vector envs give them. ``infos[i]`` also holds the game-end infos of a game that ended at
-the step (``"game"``, ``"initiator"``, ``"imitator"``, ``"success"``, ``"distance"``, and
-``"intent"`` with intents), from ``final_info`` when the episode ended with it; ``"seat"``: the
+the step (``"game"``, ``"initiator"``, ``"imitator"``, ``"success"``, ``"distance"``, with intents
+``"intent"``, with ``reward="discrimination"`` ``"ground_truth"`` and ``"bits"``: the vector env's
+keys, :data:`GAME_INFO_KEYS`), from ``final_info`` when the episode ended with it; ``"seat"``: the
 index of the seat that acted.
 
 ``seed(s)`` seeds copy ``i`` with ``s + i`` at the next ``reset()`` (SB3's rule, which is also the
@@ -84,7 +85,16 @@ from imitation_env import imitation_game_v0
 
 __all__ = ["GAME_INFO_KEYS", "ActingSeatsVecEnv"]
 
-GAME_INFO_KEYS = ("game", "initiator", "imitator", "success", "distance", "intent")
+GAME_INFO_KEYS = (
+    "game",
+    "initiator",
+    "imitator",
+    "success",
+    "distance",
+    "intent",
+    "ground_truth",
+    "bits",
+)
 """The game-end infos an SB3 env's ``infos[i]`` holds at the step that ended a game."""
 
 

@@ -196,11 +196,12 @@ def test_the_vectorised_task_builds_one_batched_env_and_gives_one_copys_specs() 
     assert not TASK.get_task(config=VECTOR).vectorised
 
 
-def test_the_vectorised_task_refuses_what_the_vector_env_lacks() -> None:
-    with pytest.raises(ValueError, match=r"vectorised.*discrimination"):
-        TASK.get_task(config={**VECTOR, "reward": "discrimination", "vectorised": True})
+def test_the_vectorised_task_checks_its_flag_and_takes_the_default_config() -> None:
     with pytest.raises(TypeError, match="vectorised"):
         TASK.get_task(config={**VECTOR, "vectorised": "yes"})
+    task = TASK.get_task(config={**VECTOR, "reward": "discrimination", "vectorised": True})
+    env = task.get_env_fun(2, True, 0, "cpu")()
+    assert env.rollout(4)["next", "agent", "reward"].shape == (2, 4, 2, 1)
 
 
 @pytest.mark.slow
