@@ -1,25 +1,25 @@
 """Training throughput: SB3 shared-parameter PPO on the acting seats against the SuperSuit path.
 
-An *acting transition* is one step of one seat that acts (one phase of one game). Contenders, all
-2 agents with feedback, T = ``num_samples`` = 10, ``intents=8``, ``num_games=50``:
+An *acting transition* is one step of one seat that acts (one phase of one game). Contenders, the
+training game of ``baselines.rl.marl`` for ``MarlConfig(library="sb3", agents=2, intents=8,
+num_samples=10, similarity=1.0, games_per_episode=50)``: 2 agents with feedback, T = 10,
+``intents=8``, ``num_games=50``, ``reward="discrimination"`` with the similarity shaping at
+weight 1.0 (not annealed):
 
 * ``train_sb3``: the model :func:`baselines.rl.marl.sb3_model` builds for
   ``baselines.rl.marl.train_sb3`` (SuperSuit's vector env over 4 copies of the training game,
-  ``FlatSeatsParallel`` over ``parallel_env(reward="discrimination", similarity=1.0)``: 8 SB3 envs,
-  one per seat, ``n_steps=256``); every parallel step is 2 SB3 transitions of which exactly 1 acts,
-  so its acting transitions are its ``num_timesteps / 2``;
-* ``supersuit (similarity)``: the same construction (SuperSuit, 4 copies, 8 SB3 envs,
-  ``n_steps=256``) over ``parallel_env(obs_type="flat", action_type="normalized",
-  reward="similarity")``, the reward the vector env has: the like-for-like baseline;
-* ``ActingSeatsVecEnv (similarity)``: :class:`imitation_env.sb3.ActingSeatsVecEnv` over
-  ``vector_env(num_envs=64, reward="similarity")``, ``n_steps=32``; each SB3 transition acts.
+  ``FlatSeatsParallel`` over ``parallel_env``: 8 SB3 envs, one per seat, ``n_steps=256``); every
+  parallel step is 2 SB3 transitions of which exactly 1 acts, so its acting transitions are its
+  ``num_timesteps / 2``;
+* ``ActingSeatsVecEnv``: :class:`imitation_env.sb3.ActingSeatsVecEnv` over
+  ``vector_env(num_envs=64)`` of the same settings, ``n_steps=32``; each SB3 transition acts.
 
-``reward="discrimination"`` is not in the vector env yet, hence the second row. Every model has
-:func:`~baselines.rl.marl.sb3_model`'s PPO hyperparameters (``MarlConfig``'s defaults):
-``gamma=0.9``, ``gae_lambda=0.9``, ``batch_size=256``, ``n_epochs=8``, ``learning_rate=1e-3``,
-``clip_range=0.2``, ``ent_coef=1e-3``, ``log_std_init=log 0.3``, ``net_arch=[128, 128]``, CPU, and
-the same 2,048 SB3 transitions per rollout (8 x 256, 64 x 32), so each SB3 transition gets the same
-gradient work; the SuperSuit rows spend half of theirs on idle seats. torch runs on one thread.
+Both models have :func:`~baselines.rl.marl.sb3_model`'s PPO hyperparameters (``MarlConfig``'s
+defaults): ``gamma=0.9``, ``gae_lambda=0.9``, ``batch_size=256``, ``n_epochs=8``,
+``learning_rate=1e-3``, ``clip_range=0.2``, ``ent_coef=1e-3``, ``log_std_init=log 0.3``,
+``net_arch=[128, 128]``, CPU, seed 0, and the same 2,048 SB3 transitions per rollout (8 x 256,
+64 x 32), so each SB3 transition gets the same gradient work; ``train_sb3``'s path spends half of
+it on idle seats. torch runs on one thread.
 
 Measured in rounds after a warm-up ``learn`` each: each round calls ``model.learn`` on every
 contender for about ``--transitions`` acting transitions, in an order that rotates from round to
@@ -43,8 +43,7 @@ from typing import Any
 import numpy as np
 from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
 
-from baselines.rl.marl import MarlConfig, sb3_model, seeded_vec_env
-from imitation_env import imitation_game_v0
+from baselines.rl.marl import MarlConfig, sb3_model
 
 N = 64
 COPIES = 4  # train_sb3's default
@@ -54,8 +53,7 @@ CONFIG = MarlConfig(
     library="sb3", agents=2, intents=8, similarity=1.0, games_per_episode=50, num_samples=10
 )
 OLD = "train_sb3 (SuperSuit, discrimination)"
-OLD_SIMILARITY = "SuperSuit over parallel_env (similarity)"
-NEW = f"ActingSeatsVecEnv N={N} (similarity)"
+NEW = f"ActingSeatsVecEnv N={N} (discrimination)"
 
 
 def ppo(venv: Any, n_steps: int) -> Any:
@@ -83,24 +81,14 @@ def ppo(venv: Any, n_steps: int) -> Any:
     )
 
 
-def supersuit_similarity() -> Any:
-    import supersuit as ss
-    from stable_baselines3.common.vec_env import VecMonitor
-
-    game = imitation_game_v0.parallel_env(
-        obs_type="flat", action_type="normalized", reward="similarity", **GAME
-    )
-    vec = ss.pettingzoo_env_to_vec_env_v1(game)
-    vec = ss.concat_vec_envs_v1(vec, COPIES, num_cpus=0, base_class="stable_baselines3")
-    return ppo(VecMonitor(seeded_vec_env(vec)), ROLLOUT // (COPIES * 2))
-
-
 def acting_seats() -> Any:
     from stable_baselines3.common.vec_env import VecMonitor
 
     from imitation_env.sb3 import ActingSeatsVecEnv
 
-    venv = ActingSeatsVecEnv(num_envs=N, reward="similarity", **GAME)
+    venv = ActingSeatsVecEnv(
+        num_envs=N, reward="discrimination", similarity=CONFIG.similarity, **GAME
+    )
     venv.seed(0)
     return ppo(VecMonitor(venv), ROLLOUT // N)
 
@@ -132,7 +120,6 @@ def main() -> None:
     torch.set_num_threads(1)
     makers: dict[str, tuple[Callable[[], Any], float]] = {
         OLD: (lambda: sb3_model(CONFIG, COPIES)[0], 0.5),  # 2 SB3 transitions per acting one
-        OLD_SIMILARITY: (supersuit_similarity, 0.5),
         NEW: (acting_seats, 1.0),
     }
     models = {}
