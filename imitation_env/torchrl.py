@@ -21,8 +21,8 @@ with ``return_state=True`` (one group ``"agent"`` of every agent), batched:
   (``num_games`` games or ``max_cycles`` steps), every agent of a copy together; nothing terminates;
 * ``"state"`` (N, S) float32, each copy's ``parallel_env.state()``;
 * ``("agent", "active")`` (N, A, 1) bool, the acting mask: True for the seat that acts at the next
-  step (exactly one per copy), so that a loss can weight each seat's transition by it (the idle
-  seats' actions change nothing).
+  step (exactly one per copy; none in ``"next"`` at the step that ends its episode), so that a
+  loss can weight each seat's transition by it (the idle seats' actions change nothing).
 
 Resets: TorchRL's protocol, not the vector env's same-step reset. At the step that ends a copy's
 episode, ``("next", ...)`` holds its last observation and state and ``done`` is True; the copy's

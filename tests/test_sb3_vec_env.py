@@ -57,18 +57,23 @@ def test_the_verdict_is_credited_to_the_initiators_judge_transition() -> None:
         assert [s[i] for s in seats[:4]] == [initiator, imitator, initiator, imitator]
 
 
-def test_rewards_are_the_acting_seats_and_every_player_gets_the_same() -> None:
-    kwargs = {**SMALL, "num_agents": 3, "reward": "similarity", "num_games": 3}
+@pytest.mark.parametrize(
+    "setting", [{"reward": "similarity"}, {"reward": "discrimination", "similarity": 1.0}]
+)
+def test_rewards_are_the_acting_seats_and_every_player_gets_the_same(setting) -> None:
+    kwargs = {**SMALL, "num_agents": 3, "num_games": 3, **setting}
     venv = ActingSeatsVecEnv(num_envs=4, **kwargs)
     game = imitation_game_v0.vector_env(4, **kwargs)
     venv.seed(3)
     venv.reset()
     game.reset(seed=3)
     rng = np.random.default_rng(0)
+    keys = set()
     for _ in range(20):
         actions = rng.uniform(-1, 1, (4, 7)).astype(np.float32)
         seats = game.acting_agent
-        _, reward, done, _ = venv.step(actions)
+        _, reward, done, infos = venv.step(actions)
+        keys.update(*infos)
         _, expected, _, truncated, _ = game.step(game.scatter(actions))
         np.testing.assert_array_equal(reward, expected[np.arange(4), seats].astype(np.float32))
         # the step's nonzero rewards go to the game's two players, equally: counted once here
@@ -79,6 +84,7 @@ def test_rewards_are_the_acting_seats_and_every_player_gets_the_same() -> None:
                 assert paid[0] == paid[1]
                 assert np.float32(paid[0]) == reward[i]
         np.testing.assert_array_equal(done, truncated[:, 0])
+    assert ("bits" in keys) == (setting["reward"] == "discrimination")
 
 
 def test_episode_end_gives_the_terminal_observation_of_the_seat_that_acted() -> None:

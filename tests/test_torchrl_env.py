@@ -68,19 +68,6 @@ def test_a_rollout_is_the_vector_envs_with_the_last_observation_and_state_at_don
             td = env.reset(td.set("_reset", torch.ones(2, 1, dtype=torch.bool)))
 
 
-def test_the_final_state_is_the_parallel_envs_last_state() -> None:
-    game = imitation_game_v0.vector_env(1, **SMALL)
-    penv = imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **SMALL)
-    game.reset(seed=3)
-    penv.reset(seed=3)
-    action = np.zeros(7, dtype=np.float32)
-    for _ in range(8):
-        _, _, _, _, infos = game.step(np.tile(action, (1, 2, 1)))
-        penv.step(dict.fromkeys(penv.agents, action))
-    np.testing.assert_array_equal(infos["final_state"][0], penv.state())
-    assert infos["_final_obs"].tolist() == [True]
-
-
 def test_a_partial_reset_of_a_running_copy_is_refused() -> None:
     env = ImitationGameTorchRLEnv(num_envs=2, **SMALL)
     env.reset()

@@ -392,3 +392,19 @@ def test_the_pcg64_kernel_matches_numpy_for_many_seeds_and_lengths() -> None:
         copy = np.random.default_rng(0)
         seeding.set_pcg64_state(copy, words[row])
         assert copy.bit_generator.state == rng.bit_generator.state
+
+
+FINAL = {"num_agents": 2, "num_samples": 10, "num_games": 2}
+
+
+def test_the_final_state_is_the_parallel_envs_last_state() -> None:
+    game = imitation_game_v0.vector_env(1, **FINAL)
+    penv = imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **FINAL)
+    game.reset(seed=3)
+    penv.reset(seed=3)
+    action = np.zeros(7, dtype=np.float32)
+    for _ in range(8):
+        _, _, _, _, infos = game.step(np.tile(action, (1, 2, 1)))
+        penv.step(dict.fromkeys(penv.agents, action))
+    np.testing.assert_array_equal(infos["final_state"][0], penv.state())
+    assert infos["_final_obs"].tolist() == [True]
