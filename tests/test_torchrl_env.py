@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from torchrl.envs.utils import check_env_specs
 from imitation_env import imitation_game_v0
 from imitation_env.torchrl import ImitationGameTorchRLEnv
 
+ROOT = Path(__file__).resolve().parent.parent
 SMALL = {"num_agents": 2, "num_samples": 10, "num_games": 2}
 
 
@@ -106,6 +108,11 @@ def test_without_the_extra_the_import_error_names_it(module: str, missing: str, 
         "    print(error)\n"
     )
     result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+        [sys.executable, "-c", code],
+        cwd=ROOT,  # this checkout's package, whatever directory another test left the process in
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=300,
     )
     assert f'pip install "imitation-env[{extra}]"' in result.stdout
