@@ -19,11 +19,12 @@ number of copy-steps, timed by the thread's CPU time (``time.thread_time``: what
 which other processes on a shared machine do not inflate). Reported per contender: the median and
 the best (the minimum time) over the rounds of the copy-steps per second, and the ratio to the
 baseline of the same settings, taken within each round (median, and min-max over the rounds).
-Then the resident memory before and after a long run at N = 1024 (no growth expected). Run by
-hand::
+Then the resident memory before, during and after a long run at N = 1024 (no growth expected).
+Run by hand::
 
     python benchmarks/bench_vector.py            # every table
     python benchmarks/bench_vector.py --quick    # a few rounds
+    python benchmarks/bench_vector.py --memory   # the memory check alone
 
 Target: the vector env at N = 1024, 2 agents, T = 10 >= 10 x parallel_env's copy-steps per second.
 """
@@ -35,6 +36,7 @@ import resource
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
@@ -134,8 +136,12 @@ def vmas_runner(num_agents: int, num_envs: int) -> Runner | None:
 
 
 def rss_mib() -> float:
-    """The process's peak resident memory so far, MiB (Linux reports KiB)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    """The process's resident memory now, MiB (Linux's /proc/self/statm; else the peak so far)."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+    except (OSError, IndexError, ValueError):
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    return pages * resource.getpagesize() / 2**20
 
 
 def machine() -> None:
@@ -157,12 +163,13 @@ def machine() -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer copy-steps and rounds")
+    parser.add_argument("--memory", action="store_true", help="only the memory check")
     args = parser.parse_args()
     budget, rounds = (2_000, 3) if args.quick else (4_000, 7)
 
     machine()
     no_vmas = False
-    for title, settings in SETTINGS.items():
+    for title, settings in {} if args.memory else SETTINGS.items():
         runners: dict[str, tuple[Runner, int]] = {BASELINE: (parallel_runner(settings), 1)}
         for n in SIZES:
             runners[f"vector_env, N={n}"] = (vector_runner(settings, n), n)
@@ -196,14 +203,18 @@ def main() -> None:
     if no_vmas:
         print("\n(vmas is not installed: no VMAS rows)")
 
-    print("\n## memory: vector_env, N=1024, 2 agents, T=10, num_games=20 (many resets)\n")
-    run = vector_runner({"num_samples": 10, "num_games": 20}, 1024)
-    run(200)
-    before = rss_mib()
+    print("\n## memory: vector_env, N=1024, T=10, num_games=20 (many resets)\n")
     long_steps = 1_000 if args.quick else 5_000
-    run(long_steps)
-    print(f"- peak RSS after warm-up: {before:.0f} MiB; after {long_steps:,} more steps "
-          f"({long_steps * 1024:,} copy-steps): {rss_mib():.0f} MiB")  # fmt: skip
+    for reward in ("verdict", "discrimination"):
+        run = vector_runner({"num_samples": 10, "num_games": 20, "reward": reward}, 1024)
+        run(200)
+        before = rss_mib()
+        run(long_steps // 2)
+        middle = rss_mib()
+        run(long_steps // 2)
+        print(f"- reward={reward!r}: resident {before:.0f} MiB after warm-up, {middle:.0f} MiB "
+              f"after {long_steps // 2:,} more steps, {rss_mib():.0f} MiB after {long_steps:,} "
+              f"({long_steps * 1024:,} copy-steps)")  # fmt: skip
     print_end()
 
 
