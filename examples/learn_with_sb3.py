@@ -58,6 +58,7 @@ class Arguments:
 def main(args: Arguments) -> dict:
     """Train, measure on held-out seeds, write and return the results."""
     torch.manual_seed(args.seed)
+    torch.set_num_threads(1)  # small networks: more threads contend more than they compute
     game = imitation_game_v0.parallel_env(
         obs_type="flat", action_type="normalized", reward="discrimination", num_games=50,
         num_agents=args.num_agents, num_samples=args.num_samples, intents=args.intents,
