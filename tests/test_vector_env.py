@@ -359,7 +359,9 @@ def test_no_memory_growth_over_many_steps(steps: int, num_games: int) -> None:
     vector = imitation_game_v0.vector_env(num_envs=4, num_samples=10, num_games=num_games)
     vector.reset(seed=0)
     actions = np.random.default_rng(0).uniform(-1, 1, (64, 4, 2, 7)).astype(np.float32)
-    for k in range(1000):  # warm up: compiled, caches filled
+    # Warm up past the first automatic reset (an episode is 4 steps a game, the copies in
+    # lockstep): compiled, caches filled, every path a reset takes run once.
+    for k in range(4 * num_games + 1000):
         vector.step(actions[k % 64])
     gc.collect()
     tracemalloc.start()
