@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
 
-from baselines.rl.marl import MarlConfig, sb3_model
+from baselines.rl.marl import MarlConfig, sb3_model, sb3_ppo
 
 N = 64
 COPIES = 4  # train_sb3's default
@@ -58,27 +58,7 @@ NEW = f"ActingSeatsVecEnv N={N} (discrimination)"
 
 def ppo(venv: Any, n_steps: int) -> Any:
     """PPO with :func:`baselines.rl.marl.sb3_model`'s hyperparameters over ``venv``."""
-    from stable_baselines3 import PPO
-
-    return PPO(
-        "MlpPolicy",
-        venv,
-        gamma=CONFIG.gamma,
-        gae_lambda=CONFIG.lmbda,
-        n_steps=n_steps,
-        batch_size=256,
-        n_epochs=CONFIG.epochs,
-        learning_rate=CONFIG.learning_rate,
-        clip_range=CONFIG.clip,
-        ent_coef=CONFIG.entropy,
-        policy_kwargs={
-            "log_std_init": float(np.log(CONFIG.initial_scale)),
-            "net_arch": [CONFIG.cells] * 2,
-        },
-        seed=0,
-        device="cpu",
-        verbose=0,
-    )
+    return sb3_ppo(CONFIG, venv, n_steps)
 
 
 def acting_seats() -> Any:

@@ -78,6 +78,7 @@ __all__ = [
     "save",
     "sb3_model",
     "sb3_population",
+    "sb3_ppo",
     "scalar",
     "seeded_vec_env",
     "spec_sizes",
@@ -638,28 +639,20 @@ def seeded_vec_env(venv: Any) -> Any:
     return Seeded(venv)
 
 
-def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
-    """Return ``(model, residual)``: the untrained SB3 PPO model that :func:`train_sb3` trains.
+def sb3_ppo(config: MarlConfig, venv: Any, n_steps: int = 256) -> Any:
+    """Return an untrained SB3 ``PPO`` with ``config``'s hyperparameters over the vector env ``venv``.
 
-    One shared ``MlpPolicy`` over ``copies`` SuperSuit copies of the training game, seeded by
-    ``config.seed``; with ``config.intent_init`` it is first fitted by :func:`fit_intents`, whose
-    residual (normalised units) is returned, else ``None``.
+    One shared ``MlpPolicy`` (two hidden layers of ``config.cells``), ``n_steps`` steps of every
+    env of ``venv`` per rollout, minibatches of 256, seeded by ``config.seed``, on the CPU.
     """
-    import supersuit as ss
-    import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecMonitor
 
-    torch.manual_seed(config.seed)
-    vec = ss.pettingzoo_env_to_vec_env_v1(parallel_game(config, copies))
-    vec = ss.concat_vec_envs_v1(vec, copies, num_cpus=0, base_class="stable_baselines3")
-    vec = VecMonitor(seeded_vec_env(vec))
-    model = PPO(
+    return PPO(
         "MlpPolicy",
-        vec,
+        venv,
         gamma=config.gamma,
         gae_lambda=config.lmbda,
-        n_steps=256,
+        n_steps=n_steps,
         batch_size=256,
         n_epochs=config.epochs,
         learning_rate=config.learning_rate,
@@ -674,6 +667,24 @@ def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
         tensorboard_log=config.log_dir,
         verbose=0,
     )
+
+
+def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
+    """Return ``(model, residual)``: the untrained SB3 PPO model that :func:`train_sb3` trains.
+
+    One shared ``MlpPolicy`` over ``copies`` SuperSuit copies of the training game, seeded by
+    ``config.seed``; with ``config.intent_init`` it is first fitted by :func:`fit_intents`, whose
+    residual (normalised units) is returned, else ``None``.
+    """
+    import supersuit as ss
+    import torch
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    torch.manual_seed(config.seed)
+    vec = ss.pettingzoo_env_to_vec_env_v1(parallel_game(config, copies))
+    vec = ss.concat_vec_envs_v1(vec, copies, num_cpus=0, base_class="stable_baselines3")
+    vec = VecMonitor(seeded_vec_env(vec))
+    model = sb3_ppo(config, vec)
     if not config.intent_init:
         return model, None
     policy = model.policy
