@@ -11,6 +11,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -142,33 +143,41 @@ def test_without_the_marl_extra_the_import_error_names_it() -> None:
     assert 'pip install "imitation-env[marl]"' in result.stdout
 
 
-@pytest.mark.slow
-def test_a_tiny_mappo_experiment_runs(tmp_path: Path) -> None:
+def tiny_mappo(tmp_path: Path, task: Any, frames: int, evaluation_episodes: int, **more: Any):
+    """A BenchMARL MAPPO experiment of ``frames`` frames in two batches, evaluated once, on CPU."""
     from benchmarl.algorithms import MappoConfig
     from benchmarl.experiment import Experiment, ExperimentConfig
     from benchmarl.models.mlp import MlpConfig
 
     config = ExperimentConfig.get_from_yaml()
-    config.max_n_frames = 200
-    config.on_policy_collected_frames_per_batch = 100
+    config.max_n_frames = frames
+    config.on_policy_collected_frames_per_batch = frames // 2
     config.on_policy_n_minibatch_iters = 1
-    config.on_policy_minibatch_size = 50
+    config.on_policy_minibatch_size = frames // 4
     config.evaluation = True
-    config.evaluation_interval = 100
-    config.evaluation_episodes = 1
+    config.evaluation_interval = frames // 2
+    config.evaluation_episodes = evaluation_episodes
+    for name, value in more.items():
+        setattr(config, name, value)
     config.loggers = []
     config.checkpoint_at_end = False
     config.create_json = False
     config.save_folder = str(tmp_path)
     config.sampling_device = config.train_device = "cpu"
-    experiment = Experiment(
-        task=TASK.get_task(config={"num_agents": 2, "num_games": 5, "num_samples": 10}),
+    return Experiment(
+        task=task,
         algorithm_config=MappoConfig.get_from_yaml(),
         model_config=MlpConfig.get_from_yaml(),
         critic_model_config=MlpConfig.get_from_yaml(),
         seed=0,
         config=config,
     )
+
+
+@pytest.mark.slow
+def test_a_tiny_mappo_experiment_runs(tmp_path: Path) -> None:
+    task = TASK.get_task(config={"num_agents": 2, "num_games": 5, "num_samples": 10})
+    experiment = tiny_mappo(tmp_path, task, 200, evaluation_episodes=1)
     experiment.run()
     assert experiment.total_frames == 200
     assert experiment.max_steps == 20
@@ -206,31 +215,9 @@ def test_the_vectorised_task_checks_its_flag_and_takes_the_default_config() -> N
 
 @pytest.mark.slow
 def test_a_tiny_mappo_experiment_runs_on_the_vectorised_task(tmp_path: Path) -> None:
-    from benchmarl.algorithms import MappoConfig
-    from benchmarl.experiment import Experiment, ExperimentConfig
-    from benchmarl.models.mlp import MlpConfig
-
-    config = ExperimentConfig.get_from_yaml()
-    config.max_n_frames = 400
-    config.on_policy_collected_frames_per_batch = 200
-    config.on_policy_n_envs_per_worker = 10
-    config.on_policy_n_minibatch_iters = 1
-    config.on_policy_minibatch_size = 100
-    config.evaluation = True
-    config.evaluation_interval = 200
-    config.evaluation_episodes = 2
-    config.loggers = []
-    config.checkpoint_at_end = False
-    config.create_json = False
-    config.save_folder = str(tmp_path)
-    config.sampling_device = config.train_device = "cpu"
-    experiment = Experiment(
-        task=TASK.get_task(config={**VECTOR, "vectorised": True}),
-        algorithm_config=MappoConfig.get_from_yaml(),
-        model_config=MlpConfig.get_from_yaml(),
-        critic_model_config=MlpConfig.get_from_yaml(),
-        seed=0,
-        config=config,
+    task = TASK.get_task(config={**VECTOR, "vectorised": True})
+    experiment = tiny_mappo(
+        tmp_path, task, 400, evaluation_episodes=2, on_policy_n_envs_per_worker=10
     )
     assert experiment.test_env.batch_size == torch.Size([2])
     experiment.run()
