@@ -99,6 +99,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numba
 import numpy as np
@@ -115,14 +116,17 @@ __all__ = [
     "OBSERVATION_BOUND",
     "TABLE_RADIUS",
     "Camera",
+    "Layout",
     "Placement",
     "placements",
     "to_camera_into",
     "to_world_into",
 ]
 
-LAYOUTS: tuple[str, ...] = ("shared", "facing")
+Layout = Literal["shared", "facing"]
 """Where the agents' arms and heads stand (module docstring, "Layouts")."""
+LAYOUTS: tuple[str, ...] = get_args(Layout)
+"""The :data:`Layout` names, in order."""
 TABLE_RADIUS = 0.3
 """``"facing"``: every base stands this far (m) from the table centre, facing it."""
 HEAD_HEIGHT = 1.0

@@ -304,12 +304,18 @@ def test_bad_head_axes_are_refused() -> None:
 def test_the_papers_agents_play_under_the_new_options(
     learner: str, calibrated: bool, feedback: bool, layout: str, mode: str
 ) -> None:
-    parameters = GameParameters(noise_mode=mode)  # type: ignore[arg-type]
+    parameters = GameParameters(noise_mode=mode, layout=layout)  # type: ignore[arg-type]
     policies = {f"agent_{i}": make_learner(learner, parameters) for i in range(2)}
     result = rollout(
-        policies, 0, 300, layout=layout, calibrated=calibrated, feedback=feedback,
-        **parameters.env_kwargs(),
-    )  # fmt: skip
+        policies, 0, 300, calibrated=calibrated, feedback=feedback, **parameters.env_kwargs()
+    )
     assert result["games"] == 300
     assert 0.0 <= result["success_ratio"] <= 1.0
     assert all(count >= 1 for count in result["categories"].values())
+
+
+def test_game_parameters_carry_the_layout_to_the_environment_and_refuse_an_unknown_one() -> None:
+    assert GameParameters().env_kwargs()["layout"] == "shared"
+    assert GameParameters(layout="facing").env_kwargs()["layout"] == "facing"
+    with pytest.raises(ValueError, match=r"GameParameters\.layout"):
+        GameParameters(layout="round")  # type: ignore[arg-type]

@@ -122,6 +122,7 @@ def test_schema_is_introspected_from_the_environment_and_parameters():
     assert known["num_agents"].kind is int
     assert known["feedback"].kind is bool
     assert set(known["selection"].choices) == {"random", "least_successful", "most_successful"}
+    assert set(known["layout"].choices) == {"shared", "facing"}
 
 
 def test_name_value_assignments_are_read_as_toml_and_checked():

@@ -10,7 +10,8 @@ measures an experiment (:mod:`baselines.reproduction.experiments`) and both cate
 this one object, so a sensitivity sweep changes one field with :func:`dataclasses.replace` and nothing else.
 
 Fields the environment reads: ``noise`` (execution and observation noise level, a fraction),
-``noise_mode`` (see :mod:`imitation_env.noise`), ``num_samples`` (T). Fields the learners read:
+``noise_mode`` (see :mod:`imitation_env.noise`), ``num_samples`` (T), ``layout`` (see
+:mod:`imitation_env.vision`). Fields the learners read:
 ``shift_rate``, ``high_success``, ``removal_uses``, ``removal_success``, ``random_add_probability``.
 """
 
@@ -21,6 +22,7 @@ from typing import Any, get_args
 
 from imitation_env import checks
 from imitation_env.noise import NoiseMode
+from imitation_env.vision import LAYOUTS, Layout
 
 __all__ = ["GameParameters"]
 
@@ -36,6 +38,9 @@ class GameParameters:
       the distance from the stereo head's optical centre along the viewing ray (see
       :mod:`imitation_env.noise`); chosen by its meaning, not by its results. ``"range"`` and
       ``"relative"`` are kept for comparison.
+    * ``layout = "shared"``: every arm and stereo head at one place, so that an agent sees its
+      partner's arm as it sees its own (the paper's set-up as simulated); ``"facing"`` stands the
+      robots around a table, each head above its own base (an option, not the paper's).
     * ``num_samples = 50``: T, points per observed trajectory (the environment's default).
     * ``shift_rate = 0.2``: the fraction of the way a shifted category moves towards its target
       (observation prototype and action alike); the paper gives no value.
@@ -52,6 +57,7 @@ class GameParameters:
 
     noise: float = 0.05
     noise_mode: NoiseMode = "physical"
+    layout: Layout = "shared"
     num_samples: int = 50
     shift_rate: float = 0.2
     high_success: float = 0.5
@@ -62,6 +68,7 @@ class GameParameters:
     def __post_init__(self) -> None:
         checks.number("GameParameters.noise", self.noise, 0.0)
         checks.choice("GameParameters.noise_mode", self.noise_mode, _NOISE_MODES)
+        checks.choice("GameParameters.layout", self.layout, LAYOUTS)
         for name, low in (("num_samples", 2), ("removal_uses", 1)):
             # A plain int, so that asdict() and the JSON records never hold a numpy integer.
             value = checks.integer(f"GameParameters.{name}", getattr(self, name), low)
@@ -71,12 +78,13 @@ class GameParameters:
             checks.number(f"GameParameters.{name}", getattr(self, name), 0.0, 1.0)
 
     def env_kwargs(self) -> dict[str, Any]:
-        """Return the environment arguments these parameters set (noise levels, mode, T)."""
+        """Return the environment arguments these parameters set (noise levels, mode, layout, T)."""
         return {
             "num_samples": self.num_samples,
             "execution_noise": float(self.noise),
             "observation_noise": float(self.noise),
             "noise_mode": self.noise_mode,
+            "layout": self.layout,
         }
 
     def as_dict(self) -> dict[str, Any]:

@@ -84,8 +84,6 @@ ENV_NOT_SWEPT = {
     "do not read",
     "similarity_end": "anneals the similarity shaping (for MARL learners)",
     "similarity_horizon": "anneals the similarity shaping (for MARL learners)",
-    "layout": "run_once plays the paper's set-up, every arm and head at one place (the posed "
-    "layouts are environment options, not yet GameParameters)",
 }
 """Environment arguments a sweep of run_once cannot set, and why."""
 

@@ -19,6 +19,7 @@ from imitation_env.imitation_game.config import GameConfig
 from imitation_env.imitation_game.core import Game, GameReadouts
 from imitation_env.imitation_game.order import OrderEnforcing
 from imitation_env.noise import NoiseMode
+from imitation_env.vision import Layout
 
 __all__ = ["METADATA", "env", "raw_env"]
 
@@ -98,7 +99,7 @@ class raw_env(GameReadouts, AECEnv):
         similarity: float = 0.0,
         similarity_end: float | None = None,
         similarity_horizon: int = 1,
-        layout: str = "shared",
+        layout: Layout = "shared",
     ) -> None:
         # render_mode first: its error must not hide behind a combination of the settings'
         render_mode = checked_render_mode(render_mode)

@@ -15,7 +15,7 @@ from typing import Any, get_args
 from imitation_env import checks
 from imitation_env.flat import FRAMES
 from imitation_env.noise import NoiseMode
-from imitation_env.vision import LAYOUTS
+from imitation_env.vision import LAYOUTS, Layout
 
 __all__ = [
     "ACTION_TYPES",
@@ -105,7 +105,7 @@ class GameConfig:
     similarity_horizon: int = 1
     """The steps (>= 1) over which the weight moves from ``similarity`` to ``similarity_end``,
     counted over the environment's life (every reset), not per episode."""
-    layout: str = "shared"
+    layout: Layout = "shared"
     """Where the arms and heads stand (:mod:`imitation_env.vision`): ``"shared"``, every base and
     head at the same place; ``"facing"``, the robots around a table, each head above its own base."""
 
