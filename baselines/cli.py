@@ -23,7 +23,7 @@ Exit status: 0, 1 when runs failed (run again to retry them) or another process 
 ``imitation-game sweep`` and ``sweep-report``::
 
     imitation-game sweep SPEC.toml --out DIR [--backend local|ray] [--jobs N] [--address ADDR]
-    imitation-game sweep --set experiment=fig2 --set games=3000 --grid noise=0,0.1,0.2 --seeds 10 --out DIR
+    imitation-game sweep --set experiment=fig2 --set num_games=3000 --grid shift_rate=0.1,0.2 --seeds 10 --out DIR
     imitation-game sweep SPEC.toml --out DIR --dry-run        # validate, count the runs, play nothing
     imitation-game sweep-report DIR [--x PARAM --hue PARAM --metric METRIC] [--out REPORT_DIR]
 
@@ -103,6 +103,7 @@ from baselines.sweep.spec import (
     parse_assignments,
     record_key,
     spec_from_flags,
+    upgrade,
 )
 from baselines.sweep.store import RowSchema, RunStore
 
@@ -240,13 +241,17 @@ def _load(kind: str, path: Path, args: argparse.Namespace) -> tuple[Any, dict[st
             population, config = load_population(path)
         except Exception as error:
             raise BadInput(f"{path}: not a marl checkpoint ({_one_line(error)})") from None
-        known = {"num_agents": config.agents, "intents": config.intents}
+        known = {"num_agents": config.num_agents, "intents": config.intents}
         for option, name in (("--agents", "num_agents"), ("--intents", "intents")):
             given = getattr(args, option[2:])
             if given is not None and given != known[name]:
                 raise BadInput(f"{option} {given}: the checkpoint's population has {known[name]}")
         # its policies encode their intents (and identities) themselves
-        settings = {"num_agents": config.agents, "intents": 0, "num_samples": config.num_samples}
+        settings = {
+            "num_agents": config.num_agents,
+            "intents": 0,
+            "num_samples": config.num_samples,
+        }
         return population, {**settings, "training_seeds": [config.seed]}
     agents = 2 if args.agents is None else args.agents
     intents = 0 if args.intents is None else args.intents
@@ -266,7 +271,7 @@ def _load(kind: str, path: Path, args: argparse.Namespace) -> tuple[Any, dict[st
             ) from None
         config = MarlConfig(
             library="sb3",
-            agents=agents,
+            num_agents=agents,
             intents=intents,
             identity=args.identity,
             num_samples=settings.get("num_samples", 50),
@@ -442,7 +447,12 @@ class _Runs:
 
     def key(self) -> Any:
         """Return the key function its records are checked with on read."""
-        return functools.partial(record_key, defaults=self.schema().defaults())
+        schema = self.schema()
+        return functools.partial(record_key, defaults=schema.defaults(), renamed=schema.renamed)
+
+    def upgrade(self) -> Any:
+        """Return the function that reads its records' parameters under today's names."""
+        return functools.partial(upgrade, renamed=self.schema().renamed)
 
 
 def _runs(kind: str) -> _Runs:
@@ -535,7 +545,7 @@ def report_command(args: argparse.Namespace) -> int:
     runs = _runs(_directory_kind(directory))
     report, written = write_report(
         directory, out=out, x=args.x, hue=args.hue, metric=args.metric, rows=runs.rows,
-        key=runs.key(), main=runs.main, default_metrics=runs.metrics,
+        key=runs.key(), main=runs.main, default_metrics=runs.metrics, upgrade=runs.upgrade(),
     )  # fmt: skip
     print(written[1].read_text().rstrip())  # summary.md
     if len(report.versions) > 1:

@@ -1,8 +1,8 @@
 """Training throughput: SB3 shared-parameter PPO on the acting seats against the SuperSuit path.
 
 An *acting transition* is one step of one seat that acts (one phase of one game). Contenders, the
-training game of ``baselines.rl.marl`` for ``MarlConfig(library="sb3", agents=2, intents=8,
-num_samples=10, similarity=1.0, games_per_episode=50)``: 2 agents with feedback, T = 10,
+training game of ``baselines.rl.marl`` for ``MarlConfig(library="sb3", num_agents=2, intents=8,
+num_samples=10, similarity=1.0, num_games=50)``: 2 agents with feedback, T = 10,
 ``intents=8``, ``num_games=50``, ``reward="discrimination"`` with the similarity shaping at
 weight 1.0 (not annealed):
 
@@ -50,7 +50,7 @@ COPIES = 4  # train_sb3's default
 ROLLOUT = 2_048  # SB3 transitions per rollout, every contender
 GAME = {"num_agents": 2, "num_games": 50, "num_samples": 10, "intents": 8}
 CONFIG = MarlConfig(
-    library="sb3", agents=2, intents=8, similarity=1.0, games_per_episode=50, num_samples=10
+    library="sb3", num_agents=2, intents=8, similarity=1.0, num_games=50, num_samples=10
 )
 OLD = "train_sb3 (SuperSuit, discrimination)"
 NEW = f"ActingSeatsVecEnv N={N} (discrimination)"

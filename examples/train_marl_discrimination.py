@@ -97,7 +97,7 @@ def main() -> None:
     for seed in args.train_seeds:
         config = MarlConfig(
             library=args.library,
-            agents=args.agents,
+            num_agents=args.agents,
             critic=args.critic,
             shared=args.params == "shared",
             intents=args.intents,

@@ -103,7 +103,7 @@ def test_the_command_prints_both_tables_of_a_sweep(tmp_path, capsys) -> None:
     from baselines.cli import main as cli
 
     out = tmp_path / "sweep"
-    argv = ["sweep", "--set", "experiment=fig2", "--set", "games=300", "--seeds", "2",
+    argv = ["sweep", "--set", "experiment=fig2", "--set", "num_games=300", "--seeds", "2",
             "--grid", "num_agents=2,3", "--out", str(out), "--jobs", "1", "--no-progress"]  # fmt: skip
     assert cli(argv) == 0
     capsys.readouterr()

@@ -81,7 +81,7 @@ def test_run_once_refuses_bad_arguments():
 def test_configs_take_numpy_integers_as_plain_ints_and_refuse_bools():
     # The integer rule of imitation_env.checks: numpy integers count, bools do not; what is stored
     # is a plain int, so that asdict() of a config stays JSON.
-    experiment = Experiment("x", np.int64(3), True, True, "initiator", games=np.int32(100))
+    experiment = Experiment("x", np.int64(3), True, True, "initiator", num_games=np.int32(100))
     parameters = GameParameters(num_samples=np.int64(20), removal_uses=np.uint8(3))
     json.dumps([asdict(experiment), asdict(parameters)])
     assert type(experiment.num_agents) is int

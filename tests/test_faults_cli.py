@@ -13,7 +13,7 @@ import pytest
 from baselines import cli
 from baselines.sweep import store
 
-SWEEP = ["--seeds", "1", "--set", "experiment=fig2", "--set", "games=100", "--no-progress"]
+SWEEP = ["--seeds", "1", "--set", "experiment=fig2", "--set", "num_games=100", "--no-progress"]
 
 
 def run_cli(argv, capsys) -> tuple[int, list[str]]:

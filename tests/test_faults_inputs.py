@@ -89,6 +89,15 @@ def sweep(tmp_path) -> Path:
     return directory
 
 
+def test_records_stored_under_earlier_names_stay_valid_and_report_under_todays(sweep, capsys):
+    # the fixture's records name "noise", as sweeps stored before it became the two levels
+    status = cli.main(["sweep-report", str(sweep), "--x", "execution_noise"])
+    printed = capsys.readouterr()
+    assert status == 0, printed.err
+    assert "| execution_noise | runs |" in printed.out
+    assert "invalid" not in printed.err
+
+
 def test_report_replaces_a_planted_symlink_and_leaves_its_target(sweep, capsys):
     victim = sweep.parent / "victim.txt"
     victim.write_text("precious")
@@ -270,7 +279,7 @@ def test_a_huge_seed_range_from_flags_is_refused(tmp_path, capsys):
 
 def test_a_grid_larger_than_max_runs_is_refused_before_it_is_expanded(tmp_path, capsys):
     values = ",".join(str(v) for v in range(1000))
-    argv = ["sweep", "--seeds", "10", "--set", "experiment=fig2", "--grid", f"games={values}"]
+    argv = ["sweep", "--seeds", "10", "--set", "experiment=fig2", "--grid", f"num_games={values}"]
     argv += ["--grid", f"num_agents={','.join(str(v) for v in range(2, 202))}"]
     refused([*argv, "--dry-run", "--out", tmp_path / "out"], capsys, "MAX_RUNS")
 

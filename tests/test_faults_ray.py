@@ -31,8 +31,8 @@ ray = pytest.importorskip("ray")
 
 ROOT = Path(__file__).resolve().parents[1]
 FLAGS = [
-    "--seeds", "4", "--set", "experiment=fig2", "--set", "games=600", "--set", "num_samples=10",
-    "--grid", "noise=0.0,0.1", "--name", "cluster", "--no-progress",
+    "--seeds", "4", "--set", "experiment=fig2", "--set", "num_games=600", "--set", "num_samples=10",
+    "--grid", "execution_noise=0.0,0.1", "--name", "cluster", "--no-progress",
 ]  # fmt: skip
 TOTAL = 8
 
@@ -99,7 +99,7 @@ def test_an_address_that_accepts_but_is_no_cluster_times_out_in_one_error_line(t
 @pytest.mark.slow
 def test_without_an_address_a_stale_cluster_is_ignored_and_a_local_ray_starts(tmp_path):
     """A crashed ``ray start`` leaves its address behind (RAY_ADDRESS here): it must not be used."""
-    flags = ["--seeds", "1", "--set", "experiment=fig2", "--set", "games=100", "--no-progress"]
+    flags = ["--seeds", "1", "--set", "experiment=fig2", "--set", "num_games=100", "--no-progress"]
     env = {**environment(), "RAY_ADDRESS": f"127.0.0.1:{closed_port()}"}
     done = subprocess.run(
         [sys.executable, "-m", "baselines.cli", "sweep", "--out", str(tmp_path), "--backend",

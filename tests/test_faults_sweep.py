@@ -31,8 +31,8 @@ from baselines.sweep import store
 
 ROOT = Path(__file__).resolve().parents[1]
 FLAGS = [
-    "--seeds", "3", "--set", "experiment=fig2", "--set", "games=100", "--set", "num_samples=10",
-    "--grid", "noise=0.0,0.1", "--name", "faults",
+    "--seeds", "3", "--set", "experiment=fig2", "--set", "num_games=100", "--set", "num_samples=10",
+    "--grid", "execution_noise=0.0,0.1", "--name", "faults",
 ]  # fmt: skip
 TOTAL = 6
 RANDOM = random.Random(int(os.environ.get("FAULT_SEED", "0")))

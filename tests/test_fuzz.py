@@ -650,7 +650,7 @@ TOKENS = [
     "reproduce", "sweep", "sweep-report", "--out", "OUT", "FILE", "", "/proc/none/x", "SPEC",
     "BADSPEC", "DIR", "--seeds", "2", "0-3", "x", "-1", "1,1", "--set", "experiment=fig2",
     "games=100", "num_agents=100000", "num_samples=1", "noise=abc", "noise_mode=loud", "colour=red",
-    "feedback=maybe", "--grid", "noise=0,0.1", "noise=", "num_agents=2,2", "--jobs", "0", "3",
+    "feedback=maybe", "--grid", "execution_noise=0,0.1", "noise=", "num_agents=2,2", "--jobs", "0", "3",
     "--backend", "ray", "local", "serial", "lisp", "--address", "127.0.0.1:1", "--dry-run",
     "--no-progress", "--no-figures", "--quick", "--runs", "--games", "--experiments", "fig2,fig9",
     "fig4", "--seed", "--x", "--hue", "--metric", "success", "noise", "--name", "--help", "=",

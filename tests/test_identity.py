@@ -55,7 +55,7 @@ def test_the_wrapper_appends_each_agents_identity_and_nothing_else_changes():
 
 
 def test_training_games_and_the_intent_fit_read_the_intent_before_the_identity():
-    config = MarlConfig(agents=3, intents=4, num_samples=T, games_per_episode=6, identity=True)
+    config = MarlConfig(num_agents=3, intents=4, num_samples=T, num_games=6, identity=True)
     env = parallel_game(config)
     observations, _ = env.reset(seed=0)
     assert observations["agent_2"].shape == (14 + 3 * T + 4 + 3,)
@@ -80,7 +80,7 @@ def test_each_trained_seat_tells_the_shared_model_whose_turn_it_is():
             seen.append(observation)
             return np.zeros(7, dtype=np.float32), None
 
-    config = MarlConfig(library="sb3", agents=3, intents=2, num_samples=T, identity=True)
+    config = MarlConfig(library="sb3", num_agents=3, intents=2, num_samples=T, identity=True)
     seats = sb3_population(Model(), config)
     for i, seat in enumerate(seats.values()):
         seat.actor(np.ones(5, dtype=np.float32))
@@ -94,7 +94,7 @@ def test_a_torchrl_seat_appends_its_identity_before_the_actor_reads_it():
     pytest.importorskip("torchrl")
     from baselines.rl.marl import build_modules, population
 
-    config = MarlConfig(agents=3, intents=2, num_samples=T, games_per_episode=2, identity=True)
+    config = MarlConfig(num_agents=3, intents=2, num_samples=T, num_games=2, identity=True)
     observations, _ = intent_observations(config)
     actor, _ = build_modules(config, observations.shape[1])
     seats = population(actor, config)
@@ -119,7 +119,7 @@ def test_a_short_sb3_training_with_identity_saves_loads_and_plays_the_same_games
     from baselines.rl.marl import train_sb3
 
     config = MarlConfig(
-        library="sb3", agents=3, frames=4_096, intents=4, intent_init=True, identity=True,
+        library="sb3", num_agents=3, frames=4_096, intents=4, intent_init=True, identity=True,
         similarity=1.0, num_samples=T, initial_scale=0.05,
     )  # fmt: skip
     model, stats = train_sb3(config, chunk=4_096)

@@ -43,7 +43,7 @@ def test_every_switch_has_its_default_among_its_readings_with_a_text() -> None:
 def test_tabulate_groups_a_sweep_by_reading(tmp_path) -> None:
     out = tmp_path / "sweep"
     status = main(
-        ["sweep", "--set", "experiment=fig6", "--set", "games=200", "--seeds", "2", "--grid",
+        ["sweep", "--set", "experiment=fig6", "--set", "num_games=200", "--seeds", "2", "--grid",
          "success_rule=none,shift_observation", "--out", str(out), "--jobs", "1", "--no-progress"]
     )  # fmt: skip
     assert status == 0

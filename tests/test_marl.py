@@ -24,7 +24,7 @@ from baselines.rl.marl import MarlConfig, parallel_game
         {"library": "rllib"},
         {"library": "sb3", "critic": "mappo"},
         {"library": "sb3", "shared": False},
-        {"agents": 1},
+        {"num_agents": 1},
         {"frames": 0},
         {"similarity": -1.0},
         {"frames_per_batch": 1000, "minibatch": 300},
@@ -37,8 +37,8 @@ def test_config_rejects_what_it_cannot_train(kwargs):
 
 def test_the_training_game_is_the_environments_task_through_flat_seats():
     config = MarlConfig(
-        agents=3, intents=4, similarity=1.0, similarity_end=0.0, frames=40, num_samples=10,
-        games_per_episode=6,
+        num_agents=3, intents=4, similarity=1.0, similarity_end=0.0, frames=40, num_samples=10,
+        num_games=6,
     )  # fmt: skip
     env = parallel_game(config, copies=4)
     game = env.unwrapped.config
@@ -64,7 +64,7 @@ def test_mappo_critic_reads_the_environments_state_and_nothing_else():
     pytest.importorskip("torchrl")
     from baselines.rl.marl import build_modules, make_env, spec_sizes
 
-    config = MarlConfig(critic="mappo", agents=3, num_samples=10, games_per_episode=4)
+    config = MarlConfig(critic="mappo", num_agents=3, num_samples=10, num_games=4)
     env, game = make_env(config, 0)
     observation_size, state_size = spec_sizes(env)
     assert state_size == game.unwrapped.state_space.shape[0] == 15 + 2 * 3 + 6 * 10
@@ -124,17 +124,17 @@ def test_intent_init_makes_each_intent_demonstrate_its_motion():
         population,
     )
 
-    config = MarlConfig(intents=4, num_samples=10, games_per_episode=10, shared=False)
+    config = MarlConfig(intents=4, num_samples=10, num_games=10, shared=False)
     observations, intents = intent_observations(config)
     assert set(intents.tolist()) == {-1, 0, 1, 2, 3}
     actor, _ = build_modules(config, observations.shape[1])
     net = actor.module[0].module
-    targets = intent_motions(config, config.agents)
+    targets = intent_motions(config, config.num_agents)
 
     import torch
 
     def mean(obs):
-        return torch.tanh(net(obs.unsqueeze(1).expand(-1, config.agents, -1))[0])
+        return torch.tanh(net(obs.unsqueeze(1).expand(-1, config.num_agents, -1))[0])
 
     residual = fit_intents(mean, net.parameters(), observations, intents, targets)
     assert residual < 0.02
@@ -203,7 +203,7 @@ def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire(tmp
     [
         pytest.param({}, [0.6957575808525589, 0.6700733285249642], 6.043291071837302, id="ippo"),
         pytest.param(
-            dict(intent_init=True, intents=4, shared=False, critic="mappo", agents=3),
+            dict(intent_init=True, intents=4, shared=False, critic="mappo", num_agents=3),
             [1.1535535579447593, 1.0360087020367528],
             11.685503569999128,
             id="mappo-intent-init",
@@ -245,7 +245,7 @@ def test_torchrl_population_saves_loads_and_plays_with_the_papers_agents(tmp_pat
         minibatch=500,
         epochs=1,
         num_samples=10,
-        games_per_episode=10,
+        num_games=10,
     )
     actor, critic, stats = train(config)
     assert stats["frames"] == 1_000
@@ -344,6 +344,30 @@ def test_a_saved_checkpoint_reads_back_with_weights_only(tmp_path):
     assert MarlConfig(**saved["config"]) == config
     torch.testing.assert_close(saved["actor"]["weight"], actor.state_dict()["weight"])
     torch.testing.assert_close(saved["critic"]["bias"], critic.state_dict()["bias"])
+
+
+def test_a_checkpoint_saved_under_the_configs_earlier_field_names_loads(tmp_path):
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("torchrl")
+    from dataclasses import asdict
+
+    from baselines.rl.marl import build_modules, load_population, make_env, spec_sizes
+
+    config = MarlConfig(num_agents=3, num_games=7, intents=2, num_samples=10)
+    observation_size, state_size = spec_sizes(make_env(config, 0)[0])
+    actor, critic = build_modules(config, observation_size, state_size=state_size)
+    earlier = asdict(config)
+    earlier["agents"], earlier["games_per_episode"] = (
+        earlier.pop("num_agents"),
+        earlier.pop("num_games"),
+    )
+    path = tmp_path / "old.pt"
+    torch.save(
+        {"actor": actor.state_dict(), "critic": critic.state_dict(), "config": earlier}, path
+    )
+    population, loaded = load_population(path)
+    assert loaded == config
+    assert sorted(population) == ["agent_0", "agent_1", "agent_2"]
 
 
 def test_logging_a_loss_does_not_warn_about_requires_grad():

@@ -12,7 +12,7 @@ from baselines.reproduction.precision import main, tabulate
 def _sweep(out, *flags: str) -> None:
     from baselines.cli import main as cli
 
-    argv = ["sweep", "--set", "games=300", "--seeds", "3", "--set",
+    argv = ["sweep", "--set", "num_games=300", "--seeds", "3", "--set",
             "category_variance_every_block=false", "--out", str(out), "--jobs", "1",
             "--no-progress", *flags]  # fmt: skip
     assert cli(argv) == 0

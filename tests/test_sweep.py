@@ -26,8 +26,8 @@ SCHEMA = runs.default_schema()
 # The small real sweep every backend plays: 2 x 2 grid points x 2 seeds, 200 games a run.
 SMALL = {
     "sweep": {"name": "small", "seeds": 2},
-    "fixed": {"experiment": "fig2", "games": 200},
-    "grid": {"noise": [0.0, 0.1], "num_agents": [2, 3]},
+    "fixed": {"experiment": "fig2", "num_games": 200},
+    "grid": {"execution_noise": [0.0, 0.1], "num_agents": [2, 3]},
 }
 
 
@@ -65,12 +65,14 @@ BAD_SPECS = [
     pytest.param(with_("grid", num_agents=[2, "three"]), "grid.num_agents[1]", id="wrong-type"),
     pytest.param(with_("fixed", num_agents=True), "fixed.num_agents", id="bool-for-int"),
     pytest.param(with_("fixed", shift_rate="fast"), "fixed.shift_rate", id="str-for-float"),
-    pytest.param(with_("grid", noise=[]), "grid.noise", id="empty-grid"),
-    pytest.param(with_("grid", noise=0.1), "grid.noise", id="grid-not-a-list"),
-    pytest.param(with_("grid", noise=[0.1, 0.1]), "grid.noise[1]", id="duplicate-value"),
+    pytest.param(with_("grid", execution_noise=[]), "grid.execution_noise", id="empty-grid"),
+    pytest.param(with_("grid", execution_noise=0.1), "grid.execution_noise", id="grid-not-a-list"),
+    pytest.param(
+        with_("grid", execution_noise=[0.1, 0.1]), "grid.execution_noise[1]", id="duplicate-value"
+    ),
     pytest.param(with_("fixed", selection="best"), "fixed.selection", id="not-a-choice"),
     pytest.param(with_("fixed", experiment="fig9"), "fixed.experiment", id="unknown-experiment"),
-    pytest.param(with_("fixed", noise=0.2), "grid.noise", id="fixed-and-grid"),
+    pytest.param(with_("fixed", execution_noise=0.2), "grid.execution_noise", id="fixed-and-grid"),
     pytest.param(with_("sweep", seeds=-1), "sweep.seeds", id="negative-count"),
     pytest.param(with_("sweep", seeds=[]), "sweep.seeds", id="no-seeds"),
     pytest.param(with_("sweep", seeds=[3, 3]), "sweep.seeds", id="duplicate-seeds"),
@@ -82,7 +84,7 @@ BAD_SPECS = [
     pytest.param({**SMALL, "grids": {}}, "[grids]", id="unknown-table"),
     pytest.param({"fixed": {"experiment": "fig2"}}, "sweep.seeds", id="seeds-missing"),
     pytest.param({"sweep": {"seeds": 1}}, "fixed.experiment", id="experiment-missing"),
-    pytest.param(with_("fixed", execution_noise=0.1), "set noise", id="env-argument-not-swept"),
+    pytest.param(with_("fixed", reward="discrimination"), "verdict", id="env-argument-not-swept"),
     pytest.param(with_("grid", shift_rate=[0.2, 0.0]), "shift_rate", id="refused-by-parameters"),
     pytest.param(with_("fixed", failure_rule="sometimes"), "fixed.failure_rule", id="bad-rule"),
     pytest.param(with_("fixed", num_agents=1), "num_agents", id="refused-by-experiment"),
@@ -97,12 +99,70 @@ def test_bad_specs_are_refused_naming_the_field(data, field):
 
 
 def test_unknown_parameter_suggests_known_names():
-    with pytest.raises(SpecError, match=r"did you mean noise"):
-        build_spec(with_("fixed", noize=0.1), SCHEMA)
+    with pytest.raises(SpecError, match=r"did you mean noise_mode"):
+        build_spec(with_("fixed", noise_mod="range"), SCHEMA)
+
+
+def test_a_tied_parameter_takes_its_sources_value_in_every_run():
+    data = {**with_("grid"), "tie": {"observation_noise": "execution_noise"}}
+    runs_ = build_spec(data, SCHEMA).runs()
+    assert {
+        (r.parameters["execution_noise"], r.parameters["observation_noise"]) for r in runs_
+    } == {
+        (0.0, 0.0),
+        (0.1, 0.1),
+    }
+    assert all(r.resolved["observation_noise"] == r.parameters["execution_noise"] for r in runs_)
+    for tie, field in [
+        ({"observation_noise": "shift_rate"}, "not a fixed or grid parameter"),
+        ({"execution_noise": "num_agents"}, "fixed or in the grid"),
+        ({"num_samples": "execution_noise"}, "cannot follow"),
+        ({"observation_noise": 3}, "names the parameter"),
+        ({"nois": "execution_noise"}, "tie.nois"),
+    ]:
+        with pytest.raises(SpecError, match=field):
+            build_spec({**data, "tie": tie}, SCHEMA)
+    # a flag that sets the tied parameter unties it
+    untied = spec.merge(data, spec.flag_overrides(sets=["observation_noise=0.2"]))
+    assert {r.parameters["observation_noise"] for r in build_spec(untied, SCHEMA).runs()} == {0.2}
+
+
+def test_renamed_parameters_keep_their_runs_keys_and_seeds_and_name_the_new_names():
+    # the keys runs had before games became num_games and noise the two noise levels
+    data = {
+        "sweep": {"seeds": [0, 1]},
+        "fixed": {"experiment": "fig2", "num_games": 3000},
+        "grid": {"execution_noise": [0.05, 0.1]},
+        "tie": {"observation_noise": "execution_noise"},
+    }
+    runs_ = build_spec(data, SCHEMA).runs()
+    earlier = [
+        spec.run_key(dict(sorted(p.items())), seed)
+        for p in ({"experiment": "fig2", "games": 3000},
+                  {"experiment": "fig2", "games": 3000, "noise": 0.1})
+        for seed in (0, 1)
+    ]  # fmt: skip
+    assert [r.key for r in runs_] == earlier
+    stored = {"parameters": {"experiment": "fig2", "games": 3000, "noise": 0.1}, "seed": 1}
+    assert spec.record_key(stored, SCHEMA.defaults(), SCHEMA.renamed) == runs_[3].key
+    assert runs.upgrade(stored["parameters"]) == {
+        "experiment": "fig2",
+        "num_games": 3000,
+        "execution_noise": 0.1,
+        "observation_noise": 0.1,
+    }
+    # different levels were never one "noise": their key is new
+    apart = {**data, "tie": {}, "fixed": {**data["fixed"], "observation_noise": 0.2}}
+    assert {r.key for r in build_spec(apart, SCHEMA).runs()}.isdisjoint(earlier)
+    for name, new in [("games", "num_games"), ("noise", "tie")]:
+        with pytest.raises(SpecError, match=new):
+            build_spec(with_("fixed", **{name: 1}), SCHEMA)
 
 
 def test_refused_grid_point_is_named():
-    with pytest.raises(SpecError, match=r"grid point noise=0\.0, num_agents=2, shift_rate=0\.0"):
+    with pytest.raises(
+        SpecError, match=r"grid point execution_noise=0\.0, num_agents=2, shift_rate=0\.0"
+    ):
         build_spec(with_("grid", shift_rate=[0.0]), SCHEMA)
 
 
@@ -118,7 +178,7 @@ def test_schema_is_introspected_from_the_environment_and_parameters():
     for name in inspect.signature(raw_env.__init__).parameters:
         if name not in ("self", "render_mode"):
             assert name in known or name in runs.ENV_NOT_SWEPT, name
-    assert known["noise"].kind is float
+    assert known["execution_noise"].kind is float
     assert known["num_agents"].kind is int
     assert known["feedback"].kind is bool
     assert set(known["selection"].choices) == {"random", "least_successful", "most_successful"}
@@ -128,15 +188,22 @@ def test_schema_is_introspected_from_the_environment_and_parameters():
 def test_name_value_assignments_are_read_as_toml_and_checked():
     fields = spec.parameters_from_dataclass(GameParameters, "GameParameters")
     values = spec.parse_assignments(
-        ["noise=0", "noise_mode=range", "num_samples=20", "shift_rate = 0.3"], fields, "--set"
+        ["execution_noise=0", "noise_mode=range", "num_samples=20", "shift_rate = 0.3"],
+        fields,
+        "--set",
     )
-    assert values == {"noise": 0.0, "noise_mode": "range", "num_samples": 20, "shift_rate": 0.3}
-    assert type(values["noise"]) is float
+    assert values == {
+        "execution_noise": 0.0,
+        "noise_mode": "range",
+        "num_samples": 20,
+        "shift_rate": 0.3,
+    }
+    assert type(values["execution_noise"]) is float
     for bad, match in [
         ("colour=red", "NAME must be one of"),
-        ("noise", "expected NAME=VALUE"),
+        ("execution_noise", "expected NAME=VALUE"),
         ("num_samples=2.5", "num_samples must be of type int"),
-        ("noise=nan", "finite"),
+        ("execution_noise=nan", "finite"),
     ]:
         with pytest.raises(SpecError, match=match):
             spec.parse_assignments([bad], fields, "--set")
@@ -145,20 +212,23 @@ def test_name_value_assignments_are_read_as_toml_and_checked():
 def test_toml_file_flags_and_keys(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(
-        '[sweep]\nseeds = {start = 5, count = 2}\n[fixed]\nexperiment = "fig6"\ngames = 200\n'
-        "[grid]\nnoise = [0, 0.1]\n"
+        '[sweep]\nseeds = {start = 5, count = 2}\n[fixed]\nexperiment = "fig6"\nnum_games = 200\n'
+        "[grid]\nexecution_noise = [0, 0.1]\n"
     )
     loaded = load_spec(path, SCHEMA)
     assert loaded.seeds == [5, 6]
-    assert loaded.grid == {"noise": [0.0, 0.1]}
+    assert loaded.grid == {"execution_noise": [0.0, 0.1]}
     flags = spec_from_flags(
-        SCHEMA, seeds="5-6", sets=["experiment=fig6", "games=200"], grids=["noise=0.0,0.1"]
+        SCHEMA,
+        seeds="5-6",
+        sets=["experiment=fig6", "num_games=200"],
+        grids=["execution_noise=0.0,0.1"],
     )
     assert [r.key for r in flags.runs()] == [r.key for r in loaded.runs()]
     # flags override the file; spelling out a default does not make a new run
-    overridden = load_spec(path, SCHEMA, spec.flag_overrides(sets=["noise=0.05"]))
+    overridden = load_spec(path, SCHEMA, spec.flag_overrides(sets=["execution_noise=0.05"]))
     plain = build_spec(
-        {"sweep": {"seeds": [5]}, "fixed": {"experiment": "fig6", "games": 200}}, SCHEMA
+        {"sweep": {"seeds": [5]}, "fixed": {"experiment": "fig6", "num_games": 200}}, SCHEMA
     )
     assert overridden.runs()[0].key == plain.runs()[0].key
     # keys are stable across versions of this code (changing them orphans stored sweeps)
@@ -212,10 +282,10 @@ def test_ray_gives_the_same_results(reference, tmp_path):
 
 
 def flaky(parameters, seed):
-    """A fake run function that fails for noise 0.1 unless told otherwise."""
-    if parameters["noise"] == 0.1 and not os.environ.get("SWEEP_TEST_HEALED"):
+    """A fake run function that fails for execution noise 0.1 unless told otherwise."""
+    if parameters["execution_noise"] == 0.1 and not os.environ.get("SWEEP_TEST_HEALED"):
         raise RuntimeError("boom")
-    return [{"block": 0, "games": 100, "success": parameters["noise"], "seed": seed}]
+    return [{"block": 0, "games": 100, "success": parameters["execution_noise"], "seed": seed}]
 
 
 def test_failed_runs_are_recorded_and_retried(tmp_path, monkeypatch):
@@ -237,12 +307,12 @@ def test_failed_runs_are_recorded_and_retried(tmp_path, monkeypatch):
 def dying(parameters, seed):
     """A fake run function whose worker dies at one grid point (as if killed for memory)."""
     if (
-        parameters["noise"] == 0.1
+        parameters["execution_noise"] == 0.1
         and parameters["num_agents"] == 3
         and not os.environ.get("SWEEP_TEST_HEALED")
     ):
         os._exit(3)
-    return [{"block": 0, "games": 100, "success": parameters["noise"], "seed": seed}]
+    return [{"block": 0, "games": 100, "success": parameters["execution_noise"], "seed": seed}]
 
 
 def test_a_dead_worker_fails_its_runs_only(tmp_path, monkeypatch):
@@ -263,7 +333,10 @@ def test_a_dead_worker_fails_its_runs_only(tmp_path, monkeypatch):
 
 def test_runs_with_their_own_seeds(tmp_path):
     """play_runs plays any runs (reproduce's too): each gets its own seed; no spec is stored."""
-    made = [spec.Run({"noise": 0.0, "n": i}, 5, f"k{i}", 1000 + i, (("n", i),)) for i in range(3)]
+    made = [
+        spec.Run({"execution_noise": 0.0, "n": i}, 5, f"k{i}", 1000 + i, (("n", i),))
+        for i in range(3)
+    ]
     summary = backends.play_runs(
         made, tmp_path, flaky, backend="serial", name="own", size=lambda run: 10, unit="game"
     )
@@ -339,8 +412,8 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
     out = tmp_path / "sweep"
     arguments = [
         "--out", str(out), "--jobs", "2", "--no-progress", "--seeds", "2",
-        "--set", "experiment=fig2", "--set", "games=200",
-        "--grid", "noise=0.0,0.1", "--grid", "num_agents=2,3", "--name", "small",
+        "--set", "experiment=fig2", "--set", "num_games=200",
+        "--grid", "execution_noise=0.0,0.1", "--grid", "num_agents=2,3", "--name", "small",
     ]  # fmt: skip
     with sweep_process(arguments) as process:
         deadline = time.monotonic() + 60
@@ -381,7 +454,7 @@ def test_kill_minus_nine_then_resume(reference, tmp_path, capsys):
 
 def test_report_table_and_plots(reference, tmp_path, capsys):
     built, written = report.write_report(reference, out=tmp_path)
-    assert built.parameters == ["noise", "num_agents"]
+    assert built.parameters == ["execution_noise", "num_agents"]
     with (tmp_path / "summary.csv").open() as handle:
         table = list(csv.DictReader(handle))
     assert len(table) == 4
@@ -390,7 +463,7 @@ def test_report_table_and_plots(reference, tmp_path, capsys):
     for row in table:
         point = [
             r for r in records
-            if r["resolved"]["noise"] == float(row["noise"])
+            if r["resolved"]["execution_noise"] == float(row["execution_noise"])
             and r["resolved"]["num_agents"] == int(row["num_agents"])
         ]  # fmt: skip
         finals = [r["rows"][-1]["categories"] for r in point]
@@ -400,7 +473,7 @@ def test_report_table_and_plots(reference, tmp_path, capsys):
         assert float(row["success_overall_mean"]) == pytest.approx(np.mean(overall))
     names = {path.name for path in written}
     assert {
-        "summary.md", "success_final_vs_noise_by_num_agents.png", "curves_categories.png"
+        "summary.md", "success_final_vs_execution_noise_by_num_agents.png", "curves_categories.png"
     } <= names  # fmt: skip
     assert all(path.stat().st_size > 0 for path in written)
     with pytest.raises(ValueError, match="--x 'shift_rate'"):
@@ -410,13 +483,13 @@ def test_report_table_and_plots(reference, tmp_path, capsys):
 
     status = sweep_main(
         ["sweep-report", str(reference), "--out", str(tmp_path / "cli"), "--x", "num_agents",
-         "--hue", "noise", "--metric", "cv"]
+         "--hue", "execution_noise", "--metric", "cv"]
     )  # fmt: skip
     printed = capsys.readouterr().out
     assert status == 0
-    assert "| noise | num_agents | runs |" in printed
+    assert "| execution_noise | num_agents | runs |" in printed
     assert "cv_final" in printed
-    assert (tmp_path / "cli" / "cv_final_vs_num_agents_by_noise.png").exists()
+    assert (tmp_path / "cli" / "cv_final_vs_num_agents_by_execution_noise.png").exists()
     assert json.loads((reference / "sweep.json").read_text())["runs"] == 8
 
 

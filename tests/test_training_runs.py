@@ -21,7 +21,7 @@ TINY = {
     "minibatch": 100,
     "epochs": 1,
     "num_samples": 10,
-    "games_per_episode": 10,
+    "num_games": 10,
     "intent_init": True,
     "held_out": 1,
     "eval_games": 20,
@@ -39,7 +39,7 @@ def spec_file(tmp_path: Path, seeds: int = 1, **fixed) -> Path:
 
 def test_the_schema_is_marl_configs_fields_and_the_evaluation():
     names = set(SCHEMA.parameters)
-    assert {"library", "agents", "intents", "intent_init", "similarity", "frames"} <= names
+    assert {"library", "num_agents", "intents", "intent_init", "similarity", "frames"} <= names
     assert {"held_out", "eval_games", "eval_last"} <= names
     assert not {"seed", "log_dir"} & names
 
@@ -48,7 +48,7 @@ def test_the_schema_is_marl_configs_fields_and_the_evaluation():
     ("fixed", "match"),
     [
         ({"seed": 3}, "run's seed is the sweep's"),
-        ({"agents": 1}, "agents"),
+        ({"num_agents": 1}, "num_agents"),
         ({"library": "jax"}, "library"),
         ({"held_out": 6}, "held_out"),
         ({"eval_last": 30}, "eval_last"),
@@ -63,9 +63,9 @@ def test_bad_training_specs_are_refused_before_anything_runs(fixed, match):
 
 def test_a_refused_spec_exits_2_and_creates_nothing(tmp_path, capsys):
     out = tmp_path / "out"
-    status = main(["train-sweep", str(spec_file(tmp_path, agents=1)), "--out", str(out)])
+    status = main(["train-sweep", str(spec_file(tmp_path, num_agents=1)), "--out", str(out)])
     assert status == 2
-    assert "agents" in capsys.readouterr().err
+    assert "num_agents" in capsys.readouterr().err
     assert not out.exists()
 
 

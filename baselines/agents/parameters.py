@@ -9,7 +9,8 @@ measures an experiment (:mod:`baselines.reproduction.experiments`) and both cate
 (:mod:`baselines.agents.imitator_learner`, :mod:`baselines.agents.initiator_learner`) take
 this one object, so a sensitivity sweep changes one field with :func:`dataclasses.replace` and nothing else.
 
-Fields the environment reads: ``noise`` (execution and observation noise level, a fraction),
+Fields the environment reads, under its names: ``execution_noise`` and ``observation_noise``
+(noise levels, fractions),
 ``noise_mode`` (see :mod:`imitation_env.noise`), ``num_samples`` (T), ``layout`` (see
 :mod:`imitation_env.vision`). Fields the learners read:
 ``shift_rate``, ``high_success``, ``removal_uses``, ``removal_success``, ``random_add_probability``.
@@ -33,7 +34,8 @@ _NOISE_MODES = get_args(NoiseMode)
 class GameParameters:
     """Parameters shared by every experiment (defaults: the paper's where it gives one).
 
-    * ``noise = 0.05``: the paper's "noise (e.g. 5%)", used for both execution and observation.
+    * ``execution_noise = observation_noise = 0.05``: the paper's one "noise (e.g. 5%)", for both
+      execution and observation (a sweep moves both together with ``[tie]``).
     * ``noise_mode = "physical"``: execution noise 5% of the arm's reach, observation noise 5% of
       the distance from the stereo head's optical centre along the viewing ray (see
       :mod:`imitation_env.noise`); chosen by its meaning, not by its results. ``"range"`` and
@@ -55,7 +57,8 @@ class GameParameters:
     Raises ``ValueError`` naming the field when a value is out of range.
     """
 
-    noise: float = 0.05
+    execution_noise: float = 0.05
+    observation_noise: float = 0.05
     noise_mode: NoiseMode = "physical"
     layout: Layout = "shared"
     num_samples: int = 50
@@ -66,7 +69,8 @@ class GameParameters:
     random_add_probability: float = 0.02
 
     def __post_init__(self) -> None:
-        checks.number("GameParameters.noise", self.noise, 0.0)
+        for name in ("execution_noise", "observation_noise"):
+            checks.number(f"GameParameters.{name}", getattr(self, name), 0.0)
         checks.choice("GameParameters.noise_mode", self.noise_mode, _NOISE_MODES)
         checks.choice("GameParameters.layout", self.layout, LAYOUTS)
         for name, low in (("num_samples", 2), ("removal_uses", 1)):
@@ -81,8 +85,8 @@ class GameParameters:
         """Return the environment arguments these parameters set (noise levels, mode, layout, T)."""
         return {
             "num_samples": self.num_samples,
-            "execution_noise": float(self.noise),
-            "observation_noise": float(self.noise),
+            "execution_noise": float(self.execution_noise),
+            "observation_noise": float(self.observation_noise),
             "noise_mode": self.noise_mode,
             "layout": self.layout,
         }

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.reproduction.runs import upgrade
 from baselines.sweep.report import (
     GridPoint,
     Report,
@@ -223,7 +224,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--size", action="append", type=float, default=[], help="categories")
     args = parser.parse_args(argv)
     try:
-        report = build_report(args.directory)
+        report = build_report(args.directory, upgrade=upgrade)
         where = _where(args.where)
         metrics = {m: differences(report, args.by, m, where) for m in args.metric}
         sizes = {s: at_size(report, args.by, s, where) for s in args.size}

@@ -126,7 +126,7 @@ class Experiment:
     feedback: bool
     calibrated: bool
     learner: Learner
-    games: int = 10000
+    num_games: int = 10000
     runs: int = 10
     selection: Selection = "random"
     failure_rule: FailureRule = "high_success_shift"
@@ -143,7 +143,7 @@ class Experiment:
             checks.choice(f"Experiment.{name}", getattr(self, name), get_args(kinds))
         for name in ("feedback", "calibrated", "imitator_random_add"):
             checks.boolean(f"Experiment.{name}", getattr(self, name))
-        for name in ("num_agents", "games", "runs"):
+        for name in ("num_agents", "num_games", "runs"):
             low = 2 if name == "num_agents" else 1
             # A plain int, so that asdict() and the JSON records never hold a numpy integer.
             object.__setattr__(
@@ -319,7 +319,7 @@ def run_once(
     parameters = GameParameters() if parameters is None else parameters
     if not isinstance(parameters, GameParameters):
         raise ValueError(f"parameters must be a GameParameters, got {type(parameters).__name__}")
-    games = experiment.games if games is None else games
+    games = experiment.num_games if games is None else games
     games = checks.integer("games", games, 1)
     seed = checks.integer("seed", seed, 0)
 
@@ -374,7 +374,7 @@ def _play(
     if with_instruments:
         # The instruments' own stream too: measuring never changes the game.
         instruments_rng = named_stream(seed, 0x1A5)
-        noise = Noise(parameters.noise, parameters.noise_mode)
+        noise = Noise(parameters.execution_noise, parameters.noise_mode)
         instruments = RunInstruments(
             env.possible_agents,
             env.unwrapped.body,

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.reproduction.experiments import EXPERIMENTS, PAPER_COUNTS, PAPER_PRINTED, PAPER_RUNS
+from baselines.reproduction.runs import upgrade
 from baselines.reproduction.summary import compare_to_paper
 from baselines.sweep.report import build_report, sample_stats
 from baselines.sweep.store import RunStore
@@ -68,13 +69,15 @@ def tabulate(directory: str | Path) -> dict[str, dict[str, Any]]:
     Raises ValueError when the directory's runs vary in anything but the experiment (the numbers
     must be the experiments' defaults) or hold no experiment with a paper number.
     """
-    report = build_report(directory)
+    report = build_report(directory, upgrade=upgrade)
     if report.parameters not in ([], ["experiment"]):
         raise ValueError(
             f"{directory}: the runs must differ in the experiment only, not in {report.parameters}"
         )
     # one experiment only: it varies nowhere, so the report does not name it; its records do
-    only = None if report.parameters else RunStore(directory).records()[0]["resolved"]
+    only = (
+        None if report.parameters else RunStore(directory, upgrade=upgrade).records()[0]["resolved"]
+    )
     table: dict[str, dict[str, Any]] = {}
     for point in report.points:
         name = point.values[0] if only is None else only.get("experiment")

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from baselines.reproduction.experiments import PAPER_PRINTED, PAPER_RUNS
-from baselines.reproduction.runs import ROW_SCHEMA, resolve
+from baselines.reproduction.runs import ROW_SCHEMA, resolve, upgrade
 from baselines.reproduction.summary import compare_to_paper
 from baselines.sweep.report import markdown_cell, plot_text, sample_stats, welch_t, write_figure
 from baselines.sweep.store import InvalidRecordWarning, KeyFunction, RunStore, atomic_write_text
@@ -159,7 +159,7 @@ def tabulate(
     """
     groups: dict[tuple[Any, ...], list[list[dict[str, Any]]]] = {}
     for directory in directories:
-        store = RunStore(directory, ROW_SCHEMA, key)
+        store = RunStore(directory, ROW_SCHEMA, key, upgrade)
         for record in store.records():
             resolved = record.get("resolved")
             if resolved is None:

@@ -211,7 +211,7 @@ def make_runs(
     for name in played:
         experiment = EXPERIMENTS[name]
         count = experiment.runs if runs is None else runs
-        length = experiment.games if games is None else games
+        length = experiment.num_games if games is None else games
         for index in range(count):
             values = {
                 "experiment": experiment.as_dict(),

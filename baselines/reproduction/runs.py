@@ -7,17 +7,20 @@ tidy rows; the sweep machinery (:mod:`baselines.sweep.backends`) only ever calls
 
 * ``experiment`` (required): a name of :data:`baselines.reproduction.experiments.EXPERIMENTS`;
 * the :class:`~baselines.reproduction.experiments.Experiment` fields but its ``name`` and ``runs``
-  (``num_agents``, ``feedback``, ``calibrated``, ``learner``, ``games``, ``selection``: the section
+  (``num_agents``, ``feedback``, ``calibrated``, ``learner``, ``num_games``, ``selection``: the section
   5.1 category selection strategies, ``failure_rule``: the initiator learner's): they override the
   named experiment's (so ``experiment = "fig6"`` with ``num_agents = 5`` is the game without
   feedback in a population of 5);
-* the :class:`~baselines.agents.parameters.GameParameters` fields (``noise``, ``shift_rate``, ...);
+* the :class:`~baselines.agents.parameters.GameParameters` fields (``execution_noise``,
+  ``observation_noise``, ``shift_rate``, ...);
 * :func:`~baselines.reproduction.experiments.run_once`'s own plain keywords
   (``category_variance_every_block``).
 
-Every environment argument must be one of them or be explained in :data:`ENV_NOT_SWEPT` (e.g.
-``execution_noise``: run_once sets both noise levels from ``GameParameters.noise``); a spec that names
-such an argument gets that explanation.
+Each has the environment's name where the environment has the setting. Every environment argument
+must be one of them or be explained in :data:`ENV_NOT_SWEPT` (e.g. ``reward``: the category
+learners read the verdict); a spec that names such an argument gets that explanation.
+:data:`RENAMED` keeps the runs of the parameters' earlier names (``games``, ``noise``): their keys
+and seeds, and their records read under today's names.
 
 The run's ``seed`` is run_once's seed (the environment's reset seed); ``run`` in the rows is 0
 (the sweep's files record the spec seed and the derived seed).
@@ -31,6 +34,7 @@ from typing import Any
 
 from baselines.agents.parameters import GameParameters
 from baselines.reproduction.experiments import EXPERIMENTS, Experiment, run_once
+from baselines.sweep import spec
 from baselines.sweep.spec import (
     Parameter,
     Schema,
@@ -42,12 +46,14 @@ from imitation_env import imitation_game_v0
 
 __all__ = [
     "ENV_NOT_SWEPT",
+    "RENAMED",
     "ROW_SCHEMA",
     "check",
     "default_schema",
     "resolve",
     "run_experiment",
     "split",
+    "upgrade",
 ]
 
 ROW_SCHEMA = {
@@ -69,16 +75,17 @@ DTW distance (m), ``cv``/``ecv`` the category variance and its random expectatio
 computed). The instrument columns (:data:`baselines.reproduction.instruments.COLUMNS`) are not
 required, so that records stored before they existed stay valid."""
 
+RENAMED = {"games": ("num_games",), "noise": ("execution_noise", "observation_noise")}
+"""The parameters' earlier names (:data:`baselines.sweep.spec.Renamed`): ``games`` became
+``num_games``; the one ``noise`` became both levels."""
+
 ENV_NOT_SWEPT = {
-    "num_games": "run_once plays the experiment's games: set games",
-    "execution_noise": "run_once sets both noise levels from GameParameters.noise: set noise",
-    "observation_noise": "run_once sets both noise levels from GameParameters.noise: set noise",
     "reward": "the category learners read the verdict, whatever the reward",
     "pairing": "the paper's games draw a random pair every game (run_once keeps the default)",
     "obs_type": "the paper's agents read the Dict observation (the flat one is for MARL learners)",
     "action_type": "the paper's agents act in metres (normalised actions are for MARL learners)",
     "frame": "applies to the flat observation only, which the paper's agents do not read",
-    "max_cycles": "run_once plays whole games: set games",
+    "max_cycles": "run_once plays whole games: set num_games",
     "intents": "the paper's initiators draw their own categories (intents are for MARL learners)",
     "similarity": "a training shaping of reward='discrimination', which the category learners "
     "do not read",
@@ -86,6 +93,12 @@ ENV_NOT_SWEPT = {
     "similarity_horizon": "anneals the similarity shaping (for MARL learners)",
 }
 """Environment arguments a sweep of run_once cannot set, and why."""
+
+_RENAMED_HINTS = {
+    "games": "renamed num_games (the environment's name)",
+    "noise": "now execution_noise and observation_noise (the environment's names); to move both "
+    'together, grid one and tie the other: [tie] observation_noise = "execution_noise"',
+}
 
 _EXPERIMENT_EXCLUDED = ("name", "runs")
 _RUN_ONCE_EXCLUDED = (
@@ -149,7 +162,7 @@ def check(parameters: Mapping[str, Any]) -> None:
         num_agents=experiment.num_agents,
         feedback=experiment.feedback,
         calibrated=experiment.calibrated,
-        num_games=experiment.games,
+        num_games=experiment.num_games,
         **game.env_kwargs(),
     )
 
@@ -185,7 +198,18 @@ def default_schema() -> Schema:
         raise RuntimeError(
             f"environment argument(s) {stray} are neither sweep parameters nor in ENV_NOT_SWEPT"
         )
-    return Schema(parameters, check=check, hints=dict(ENV_NOT_SWEPT), resolve=resolve)
+    return Schema(
+        parameters,
+        check=check,
+        hints={**ENV_NOT_SWEPT, **_RENAMED_HINTS},
+        resolve=resolve,
+        renamed=RENAMED,
+    )
+
+
+def upgrade(parameters: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a stored run's parameters under today's names (:data:`RENAMED`)."""
+    return spec.upgrade(parameters, RENAMED)
 
 
 def run_experiment(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
@@ -194,4 +218,4 @@ def run_experiment(parameters: Mapping[str, Any], seed: int) -> list[dict[str, A
     The rows are run_once's: one per 100-game block (success, categories, distance, cv, ecv).
     """
     experiment, game, run_kwargs = _build(parameters)
-    return run_once(experiment, game, seed=int(seed), games=experiment.games, **run_kwargs)
+    return run_once(experiment, game, seed=int(seed), games=experiment.num_games, **run_kwargs)

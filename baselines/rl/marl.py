@@ -64,6 +64,7 @@ from imitation_env.flat import FlatSeatsParallel
 from imitation_env.seeding import named_stream
 
 __all__ = [
+    "RENAMED",
     "GameTotals",
     "MarlConfig",
     "build_modules",
@@ -104,13 +105,13 @@ class MarlConfig:
     """
 
     library: str = "torchrl"
-    agents: int = 2
+    num_agents: int = 2
     critic: str = "ippo"
     shared: bool = True
     intents: int = 8
     frames: int = 60_000
     frames_per_batch: int = 2_000
-    games_per_episode: int = 50
+    num_games: int = 50
     epochs: int = 8
     minibatch: int = 500
     learning_rate: float = 1e-3
@@ -136,8 +137,8 @@ class MarlConfig:
             checks.boolean(name, getattr(self, name))
         if self.library == "sb3" and (self.critic != "ippo" or not self.shared):
             raise ValueError("library='sb3' trains shared-parameter IPPO only")
-        checks.integer("agents", self.agents, 2)
-        for name in ("frames", "frames_per_batch", "games_per_episode", "epochs", "minibatch"):
+        checks.integer("num_agents", self.num_agents, 2)
+        for name in ("frames", "frames_per_batch", "num_games", "epochs", "minibatch"):
             checks.integer(name, getattr(self, name), 1)
         checks.integer("intents", self.intents, 0)
         checks.number("similarity", self.similarity, 0)
@@ -178,8 +179,8 @@ def parallel_game(config: MarlConfig, copies: int = 1) -> GameTotals:
     ``config.frames / copies`` steps, the horizon of an annealed shaping weight).
     """
     game = imitation_game_v0.parallel_env(
-        num_agents=config.agents,
-        num_games=config.games_per_episode,
+        num_agents=config.num_agents,
+        num_games=config.num_games,
         num_samples=config.num_samples,
         reward="discrimination",
         intents=config.intents,
@@ -214,7 +215,7 @@ def intent_motions(config: MarlConfig, groups: int = 1) -> np.ndarray:
 
     checks.integer("groups", groups, 1)
     space = imitation_game_v0.parallel_env(
-        num_agents=config.agents, num_samples=config.num_samples
+        num_agents=config.num_agents, num_samples=config.num_samples
     ).action_space("agent_0")
     # named after the training seed, apart from the training game's streams
     rng = named_stream(config.seed, 0x1E7)
@@ -247,7 +248,7 @@ def intent_observations(config: MarlConfig, episodes: int = 1) -> tuple[np.ndarr
                 observations.append(obs[agent])
                 demonstrating = int(np.argmax(obs[agent][: len(Phase)])) == Phase.DEMONSTRATE
                 # the intent's components come last, or before the identity's
-                end = len(obs[agent]) - (config.agents if config.identity else 0)
+                end = len(obs[agent]) - (config.num_agents if config.identity else 0)
                 intent = obs[agent][end - config.intents : end]
                 intents.append(int(np.argmax(intent)) if demonstrating and config.intents else -1)
             actions = {a: rng.uniform(-1, 1, 7).astype(np.float32) for a in env.agents}
@@ -337,7 +338,7 @@ def build_modules(
         MultiAgentMLP(
             n_agent_inputs=observation_size,
             n_agent_outputs=2 * action_size,
-            n_agents=config.agents,
+            n_agents=config.num_agents,
             centralised=False,
             share_params=config.shared,
             depth=2,
@@ -346,7 +347,7 @@ def build_modules(
         ),
         NormalParamExtractor(scale_mapping=f"biased_softplus_{config.initial_scale}"),
     )
-    spec = Bounded(-1.0, 1.0, (config.agents, action_size))
+    spec = Bounded(-1.0, 1.0, (config.num_agents, action_size))
     actor = ProbabilisticActor(
         TensorDictModule(
             actor_net,
@@ -368,12 +369,12 @@ def build_modules(
         net = torch.nn.Sequential(
             MLP(
                 in_features=state_size,
-                out_features=config.agents,
+                out_features=config.num_agents,
                 depth=2,
                 num_cells=config.cells,
                 activation_class=torch.nn.Tanh,
             ),
-            torch.nn.Unflatten(-1, (config.agents, 1)),  # (..., N) -> (..., N, 1), per agent
+            torch.nn.Unflatten(-1, (config.num_agents, 1)),  # (..., N) -> (..., N, 1), per agent
         )
         critic = TensorDictModule(net, in_keys=["state"], out_keys=[("agent", "state_value")])
         return actor, critic
@@ -381,7 +382,7 @@ def build_modules(
         MultiAgentMLP(
             n_agent_inputs=observation_size,
             n_agent_outputs=1,
-            n_agents=config.agents,
+            n_agents=config.num_agents,
             centralised=config.critic == "mappo-obs",
             share_params=config.shared,
             depth=2,
@@ -462,14 +463,14 @@ def _fit_initial_intents(config: MarlConfig, actor: Any) -> float:
     net = actor.module[0].module  # the MultiAgentMLP and the normal parameter extractor
 
     def mean(observations: Any) -> Any:
-        seats = observations.unsqueeze(1).expand(-1, config.agents, -1)
+        seats = observations.unsqueeze(1).expand(-1, config.num_agents, -1)
         return torch.tanh(net(seats)[0])  # TanhNormal's deterministic action, low -1, high 1
 
     return fit_intents(
         mean,
         net.parameters(),
         *intent_observations(config),
-        intent_motions(config, 1 if config.shared else config.agents),
+        intent_motions(config, 1 if config.shared else config.num_agents),
     )
 
 
@@ -568,17 +569,17 @@ def population(actor: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
     def seat(index: int) -> Callable[[np.ndarray], np.ndarray]:
         def act(observation: np.ndarray) -> np.ndarray:
             if config.identity:
-                observation = with_identity(observation, index, config.agents)
-            batch = torch.zeros((config.agents, size))
+                observation = with_identity(observation, index, config.num_agents)
+            batch = torch.zeros((config.num_agents, size))
             batch[index] = torch.as_tensor(observation)
-            td = TensorDict({"agent": TensorDict({"observation": batch}, [config.agents])}, [])
+            td = TensorDict({"agent": TensorDict({"observation": batch}, [config.num_agents])}, [])
             with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
                 out = actor(td)
             return out["agent", "action"][index].numpy()
 
         return act
 
-    return {f"agent_{i}": IntentPolicy(seat(i), config.intents) for i in range(config.agents)}
+    return {f"agent_{i}": IntentPolicy(seat(i), config.intents) for i in range(config.num_agents)}
 
 
 def scalar(tensor: Any) -> float:
@@ -627,15 +628,22 @@ def read_checkpoint(path: str | Path) -> dict[str, Any]:
     return saved
 
 
+RENAMED = {"agents": "num_agents", "games_per_episode": "num_games"}
+""":class:`MarlConfig` fields' earlier names -> today's (the environment's), for checkpoints and
+training sweeps stored under them."""
+
+
 def load_population(path: str | Path) -> tuple[dict[str, IntentPolicy], MarlConfig]:
     """Return the population (one :class:`IntentPolicy` per agent) saved at ``path``, and its config.
 
-    The file is read by :func:`read_checkpoint` (no code in it is ever run); ValueError for a file
-    that is not a checkpoint or whose config :class:`MarlConfig` refuses.
+    The file is read by :func:`read_checkpoint` (no code in it is ever run); a config saved under
+    the fields' earlier names (:data:`RENAMED`) is read under today's. ValueError for a file that
+    is not a checkpoint or whose config :class:`MarlConfig` refuses.
     """
     saved = read_checkpoint(path)
+    values = {RENAMED.get(name, name): value for name, value in saved["config"].items()}
     try:
-        config = MarlConfig(**saved["config"])
+        config = MarlConfig(**values)
     except TypeError as error:
         raise ValueError(f"{path}: not a population checkpoint's config ({error})") from None
     observation_size, state_size = spec_sizes(make_env(config, 0)[0])
@@ -760,20 +768,20 @@ def train_sb3(
         def _on_step(self) -> bool:
             for info in self.locals["infos"]:
                 if "bits" in info:
-                    totals["games"] += 1.0 / config.agents
-                    totals["bits"] += info["bits"] / config.agents
-                    totals["distance"] += info["distance"] / config.agents
+                    totals["games"] += 1.0 / config.num_agents
+                    totals["bits"] += info["bits"] / config.num_agents
+                    totals["distance"] += info["distance"] / config.num_agents
             return True
 
     curve: list[dict[str, float]] = []
     start = time.perf_counter()
     excluded = 0.0
     seen = dict(totals)
-    while model.num_timesteps < config.frames * config.agents:
+    while model.num_timesteps < config.frames * config.num_agents:
         model.learn(chunk, reset_num_timesteps=False, callback=Count(), tb_log_name="ippo_sb3")
         games = max(totals["games"] - seen["games"], 1.0)
         point = {
-            "frames": model.num_timesteps // config.agents,
+            "frames": model.num_timesteps // config.num_agents,
             "bits_per_game": (totals["bits"] - seen["bits"]) / games,
             "distance": (totals["distance"] - seen["distance"]) / games,
             "seconds": time.perf_counter() - start - excluded,
@@ -786,7 +794,7 @@ def train_sb3(
             excluded += time.perf_counter() - began
     vec.close()
     stats = {
-        "frames": model.num_timesteps // config.agents,
+        "frames": model.num_timesteps // config.num_agents,
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
         "intent_fit_residual": residual,
@@ -800,9 +808,9 @@ def sb3_population(model: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
     def seat(index: int) -> Callable[[np.ndarray], np.ndarray]:
         def act(observation: np.ndarray) -> np.ndarray:
             if config.identity:
-                observation = with_identity(observation, index, config.agents)
+                observation = with_identity(observation, index, config.num_agents)
             return np.asarray(model.predict(observation, deterministic=True)[0])
 
         return act
 
-    return {f"agent_{i}": IntentPolicy(seat(i), config.intents) for i in range(config.agents)}
+    return {f"agent_{i}": IntentPolicy(seat(i), config.intents) for i in range(config.num_agents)}

@@ -15,7 +15,7 @@ tabulates either. One run is :func:`train_run`:
    (:func:`baselines.reproduction.population.measure_over`).
 
 The parameters a spec may set (:func:`training_schema`) are :class:`~baselines.rl.marl.MarlConfig`'s
-fields (``library``, ``agents``, ``intents``, ``intent_init``, ``similarity``, ``frames``, ...; not
+fields (``library``, ``num_agents``, ``intents``, ``intent_init``, ``similarity``, ``frames``, ...; not
 ``seed``, which is the run's, nor ``log_dir``) and :func:`train_run`'s evaluation keywords
 (``held_out``, ``eval_games``, ``eval_last``), checked before anything runs by building the
 ``MarlConfig``.
@@ -37,7 +37,14 @@ from typing import Any
 from baselines.agents.policy import Policy
 from baselines.reproduction.population import measure_over
 from baselines.rl.evaluation import HELD_OUT_SEEDS
-from baselines.rl.marl import MarlConfig, population, sb3_population, train, train_sb3
+from baselines.rl.marl import (
+    RENAMED,
+    MarlConfig,
+    population,
+    sb3_population,
+    train,
+    train_sb3,
+)
 from baselines.sweep.spec import Parameter, Schema, parameters_from_dataclass
 from baselines.sweep.store import Column
 from imitation_env import checks
@@ -114,7 +121,12 @@ def training_schema() -> Schema:
     for name in _NOT_SWEPT:
         parameters.pop(name, None)
     parameters.update(_EVALUATION)
-    return Schema(parameters, check=check, hints=dict(_NOT_SWEPT), resolve=resolve)
+    renamed = {old: (new,) for old, new in RENAMED.items()}
+    hints = {
+        **_NOT_SWEPT,
+        **{old: f"renamed {new} (the environment's name)" for old, new in RENAMED.items()},
+    }
+    return Schema(parameters, check=check, hints=hints, resolve=resolve, renamed=renamed)
 
 
 def train_population(
@@ -156,7 +168,7 @@ def train_run(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
         seeds,
         evaluation["eval_games"],
         evaluation["eval_last"],
-        num_agents=config.agents,
+        num_agents=config.num_agents,
         num_samples=config.num_samples,
     )
     mean = held_out["mean"]

@@ -66,7 +66,7 @@ def warm_start(
     checks.integer("steps", steps, 1)
     checks.number("learning_rate", learning_rate, 0.0, low_open=True)
     config = MarlConfig(
-        agents=checks.integer("num_agents", num_agents, 2),
+        num_agents=checks.integer("num_agents", num_agents, 2),
         intents=checks.integer("intents", intents, 2),
         num_samples=checks.integer("num_samples", num_samples, 2),
         seed=checks.integer("seed", seed, 0),

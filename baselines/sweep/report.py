@@ -56,6 +56,7 @@ from baselines.sweep.store import (
     KeyFunction,
     RowSchema,
     RunStore,
+    Upgrade,
     atomic_write_bytes,
     atomic_write_text,
     safe_name,
@@ -309,14 +310,16 @@ def build_report(
     rows: RowSchema | None = None,
     key: KeyFunction | None = None,
     main: Sequence[str] = DEFAULT_MAIN,
+    upgrade: Upgrade | None = None,
 ) -> Report:
     """Return the :class:`Report` of a sweep directory; ValueError if it holds no finished run.
 
     Only valid records count (:mod:`baselines.sweep.store`; ``rows`` is the row schema, ``key``
-    the key function, if any). ``main``: the run measures its printed table shows (by default
-    the paper's experiments': success and categories, final and overall, CV and ECV).
+    the key function, ``upgrade`` the record parameters' renames, if any). ``main``: the run
+    measures its printed table shows (by default the paper's experiments': success and categories,
+    final and overall, CV and ECV).
     """
-    store = RunStore(directory, rows, key)
+    store = RunStore(directory, rows, key, upgrade)
     records = store.records()
     if not records:
         raise ValueError(f"{directory}: no finished runs (is it a sweep directory?)")
@@ -529,16 +532,17 @@ def write_report(
     key: KeyFunction | None = None,
     main: Sequence[str] = DEFAULT_MAIN,
     default_metrics: Sequence[str] = DEFAULT_METRICS,
+    upgrade: Upgrade | None = None,
 ) -> tuple[Report, list[Path]]:
     """Write the summary table and the figures of a sweep directory; return the report and files.
 
     ``out`` defaults to ``DIR/report``. Raises ValueError for names that are not varying parameters
     or metrics, and for a ``DIR/report`` that is a symbolic link (before writing anything).
-    ``rows``, ``key``, ``main``: :func:`build_report`'s; ``default_metrics``: the metrics plotted
+    ``rows``, ``key``, ``main``, ``upgrade``: :func:`build_report`'s; ``default_metrics``: the metrics plotted
     when ``metric`` is not given. A measure's curves (its rows against the games) are drawn only
     when some run has more than one row.
     """
-    report = build_report(directory, rows, key, main)
+    report = build_report(directory, rows, key, main, upgrade)
     metrics = list(default_metrics) if metric is None else [report.metric(metric)]
     metrics = [m for m in metrics if m in report.metrics]
     if x is not None:

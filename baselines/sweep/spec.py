@@ -10,11 +10,14 @@ every seed. The spec is a TOML file::
 
     [fixed]                        # one value in every run
     experiment = "fig2"
-    games = 3000
+    num_games = 3000
 
     [grid]                         # every combination of these values, with every seed
-    noise = [0.0, 0.05, 0.1, 0.2, 0.3]
+    execution_noise = [0.0, 0.05, 0.1, 0.2, 0.3]
     shift_rate = [0.1, 0.2]
+
+    [tie]                          # optional: a parameter that takes another's value in every run
+    observation_noise = "execution_noise"
 
 or the same from command-line flags (:func:`spec_from_flags`: ``--seeds``, ``--set NAME=VALUE``,
 ``--grid NAME=V1,V2``), which also override a file's entries.
@@ -29,6 +32,12 @@ the environment's arguments). That is the :class:`Schema`. Types: ``int`` (not a
 (an int is accepted and stored as a float, so ``0`` and ``0.0`` name the same run), ``bool``,
 ``str``, or a fixed set of choices (a ``Literal`` annotation). A *required* parameter
 (``experiment``) must be set in ``[fixed]`` or ``[grid]``.
+
+Ties
+----
+``[tie]`` maps a parameter to the fixed or grid parameter whose value it takes in every run (of the
+same type; not itself fixed, in the grid or tied to a tied one): one axis that moves two settings
+together, as the paper's one "noise" moves the execution and the observation noise.
 
 Validation
 ----------
@@ -58,6 +67,14 @@ A stored record is checked against its key when it is read (:meth:`SweepSpec.rec
 played again.
 The key holds neither the package version nor the defaults: a run stored by an older version of the
 code is reused (its record says which version played it); sweep into a new directory to replay.
+
+Renamed parameters
+------------------
+A schema's ``renamed`` maps a parameter's earlier name to the names it became (one, or several set
+to the same value). A key hashes the parameters under their earlier names wherever all the names an
+earlier one became hold one value (:func:`key_names`), so a renamed parameter keeps its runs' keys
+and derived seeds; a stored record's parameters are read under today's names (:func:`upgrade`), and
+a spec that gives an earlier name is told the new one.
 """
 
 from __future__ import annotations
@@ -97,6 +114,7 @@ __all__ = [
     "SweepSpec",
     "build_spec",
     "flag_overrides",
+    "key_names",
     "key_seed",
     "load_spec",
     "parameters_from_callable",
@@ -106,6 +124,7 @@ __all__ = [
     "record_key",
     "run_key",
     "spec_from_flags",
+    "upgrade",
 ]
 
 MAX_SEED = 2**63  # spec seeds are below this (numpy and gymnasium take any such integer)
@@ -119,7 +138,7 @@ RUN_SEED_BOUND = (
     2**32
 )  # derived seeds are below this: every seeding API takes them, even RandomState
 _SWEEP_KEYS = ("name", "seeds", "description")
-_TABLES = ("sweep", "fixed", "grid")
+_TABLES = ("sweep", "fixed", "grid", "tie")
 
 
 class SpecError(ValueError):
@@ -173,6 +192,8 @@ def _is_boolean(value: Any) -> bool:
 
 Checker = Callable[[Mapping[str, Any]], None]
 Resolver = Callable[[Mapping[str, Any]], dict[str, Any]]
+Renamed = Mapping[str, tuple[str, ...]]
+"""A parameter's earlier name -> the names it became (module docstring, "Renamed parameters")."""
 
 
 @dataclass(frozen=True)
@@ -183,13 +204,15 @@ class Schema:
     ``hints`` maps a name that is not a parameter (e.g. an environment argument the run function
     sets from another parameter) to the explanation an unknown-parameter error gives;
     ``resolve(parameters)`` returns every value a run uses, defaults included (stored with the run,
-    so that a report compares runs whatever their specs spelt out).
+    so that a report compares runs whatever their specs spelt out); ``renamed``: the parameters'
+    earlier names (:data:`Renamed`).
     """
 
     parameters: Mapping[str, Parameter]
     check: Checker | None = None
     hints: Mapping[str, str] = field(default_factory=dict)
     resolve: Resolver | None = None  # a run's parameters -> every value the run uses
+    renamed: Renamed = field(default_factory=dict)
 
     def defaults(self) -> dict[str, Any]:
         """Return the parameters' defaults, normalised to their types (those that have one)."""
@@ -280,10 +303,40 @@ def _explicit(parameters: Mapping[str, Any], defaults: Mapping[str, Any]) -> dic
     }
 
 
-def record_key(record: Mapping[str, Any], defaults: Mapping[str, Any]) -> str:
+def upgrade(parameters: Mapping[str, Any], renamed: Renamed) -> dict[str, Any]:
+    """Return ``parameters`` under today's names: an earlier name's value given to each name it
+    became (a today's name already present keeps its value)."""
+    result = {name: value for name, value in parameters.items() if name not in renamed}
+    for old, new in renamed.items():
+        if old in parameters:
+            for name in new:
+                result.setdefault(name, parameters[old])
+    return result
+
+
+def key_names(explicit: Mapping[str, Any], renamed: Renamed) -> dict[str, Any]:
+    """Return the parameters a run's key hashes: ``explicit`` with the names an earlier name became
+    put back under it wherever all of them are present with one value."""
+    result = dict(explicit)
+    for old, new in renamed.items():
+        if all(name in result for name in new):
+            first = result[new[0]]
+            if all(_same(first, result[name]) for name in new[1:]):
+                for name in new:
+                    del result[name]
+                result[old] = first
+    return dict(sorted(result.items()))
+
+
+def record_key(
+    record: Mapping[str, Any], defaults: Mapping[str, Any], renamed: Renamed | None = None
+) -> str:
     """Return the key a sweep's run record's ``parameters`` and ``seed`` give (``defaults``: the
-    schema's, :meth:`Schema.defaults`); a store checks every record against it on read."""
-    return run_key(_explicit(record["parameters"], defaults), record["seed"])
+    schema's, :meth:`Schema.defaults`; ``renamed``: its :data:`Renamed`, for records stored under
+    earlier names); a store checks every record against it on read."""
+    table = renamed or {}
+    explicit = _explicit(upgrade(record["parameters"], table), defaults)
+    return run_key(key_names(explicit, table), record["seed"])
 
 
 def key_seed(key: str) -> int:
@@ -306,7 +359,7 @@ class Run:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep: fixed parameters, a grid (name -> distinct values), seeds."""
+    """A validated sweep: fixed parameters, a grid (name -> distinct values), ties, seeds."""
 
     fixed: dict[str, Any]
     grid: dict[str, list[Any]]
@@ -315,6 +368,8 @@ class SweepSpec:
     description: str = ""
     defaults: dict[str, Any] = field(default_factory=dict)  # schema defaults, for the keys
     resolve: Resolver | None = field(default=None, compare=False, repr=False)
+    tie: dict[str, str] = field(default_factory=dict)  # parameter -> the one whose value it takes
+    renamed: Renamed = field(default_factory=dict)  # the schema's, for the keys
 
     def points(self) -> list[dict[str, Any]]:
         """Return every grid point (name -> value), last grid name varying fastest."""
@@ -328,8 +383,8 @@ class SweepSpec:
         """Return every run: each grid point with each seed (point-major order)."""
         result = []
         for point in self.points():
-            merged = {**self.fixed, **point}
-            explicit = _explicit(merged, self.defaults)
+            merged = _tied({**self.fixed, **point}, self.tie)
+            explicit = key_names(_explicit(merged, self.defaults), self.renamed)
             resolved = None if self.resolve is None else self.resolve(merged)
             for seed in self.seeds:
                 key = run_key(explicit, seed)
@@ -338,7 +393,7 @@ class SweepSpec:
 
     def record_key(self, record: Mapping[str, Any]) -> str:
         """Return the key a stored record of this spec's runs must have (:func:`record_key`)."""
-        return record_key(record, self.defaults)
+        return record_key(record, self.defaults, self.renamed)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the spec as plain data (what a sweep directory's ``sweep.json`` holds)."""
@@ -348,7 +403,15 @@ class SweepSpec:
             "seeds": list(self.seeds),
             "fixed": dict(self.fixed),
             "grid": {name: list(values) for name, values in self.grid.items()},
+            "tie": dict(self.tie),
         }
+
+
+def _tied(parameters: dict[str, Any], tie: Mapping[str, str]) -> dict[str, Any]:
+    """Return ``parameters`` with each tied parameter set to its source's value."""
+    for name, source in tie.items():
+        parameters[name] = parameters[source]
+    return parameters
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -413,35 +476,39 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
     The schema's ``check``, called once per grid point with its merged parameters, raises
     ValueError for values the run function refuses; its message is prefixed with the grid point.
     """
-    sweep, fixed_in, grid_in = _tables(data, origin)
+    sweep, fixed_in, grid_in, tie_in = _tables(data, origin)
     seeds, name, description = _sweep_table(sweep)
     fixed = _fixed_table(fixed_in, schema)
     grid = {key: _grid_values(key, values, schema, fixed) for key, values in grid_in.items()}
-    _check_complete(schema, fixed, grid, seeds)
-    spec = SweepSpec(fixed, grid, seeds, name, description, schema.defaults(), schema.resolve)
+    tie = _tie_table(tie_in, schema, fixed, grid)
+    _check_complete(schema, fixed, grid, seeds, tie)
+    spec = SweepSpec(
+        fixed, grid, seeds, name, description, schema.defaults(), schema.resolve, tie,
+        schema.renamed,
+    )  # fmt: skip
     if schema.check is not None:
-        _check_points_with(schema.check, fixed, grid)
+        _check_points_with(schema.check, fixed, grid, tie)
     return spec
 
 
 def _tables(
     data: Any, origin: str
-) -> tuple[Mapping[str, Any], Mapping[str, Any], Mapping[str, Any]]:
-    """Return the spec's ``[sweep]``, ``[fixed]`` and ``[grid]`` tables (empty when absent)."""
+) -> tuple[Mapping[str, Any], Mapping[str, Any], Mapping[str, Any], Mapping[str, Any]]:
+    """Return the spec's ``[sweep]``, ``[fixed]``, ``[grid]`` and ``[tie]`` tables (empty when
+    absent)."""
     if not isinstance(data, Mapping):
         raise SpecError(f"{origin}: a spec is a table, got {type(data).__name__}")
     for table in data:
         if table not in _TABLES:
             raise SpecError(
-                f"{origin}: unknown table [{table}]; a spec has [sweep], [fixed], [grid]"
+                f"{origin}: unknown table [{table}]; a spec has [sweep], [fixed], [grid], [tie]"
             )
-    sweep = data.get("sweep", {})
-    fixed = data.get("fixed", {})
-    grid = data.get("grid", {})
-    for table, value in (("sweep", sweep), ("fixed", fixed), ("grid", grid)):
+    tables = [data.get(table, {}) for table in _TABLES]
+    for table, value in zip(_TABLES, tables, strict=True):
         if not isinstance(value, Mapping):
             raise SpecError(f"{table}: must be a table, got {type(value).__name__}")
-    return sweep, fixed, grid
+    sweep, fixed, grid, tie = tables
+    return sweep, fixed, grid, tie
 
 
 def _sweep_table(sweep: Mapping[str, Any]) -> tuple[list[int], str, str]:
@@ -468,6 +535,34 @@ def _fixed_table(fixed: Mapping[str, Any], schema: Schema) -> dict[str, Any]:
         if key not in known:
             raise _unknown(key, schema, f"fixed.{key}")
         result[key] = known[key].coerce(value, f"fixed.{key}")
+    return result
+
+
+def _tie_table(
+    tie: Mapping[str, Any],
+    schema: Schema,
+    fixed: Mapping[str, Any],
+    grid: Mapping[str, list[Any]],
+) -> dict[str, str]:
+    """Return the ``[tie]`` table checked: parameter -> the fixed or grid parameter it follows."""
+    known = schema.parameters
+    result: dict[str, str] = {}
+    for name, source in tie.items():
+        where = f"tie.{name}"
+        if name not in known:
+            raise _unknown(name, schema, where)
+        if name in fixed or name in grid:
+            raise SpecError(f"{where}: {name} is fixed or in the grid; a tied parameter is neither")
+        if not isinstance(source, str):
+            raise SpecError(f"{where}: names the parameter it follows, got {source!r}")
+        if source not in fixed and source not in grid:
+            raise SpecError(f"{where}: {source!r} is not a fixed or grid parameter of this spec")
+        if known[source].kind is not known[name].kind:
+            raise SpecError(
+                f"{where}: {name} ({known[name].kind.__name__}) cannot follow {source} "
+                f"({known[source].kind.__name__})"
+            )
+        result[name] = source
     return result
 
 
@@ -498,11 +593,15 @@ def _grid_values(key: str, values: Any, schema: Schema, fixed: Mapping[str, Any]
 
 
 def _check_complete(
-    schema: Schema, fixed: Mapping[str, Any], grid: Mapping[str, list[Any]], seeds: Sequence[int]
+    schema: Schema,
+    fixed: Mapping[str, Any],
+    grid: Mapping[str, list[Any]],
+    seeds: Sequence[int],
+    tie: Mapping[str, str],
 ) -> None:
     """Refuse a spec missing a required parameter or with more than MAX_RUNS runs."""
     for key, parameter in schema.parameters.items():
-        if parameter.required and key not in fixed and key not in grid:
+        if parameter.required and key not in fixed and key not in grid and key not in tie:
             raise SpecError(f"fixed.{key}: required parameter missing ({parameter.source})")
     runs = math.prod(len(values) for values in grid.values()) * len(seeds)
     if runs > MAX_RUNS:
@@ -517,10 +616,11 @@ def _check_points_with(
     check: Checker,
     fixed: Mapping[str, Any],
     grid: Mapping[str, list[Any]],
+    tie: Mapping[str, str],
 ) -> None:
     """Call the schema's ``check`` on each of :func:`_check_points`; SpecError naming the point."""
     for point in _check_points(grid):
-        merged = {**fixed, **point}
+        merged = _tied({**fixed, **point}, tie)
         try:
             check(merged)
         except (TypeError, ValueError) as error:
@@ -567,7 +667,7 @@ def merge(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, An
     result.update({t: v for t, v in data.items() if not isinstance(v, Mapping)})
     for table in ("fixed", "grid"):
         for name, value in overrides.get(table, {}).items():
-            for other in ("fixed", "grid"):
+            for other in ("fixed", "grid", "tie"):  # a flag's value unties the parameter
                 result.get(other, {}).pop(name, None)
             result.setdefault(table, {})[name] = value
     if overrides.get("sweep"):

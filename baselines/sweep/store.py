@@ -78,6 +78,7 @@ __all__ = [
     "RowSchema",
     "RunStore",
     "SweepLocked",
+    "Upgrade",
     "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_text",
@@ -135,6 +136,9 @@ class Column:
 RowSchema = Mapping[str, Column]
 KeyFunction = Callable[[Mapping[str, Any]], str]
 """The key a (structurally valid) record's fields give: the rule that made its run's key."""
+Upgrade = Callable[[Mapping[str, Any]], dict[str, Any]]
+"""A record's stored parameters -> the same under today's names (e.g.
+:func:`baselines.sweep.spec.upgrade` with a schema's renames)."""
 
 
 def _is_index(value: Any) -> bool:
@@ -328,15 +332,28 @@ class RunStore:
     """The files of one sweep directory (see the module docstring)."""
 
     def __init__(
-        self, directory: str | Path, rows: RowSchema | None = None, key: KeyFunction | None = None
+        self,
+        directory: str | Path,
+        rows: RowSchema | None = None,
+        key: KeyFunction | None = None,
+        upgrade: Upgrade | None = None,
     ) -> None:
-        """``rows``: the row schema, ``key``: the key function (see the module docstring)."""
+        """``rows``: the row schema, ``key``: the key function (see the module docstring);
+        ``upgrade``: the valid records' ``parameters`` and ``resolved`` are read through it."""
         self.directory = Path(directory)
         self.runs_directory = self.directory / "runs"
         self.failed_directory = self.directory / "failed"
         self.invalid_directory = self.directory / _INVALID
         self.rows = rows
         self.key = key
+        self.upgrade = upgrade
+
+    def _upgraded(self, record: dict[str, Any]) -> dict[str, Any]:
+        if self.upgrade is not None:
+            for field in ("parameters", "resolved"):
+                if isinstance(record.get(field), dict):
+                    record[field] = self.upgrade(record[field])
+        return record
 
     def create(self) -> None:
         """Create the directory and its subdirectories if needed."""
@@ -413,7 +430,8 @@ class RunStore:
 
     def load(self, key: str) -> dict[str, Any] | None:
         """Return run ``key``'s record, or None if it is missing or invalid."""
-        return _read(self.path(key), self.rows, self.key)[0]
+        record = _read(self.path(key), self.rows, self.key)[0]
+        return None if record is None else self._upgraded(record)
 
     def finished(self) -> set[str]:
         """Return the keys of every finished run (record present and valid)."""
@@ -431,7 +449,7 @@ class RunStore:
                     stacklevel=2,
                 )
             else:
-                result.append(record)
+                result.append(self._upgraded(record))
         return result
 
     def write(self, record: Mapping[str, Any]) -> Path:
