@@ -10,7 +10,8 @@
 * :mod:`~imitation_env.imitation_game.aec` and :mod:`~imitation_env.imitation_game.parallel`:
   the AEC and parallel environments;
 * :mod:`~imitation_env.imitation_game.vector`: N copies of the flat parallel game stepped together
-  by compiled kernels (``imitation_game_v0.vector_env``).
+  (``imitation_game_v0.vector_env``), by the compiled loop over the copies of
+  :mod:`~imitation_env.imitation_game.lockstep`.
 
 Users import the versioned module, :mod:`imitation_env.imitation_game_v0`, whose docstring is the
 specification.

@@ -1,0 +1,302 @@
+"""The vector env's compiled loop: every copy of the game stepped, started and read out at once.
+
+:mod:`imitation_env.imitation_game.vector` holds the arrays of N copies and calls these kernels
+over them; each kernel loops over the copies and, for each, calls the very kernels the per-copy
+game calls (the arm's execution and the camera's view, DTW, the discrimination verdict and bits,
+the flat codec, the pairing and the global state), so copy ``i`` computes what ``parallel_env``
+computes, with the same operations.
+
+* :func:`game_scalars`: the settings of the game as the kernels read them (one int64 array).
+* ``first_not_finite(actions)``: the flat index (copy * A + agent) of the first seat whose action
+  is not finite, or -1.
+* ``step(...)``, ``start(copies, ...)``, ``states(...)``: one step of every copy, a new episode
+  of the ``copies`` named, and every copy's global state (their arguments: the vector env's
+  arrays, in the order :class:`~imitation_env.imitation_game.vector.ImitationGameVectorEnv`
+  passes them).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from imitation_env import body, dtw, flat, motions, noise, robot, seeding, vision
+from imitation_env.body import ACTION_SIZE, perform_kernel
+from imitation_env.dtw import distance_kernel
+from imitation_env.flat import denormalise_into, encode_any_into
+from imitation_env.imitation_game import kernels
+from imitation_env.imitation_game.kernels import pair_of, state_into
+from imitation_env.kernel_cache import source_digest
+from imitation_env.motions import discrimination_bits, judge_kernel
+from imitation_env.protocol import VERDICT_INDEX, Phase
+from imitation_env.seeding import pcg64_integer_below, pcg64_random_into
+from imitation_env.vision import OBSERVATION_BOUND, to_world_into
+
+__all__ = ["REWARDS", "first_not_finite", "game_scalars", "start", "states", "step"]
+
+
+def game_scalars(
+    num_agents: int,
+    num_games: int,
+    step_limit: int,
+    max_cycles: int | None,
+    feedback: bool,
+    reward: str,
+    fixed_pairing: bool,
+    action_frame: bool,
+    intents: int,
+) -> np.ndarray:
+    """Return the game's settings as the kernels read them: an int64 array (``max_cycles`` None
+    is 0; ``reward`` its index in :data:`REWARDS`)."""
+    return np.array(
+        [
+            num_agents, num_games, step_limit, 0 if max_cycles is None else max_cycles, feedback,
+            REWARDS.index(reward), fixed_pairing, action_frame, intents,
+        ],
+        dtype=np.int64,
+    )  # fmt: skip
+
+
+REWARDS = ("verdict", "similarity", "discrimination")
+"""The rewards the kernels compute; a reward's code is its index here."""
+
+# the game's scalars as the kernels read them: one int64 array (game_scalars)
+(
+    _NUM_AGENTS, _NUM_GAMES, _STEP_LIMIT, _MAX_CYCLES, _FEEDBACK, _REWARD, _FIXED, _ACTION_FRAME,
+    _INTENTS,
+) = range(9)  # fmt: skip
+# the flags of each copy's game: whether its record holds a motion, a demonstration, an imitation
+_HAS_MOTION, _HAS_DEMONSTRATION, _HAS_IMITATION = range(3)
+
+_DEMONSTRATE, _IMITATE, _JUDGE, _FEEDBACK_PHASE = (
+    int(Phase.DEMONSTRATE),
+    int(Phase.IMITATE),
+    int(Phase.JUDGE),
+    int(Phase.FEEDBACK),
+)
+
+
+def _kernels(sources: str):
+    """The vector env's kernels; ``sources`` only keys numba's cache (see
+    :mod:`imitation_env.kernel_cache`: they inline the kernels of the modules it digests, and
+    those modules' own)."""
+
+    @numba.njit(cache=True)
+    def first_not_finite(actions):
+        # The flat index (copy * A + agent) of the first seat whose action is not finite, or -1.
+        if sources == "":  # never true: it puts the called modules' digest into the cache key
+            return -1
+        for i in range(actions.shape[0]):
+            for a in range(actions.shape[1]):
+                for k in range(actions.shape[2]):
+                    if not np.isfinite(actions[i, a, k]):
+                        return i * actions.shape[1] + a
+        return -1
+
+    @numba.njit(cache=True)
+    def over(i, games, steps, scalars):
+        return games[i] >= scalars[_NUM_GAMES] or steps[i] >= scalars[_STEP_LIMIT]
+
+    @numba.njit(cache=True)
+    def actor(i, phase, initiator, imitator):
+        if phase[i] == _DEMONSTRATE or phase[i] == _JUDGE:
+            return initiator[i]
+        return imitator[i]
+
+    @numba.njit(cache=True)
+    def start_game(i, rng, intent_rng, intent, initiator, imitator, phase, success, has, scalars,
+                   pair):  # fmt: skip
+        # A new game of copy i: its pair (two doubles from its stream unless fixed), its intent
+        # (from the intents' stream, with intents > 0), DEMONSTRATE.
+        if scalars[_FIXED]:
+            initiator[i], imitator[i] = 0, 1
+        else:
+            pcg64_random_into(rng[i], pair)
+            initiator[i], imitator[i] = pair_of(pair[0], pair[1], scalars[_NUM_AGENTS])
+        if scalars[_INTENTS] > 0:
+            intent[i] = pcg64_integer_below(intent_rng[i], scalars[_INTENTS])
+        phase[i] = _DEMONSTRATE
+        success[i] = -1
+        has[i, :] = False
+
+    @numba.njit(cache=True)
+    def observe(i, scalars, phase, initiator, imitator, success, intent, games, steps, motion, o1,
+                o2, rotation, translation, low, span, points, world, active, acting, obs):  # fmt: skip
+        # Every seat's observation of copy i into obs[i]; the acting seat into active and acting.
+        num_agents = scalars[_NUM_AGENTS]
+        action_frame = scalars[_ACTION_FRAME] != 0
+        who = -1
+        if not _over(i, games, steps, scalars):
+            who = _actor(i, phase, initiator, imitator)
+        acting[i] = who
+        for a in range(num_agents):
+            active[i, a] = a == who
+            if a != who:
+                encode_any_into(0, 0, world, motion[i], True, low, span, action_frame, obs[i, a])
+                continue
+            p = phase[i]
+            verdict = 0
+            seen = world
+            if p in (_IMITATE, _JUDGE):
+                trajectory = o1[i] if p == _IMITATE else o2[i]
+                for t in range(trajectory.shape[0]):
+                    for d in range(3):
+                        points[t, d] = np.float64(trajectory[t, d])
+                if action_frame:
+                    to_world_into(rotation[i, a], translation[i, a], points, world)
+                else:
+                    seen = points
+            elif p == _FEEDBACK_PHASE:
+                verdict = 2 if success[i] == 1 else 1
+            encode_any_into(p, verdict, seen, motion[i], True, low, span, action_frame, obs[i, a])
+            if p == _DEMONSTRATE and scalars[_INTENTS] > 0:  # the intent's one-hot, last
+                obs[i, a, obs.shape[2] - scalars[_INTENTS] + intent[i]] = 1.0
+
+    @numba.njit(cache=True)
+    def step(actions, scalars, weight, threshold, windows, window_lengths, window_distances,
+             window_states, window_scratch, ground_truth, bits, rng, intent_rng, intent, phase,
+             initiator, imitator, success, last_success, games,
+             steps, has, motion, demonstration, imitation, o1, o2, distance, arm, execution,
+             rotation, translation, seen_noise, low, span, box_low, box_high, rewards, ended,
+             ended_game, ended_initiator, ended_imitator, ended_success, ended_distance,
+             ended_intent, ended_ground_truth, ended_bits, done, active, acting, obs):  # fmt: skip
+        # One step of every copy (the parallel env's step, copy by copy), then its observations.
+        num_samples = demonstration.shape[1]
+        draws = np.empty(ACTION_SIZE + 3 * num_samples)
+        pair = np.empty(2)
+        action = np.empty(ACTION_SIZE + 1)
+        points = np.empty((num_samples, 3))
+        world = np.empty((num_samples, 3))
+        for i in range(actions.shape[0]):
+            rewards[i, :] = 0.0
+            ended[i] = False
+            init, imit = initiator[i], imitator[i]
+            p = phase[i]
+            who = _actor(i, phase, initiator, imitator)
+            denormalise_into(actions[i, who], low, span, box_low, box_high, action)
+            steps[i] += 1
+            finished = False
+            if p == _DEMONSTRATE:
+                motion[i, :] = action[:ACTION_SIZE]
+                pcg64_random_into(rng[i], draws)
+                perform_kernel(
+                    arm, execution, action[:ACTION_SIZE], rotation[i, imit], translation[i, imit],
+                    seen_noise[i, imit], OBSERVATION_BOUND, draws, demonstration[i], o1[i],
+                )  # fmt: skip
+                has[i, _HAS_MOTION] = True
+                has[i, _HAS_DEMONSTRATION] = True
+                phase[i] = _IMITATE
+            elif p == _IMITATE:
+                pcg64_random_into(rng[i], draws)
+                perform_kernel(
+                    arm, execution, action[:ACTION_SIZE], rotation[i, init], translation[i, init],
+                    seen_noise[i, init], OBSERVATION_BOUND, draws, imitation[i], o2[i],
+                )  # fmt: skip
+                has[i, _HAS_IMITATION] = True
+                distance[i] = distance_kernel(demonstration[i], imitation[i])
+                if scalars[_REWARD] == 1:  # similarity
+                    rewards[i, init] = rewards[i, imit] = -distance[i]
+                elif scalars[_REWARD] == 2:  # discrimination: the initiator's window judges
+                    _, judged, repeated, categories = judge_kernel(
+                        windows[i, init], window_lengths[i, init], window_distances[i, init],
+                        window_states[i, init], window_scratch, demonstration[i], imitation[i],
+                        threshold,
+                    )  # fmt: skip
+                    ground_truth[i] = judged
+                    bits[i] = discrimination_bits(judged, repeated, categories)
+                    rewards[i, init] = rewards[i, imit] = bits[i]
+                phase[i] = _JUDGE
+            elif p == _JUDGE:
+                judged = action[VERDICT_INDEX] > 0
+                success[i] = 1 if judged else 0
+                if scalars[_REWARD] == 0:  # verdict
+                    rewards[i, init] = rewards[i, imit] = 1.0 if judged else 0.0
+                if scalars[_FEEDBACK]:
+                    phase[i] = _FEEDBACK_PHASE
+                else:
+                    finished = True
+            else:  # FEEDBACK: the imitator has observed the verdict; its action is ignored
+                finished = True
+            if finished:
+                ended[i] = True
+                ended_game[i] = games[i]
+                ended_initiator[i], ended_imitator[i] = init, imit
+                ended_success[i] = success[i] == 1
+                ended_distance[i] = distance[i]
+                ended_intent[i] = intent[i]
+                ended_ground_truth[i] = ground_truth[i]
+                ended_bits[i] = bits[i]
+                if weight != 0.0:  # the similarity shaping, at the step that ends the game
+                    rewards[i, init] -= weight * distance[i]
+                    rewards[i, imit] -= weight * distance[i]
+                last_success[i] = success[i]
+                games[i] += 1
+                if _over(i, games, steps, scalars):
+                    phase[i] = 0  # IDLE
+                else:
+                    _start_game(
+                        i, rng, intent_rng, intent, initiator, imitator, phase, success, has,
+                        scalars, pair,
+                    )  # fmt: skip
+            done[i] = _over(i, games, steps, scalars)
+            _observe(
+                i, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
+                o1, o2,
+                rotation, translation, low, span, points, world, active, acting, obs,
+            )  # fmt: skip
+
+    @numba.njit(cache=True)
+    def start(copies, scalars, rng, intent_rng, intent, phase, initiator, imitator, success,
+              last_success, games,
+              steps, has, motion, o1, o2, rotation, translation, low, span, active, acting,
+              obs):  # fmt: skip
+        # The first game of the listed copies (their cameras and streams already drawn).
+        num_samples = o1.shape[1]
+        pair = np.empty(2)
+        points = np.empty((num_samples, 3))
+        world = np.empty((num_samples, 3))
+        for i in copies:
+            games[i] = 0
+            steps[i] = 0
+            last_success[i] = -1
+            motion[i, :] = 0.0
+            _start_game(
+                i, rng, intent_rng, intent, initiator, imitator, phase, success, has, scalars,
+                pair,
+            )  # fmt: skip
+            _observe(
+                i, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
+                o1, o2,
+                rotation, translation, low, span, points, world, active, acting, obs,
+            )  # fmt: skip
+
+    @numba.njit(cache=True)
+    def states(scalars, phase, initiator, imitator, success, last_success, games, steps, has,
+               motion, demonstration, imitation, low, span, out):  # fmt: skip
+        # Every copy's global state into out (N, S).
+        for i in range(out.shape[0]):
+            verdict = 0
+            judged = success[i] if success[i] >= 0 else last_success[i]
+            if judged >= 0:
+                verdict = 2 if judged == 1 else 1
+            p = 0 if _over(i, games, steps, scalars) else phase[i]
+            state_into(
+                p, initiator[i], imitator[i], scalars[_NUM_AGENTS], verdict, games[i],
+                scalars[_NUM_GAMES], steps[i], scalars[_MAX_CYCLES], motion[i],
+                has[i, _HAS_MOTION], demonstration[i], has[i, _HAS_DEMONSTRATION], imitation[i],
+                has[i, _HAS_IMITATION], low, span, out[i],
+            )  # fmt: skip
+
+    return first_not_finite, over, actor, start_game, observe, step, start, states
+
+
+(
+    first_not_finite,
+    _over,
+    _actor,
+    _start_game,
+    _observe,
+    step,
+    start,
+    states,
+) = _kernels(source_digest(body, noise, robot, vision, dtw, flat, kernels, motions, seeding))
