@@ -23,7 +23,8 @@ Exit status: 0, 1 when runs failed (run again to retry them) or another process 
 ``imitation-game sweep`` and ``sweep-report``::
 
     imitation-game sweep SPEC.toml --out DIR [--backend local|ray] [--jobs N] [--address ADDR]
-    imitation-game sweep --set experiment=fig2 --set num_games=3000 --grid shift_rate=0.1,0.2 --seeds 10 --out DIR
+    imitation-game sweep --set experiment=fig2 --set num_games=3000 --grid shift_rate=0.1,0.2 --seeds 10 \
+        --out DIR
     imitation-game sweep SPEC.toml --out DIR --dry-run        # validate, count the runs, play nothing
     imitation-game sweep-report DIR [--x PARAM --hue PARAM --metric METRIC] [--out REPORT_DIR]
 
@@ -235,7 +236,7 @@ def _load(kind: str, path: Path, args: argparse.Namespace) -> tuple[Any, dict[st
     ``training_seeds`` that the file knows (a marl checkpoint's config).
     """
     if kind == "marl":
-        from baselines.rl.marl import load_population
+        from baselines.rl.marl import load_population, noise_settings
 
         try:
             population, config = load_population(path)
@@ -251,6 +252,7 @@ def _load(kind: str, path: Path, args: argparse.Namespace) -> tuple[Any, dict[st
             "num_agents": config.num_agents,
             "intents": 0,
             "num_samples": config.num_samples,
+            **noise_settings(config),
         }
         return population, {**settings, "training_seeds": [config.seed]}
     agents = 2 if args.agents is None else args.agents

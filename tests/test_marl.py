@@ -25,6 +25,8 @@ from baselines.rl.marl import MarlConfig, parallel_game
         {"library": "sb3", "critic": "mappo"},
         {"library": "sb3", "shared": False},
         {"num_agents": 1},
+        {"execution_noise": -0.1},
+        {"noise_mode": "loud"},
         {"frames": 0},
         {"similarity": -1.0},
         {"frames_per_batch": 1000, "minibatch": 300},
@@ -38,11 +40,12 @@ def test_config_rejects_what_it_cannot_train(kwargs):
 def test_the_training_game_is_the_environments_task_through_flat_seats():
     config = MarlConfig(
         num_agents=3, intents=4, similarity=1.0, similarity_end=0.0, frames=40, num_samples=10,
-        num_games=6,
+        num_games=6, execution_noise=0.04, observation_noise=0.1, noise_mode="stereo",
     )  # fmt: skip
     env = parallel_game(config, copies=4)
     game = env.unwrapped.config
     assert (game.reward, game.intents, game.num_games) == ("discrimination", 4, 6)
+    assert (game.execution_noise, game.observation_noise, game.noise_mode) == (0.04, 0.1, "stereo")
     assert (game.similarity, game.similarity_end) == (1.0, 0.0)
     assert game.similarity_horizon == 10  # each of the 4 copies makes 10 of the 40 steps
     assert env.observation_space("agent_0").shape == (14 + 3 * 10 + 4,)

@@ -51,7 +51,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import numpy as np
 from pettingzoo import ParallelEnv
@@ -61,6 +61,7 @@ from baselines.rl.identity import IdentityParallel, with_identity
 from baselines.rl.intent import IntentPolicy
 from imitation_env import checks, imitation_game_v0
 from imitation_env.flat import FlatSeatsParallel
+from imitation_env.noise import NoiseMode
 from imitation_env.seeding import named_stream
 
 __all__ = [
@@ -73,6 +74,7 @@ __all__ = [
     "intent_observations",
     "load_population",
     "make_env",
+    "noise_settings",
     "parallel_game",
     "population",
     "read_checkpoint",
@@ -102,6 +104,10 @@ class MarlConfig:
     ``similarity``: the weight of the training's similarity shaping (the environment's
     ``similarity`` argument), annealed linearly to ``similarity_end`` over the ``frames`` when that
     is set.
+
+    The settings the environment has too carry its names and defaults: ``num_agents``,
+    ``num_games`` (games per training episode), ``num_samples`` (T), ``intents``,
+    ``execution_noise``, ``observation_noise`` and ``noise_mode``.
     """
 
     library: str = "torchrl"
@@ -127,6 +133,9 @@ class MarlConfig:
     intent_init: bool = False
     identity: bool = False
     num_samples: int = 50
+    execution_noise: float = 0.05
+    observation_noise: float = 0.05
+    noise_mode: NoiseMode = "physical"
     seed: int = 0
     log_dir: str | None = None
 
@@ -142,6 +151,9 @@ class MarlConfig:
             checks.integer(name, getattr(self, name), 1)
         checks.integer("intents", self.intents, 0)
         checks.number("similarity", self.similarity, 0)
+        for name in ("execution_noise", "observation_noise"):
+            checks.number(name, getattr(self, name), 0)
+        checks.choice("noise_mode", self.noise_mode, get_args(NoiseMode))
         if self.similarity_end is not None:
             checks.number("similarity_end", self.similarity_end, 0)
         if self.frames_per_batch % self.minibatch:
@@ -182,6 +194,7 @@ def parallel_game(config: MarlConfig, copies: int = 1) -> GameTotals:
         num_agents=config.num_agents,
         num_games=config.num_games,
         num_samples=config.num_samples,
+        **noise_settings(config),
         reward="discrimination",
         intents=config.intents,
         similarity=config.similarity,
@@ -193,6 +206,15 @@ def parallel_game(config: MarlConfig, copies: int = 1) -> GameTotals:
     if config.identity:
         seats = IdentityParallel(seats)
     return GameTotals(seats)
+
+
+def noise_settings(config: MarlConfig) -> dict[str, Any]:
+    """Return the environment's noise arguments of ``config`` (levels as fractions, the mode)."""
+    return {
+        "execution_noise": config.execution_noise,
+        "observation_noise": config.observation_noise,
+        "noise_mode": config.noise_mode,
+    }
 
 
 INTENT_MARGIN = 0.9

@@ -40,6 +40,7 @@ from baselines.rl.evaluation import HELD_OUT_SEEDS
 from baselines.rl.marl import (
     RENAMED,
     MarlConfig,
+    noise_settings,
     population,
     sb3_population,
     train,
@@ -170,6 +171,7 @@ def train_run(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
         evaluation["eval_last"],
         num_agents=config.num_agents,
         num_samples=config.num_samples,
+        **noise_settings(config),
     )
     mean = held_out["mean"]
     curve = stats["curve"]

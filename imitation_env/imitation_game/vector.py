@@ -14,11 +14,12 @@ Description
 ``vector_env(num_envs=N, **kwargs)`` behaves as N copies of
 ``imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **kwargs)``, every copy
 stepped at every step, in one compiled loop over the copies (numba,
-:mod:`imitation_env.imitation_game.lockstep`) that calls the very kernels the per-copy game calls: the arm's execution and the camera's view (:data:`imitation_env.body.
-perform_kernel`), the DTW distance (:func:`imitation_env.dtw.distance_kernel`), the discrimination
-verdict (:data:`imitation_env.motions.judge_kernel`), the action decoding
-and the observation encoding (:mod:`imitation_env.flat`'s kernels), the pairing and the global
-state (:mod:`imitation_env.imitation_game.kernels`). Each copy's game stream is numpy's PCG64
+:mod:`imitation_env.imitation_game.lockstep`) that calls the very kernels the per-copy game calls:
+the arm's execution and the camera's view (:data:`imitation_env.body.perform_kernel`), the DTW
+distance (:func:`imitation_env.dtw.distance_kernel`), the discrimination verdict
+(:data:`imitation_env.motions.judge_kernel`), the action decoding and the observation encoding
+(:mod:`imitation_env.flat`'s kernels), the pairing and the global state
+(:mod:`imitation_env.imitation_game.kernels`). Each copy's game stream is numpy's PCG64
 ``Generator``; during an episode the game only draws uniform doubles, which the loop draws from the
 same 128-bit state (:func:`imitation_env.seeding.pcg64_random_into`); a reset draws the cameras and
 the bodies' streams in Python with the game's own code (``Game.draw_bodies``).
