@@ -5,6 +5,7 @@
 * :mod:`~imitation_env.imitation_game.kernels`: the compiled pairing and global state, shared by
   the game and the vector env;
 * :mod:`~imitation_env.imitation_game.core`: :class:`Game`, the protocol, observations, state;
+* :mod:`~imitation_env.imitation_game.readouts`: the read-only views both PettingZoo classes share;
 * :mod:`~imitation_env.imitation_game.order`: PettingZoo's order checks (the one adapter of its
   internals);
 * :mod:`~imitation_env.imitation_game.aec` and :mod:`~imitation_env.imitation_game.parallel`:

@@ -16,8 +16,9 @@ from pettingzoo import AECEnv
 
 from imitation_env.body import Body
 from imitation_env.imitation_game.config import GameConfig
-from imitation_env.imitation_game.core import Game, GameReadouts
+from imitation_env.imitation_game.core import Game
 from imitation_env.imitation_game.order import OrderEnforcing
+from imitation_env.imitation_game.readouts import GameReadouts
 from imitation_env.noise import NoiseMode
 from imitation_env.vision import Layout
 

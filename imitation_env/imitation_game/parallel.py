@@ -16,7 +16,7 @@ from pettingzoo import ParallelEnv
 from imitation_env.body import Body
 from imitation_env.imitation_game.aec import METADATA, checked_render_mode, raw_env
 from imitation_env.imitation_game.config import GameConfig
-from imitation_env.imitation_game.core import GameReadouts
+from imitation_env.imitation_game.readouts import GameReadouts
 
 __all__ = ["parallel_env"]
 
