@@ -164,6 +164,29 @@ def test_short_sb3_ippo_beats_random_on_held_out_seeds():
     assert learned["distance"] < random["distance"] / 2
 
 
+def test_sb3_on_the_vector_envs_acting_seats_counts_environment_steps_and_repeats_itself():
+    pytest.importorskip("stable_baselines3")
+    from baselines.rl.marl import VECTOR_ROLLOUT, sb3_population, train_sb3
+
+    config = MarlConfig(
+        library="sb3", num_envs=16, frames=4_096, num_samples=10, intents=4, intent_init=True,
+        similarity=1.0, initial_scale=0.05,
+    )  # fmt: skip
+    model, stats = train_sb3(config, chunk=2_048)
+    assert model.n_steps * config.num_envs == VECTOR_ROLLOUT
+    assert stats["frames"] == 4_096  # one acting seat per step of a copy: frames are its steps
+    assert [p["frames"] for p in stats["curve"]] == [2_048, 4_096]
+    assert stats["intent_fit_residual"] is not None
+    again = train_sb3(config, chunk=2_048)[1]["curve"]
+    assert [(p["bits_per_game"], p["distance"]) for p in again] == [
+        (p["bits_per_game"], p["distance"]) for p in stats["curve"]
+    ]
+    assert sorted(sb3_population(model, config)) == ["agent_0", "agent_1"]
+    for wrong in ({"library": "torchrl"}, {"identity": True}):
+        with pytest.raises(ValueError, match="num_envs"):
+            MarlConfig(num_envs=4, **{"library": "sb3", **wrong})
+
+
 @pytest.mark.slow
 def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire(tmp_path):
     pytest.importorskip("stable_baselines3")

@@ -66,6 +66,7 @@ from imitation_env.seeding import named_stream
 
 __all__ = [
     "RENAMED",
+    "VECTOR_ROLLOUT",
     "GameTotals",
     "MarlConfig",
     "build_modules",
@@ -108,6 +109,11 @@ class MarlConfig:
     The settings the environment has too carry its names and defaults: ``num_agents``,
     ``num_games`` (games per training episode), ``num_samples`` (T), ``intents``,
     ``execution_noise``, ``observation_noise`` and ``noise_mode``.
+
+    ``num_envs`` (``library="sb3"``): 0 trains over SuperSuit's vector env of parallel games (every
+    seat a transition, the idle ones too); N > 0 over the acting seats of
+    ``vector_env(num_envs=N)`` (:class:`imitation_env.sb3.ActingSeatsVecEnv`: each transition an
+    acting seat's, rollouts of :data:`VECTOR_ROLLOUT` transitions).
     """
 
     library: str = "torchrl"
@@ -136,6 +142,7 @@ class MarlConfig:
     execution_noise: float = 0.05
     observation_noise: float = 0.05
     noise_mode: NoiseMode = "physical"
+    num_envs: int = 0
     seed: int = 0
     log_dir: str | None = None
 
@@ -160,6 +167,11 @@ class MarlConfig:
             raise ValueError("frames_per_batch must be a multiple of minibatch")
         if self.intent_init and self.intents < 2:
             raise ValueError("intent_init needs at least 2 intents")
+        checks.integer("num_envs", self.num_envs, 0)
+        if self.num_envs and (self.library != "sb3" or self.identity):
+            raise ValueError(
+                "num_envs > 0 (the vector env's acting seats) trains library='sb3' without identity"
+            )
 
 
 class GameTotals(BaseParallelWrapper):
@@ -734,22 +746,45 @@ def sb3_ppo(config: MarlConfig, venv: Any, n_steps: int = 256) -> Any:
     )
 
 
+VECTOR_ROLLOUT = 2_048
+"""SB3 transitions per rollout over the vector env's acting seats (``n_steps = 2048 / num_envs``)."""
+
+
 def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
     """Return ``(model, residual)``: the untrained SB3 PPO model that :func:`train_sb3` trains.
 
-    One shared ``MlpPolicy`` over ``copies`` SuperSuit copies of the training game, seeded by
-    ``config.seed``; with ``config.intent_init`` it is first fitted by :func:`fit_intents`, whose
-    residual (normalised units) is returned, else ``None``.
+    One shared ``MlpPolicy``, seeded by ``config.seed``, over ``copies`` SuperSuit copies of the
+    training game (``config.num_envs == 0``) or over the acting seats of ``config.num_envs``
+    copies of the vector game of the same settings; with ``config.intent_init`` it is first
+    fitted by :func:`fit_intents`, whose residual (normalised units) is returned, else ``None``.
     """
-    import supersuit as ss
     import torch
     from stable_baselines3.common.vec_env import VecMonitor
 
     torch.manual_seed(config.seed)
-    vec = ss.pettingzoo_env_to_vec_env_v1(parallel_game(config, copies))
-    vec = ss.concat_vec_envs_v1(vec, copies, num_cpus=0, base_class="stable_baselines3")
-    vec = VecMonitor(seeded_vec_env(vec))
-    model = sb3_ppo(config, vec)
+    if config.num_envs:
+        from imitation_env.sb3 import ActingSeatsVecEnv
+
+        acting = ActingSeatsVecEnv(
+            num_envs=config.num_envs,
+            num_agents=config.num_agents,
+            num_games=config.num_games,
+            num_samples=config.num_samples,
+            **noise_settings(config),
+            reward="discrimination",
+            intents=config.intents,
+            similarity=config.similarity,
+            similarity_end=config.similarity_end,
+            similarity_horizon=max(1, config.frames // config.num_envs),
+        )
+        n_steps = max(1, VECTOR_ROLLOUT // config.num_envs)
+        model = sb3_ppo(config, VecMonitor(acting), n_steps)
+    else:
+        import supersuit as ss
+
+        vec = ss.pettingzoo_env_to_vec_env_v1(parallel_game(config, copies))
+        vec = ss.concat_vec_envs_v1(vec, copies, num_cpus=0, base_class="stable_baselines3")
+        model = sb3_ppo(config, VecMonitor(seeded_vec_env(vec)))
     if not config.intent_init:
         return model, None
     policy = model.policy
@@ -771,9 +806,11 @@ def train_sb3(
     copies: int = 4,
     chunk: int = 20_480,
 ) -> tuple[Any, dict[str, Any]]:
-    """Train shared-parameter IPPO with SB3 + SuperSuit (:func:`sb3_model`); return ``(model, stats)``.
+    """Train shared-parameter IPPO with SB3 (:func:`sb3_model`); return ``(model, stats)``.
 
     TensorBoard logs go to ``config.log_dir`` when it is set (SB3 writes them itself).
+    ``config.frames`` counts environment steps either way: SuperSuit's SB3 transitions are seats
+    (``num_agents`` per step), the vector env's acting seats (one per step of a copy).
     ``on_batch(point, model)`` after every ``chunk`` steps (all vector slots) with ``{"frames"``
     (environment steps, one phase of one game each, summed over the copies), ``"bits_per_game"``,
     ``"distance"`` (m), ``"seconds"}``; ``stats`` as :func:`train`'s.
@@ -783,27 +820,29 @@ def train_sb3(
     model, residual = sb3_model(config, copies)
     vec = model.get_env()
     totals = {"games": 0.0, "bits": 0.0, "distance": 0.0}
+    # SuperSuit gives a game's info to every agent's slot; the acting seats give it once
+    per_step = 1 if config.num_envs else config.num_agents
 
     class Count(BaseCallback):
-        """Each game's info reaches every agent's slot: each slot counts 1 / N of it."""
+        """Counts each game once: each of the ``per_step`` slots that see it counts its share."""
 
         def _on_step(self) -> bool:
             for info in self.locals["infos"]:
                 if "bits" in info:
-                    totals["games"] += 1.0 / config.num_agents
-                    totals["bits"] += info["bits"] / config.num_agents
-                    totals["distance"] += info["distance"] / config.num_agents
+                    totals["games"] += 1.0 / per_step
+                    totals["bits"] += info["bits"] / per_step
+                    totals["distance"] += info["distance"] / per_step
             return True
 
     curve: list[dict[str, float]] = []
     start = time.perf_counter()
     excluded = 0.0
     seen = dict(totals)
-    while model.num_timesteps < config.frames * config.num_agents:
+    while model.num_timesteps < config.frames * per_step:
         model.learn(chunk, reset_num_timesteps=False, callback=Count(), tb_log_name="ippo_sb3")
         games = max(totals["games"] - seen["games"], 1.0)
         point = {
-            "frames": model.num_timesteps // config.num_agents,
+            "frames": model.num_timesteps // per_step,
             "bits_per_game": (totals["bits"] - seen["bits"]) / games,
             "distance": (totals["distance"] - seen["distance"]) / games,
             "seconds": time.perf_counter() - start - excluded,
@@ -816,7 +855,7 @@ def train_sb3(
             excluded += time.perf_counter() - began
     vec.close()
     stats = {
-        "frames": model.num_timesteps // config.num_agents,
+        "frames": model.num_timesteps // per_step,
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
         "intent_fit_residual": residual,
