@@ -164,6 +164,41 @@ def test_short_sb3_ippo_beats_random_on_held_out_seeds():
     assert learned["distance"] < random["distance"] / 2
 
 
+def test_torchrl_on_the_vector_env_counts_every_game():
+    pytest.importorskip("torchrl")
+    from baselines.rl.marl import make_env
+
+    config = MarlConfig(
+        num_envs=8, frames=800, frames_per_batch=400, minibatch=200, num_samples=10, intents=4,
+        num_games=10, epochs=2,
+    )  # fmt: skip
+    env, game = make_env(config, 0)
+    assert env.rollout(100, break_when_any_done=False).batch_size == (8, 100)
+    # 4 phases a game: 25 games per copy, those that end an episode (in final_info) too
+    assert game.totals["games"] == 8 * 25
+    assert game.totals["distance"] > 0.0
+    with pytest.raises(ValueError, match="multiple of num_envs"):
+        MarlConfig(num_envs=3, frames_per_batch=400, minibatch=200)
+
+
+@pytest.mark.slow
+def test_torchrl_on_the_vector_env_trains_in_steps_of_every_copy_and_repeats_itself():
+    pytest.importorskip("torchrl")
+    from baselines.rl.marl import train
+
+    config = MarlConfig(
+        num_envs=8, frames=800, frames_per_batch=400, minibatch=200, num_samples=10, intents=4,
+        num_games=10, epochs=2,
+    )  # fmt: skip
+    _, _, stats = train(config)
+    assert [p["frames"] for p in stats["curve"]] == [400, 800]  # steps of all 8 copies
+    again = train(config)[2]["curve"]
+    assert [(p["bits_per_game"], p["distance"]) for p in again] == [
+        (p["bits_per_game"], p["distance"]) for p in stats["curve"]
+    ]
+
+
+@pytest.mark.slow
 def test_sb3_on_the_vector_envs_acting_seats_counts_environment_steps_and_repeats_itself():
     pytest.importorskip("stable_baselines3")
     from baselines.rl.marl import VECTOR_ROLLOUT, sb3_population, train_sb3
@@ -182,9 +217,8 @@ def test_sb3_on_the_vector_envs_acting_seats_counts_environment_steps_and_repeat
         (p["bits_per_game"], p["distance"]) for p in stats["curve"]
     ]
     assert sorted(sb3_population(model, config)) == ["agent_0", "agent_1"]
-    for wrong in ({"library": "torchrl"}, {"identity": True}):
-        with pytest.raises(ValueError, match="num_envs"):
-            MarlConfig(num_envs=4, **{"library": "sb3", **wrong})
+    with pytest.raises(ValueError, match="num_envs"):
+        MarlConfig(library="sb3", num_envs=4, identity=True)
 
 
 @pytest.mark.slow

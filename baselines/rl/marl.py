@@ -69,8 +69,10 @@ __all__ = [
     "VECTOR_ROLLOUT",
     "GameTotals",
     "MarlConfig",
+    "VectorTotals",
     "build_modules",
     "fit_intents",
+    "game_settings",
     "intent_motions",
     "intent_observations",
     "load_population",
@@ -110,10 +112,12 @@ class MarlConfig:
     ``num_games`` (games per training episode), ``num_samples`` (T), ``intents``,
     ``execution_noise``, ``observation_noise`` and ``noise_mode``.
 
-    ``num_envs`` (``library="sb3"``): 0 trains over SuperSuit's vector env of parallel games (every
-    seat a transition, the idle ones too); N > 0 over the acting seats of
-    ``vector_env(num_envs=N)`` (:class:`imitation_env.sb3.ActingSeatsVecEnv`: each transition an
-    acting seat's, rollouts of :data:`VECTOR_ROLLOUT` transitions).
+    ``num_envs``: 0 trains on the parallel game (SB3: SuperSuit's vector env, every seat a
+    transition, the idle ones too; TorchRL: its ``PettingZooWrapper``); N > 0 on
+    ``vector_env(num_envs=N)`` of the same settings (SB3: the acting seats,
+    :class:`imitation_env.sb3.ActingSeatsVecEnv`, rollouts of :data:`VECTOR_ROLLOUT` transitions;
+    TorchRL: :class:`imitation_env.torchrl.ImitationGameTorchRLEnv`, every seat, the batch of
+    ``frames_per_batch`` steps made ``frames_per_batch / N`` steps of every copy).
     """
 
     library: str = "torchrl"
@@ -168,9 +172,11 @@ class MarlConfig:
         if self.intent_init and self.intents < 2:
             raise ValueError("intent_init needs at least 2 intents")
         checks.integer("num_envs", self.num_envs, 0)
-        if self.num_envs and (self.library != "sb3" or self.identity):
+        if self.num_envs and self.identity:
+            raise ValueError("num_envs > 0 (the vector env) trains without identity")
+        if self.num_envs and self.library == "torchrl" and self.frames_per_batch % self.num_envs:
             raise ValueError(
-                "num_envs > 0 (the vector env's acting seats) trains library='sb3' without identity"
+                "frames_per_batch must be a multiple of num_envs (steps of every copy)"
             )
 
 
@@ -195,24 +201,30 @@ class GameTotals(BaseParallelWrapper):
         return observations, rewards, terminations, truncations, infos
 
 
-def parallel_game(config: MarlConfig, copies: int = 1) -> GameTotals:
-    """The training game: parallel, the environment's intents and similarity shaping, flat seats
-    (and identities), its games counted (:class:`GameTotals`).
+def game_settings(config: MarlConfig, copies: int = 1) -> dict[str, Any]:
+    """Return the environment arguments of the training game: ``reward="discrimination"`` with
+    ``config``'s intents, shaping, population, games, samples and noise.
 
     ``copies``: how many copies of it the training steps side by side (each makes
     ``config.frames / copies`` steps, the horizon of an annealed shaping weight).
     """
-    game = imitation_game_v0.parallel_env(
-        num_agents=config.num_agents,
-        num_games=config.num_games,
-        num_samples=config.num_samples,
+    return {
+        "num_agents": config.num_agents,
+        "num_games": config.num_games,
+        "num_samples": config.num_samples,
         **noise_settings(config),
-        reward="discrimination",
-        intents=config.intents,
-        similarity=config.similarity,
-        similarity_end=config.similarity_end,
-        similarity_horizon=max(1, config.frames // copies),
-    )
+        "reward": "discrimination",
+        "intents": config.intents,
+        "similarity": config.similarity,
+        "similarity_end": config.similarity_end,
+        "similarity_horizon": max(1, config.frames // copies),
+    }
+
+
+def parallel_game(config: MarlConfig, copies: int = 1) -> GameTotals:
+    """The training game (:func:`game_settings`): parallel, flat seats (and identities), its games
+    counted (:class:`GameTotals`)."""
+    game = imitation_game_v0.parallel_env(**game_settings(config, copies))
     # The seats' wrapper over the Dict game: the env's obs_type="flat" encodings bit for bit.
     seats: ParallelEnv = FlatSeatsParallel(game)
     if config.identity:
@@ -328,9 +340,47 @@ def fit_intents(
     return float(residual.pow(2).mean().sqrt())
 
 
+class VectorTotals:
+    """A vector env that counts the games its copies finish, their bits and their distances (m).
+
+    ``totals`` as :class:`GameTotals`', from the game-end infos of every step (a game that ends an
+    episode reports in ``final_info``); everything else is the vector env's.
+    """
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+        self.totals = {"games": 0, "bits": 0.0, "distance": 0.0}
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.env, name)
+
+    def step(self, actions: Any) -> tuple[Any, ...]:
+        """Step the vector env and count the games that ended; return its step's results."""
+        result = self.env.step(actions)
+        infos = result[4]
+        for source in (infos, infos.get("final_info", {})):
+            if "bits" in source:
+                ended = source["_bits"]
+                self.totals["games"] += int(ended.sum())
+                self.totals["bits"] += float(source["bits"][ended].sum())
+                self.totals["distance"] += float(source["distance"][ended].sum())
+        return result
+
+
 def make_env(config: MarlConfig, seed: int):
-    """Return ``(env, game)``: the TorchRL env of the training game and the game
-    (:func:`parallel_game`, whose ``totals`` count the games played, their bits and distances)."""
+    """Return ``(env, game)``: the TorchRL env of the training game and the game, whose
+    ``totals`` count the games played, their bits and distances: :func:`parallel_game` through
+    TorchRL's ``PettingZooWrapper`` (``config.num_envs == 0``), else ``config.num_envs`` copies of
+    the vector game (:class:`VectorTotals`) as one batched env."""
+    if config.num_envs:
+        from imitation_env.torchrl import ImitationGameTorchRLEnv
+
+        vector = VectorTotals(
+            imitation_game_v0.vector_env(config.num_envs, **game_settings(config, config.num_envs))
+        )
+        batched = ImitationGameTorchRLEnv(env=vector)
+        batched.set_seed(seed)
+        return batched, vector
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
     game = parallel_game(config)
@@ -766,16 +816,7 @@ def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
         from imitation_env.sb3 import ActingSeatsVecEnv
 
         acting = ActingSeatsVecEnv(
-            num_envs=config.num_envs,
-            num_agents=config.num_agents,
-            num_games=config.num_games,
-            num_samples=config.num_samples,
-            **noise_settings(config),
-            reward="discrimination",
-            intents=config.intents,
-            similarity=config.similarity,
-            similarity_end=config.similarity_end,
-            similarity_horizon=max(1, config.frames // config.num_envs),
+            num_envs=config.num_envs, **game_settings(config, config.num_envs)
         )
         n_steps = max(1, VECTOR_ROLLOUT // config.num_envs)
         model = sb3_ppo(config, VecMonitor(acting), n_steps)
