@@ -1,40 +1,46 @@
-"""Training throughput: SB3 shared-parameter PPO on the acting seats against the SuperSuit path.
+"""Training throughput: the project's trainer on the vector game against it on the parallel game.
 
-An *acting transition* is one step of one seat that acts (one phase of one game). Contenders, the
-training game of ``baselines.rl.marl`` for ``MarlConfig(library="sb3", num_agents=2, intents=8,
-num_samples=10, similarity=1.0, num_games=50)``: 2 agents with feedback, T = 10,
-``intents=8``, ``num_games=50``, ``reward="discrimination"`` with the similarity shaping at
-weight 1.0 (not annealed):
+An *acting transition* is one step of one seat that acts: one phase of one game, that is, one
+environment step of one copy (the game is turn-based, exactly one seat acts per step). The training
+game is that of ``baselines.rl.marl``: ``MarlConfig(num_agents=A, intents=8, num_samples=10,
+similarity=1.0, num_games=50)``, ``reward="discrimination"`` with the similarity shaping at weight
+1.0 (not annealed), for A = 2 and 5 agents. Four contenders per A, each with its library's
+settings from ``MarlConfig``'s defaults:
 
-* ``train_sb3``: the model :func:`baselines.rl.marl.sb3_model` builds for
-  ``baselines.rl.marl.train_sb3`` (SuperSuit's vector env over 4 copies of the training game,
-  ``FlatSeatsParallel`` over ``parallel_env``: 8 SB3 envs, one per seat, ``n_steps=256``); every
-  parallel step is 2 SB3 transitions of which exactly 1 acts, so its acting transitions are its
-  ``num_timesteps / 2``;
-* ``ActingSeatsVecEnv``: :class:`imitation_env.sb3.ActingSeatsVecEnv` over
-  ``vector_env(num_envs=64)`` of the same settings, ``n_steps=32``; each SB3 transition acts.
+* ``SB3 parallel``: :func:`baselines.rl.marl.sb3_model` with ``num_envs=0``, SuperSuit's vector env
+  over 4 copies of the parallel game (one SB3 env per seat, ``n_steps=256``): every parallel step is
+  A SB3 transitions of which exactly 1 acts, so its acting transitions are ``num_timesteps / A``;
+* ``SB3 vector``: the same with ``num_envs=64``, :class:`imitation_env.sb3.ActingSeatsVecEnv`
+  (``n_steps=32``, rollouts of 2,048 acting transitions); each SB3 transition acts;
+* ``TorchRL parallel``: :func:`baselines.rl.marl.train` (shared IPPO) with ``num_envs=0``, TorchRL's
+  ``PettingZooWrapper`` over the parallel game; every step is one acting transition (the loss sees
+  every seat);
+* ``TorchRL vector``: the same with ``num_envs=64``, the batched vector env.
 
-Both models have :func:`~baselines.rl.marl.sb3_model`'s PPO hyperparameters (``MarlConfig``'s
-defaults): ``gamma=0.9``, ``gae_lambda=0.9``, ``batch_size=256``, ``n_epochs=8``,
+SB3's PPO: ``gamma=0.9``, ``gae_lambda=0.9``, ``batch_size=256``, ``n_epochs=8``,
 ``learning_rate=1e-3``, ``clip_range=0.2``, ``ent_coef=1e-3``, ``log_std_init=log 0.3``,
-``net_arch=[128, 128]``, CPU, seed 0, and the same 2,048 SB3 transitions per rollout (8 x 256,
-64 x 32), so each SB3 transition gets the same gradient work; ``train_sb3``'s path spends half of
-it on idle seats. torch runs on one thread.
+``net_arch=[128, 128]``. TorchRL's IPPO: the same discount, GAE, epochs, learning rate, clip,
+entropy and cells, ``frames_per_batch=2048`` and ``minibatch=512`` for both of its contenders
+(a multiple of 64 copies). CPU, seed 0, torch on one thread.
 
-Measured in rounds after a warm-up ``learn`` each: each round calls ``model.learn`` on every
-contender for about ``--transitions`` acting transitions, in an order that rotates from round to
-round, timed by the process's CPU time (``time.process_time``: torch on one thread, so this is the
-run's work, which other processes on a shared machine do not inflate) and by the wall clock.
+Measured in rounds after a warm-up of each: each round trains every contender for about
+``--transitions`` acting transitions, in an order that rotates from round to round (SB3: one more
+``model.learn`` of the same model; TorchRL: one ``train`` call of that many frames, its set-up
+included), timed by the process's CPU time (``time.process_time``: torch on one thread, so this is
+the run's work, which other processes on a shared machine do not inflate) and by the wall clock.
 Reported per contender: the median over the rounds of acting transitions per second, and the ratio
-to ``train_sb3`` taken within each round (median, min-max). Run by hand::
+of each vector contender to its library's parallel one taken within each round (median, min-max).
+Run by hand::
 
-    python benchmarks/bench_training.py            # 5 rounds of 20,000 acting transitions
-    python benchmarks/bench_training.py --quick    # 2 rounds of 6,000
+    python benchmarks/bench_training.py                  # 5 rounds of 20,000, 2 and 5 agents
+    python benchmarks/bench_training.py --quick          # 2 rounds of 6,000
+    python benchmarks/bench_training.py --agents 2 --libraries sb3
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import time
 from collections.abc import Callable
@@ -43,43 +49,47 @@ from typing import Any
 import numpy as np
 from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
 
-from baselines.rl.marl import MarlConfig, sb3_model, sb3_ppo
+from baselines.rl.marl import MarlConfig, sb3_model, train
 
 N = 64
 COPIES = 4  # train_sb3's default
-ROLLOUT = 2_048  # SB3 transitions per rollout, every contender
-GAME = {"num_agents": 2, "num_games": 50, "num_samples": 10, "intents": 8}
-CONFIG = MarlConfig(
-    library="sb3", num_agents=2, intents=8, similarity=1.0, num_games=50, num_samples=10
-)
-OLD = "train_sb3 (SuperSuit, discrimination)"
-NEW = f"ActingSeatsVecEnv N={N} (discrimination)"
+GAME = {"intents": 8, "similarity": 1.0, "num_games": 50, "num_samples": 10}
+TORCHRL = {"frames_per_batch": 2_048, "minibatch": 512}
+
+Step = Callable[[int], tuple[float, float, float]]  # acting transitions -> (done, CPU s, wall s)
 
 
-def ppo(venv: Any, n_steps: int) -> Any:
-    """PPO with :func:`baselines.rl.marl.sb3_model`'s hyperparameters over ``venv``."""
-    return sb3_ppo(CONFIG, venv, n_steps)
+def sb3_contender(agents: int, num_envs: int) -> Step:
+    """Return one round of SB3 training: ``model.learn`` for about that many acting transitions."""
+    config = MarlConfig(library="sb3", num_agents=agents, num_envs=num_envs, **GAME)
+    model = sb3_model(config, COPIES)[0]
+    per_timestep = 1.0 if num_envs else 1.0 / agents
+
+    def step(acting: int) -> tuple[float, float, float]:
+        before = model.num_timesteps
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        model.learn(int(acting / per_timestep), reset_num_timesteps=False)
+        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+        return (model.num_timesteps - before) * per_timestep, cpu, wall
+
+    return step
 
 
-def acting_seats() -> Any:
-    from stable_baselines3.common.vec_env import VecMonitor
+def torchrl_contender(agents: int, num_envs: int) -> Step:
+    """Return one round of TorchRL training: one ``train`` call of that many frames."""
+    config = MarlConfig(library="torchrl", num_agents=agents, num_envs=num_envs, **GAME, **TORCHRL)
 
-    from imitation_env.sb3 import ActingSeatsVecEnv
+    def step(acting: int) -> tuple[float, float, float]:
+        frames = max(TORCHRL["frames_per_batch"], acting // 2_048 * 2_048)
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        stats = train(dataclasses.replace(config, frames=frames))[2]
+        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+        return float(stats["frames"]), cpu, wall
 
-    venv = ActingSeatsVecEnv(
-        num_envs=N, reward="discrimination", similarity=CONFIG.similarity, **GAME
-    )
-    venv.seed(0)
-    return ppo(VecMonitor(venv), ROLLOUT // N)
+    return step
 
 
-def timed_learn(model: Any, acting: int, per_timestep: float) -> tuple[float, float, float]:
-    """``model.learn`` for about ``acting`` acting transitions; (acting done, CPU s, wall s)."""
-    before = model.num_timesteps
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    model.learn(int(acting / per_timestep), reset_num_timesteps=False)
-    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-    return (model.num_timesteps - before) * per_timestep, cpu, wall
+MAKERS = {"sb3": sb3_contender, "torchrl": torchrl_contender}
 
 
 def main() -> None:
@@ -87,6 +97,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer, shorter rounds")
     parser.add_argument("--transitions", type=int, default=None, help="acting ones per run")
     parser.add_argument("--rounds", type=int, default=None)
+    parser.add_argument("--agents", type=int, nargs="+", default=[2, 5], choices=[2, 5])
+    parser.add_argument("--libraries", nargs="+", default=list(MAKERS), choices=list(MAKERS))
     args = parser.parse_args()
     acting, rounds = (6_000, 2) if args.quick else (20_000, 5)
     acting = args.transitions or acting
@@ -96,41 +108,41 @@ def main() -> None:
     import pettingzoo
     import stable_baselines3
     import torch
+    import torchrl
 
     torch.set_num_threads(1)
-    makers: dict[str, tuple[Callable[[], Any], float]] = {
-        OLD: (lambda: sb3_model(CONFIG, COPIES)[0], 0.5),  # 2 SB3 transitions per acting one
-        NEW: (acting_seats, 1.0),
-    }
-    models = {}
-    for name, (make, per_timestep) in makers.items():
-        models[name] = make()
-        timed_learn(models[name], ROLLOUT, per_timestep)  # warm-up: kernels, first rollout
-    print_machine(np, pettingzoo, gymnasium, stable_baselines3, torch)
-    names = list(makers)
-    cpu: dict[str, list[float]] = {name: [] for name in names}
-    wall: dict[str, list[float]] = {name: [] for name in names}
+    steps: dict[tuple[str, int, str], Step] = {}
+    for agents in args.agents:
+        for library in args.libraries:
+            for side, num_envs in (("parallel", 0), ("vector", N)):
+                step = MAKERS[library](agents, num_envs)
+                step(2_048)  # warm-up: kernels, the first rollout or batch
+                steps[library, agents, side] = step
+    print_machine(np, pettingzoo, gymnasium, stable_baselines3, torch, torchrl)
+    names = list(steps)
+    cpu: dict[tuple[str, int, str], list[float]] = {name: [] for name in names}
+    wall: dict[tuple[str, int, str], list[float]] = {name: [] for name in names}
     for r in range(rounds):
         for name in names[r % len(names) :] + names[: r % len(names)]:
-            done, c, w = timed_learn(models[name], acting, makers[name][1])
+            done, c, w = steps[name](acting)
             cpu[name].append(done / c)
             wall[name].append(done / w)
 
-    def ratios(rates: dict[str, list[float]], name: str) -> list[float]:
-        return sorted(a / b for a, b in zip(rates[name], rates[OLD], strict=True))
+    def ratios(rates: dict[tuple[str, int, str], list[float]], name: Any) -> list[float]:
+        base = (name[0], name[1], "parallel")
+        return sorted(a / b for a, b in zip(rates[name], rates[base], strict=True))
 
-    print(
-        f"## SB3 PPO, acting transitions per second ({rounds} rounds of about {acting:,} each, "
-        "2 agents, T = 10)\n"
-    )
-    print("| contender | CPU time | wall | ratio to train_sb3, CPU (min-max) | ratio, wall |")
-    print("|---|---|---|---|---|")
+    print(f"## acting transitions per second ({rounds} rounds of about {acting:,} each, T = 10)\n")
+    print("| library | agents | game | CPU time | wall | ratio to parallel, CPU (min-max) | wall |")
+    print("|---|---|---|---|---|---|---|")
     for name in names:
         spread = ratios(cpu, name)
+        library, agents, side = name
+        game = "parallel" if side == "parallel" else f"vector N={N}"
         print(
-            f"| {name} | {statistics.median(cpu[name]):,.0f} | {statistics.median(wall[name]):,.0f}"
-            f" | {statistics.median(spread):.2f} ({spread[0]:.2f}-{spread[-1]:.2f}) "
-            f"| {statistics.median(ratios(wall, name)):.2f} |"
+            f"| {library} | {agents} | {game} | {statistics.median(cpu[name]):,.0f} "
+            f"| {statistics.median(wall[name]):,.0f} | {statistics.median(spread):.2f} "
+            f"({spread[0]:.2f}-{spread[-1]:.2f}) | {statistics.median(ratios(wall, name)):.2f} |"
         )
     print_end()
 
