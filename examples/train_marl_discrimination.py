@@ -15,12 +15,13 @@ measures the paper's agents and the degenerate populations. The spread is over t
 
 ``--intent-init`` (default off) fits each intent's initial demonstration to a random reachable
 motion of its own before training (:func:`baselines.rl.marl.fit_intents`): the learned analogue of
-the paper's random category invention. ``--critic mappo`` is centralised on the environment's
-global ``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only).
-``--similarity-end W`` anneals the similarity shaping's weight linearly from ``--similarity`` to
-``W`` over the training. ``--identity`` (default off) appends each seat's agent index, one-hot, to
-its observation (:mod:`baselines.rl.identity`), so that a shared network can act differently per
-agent.
+the paper's random category invention. ``--critic mappo`` is centralised on the environment's global
+``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only). ``--num-envs N``
+trains on N copies of the vector game (SB3: its acting seats only; TorchRL: the batched env) instead
+of the parallel game. ``--similarity-end W`` anneals the similarity shaping's weight linearly from
+``--similarity`` to ``W`` over the training. ``--identity`` (default off) appends each seat's agent
+index, one-hot, to its observation (:mod:`baselines.rl.identity`), so that a shared network can act
+differently per agent.
 
 Writes into ``--out``: ``results.json`` (configuration; per training seed the curve, training time
 and held-out measures; their mean and spread over the training seeds), ``learning_curve.png``
@@ -68,6 +69,12 @@ def main() -> None:
     )
     parser.add_argument("--initial-scale", type=float, default=0.05, help="initial action std")
     parser.add_argument(
+        "--num-envs",
+        type=int,
+        default=0,
+        help="train on this many copies of the vector game (default 0: the parallel game)",
+    )
+    parser.add_argument(
         "--intent-init",
         action=argparse.BooleanOptionalAction,
         default=False,
@@ -106,6 +113,7 @@ def main() -> None:
             similarity=args.similarity,
             similarity_end=args.similarity_end,
             initial_scale=args.initial_scale,
+            num_envs=args.num_envs,
             intent_init=args.intent_init,
             identity=args.identity,
             entropy=args.entropy,
