@@ -164,14 +164,17 @@ def test_short_sb3_ippo_beats_random_on_held_out_seeds():
     assert learned["distance"] < random["distance"] / 2
 
 
+VECTOR_TORCHRL = MarlConfig(
+    num_envs=8, frames=800, frames_per_batch=400, minibatch=200, num_samples=10, intents=4,
+    num_games=10, epochs=2,
+)  # fmt: skip
+
+
 def test_torchrl_on_the_vector_env_counts_every_game():
     pytest.importorskip("torchrl")
     from baselines.rl.marl import make_env
 
-    config = MarlConfig(
-        num_envs=8, frames=800, frames_per_batch=400, minibatch=200, num_samples=10, intents=4,
-        num_games=10, epochs=2,
-    )  # fmt: skip
+    config = VECTOR_TORCHRL
     env, game = make_env(config, 0)
     assert env.rollout(100, break_when_any_done=False).batch_size == (8, 100)
     # 4 phases a game: 25 games per copy, those that end an episode (in final_info) too
@@ -186,10 +189,7 @@ def test_torchrl_on_the_vector_env_trains_in_steps_of_every_copy_and_repeats_its
     pytest.importorskip("torchrl")
     from baselines.rl.marl import train
 
-    config = MarlConfig(
-        num_envs=8, frames=800, frames_per_batch=400, minibatch=200, num_samples=10, intents=4,
-        num_games=10, epochs=2,
-    )  # fmt: skip
+    config = VECTOR_TORCHRL
     _, _, stats = train(config)
     assert [p["frames"] for p in stats["curve"]] == [400, 800]  # steps of all 8 copies
     again = train(config)[2]["curve"]
