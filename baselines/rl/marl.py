@@ -65,6 +65,7 @@ from imitation_env.noise import NoiseMode
 from imitation_env.seeding import named_stream
 
 __all__ = [
+    "MINIBATCH",
     "RENAMED",
     "VECTOR_ROLLOUT",
     "GameTotals",
@@ -80,6 +81,7 @@ __all__ = [
     "noise_settings",
     "parallel_game",
     "population",
+    "ppo_minibatch",
     "read_checkpoint",
     "save",
     "sb3_model",
@@ -99,6 +101,10 @@ LIBRARIES = ("torchrl", "sb3")
 @dataclass
 class MarlConfig:
     """One training run. ``frames``: environment steps (one phase of one game each).
+
+    ``minibatch``: transitions per PPO minibatch; None, the library's default
+    (:data:`MINIBATCH`: TorchRL 500 environment steps, every seat's transition of each; SB3 256
+    of its transitions).
 
     ``normalize_advantage`` (``library="torchrl"``): ``ClipPPOLoss`` standardises each minibatch's
     advantages, as Stable-Baselines3's PPO always does; ``docs/LEARNED.md`` says which of its
@@ -129,7 +135,7 @@ class MarlConfig:
     frames_per_batch: int = 2_000
     num_games: int = 50
     epochs: int = 8
-    minibatch: int = 500
+    minibatch: int | None = None
     learning_rate: float = 1e-3
     gamma: float = 0.9
     lmbda: float = 0.9
@@ -158,8 +164,10 @@ class MarlConfig:
         if self.library == "sb3" and (self.critic != "ippo" or not self.shared):
             raise ValueError("library='sb3' trains shared-parameter IPPO only")
         checks.integer("num_agents", self.num_agents, 2)
-        for name in ("frames", "frames_per_batch", "num_games", "epochs", "minibatch"):
+        for name in ("frames", "frames_per_batch", "num_games", "epochs"):
             checks.integer(name, getattr(self, name), 1)
+        if self.minibatch is not None:
+            checks.integer("minibatch", self.minibatch, 1)
         checks.integer("intents", self.intents, 0)
         checks.number("similarity", self.similarity, 0)
         for name in ("execution_noise", "observation_noise"):
@@ -167,7 +175,7 @@ class MarlConfig:
         checks.choice("noise_mode", self.noise_mode, get_args(NoiseMode))
         if self.similarity_end is not None:
             checks.number("similarity_end", self.similarity_end, 0)
-        if self.frames_per_batch % self.minibatch:
+        if self.library == "torchrl" and self.frames_per_batch % ppo_minibatch(self):
             raise ValueError("frames_per_batch must be a multiple of minibatch")
         if self.intent_init and self.intents < 2:
             raise ValueError("intent_init needs at least 2 intents")
@@ -199,6 +207,15 @@ class GameTotals(BaseParallelWrapper):
             self.totals["bits"] += info["bits"]
             self.totals["distance"] += info["distance"]
         return observations, rewards, terminations, truncations, infos
+
+
+MINIBATCH = {"torchrl": 500, "sb3": 256}
+"""Each library's PPO minibatch when ``MarlConfig.minibatch`` is None (transitions)."""
+
+
+def ppo_minibatch(config: MarlConfig) -> int:
+    """Return the transitions of one PPO minibatch of ``config``'s training."""
+    return MINIBATCH[config.library] if config.minibatch is None else config.minibatch
 
 
 def game_settings(config: MarlConfig, copies: int = 1) -> dict[str, Any]:
@@ -576,7 +593,7 @@ def _collector(config: MarlConfig, env: Any, actor: Any) -> tuple[Any, Any]:
     buffer = ReplayBuffer(
         storage=LazyTensorStorage(config.frames_per_batch),
         sampler=SamplerWithoutReplacement(),
-        batch_size=config.minibatch,
+        batch_size=ppo_minibatch(config),
     )
     return collector, buffer
 
@@ -617,7 +634,7 @@ def _ppo_update(config: MarlConfig, loss: Any, optimiser: Any, buffer: Any, batc
         )
     buffer.extend(batch.reshape(-1))
     for _ in range(config.epochs):
-        for _ in range(config.frames_per_batch // config.minibatch):
+        for _ in range(config.frames_per_batch // ppo_minibatch(config)):
             sample = buffer.sample()
             terms = loss(sample)
             total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
@@ -770,7 +787,8 @@ def sb3_ppo(config: MarlConfig, venv: Any, n_steps: int = 256) -> Any:
     """Return an untrained SB3 ``PPO`` with ``config``'s hyperparameters over the vector env ``venv``.
 
     One shared ``MlpPolicy`` (two hidden layers of ``config.cells``), ``n_steps`` steps of every
-    env of ``venv`` per rollout, minibatches of 256, seeded by ``config.seed``, on the CPU.
+    env of ``venv`` per rollout, minibatches of :func:`ppo_minibatch`, seeded by ``config.seed``,
+    on the CPU.
     """
     from stable_baselines3 import PPO
 
@@ -780,7 +798,7 @@ def sb3_ppo(config: MarlConfig, venv: Any, n_steps: int = 256) -> Any:
         gamma=config.gamma,
         gae_lambda=config.lmbda,
         n_steps=n_steps,
-        batch_size=256,
+        batch_size=ppo_minibatch(config),
         n_epochs=config.epochs,
         learning_rate=config.learning_rate,
         clip_range=config.clip,
