@@ -12,6 +12,9 @@ settings from ``MarlConfig``'s defaults:
   A SB3 transitions of which exactly 1 acts, so its acting transitions are ``num_timesteps / A``;
 * ``SB3 vector``: the same with ``num_envs=64``, :class:`imitation_env.sb3.ActingSeatsVecEnv`
   (``n_steps=32``, rollouts of 2,048 acting transitions); each SB3 transition acts;
+* ``SB3 vector, minibatch 2048``: the same with ``minibatch=2048`` (one minibatch per epoch, 8
+  gradient steps per rollout instead of 64): ``sweeps/training/vector_minibatch.toml`` measures
+  what it does to the held-out bits (``docs/LEARNED.md``);
 * ``TorchRL parallel``: :func:`baselines.rl.marl.train` (shared IPPO) with ``num_envs=0``, TorchRL's
   ``PettingZooWrapper`` over the parallel game; every step is one acting transition (the loss sees
   every seat);
@@ -59,9 +62,11 @@ TORCHRL = {"frames_per_batch": 2_048, "minibatch": 512}
 Step = Callable[[int], tuple[float, float, float]]  # acting transitions -> (done, CPU s, wall s)
 
 
-def sb3_contender(agents: int, num_envs: int) -> Step:
+def sb3_contender(agents: int, num_envs: int, minibatch: int | None = None) -> Step:
     """Return one round of SB3 training: ``model.learn`` for about that many acting transitions."""
-    config = MarlConfig(library="sb3", num_agents=agents, num_envs=num_envs, **GAME)
+    config = MarlConfig(
+        library="sb3", num_agents=agents, num_envs=num_envs, minibatch=minibatch, **GAME
+    )
     model = sb3_model(config, COPIES)[0]
     per_timestep = 1.0 if num_envs else 1.0 / agents
 
@@ -90,6 +95,14 @@ def torchrl_contender(agents: int, num_envs: int) -> Step:
 
 
 MAKERS = {"sb3": sb3_contender, "torchrl": torchrl_contender}
+SIDES: dict[str, list[tuple[str, dict[str, Any]]]] = {
+    "sb3": [
+        ("parallel", {"num_envs": 0}),
+        ("vector", {"num_envs": N}),
+        ("vector, minibatch 2048", {"num_envs": N, "minibatch": 2_048}),
+    ],
+    "torchrl": [("parallel", {"num_envs": 0}), ("vector", {"num_envs": N})],
+}
 
 
 def main() -> None:
@@ -114,8 +127,8 @@ def main() -> None:
     steps: dict[tuple[str, int, str], Step] = {}
     for agents in args.agents:
         for library in args.libraries:
-            for side, num_envs in (("parallel", 0), ("vector", N)):
-                step = MAKERS[library](agents, num_envs)
+            for side, settings in SIDES[library]:
+                step = MAKERS[library](agents, **settings)
                 step(2_048)  # warm-up: kernels, the first rollout or batch
                 steps[library, agents, side] = step
     print_machine(np, pettingzoo, gymnasium, stable_baselines3, torch, torchrl)
@@ -138,7 +151,7 @@ def main() -> None:
     for name in names:
         spread = ratios(cpu, name)
         library, agents, side = name
-        game = "parallel" if side == "parallel" else f"vector N={N}"
+        game = side.replace("vector", f"vector N={N}")
         print(
             f"| {library} | {agents} | {game} | {statistics.median(cpu[name]):,.0f} "
             f"| {statistics.median(wall[name]):,.0f} | {statistics.median(spread):.2f} "
