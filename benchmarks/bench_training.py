@@ -85,7 +85,8 @@ def torchrl_contender(agents: int, num_envs: int) -> Step:
     config = MarlConfig(library="torchrl", num_agents=agents, num_envs=num_envs, **GAME, **TORCHRL)
 
     def step(acting: int) -> tuple[float, float, float]:
-        frames = max(TORCHRL["frames_per_batch"], acting // 2_048 * 2_048)
+        batch = TORCHRL["frames_per_batch"]
+        frames = max(batch, acting // batch * batch)
         wall0, cpu0 = time.perf_counter(), time.process_time()
         stats = train(dataclasses.replace(config, frames=frames))[2]
         cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0

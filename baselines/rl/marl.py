@@ -899,13 +899,9 @@ def train_sb3(
     seen = dict(totals)
     while model.num_timesteps < config.frames * per_step:
         model.learn(chunk, reset_num_timesteps=False, callback=Count(), tb_log_name="ippo_sb3")
-        games = max(totals["games"] - seen["games"], 1.0)
-        point = {
-            "frames": model.num_timesteps // per_step,
-            "bits_per_game": (totals["bits"] - seen["bits"]) / games,
-            "distance": (totals["distance"] - seen["distance"]) / games,
-            "seconds": time.perf_counter() - start - excluded,
-        }
+        point = _batch_point(
+            totals, seen, model.num_timesteps // per_step, time.perf_counter() - start - excluded
+        )
         seen = dict(totals)
         curve.append(point)
         if on_batch is not None:
