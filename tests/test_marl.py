@@ -273,8 +273,9 @@ def test_short_sb3_ippo_with_intent_init_earns_bits_with_a_shared_repertoire(tmp
 def test_torchrl_training_gives_the_same_numbers_for_the_same_seed(changes, distances, actor_sum):
     """train's steps (collector, loss, PPO update, batch statistics) draw the seed's streams in
     one order: the numbers below were measured before train was split into them, without
-    advantage normalisation (then the only loss). A tolerance of 1e-9 relative leaves room for the
-    last bits of another machine's CPU kernels, none for a step drawn in another order."""
+    advantage normalisation (then the only loss). A tolerance of 1e-6 relative leaves room for
+    another CPU's kernels (a machine with other vector instructions differed by 2e-8 after two
+    updates), none for a step drawn in another order (that draws other numbers altogether)."""
     torch = pytest.importorskip("torch")
     pytest.importorskip("torchrl")
     from baselines.rl.marl import train
@@ -286,9 +287,9 @@ def test_torchrl_training_gives_the_same_numbers_for_the_same_seed(changes, dist
     )  # fmt: skip
     actor, _, stats = train(config)
     assert [p["frames"] for p in stats["curve"]] == [200, 400]
-    assert [p["distance"] for p in stats["curve"]] == pytest.approx(distances, rel=1e-9)
+    assert [p["distance"] for p in stats["curve"]] == pytest.approx(distances, rel=1e-6)
     total = float(sum(t.double().sum() for t in actor.parameters()))
-    assert total == pytest.approx(actor_sum, rel=1e-9)
+    assert total == pytest.approx(actor_sum, rel=1e-6)
     assert (stats["intent_fit_residual"] is None) == (not config.intent_init)
 
 
