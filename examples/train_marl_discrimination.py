@@ -19,13 +19,16 @@ the paper's random category invention. ``--critic mappo`` is centralised on the 
 ``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only). ``--num-envs N``
 trains on N copies of the vector game (SB3: its acting seats only; TorchRL: the batched env) instead
 of the parallel game. ``--similarity-end W`` anneals the similarity shaping's weight linearly from
-``--similarity`` to ``W`` over the training. ``--identity`` (default off) appends each seat's agent
-index, one-hot, to its observation (:mod:`baselines.rl.identity`), so that a shared network can act
-differently per agent.
+``--similarity`` to ``W`` over the training. ``--initial-motions M`` starts the intents on M
+motions (intent k on motion k mod M); ``--invent-every F`` gives every F frames each intent whose
+motion merged into another's a fresh random motion (:class:`baselines.rl.invention.Invention`).
+``--identity`` (default off) appends each seat's agent index, one-hot, to its observation
+(:mod:`baselines.rl.identity`), so that a shared network can act differently per agent.
 
 Writes into ``--out``: ``results.json`` (configuration; per training seed the curve, training time
 and held-out measures; their mean and spread over the training seeds), ``learning_curve.png``
-(training bits per game and imitation distance against frames, one line per training seed), one
+(training bits per game, imitation distance and the intents' distinct motions against frames, one
+line per training seed), one
 model per training seed (TorchRL: ``model_seed{S}.pt``, :func:`baselines.rl.marl.load_population`;
 SB3: ``model_seed{S}.zip``, ``PPO.load`` then :func:`baselines.rl.marl.sb3_population`), and
 TensorBoard logs under ``tensorboard/``.
@@ -81,6 +84,17 @@ def main() -> None:
         help="start with intent k demonstrating a random reachable motion (default: off)",
     )
     parser.add_argument(
+        "--initial-motions",
+        type=int,
+        help="with --intent-init: the intents start on this many motions (default: one each)",
+    )
+    parser.add_argument(
+        "--invent-every",
+        type=int,
+        default=0,
+        help="every this many frames, give each intent merged into another a fresh motion (0: never)",
+    )
+    parser.add_argument(
         "--identity",
         action=argparse.BooleanOptionalAction,
         default=False,
@@ -115,6 +129,8 @@ def main() -> None:
             initial_scale=args.initial_scale,
             num_envs=args.num_envs,
             intent_init=args.intent_init,
+            initial_motions=args.initial_motions,
+            invent_every=args.invent_every,
             identity=args.identity,
             entropy=args.entropy,
             seed=seed,
@@ -122,9 +138,14 @@ def main() -> None:
         )
 
         def progress(point: dict[str, float], _model: Any, seed: int = seed) -> None:
+            motions = (
+                f"  intent motions {point['intent_motions']:.0f}"
+                if "intent_motions" in point
+                else ""
+            )
             print(
                 f"seed {seed} {point['frames']:7d} frames  bits/game {point['bits_per_game']:.3f}"
-                f"  distance {point['distance']:.3f} m  {point['seconds']:.0f} s",
+                f"  distance {point['distance']:.3f} m{motions}  {point['seconds']:.0f} s",
                 flush=True,
             )
 
@@ -186,15 +207,18 @@ def plot(results: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    figure, axes = plt.subplots(1, 3, figsize=(15, 3.8))
     for run in results["runs"]:
-        frames = [p["frames"] for p in run["curve"]]
-        axes[0].plot(
-            frames, [p["bits_per_game"] for p in run["curve"]], label=f"seed {run['seed']}"
-        )
-        axes[1].plot(frames, [p["distance"] for p in run["curve"]], label=f"seed {run['seed']}")
+        curve, label = run["curve"], f"seed {run['seed']}"
+        frames = [p["frames"] for p in curve]
+        axes[0].plot(frames, [p["bits_per_game"] for p in curve], label=label)
+        axes[1].plot(frames, [p["distance"] for p in curve], label=label)
+        if run.get("intent_motions_start") is not None:
+            motions = [run["intent_motions_start"]] + [p["intent_motions"] for p in curve]
+            axes[2].step([0, *frames], motions, where="post", label=label)
     axes[0].set_ylabel("bits per game (training, stochastic)")
     axes[1].set_ylabel("imitation distance (m, training)")
+    axes[2].set_ylabel("distinct motions of the intents")
     for axis in axes:
         axis.set_xlabel("environment steps (frames)")
         axis.legend()

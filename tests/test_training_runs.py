@@ -98,6 +98,9 @@ def test_a_training_sweep_trains_measures_resumes_and_reports(tmp_path, capsys):
     assert row["frames"] == 400
     assert 0.0 <= row["ground_truth_success"] <= 1.0
     assert row["motions"] >= 1  # the warm start's intents demonstrate distinct motions
+    assert row["intent_motions_start"] >= 2
+    assert row["intent_motions_end"] >= 1
+    assert row["redrawn"] == 0  # invent_every is 0
     capsys.readouterr()
     assert main(argv) == 0  # stored: nothing is trained again
     assert "(0 now, 1 already)" in capsys.readouterr().out

@@ -65,6 +65,7 @@ __all__ = [
     "distinct_motions",
     "measure",
     "measure_over",
+    "motion_labels",
 ]
 
 MEASURES = (
@@ -109,9 +110,14 @@ class DemonstrationRecorder(Policy):
         return self.policy.categories()
 
 
-def _labels(
+def motion_labels(
     actions: np.ndarray, threshold: float, distance: TrajectoryDistance
 ) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(labels (n,) int64, DTW matrix (n, n) m)`` of actions ``(n, 6)`` (m, world frame).
+
+    Their noise-free trajectories (``distance``), clustered by single linkage at ``threshold`` (m,
+    :func:`imitation_env.motions.cluster_motions`): one label per distinct motion.
+    """
     trajectories = distance.prepare(actions)
     matrix = dtw.pairwise(trajectories, trajectories)
     return cluster_motions(matrix, threshold), matrix
@@ -124,7 +130,7 @@ def distinct_motions(
     actions = np.asarray(actions, dtype=np.float64).reshape(-1, ACTION_SIZE)
     if len(actions) == 0:
         return 0
-    labels, _ = _labels(actions, threshold, distance or TrajectoryDistance())
+    labels, _ = motion_labels(actions, threshold, distance or TrajectoryDistance())
     return int(np.count_nonzero(np.bincount(labels) >= 2))
 
 
@@ -139,7 +145,7 @@ def clustered_repertoire(
     actions = np.asarray(actions, dtype=np.float64).reshape(-1, ACTION_SIZE)
     if len(actions) == 0:
         return np.zeros((0, ACTION_SIZE))
-    labels, matrix = _labels(actions, threshold, distance or TrajectoryDistance())
+    labels, matrix = motion_labels(actions, threshold, distance or TrajectoryDistance())
     out = []
     for label in range(int(labels.max()) + 1):
         members = np.flatnonzero(labels == label)

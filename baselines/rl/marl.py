@@ -124,6 +124,12 @@ class MarlConfig:
     :class:`imitation_env.sb3.ActingSeatsVecEnv`, rollouts of :data:`VECTOR_ROLLOUT` transitions;
     TorchRL: :class:`imitation_env.torchrl.ImitationGameTorchRLEnv`, every seat, the batch of
     ``frames_per_batch`` steps made ``frames_per_batch / N`` steps of every copy).
+
+    ``initial_motions`` (with ``intent_init``): how many distinct motions the intents start at
+    (intent ``k`` at motion ``k mod initial_motions``, :func:`intent_motions`); None, one per
+    intent. ``invent_every``: every that many frames (checked after each TorchRL batch, or each
+    SB3 chunk of 20,480 transitions), the intents whose motion merged into a lower intent's get a fresh random
+    motion (:class:`baselines.rl.invention.Invention`); 0, never.
     """
 
     library: str = "torchrl"
@@ -147,6 +153,8 @@ class MarlConfig:
     similarity: float = 0.5
     similarity_end: float | None = None
     intent_init: bool = False
+    initial_motions: int | None = None
+    invent_every: int = 0
     identity: bool = False
     num_samples: int = 50
     execution_noise: float = 0.05
@@ -179,6 +187,13 @@ class MarlConfig:
             raise ValueError("frames_per_batch must be a multiple of minibatch")
         if self.intent_init and self.intents < 2:
             raise ValueError("intent_init needs at least 2 intents")
+        if self.initial_motions is not None:
+            checks.integer("initial_motions", self.initial_motions, 1, max(self.intents, 1))
+            if not self.intent_init:
+                raise ValueError("initial_motions sets the intent_init's motions: set intent_init")
+        checks.integer("invent_every", self.invent_every, 0)
+        if self.invent_every and self.intents < 2:
+            raise ValueError("invent_every needs at least 2 intents")
         checks.integer("num_envs", self.num_envs, 0)
         if self.num_envs and self.identity:
             raise ValueError("num_envs > 0 (the vector env) trains without identity")
@@ -268,43 +283,67 @@ def intent_motions(config: MarlConfig, groups: int = 1) -> np.ndarray:
 
     The learned analogue of the paper's random category invention (``intent_init``): each motion is
     a start and an end gripper point drawn uniformly from the default arm's reachable volume
-    (:meth:`imitation_env.robot.Arm.sample_reachable`, world frame = action frame), normalised as
-    the flat actions are (:func:`imitation_env.flat.normalise_points`); points outside
-    ``INTENT_MARGIN`` are drawn again. One set per group (a group: every agent under shared
-    parameters, else each agent), from a stream seeded by ``config.seed`` alone.
+    (:func:`reachable_motions`). One set per group (a group: every agent under shared parameters,
+    else each agent), from a stream seeded by ``config.seed`` alone. With
+    ``config.initial_motions = m`` each group draws ``m`` motions and intent ``k`` starts at motion
+    ``k mod m`` (a starting repertoire smaller than the intents).
+    """
+    checks.integer("groups", groups, 1)
+    # named after the training seed, apart from the training game's streams
+    rng = named_stream(config.seed, 0x1E7)
+    drawn = config.initial_motions or config.intents
+    motions = reachable_motions(rng, groups * drawn, training_action_space(config))
+    slots = np.arange(config.intents) % drawn
+    return motions.reshape(groups, drawn, 6)[:, slots]
+
+
+def training_action_space(config: MarlConfig) -> Any:
+    """Return the training game's action space (every seat's ``Box(7)``, metres)."""
+    game = imitation_game_v0.parallel_env(
+        num_agents=config.num_agents, num_samples=config.num_samples
+    )
+    return game.action_space("agent_0")
+
+
+def reachable_motions(rng: np.random.Generator, count: int, action_space: Any) -> np.ndarray:
+    """Return ``(count, 6)`` float32 random motions (normalised units of ``action_space``).
+
+    Each is a start and an end gripper point drawn uniformly from the default arm's reachable
+    volume (:meth:`imitation_env.robot.Arm.sample_reachable`, world frame = action frame),
+    normalised as the flat actions are (:func:`imitation_env.flat.normalise_points`); points outside
+    ``INTENT_MARGIN`` are drawn again.
     """
     from imitation_env.flat import normalise_points
     from imitation_env.robot import Arm
 
-    checks.integer("groups", groups, 1)
-    space = imitation_game_v0.parallel_env(
-        num_agents=config.num_agents, num_samples=config.num_samples
-    ).action_space("agent_0")
-    # named after the training seed, apart from the training game's streams
-    rng = named_stream(config.seed, 0x1E7)
     arm = Arm()
-    wanted = groups * config.intents * 2
+    wanted = count * 2
     points = np.empty((0, 3))
     while len(points) < wanted:
-        unit = normalise_points(arm.sample_reachable(rng, wanted), space)
+        unit = normalise_points(arm.sample_reachable(rng, wanted), action_space)
         points = np.concatenate([points, unit[np.abs(unit).max(axis=1) <= INTENT_MARGIN]])
-    return points[:wanted].reshape(groups, config.intents, 6).astype(np.float32)
+    return points[:wanted].reshape(count, 6).astype(np.float32)
 
 
 def intent_observations(config: MarlConfig, episodes: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(observations (n, D) float32, intents (n,) int64)`` of the training game.
 
     Every agent's flat observation (with its intent) at every step of ``episodes`` episodes played
-    with uniform random actions, seeded by ``config.seed``; ``intents`` is the intent drawn in
-    ``DEMONSTRATE``, -1 at the other turns.
+    with uniform random actions, seeded by ``config.seed``, and of as many more as it takes for
+    every intent to be drawn at least once (so that each intent has observations to be fitted
+    and read at); ``intents`` is the intent drawn in ``DEMONSTRATE``, -1 at the other turns.
     """
     from imitation_env.imitation_game_v0 import Phase
     from imitation_env.seeding import child_seed
 
+    checks.integer("episodes", episodes, 1)
     env = parallel_game(config)
     rng = named_stream(config.seed, 0x0B5)
-    observations, intents = [], []
-    for _ in range(episodes):
+    observations: list[np.ndarray] = []
+    intents: list[int] = []
+    played = 0
+    while played < episodes or len(set(intents)) < config.intents + 1:
+        played += 1
         obs, _ = env.reset(seed=child_seed(rng))
         while env.agents:
             for agent in env.agents:
@@ -504,9 +543,14 @@ def train(
     """Train ``config``; return ``(actor, critic, stats)``.
 
     ``on_batch(point, actor)`` is called after every batch with ``{"frames", "bits_per_game",
-    "seconds"}`` (training bits per game on that batch, stochastic actions); ``logger``: a
+    "seconds"}`` (training bits per game on that batch, stochastic actions) and, with intents,
+    ``"intent_motions"`` (the distinct motions the actor's intents demonstrate after the batch,
+    :class:`~baselines.rl.invention.Invention`); ``logger``: a
     ``torch.utils.tensorboard.SummaryWriter`` or ``None``. ``stats``: ``"frames"``,
-    ``"train_seconds"`` (wall clock of sampling and updates), ``"curve"`` (the points).
+    ``"train_seconds"`` (wall clock of sampling, updates and inventions), ``"curve"`` (the
+    points), ``"intent_fit_residual"``, ``"intent_motions_start"`` and ``"intent_motions_end"``
+    (the intents' distinct motions before and after training; None without intents) and
+    ``"redrawn"`` (intents given a fresh motion by ``invent_every``).
 
     The steps, in this order (the seed's random streams are drawn in it): the environment and
     the networks, the intents' initial fit (``intent_init``), the collector and its buffer
@@ -522,7 +566,10 @@ def train(
     seen = dict(game.totals)
     observation_size, state_size = spec_sizes(env)
     actor, critic = build_modules(config, observation_size, state_size=state_size)
-    residual = _fit_initial_intents(config, actor) if config.intent_init else None
+    mean, parameters = _torchrl_mean(config, actor)
+    residual = _fit_initial_intents(config, mean, parameters) if config.intent_init else None
+    invention = _invention(config, mean, parameters)
+    start_motions = None if invention is None else invention.distinct()
     collector, buffer = _collector(config, env, actor)
     loss = _ppo_loss(config, actor, critic)
     optimiser = torch.optim.Adam(loss.parameters(), config.learning_rate)
@@ -532,10 +579,12 @@ def train(
     excluded = 0.0  # time spent in on_batch (evaluations), left out of the training time
     for batch in collector:
         terms = _ppo_update(config, loss, optimiser, buffer, batch)
-        collector.update_policy_weights_()
         frames += batch.numel()
+        repertoire = _grow(invention, frames)
+        collector.update_policy_weights_()
         totals = dict(game.totals)
         point = _batch_point(totals, seen, frames, time.perf_counter() - start - excluded)
+        point.update(repertoire)
         seen = totals
         curve.append(point)
         if logger is not None:
@@ -553,26 +602,62 @@ def train(
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
         "intent_fit_residual": residual,
+        **_repertoire_stats(invention, start_motions),
     }
     return actor, critic, stats
 
 
-def _fit_initial_intents(config: MarlConfig, actor: Any) -> float:
-    """Fit ``actor``'s intents to motions of their own (:func:`fit_intents`); return the residual."""
+def _torchrl_mean(config: MarlConfig, actor: Any) -> tuple[Callable[[Any], Any], Any]:
+    """Return ``(mean, parameters)``: the TorchRL actor's deterministic action ``(n, groups, 7)``
+    of flat observations ``(n, D)`` (one group under shared parameters, else one per agent)."""
     import torch
 
     net = actor.module[0].module  # the MultiAgentMLP and the normal parameter extractor
+    groups = 1 if config.shared else config.num_agents
 
     def mean(observations: Any) -> Any:
         seats = observations.unsqueeze(1).expand(-1, config.num_agents, -1)
-        return torch.tanh(net(seats)[0])  # TanhNormal's deterministic action, low -1, high 1
+        action = torch.tanh(net(seats)[0])  # TanhNormal's deterministic action, low -1, high 1
+        return action[:, :groups]  # a shared network acts alike in every seat
 
+    return mean, list(net.parameters())
+
+
+def _fit_initial_intents(config: MarlConfig, mean: Callable[[Any], Any], parameters: Any) -> float:
+    """Fit the actor's intents to motions of their own (:func:`fit_intents`); return the residual."""
+    groups = 1 if config.shared else config.num_agents
     return fit_intents(
-        mean,
-        net.parameters(),
-        *intent_observations(config),
-        intent_motions(config, 1 if config.shared else config.num_agents),
+        mean, parameters, *intent_observations(config), intent_motions(config, groups)
     )
+
+
+def _invention(config: MarlConfig, mean: Callable[[Any], Any], parameters: Any) -> Any:
+    """Return the training's :class:`~baselines.rl.invention.Invention` (None without intents)."""
+    if config.intents < 1:
+        return None
+    from baselines.rl.invention import Invention  # it builds on this module
+
+    return Invention(config, mean, parameters)
+
+
+def _grow(invention: Any, frames: int) -> dict[str, float]:
+    """After a batch: regrow the intents if due (``invent_every``); return the point's
+    ``{"intent_motions"}`` (distinct motions of the intents now), or ``{}`` without intents."""
+    if invention is None:
+        return {}
+    invention.after(frames)
+    return {"intent_motions": float(invention.distinct())}
+
+
+def _repertoire_stats(invention: Any, start: int | None) -> dict[str, int | None]:
+    """Return a training's ``{"intent_motions_start", "intent_motions_end", "redrawn"}``."""
+    if invention is None:
+        return {"intent_motions_start": None, "intent_motions_end": None, "redrawn": None}
+    return {
+        "intent_motions_start": start,
+        "intent_motions_end": invention.distinct(),
+        "redrawn": invention.redrawn,
+    }
 
 
 def _collector(config: MarlConfig, env: Any, actor: Any) -> tuple[Any, Any]:
@@ -846,17 +931,21 @@ def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
         model = sb3_ppo(config, VecMonitor(seeded_vec_env(vec)))
     if not config.intent_init:
         return model, None
+    residual = fit_intents(*_sb3_mean(model), *intent_observations(config), intent_motions(config))
+    return model, residual
+
+
+def _sb3_mean(model: Any) -> tuple[Callable[[Any], Any], Any]:
+    """Return ``(mean, parameters)``: the SB3 policy's deterministic action ``(n, 1, 7)`` of flat
+    observations ``(n, D)`` (the Gaussian's mean: what ``predict(deterministic=True)`` returns,
+    before clipping)."""
     policy = model.policy
 
     def mean(observations: Any) -> Any:
-        # the Gaussian's mean: what predict(deterministic=True) returns, before clipping
         distribution: Any = policy.get_distribution(observations)
         return distribution.distribution.mean.unsqueeze(1)
 
-    residual = fit_intents(
-        mean, policy.parameters(), *intent_observations(config), intent_motions(config)
-    )
-    return model, residual
+    return mean, list(policy.parameters())
 
 
 def train_sb3(
@@ -872,11 +961,15 @@ def train_sb3(
     (``num_agents`` per step), the vector env's acting seats (one per step of a copy).
     ``on_batch(point, model)`` after every ``chunk`` steps (all vector slots) with ``{"frames"``
     (environment steps, one phase of one game each, summed over the copies), ``"bits_per_game"``,
-    ``"distance"`` (m), ``"seconds"}``; ``stats`` as :func:`train`'s.
+    ``"distance"`` (m), ``"seconds"``, ``"action_std"`` (the policy's Gaussian standard deviation,
+    mean over the 7 components, normalised units)``}`` and, with intents, ``"intent_motions"``;
+    ``stats`` as :func:`train`'s.
     """
     from stable_baselines3.common.callbacks import BaseCallback
 
     model, residual = sb3_model(config, copies)
+    invention = _invention(config, *_sb3_mean(model))
+    start_motions = None if invention is None else invention.distinct()
     vec = model.get_env()
     totals = {"games": 0.0, "bits": 0.0, "distance": 0.0}
     # SuperSuit gives a game's info to every agent's slot; the acting seats give it once
@@ -903,6 +996,9 @@ def train_sb3(
             totals, seen, model.num_timesteps // per_step, time.perf_counter() - start - excluded
         )
         seen = dict(totals)
+        point.update(_grow(invention, model.num_timesteps // per_step))
+        # the Gaussian's standard deviation (normalised units), the policy's exploration
+        point["action_std"] = float(model.policy.log_std.detach().exp().mean())
         curve.append(point)
         if on_batch is not None:
             began = time.perf_counter()
@@ -914,6 +1010,7 @@ def train_sb3(
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
         "intent_fit_residual": residual,
+        **_repertoire_stats(invention, start_motions),
     }
     return model, stats
 

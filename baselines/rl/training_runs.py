@@ -23,9 +23,12 @@ fields (``library``, ``num_agents``, ``intents``, ``intent_init``, ``similarity`
 A run returns one row (:data:`TRAINING_ROWS`): the held-out measures' means over the held-out seeds
 (``bits`` per game, ``ground_truth_success``, ``judged_success``, ``distance`` in metres,
 ``motions``, ``cv_ratio``), the training's environment steps (``frames``), its wall-clock seconds
-(``train_seconds``, the machine's, not the code's) and the training bits per game of its last
-batch (``train_bits``, stochastic actions, shaped training game). The spread a report shows is
-over the sweep's seeds, that is, over training seeds.
+(``train_seconds``, the machine's, not the code's), the training bits per game of its last
+batch (``train_bits``, stochastic actions, shaped training game), the distinct motions of the
+actor's intents before and after training (``intent_motions_start``, ``intent_motions_end``) and
+the intents given a fresh motion (``redrawn``; :class:`~baselines.rl.invention.Invention`; the
+three are null without intents, and absent from records stored before they were measured). The
+spread a report shows is over the sweep's seeds, that is, over training seeds.
 """
 
 from __future__ import annotations
@@ -68,11 +71,20 @@ TRAINING_ROWS = {
     "distance": Column(float, 0.0),
     "motions": Column(float, 0.0),
     "cv_ratio": Column(float, 0.0, optional=True),
+    "intent_motions_start": Column(int, 0, optional=True),
+    "intent_motions_end": Column(int, 0, optional=True),
+    "redrawn": Column(int, 0, optional=True),
 }
 """The one row of a training run (see the module docstring); a stored record whose row does not
 match is invalid (:mod:`baselines.sweep.store`)."""
 
-MAIN_MEASURES = ("bits_final", "motions_final", "ground_truth_success_final", "cv_ratio_final")
+MAIN_MEASURES = (
+    "bits_final",
+    "motions_final",
+    "ground_truth_success_final",
+    "cv_ratio_final",
+    "intent_motions_end_final",
+)
 """The run measures ``sweep-report`` prints for a training sweep."""
 
 _NOT_SWEPT = {
@@ -183,4 +195,6 @@ def train_run(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
     for name in ("bits", "ground_truth_success", "judged_success", "distance", "motions"):
         row[name] = float(mean[name])
     row["cv_ratio"] = None if mean["cv_ratio"] is None else float(mean["cv_ratio"])
+    for name in ("intent_motions_start", "intent_motions_end", "redrawn"):
+        row[name] = stats[name]
     return [row]

@@ -26,7 +26,8 @@ passes :func:`record_problem`: a JSON object whose ``key`` is its file name, ``s
 objects with JSON scalar values (no NaN, no nested values), the same names in every row, and, if
 the store was given a row schema (``rows=``, a mapping of column name to :class:`Column`; the
 reproduction's is :data:`baselines.reproduction.runs.ROW_SCHEMA`), every column of the schema in
-every row with a value of its type and in its range, ``resolved`` (when present) an object or
+every row with a value of its type and in its range (an ``optional`` column may be null, or absent
+from a record stored before the column existed), ``resolved`` (when present) an object or
 null, and, if the store was given a key function (``key=``: the rule that made the run's key from
 its parameters and seed, e.g. :meth:`baselines.sweep.spec.SweepSpec.record_key`), a ``key`` equal
 to the one its parameters and seeds give, so that a hand-edited parameter makes the record invalid
@@ -104,7 +105,8 @@ class InvalidRecordWarning(UserWarning):
 
 @dataclass(frozen=True)
 class Column:
-    """One column of a run function's rows: its type, its range (inclusive) and whether it may be null.
+    """One column of a run function's rows: its type, its range (inclusive) and whether it may be
+    null or absent (``optional``).
 
     ``kind`` is ``int`` (not a bool), ``float`` (an int is accepted too), ``str`` or ``bool``.
     """
@@ -189,6 +191,8 @@ def record_problem(
                 return f"rows[{index}].{name} is not a finite JSON scalar: {value!r}"
         for name, column in (rows or {}).items():
             if name not in row:
+                if column.optional:
+                    continue
                 return f"rows[{index}] has no {name!r}"
             problem = column.problem(row[name])
             if problem is not None:
