@@ -39,8 +39,9 @@ from baselines.rl.evaluation import HELD_OUT_SEEDS
 SHARED_SIZES = (1, 2, 4, 8, 16)
 
 
-def rows() -> dict[str, Callable[[], Policy]]:
-    """Row name -> a factory of one agent of that population (every agent made the same way)."""
+def rows(shared_sizes: tuple[int, ...] = SHARED_SIZES) -> dict[str, Callable[[], Policy]]:
+    """Row name -> a factory of one agent of that population (every agent made the same way);
+    one shared fixed repertoire row per size in ``shared_sizes``."""
     table: dict[str, Callable[[], Policy]] = {
         "paper's agents (section 3)": lambda: make_learner("imitator"),
         "random": RandomPolicy,
@@ -50,7 +51,7 @@ def rows() -> dict[str, Callable[[], Policy]]:
         "paper's agents, imitator ignores O1": lambda: IgnoresO1(make_learner("imitator")),
         "random demonstrations, O1 copied": Copier,
     }
-    for size in SHARED_SIZES:
+    for size in shared_sizes:
         motions = shared_motions(size, seed=0)
         table[f"shared fixed repertoire, K={size}"] = lambda m=motions: FixedRepertoire(m)
     table["own fixed repertoires, K=16 each"] = lambda: FixedRepertoire(count=16)
@@ -95,11 +96,25 @@ def main() -> None:
     parser.add_argument("--games", type=int, default=500, help="games per seed")
     parser.add_argument("--last", type=int, default=200, help="final games measured")
     parser.add_argument("--num-samples", type=int, default=50, help="T, points per trajectory")
+    parser.add_argument(
+        "--discrimination-window",
+        type=int,
+        default=32,
+        help="the reward's window of recent demonstrations (default 32)",
+    )
+    parser.add_argument(
+        "--shared-sizes",
+        type=int,
+        nargs="+",
+        default=list(SHARED_SIZES),
+        help="the shared fixed repertoires' sizes K (default 1 2 4 8 16)",
+    )
     parser.add_argument("--only", nargs="*", default=None, help="row names to run (default all)")
     parser.add_argument("--out", type=Path, default=Path("results/task_table"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    chosen = {k: v for k, v in rows().items() if args.only is None or k in args.only}
+    table_rows = rows(tuple(args.shared_sizes))
+    chosen = {k: v for k, v in table_rows.items() if args.only is None or k in args.only}
     results: dict = {"command": vars(args) | {"out": str(args.out)}, "populations": {}}
     start = time.perf_counter()
     for agents in args.agents:
@@ -112,6 +127,7 @@ def main() -> None:
                 args.last,
                 num_agents=agents,
                 num_samples=args.num_samples,
+                discrimination_window=args.discrimination_window,
             )
             m = table[name]["mean"]
             print(f"{agents} agents  {name:40s} bits {m['bits']:.3f}  ", flush=True)

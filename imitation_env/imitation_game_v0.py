@@ -101,16 +101,17 @@ Both players of a game get the same reward; idle agents get 0.
   imitation in the world frame. It does not depend on any agent's judgement.
 * ``"discrimination"``: at the ``IMITATE`` step, the game's *bits* of the ground-truth
   discrimination verdict (:mod:`imitation_env.motions`): the environment keeps every agent's last
-  ``DISCRIMINATION_WINDOW`` (32) executed demonstrations as initiator (world frame); it clusters
-  them with this game's demonstration into distinct motions (DTW within a threshold tied to the
-  execution noise, :func:`~imitation_env.motions.same_motion_threshold`: 0.225 m at the default 5%
-  physical noise); the imitation succeeds by ground truth when the recent demonstration nearest to
-  it is the motion demonstrated; the reward is ``log2(k)`` when it succeeds and the demonstration
-  repeats one of the ``k`` motions the initiator has shown at least twice, else 0. It depends on no
-  agent's judgement, and neither one repeated motion (``log2(1) = 0``) nor never-repeated motions
-  nor an imitation that ignores O1 earns it; a larger repertoire of repeated, imitable motions
-  earns more (up to ``log2(16) = 4`` bits with the window of 32). The verdict action is still read,
-  observed in ``FEEDBACK`` and reported as ``"success"``, but does not enter this reward.
+  ``discrimination_window`` (W, default 32) executed demonstrations as initiator (world frame); it
+  clusters them with this game's demonstration into distinct motions (DTW within a threshold tied
+  to the execution noise, :func:`~imitation_env.motions.same_motion_threshold`: 0.225 m at the
+  default 5% physical noise); the imitation succeeds by ground truth when the recent demonstration
+  nearest to it is the motion demonstrated; the reward is ``log2(k)`` when it succeeds and the
+  demonstration repeats one of the ``k`` motions the initiator has shown at least twice, else 0. It
+  depends on no agent's judgement, and neither one repeated motion (``log2(1) = 0``) nor
+  never-repeated motions nor an imitation that ignores O1 earns it; a larger repertoire of
+  repeated, imitable motions earns more (up to ``log2((W + 1) // 2)`` bits: 4 with the window of
+  32, 5 with 64). The verdict action is still read, observed in ``FEEDBACK`` and reported as
+  ``"success"``, but does not enter this reward.
 
 *Similarity shaping* (``reward="discrimination"`` only; default off): with ``similarity=w > 0``
 both players' reward at the step that ends a game also gets ``-w_t * distance`` (the game's DTW
@@ -176,8 +177,9 @@ every arm and head at one place; ``"facing"``: the robots around a table, each h
 base, see :mod:`imitation_env.vision`; ``vector_env`` refuses ``"facing"``), ``reward``,
 ``pairing``, ``obs_type``, ``action_type``, ``frame``, ``max_cycles``, ``intents`` (default 0, at most
 :data:`MAX_INTENTS`), ``similarity`` (default 0.0), ``similarity_end`` (default None) and
-``similarity_horizon`` (default 1): :class:`GameConfig` documents each. A shaping weight with a
-reward other than ``"discrimination"`` raises ValueError.
+``similarity_horizon`` (default 1), ``discrimination_window`` (default 32): :class:`GameConfig`
+documents each. A shaping weight or a window with a reward other than ``"discrimination"`` raises
+ValueError.
 Booleans must be ``bool`` (or ``numpy.bool_``), integers any integral type but a bool; a value of
 the wrong type raises TypeError, one out of range ValueError, naming the argument; an unknown
 argument raises TypeError listing the valid ones. ``reset(seed=...)`` takes ``None`` or any
@@ -220,6 +222,7 @@ from imitation_env.imitation_game.config import (
     ACTION_TYPES,
     FRAMES,
     LAYOUTS,
+    MAX_DISCRIMINATION_WINDOW,
     MAX_INTENTS,
     MAX_NUM_AGENTS,
     MAX_NUM_SAMPLES,
@@ -244,6 +247,7 @@ __all__ = [
     "FRAMES",
     "INTENT_STREAM",
     "LAYOUTS",
+    "MAX_DISCRIMINATION_WINDOW",
     "MAX_INTENTS",
     "MAX_NUM_AGENTS",
     "MAX_NUM_SAMPLES",

@@ -96,6 +96,7 @@ SIZES = {
     "max_cycles": (1, None),
     "intents": (0, imitation_game_v0.MAX_INTENTS),
     "similarity_horizon": (1, None),
+    "discrimination_window": (1, imitation_game_v0.MAX_DISCRIMINATION_WINDOW),
 }
 OPTIONAL = ("max_cycles", "similarity_end")  # None is valid too
 # The env's public property reading each argument back, where its name differs from the argument's.
@@ -184,6 +185,9 @@ def test_the_constructor_accepts_exactly_the_valid_arguments(kwargs, parallel):
     shaped = not bad and any(w is not None and float(w) != 0.0 for w in shaping)
     if shaped and kwargs.get("reward", "verdict") != "discrimination":
         bad = ["similarity", "reward"]  # a shaping of the discrimination reward only
+    window = kwargs.get("discrimination_window", 32)
+    if not bad and window != 32 and kwargs.get("reward", "verdict") != "discrimination":
+        bad = ["discrimination_window", "reward"]  # the discrimination reward's window only
     make = imitation_game_v0.parallel_env if parallel else imitation_game_v0.raw_env
     env, error = attempt(make, **kwargs)
     if error is not None:

@@ -1,4 +1,4 @@
-"""The learned-population task's arguments: ``intents`` and the similarity shaping."""
+"""The learned-population task's arguments: ``intents``, the similarity shaping and the window."""
 
 from __future__ import annotations
 
@@ -267,6 +267,10 @@ def test_the_aec_env_is_shaped_as_the_parallel_one():
         ({"similarity_horizon": 2.5}, TypeError, "similarity_horizon must be an integer"),
         ({"similarity": 1.0}, ValueError, 'applies to reward="discrimination" only'),
         ({"similarity_end": 1.0, "reward": "similarity"}, ValueError, "discrimination"),
+        ({"discrimination_window": 0, "reward": "discrimination"}, ValueError, "window must be"),
+        ({"discrimination_window": 10**4, "reward": "discrimination"}, ValueError, "window must"),
+        ({"discrimination_window": 8.0, "reward": "discrimination"}, TypeError, "an integer"),
+        ({"discrimination_window": 64}, ValueError, 'applies to reward="discrimination" only'),
     ],
 )
 def test_bad_task_arguments_are_refused_naming_them(changes, error, message):
@@ -305,3 +309,32 @@ def test_pettingzoo_api_with_the_task_arguments(obs_type):
     parallel_api_test(
         imitation_game_v0.parallel_env(num_games=60, obs_type=obs_type, **TASK), num_cycles=300
     )
+
+
+def _bits_of_cycled_motions(window: int, motions: int, games: int = 40) -> list[float]:
+    """The bits of each game when ``agent_0`` demonstrates ``motions`` motions in turn and
+    ``agent_1`` imitates each exactly (no noise, so every repetition is one motion)."""
+    env = imitation_game_v0.parallel_env(
+        num_games=games, num_samples=T, reward="discrimination", pairing="fixed",
+        execution_noise=0.0, observation_noise=0.0, discrimination_window=window,
+    )  # fmt: skip
+    space = env.action_space("agent_0")
+    space.seed(7)
+    repertoire = [space.sample() for _ in range(motions)]
+    env.reset(seed=0)
+    bits, game = [], 0
+    while env.agents:
+        action = repertoire[game % motions]
+        _, _, _, _, infos = env.step({a: action for a in env.agents})
+        if "bits" in infos["agent_0"]:
+            bits.append(infos["agent_0"]["bits"])
+            game += 1
+    return bits
+
+
+def test_the_window_bounds_the_motions_the_reward_can_tell_apart():
+    """With W recent demonstrations at most (W + 1) // 2 motions repeat inside the window."""
+    assert max(_bits_of_cycled_motions(32, 4)) == pytest.approx(2.0)  # log2(4)
+    assert max(_bits_of_cycled_motions(3, 4)) == 0.0  # 4 in a row, each once: no category
+    assert max(_bits_of_cycled_motions(3, 2)) == pytest.approx(1.0)  # A B A + B: two categories
+    assert max(_bits_of_cycled_motions(64, 32, games=80)) == pytest.approx(5.0)  # log2(32)

@@ -181,6 +181,9 @@ def test_every_copy_is_its_parallel_env_bit_for_bit(kwargs: dict[str, Any], seed
             {"num_samples": 10, "num_games": 25, "execution_noise": 0.0, "similarity": 1.0},
             id="no-noise-shaping",
         ),
+        pytest.param(
+            {"num_samples": 10, "num_games": 20, "discrimination_window": 5}, id="window-5"
+        ),
     ],
 )
 def test_the_discrimination_reward_is_its_parallel_envs_bit_for_bit(kwargs) -> None:

@@ -91,6 +91,8 @@ ENV_NOT_SWEPT = {
     "do not read",
     "similarity_end": "anneals the similarity shaping (for MARL learners)",
     "similarity_horizon": "anneals the similarity shaping (for MARL learners)",
+    "discrimination_window": "the window of reward='discrimination', which the category learners "
+    "do not read",
 }
 """Environment arguments a sweep of run_once cannot set, and why."""
 

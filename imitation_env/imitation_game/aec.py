@@ -100,6 +100,7 @@ class raw_env(GameReadouts, AECEnv):
         similarity: float = 0.0,
         similarity_end: float | None = None,
         similarity_horizon: int = 1,
+        discrimination_window: int = 32,
         layout: Layout = "shared",
     ) -> None:
         # render_mode first: its error must not hide behind a combination of the settings'
@@ -123,6 +124,7 @@ class raw_env(GameReadouts, AECEnv):
             similarity=similarity,
             similarity_end=similarity_end,
             similarity_horizon=similarity_horizon,
+            discrimination_window=discrimination_window,
             layout=layout,
         )
         super().__init__()

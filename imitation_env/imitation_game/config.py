@@ -21,6 +21,7 @@ __all__ = [
     "ACTION_TYPES",
     "FRAMES",
     "LAYOUTS",
+    "MAX_DISCRIMINATION_WINDOW",
     "MAX_INTENTS",
     "MAX_NUM_AGENTS",
     "MAX_NUM_SAMPLES",
@@ -46,8 +47,11 @@ MAX_NUM_SAMPLES = 2000
 ``benchmarks/bench_dtw.py`` for what that costs)."""
 MAX_INTENTS = 1024
 """The largest ``intents`` accepted (each adds an observation component; the discrimination
-reward's window tells apart at most 16 repeated motions, so a policy never needs more than a few
-dozen)."""
+reward's window of W tells apart at most (W + 1) // 2 repeated motions, 16 by default, so a policy
+never needs more than a few dozen)."""
+MAX_DISCRIMINATION_WINDOW = 256
+"""The largest ``discrimination_window`` accepted: 128 repeated motions, 7 bits (each initiator
+keeps 2 (W + 1) trajectories and a (W + 1)^2 DTW matrix)."""
 
 
 @dataclass(frozen=True)
@@ -105,6 +109,10 @@ class GameConfig:
     similarity_horizon: int = 1
     """The steps (>= 1) over which the weight moves from ``similarity`` to ``similarity_end``,
     counted over the environment's life (every reset), not per episode."""
+    discrimination_window: int = 32
+    """W, the initiator's recent executed demonstrations the discrimination reward clusters
+    (``reward="discrimination"`` only), 1 to :data:`MAX_DISCRIMINATION_WINDOW`: its bits can tell
+    apart at most ``(W + 1) // 2`` repeated motions (``log2`` of that: 4 bits at the default 32)."""
     layout: Layout = "shared"
     """Where the arms and heads stand (:mod:`imitation_env.vision`): ``"shared"``, every base and
     head at the same place; ``"facing"``, the robots around a table, each head above its own base."""
@@ -141,6 +149,9 @@ class GameConfig:
             if self.similarity_end is None
             else checks.number("similarity_end", self.similarity_end, 0.0),
             "similarity_horizon": checks.integer("similarity_horizon", self.similarity_horizon, 1),
+            "discrimination_window": checks.integer(
+                "discrimination_window", self.discrimination_window, 1, MAX_DISCRIMINATION_WINDOW
+            ),
             "layout": checks.choice("layout", self.layout, LAYOUTS),
         }
         if result["pairing"] == "fixed" and result["num_agents"] != 2:
@@ -153,6 +164,11 @@ class GameConfig:
             raise ValueError(
                 'frame="action" needs calibrated=True (an uncalibrated agent cannot map what it '
                 'sees to its action frame); use frame="camera"'
+            )
+        if result["discrimination_window"] != 32 and result["reward"] != "discrimination":
+            raise ValueError(
+                'discrimination_window applies to reward="discrimination" only, got '
+                f"reward={result['reward']!r}"
             )
         shaping = result["similarity"] != 0.0 or result["similarity_end"] not in (None, 0.0)
         if shaping and result["reward"] != "discrimination":

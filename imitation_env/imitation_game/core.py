@@ -221,7 +221,10 @@ class Game:
                 self.intent_rng = intent_stream(seed)
         self.bodies = self.draw_bodies(self.np_random)
         if self.motion_threshold is not None:
-            self.recent = {a: RecentDemonstrations(self.motion_threshold) for a in self.agents}
+            window = self.config.discrimination_window
+            self.recent = {
+                a: RecentDemonstrations(self.motion_threshold, window) for a in self.agents
+            }
         self.games_played = 0
         self.steps = 0
         self.record = self.last_record = None

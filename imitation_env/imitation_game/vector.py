@@ -99,7 +99,6 @@ from imitation_env.body import ACTION_SIZE
 from imitation_env.imitation_game import lockstep
 from imitation_env.imitation_game.config import GameConfig, checked_seed
 from imitation_env.imitation_game.core import Game, intent_stream
-from imitation_env.motions import DISCRIMINATION_WINDOW
 from imitation_env.protocol import Phase
 
 __all__ = ["MAX_NUM_ENVS", "ImitationGameVectorEnv", "vector_env"]
@@ -169,7 +168,7 @@ class ImitationGameVectorEnv:
         self._intent = np.zeros(n, dtype=np.int64)
         # The discrimination reward's windows: one RecentDemonstrations' arrays per (copy, agent)
         # (a ring of W + 1 slots, each trajectory twice); empty arrays for the other rewards.
-        slots = DISCRIMINATION_WINDOW + 1
+        slots = config.discrimination_window + 1
         windowed = self._windowed = config.reward == "discrimination"
         w_n, w_a = (n, a) if windowed else (0, 0)
         self._threshold = 0.0 if game.motion_threshold is None else float(game.motion_threshold)
