@@ -236,7 +236,7 @@ def _load(kind: str, path: Path, args: argparse.Namespace) -> tuple[Any, dict[st
     ``training_seeds`` that the file knows (a marl checkpoint's config).
     """
     if kind == "marl":
-        from baselines.rl.marl import load_population, noise_settings
+        from baselines.rl.marl import held_out_settings, load_population
 
         try:
             population, config = load_population(path)
@@ -252,7 +252,7 @@ def _load(kind: str, path: Path, args: argparse.Namespace) -> tuple[Any, dict[st
             "num_agents": config.num_agents,
             "intents": 0,
             "num_samples": config.num_samples,
-            **noise_settings(config),
+            **held_out_settings(config),
         }
         return population, {**settings, "training_seeds": [config.seed]}
     agents = 2 if args.agents is None else args.agents

@@ -46,7 +46,7 @@ import numpy as np
 
 from baselines.reproduction.population import MEASURES, measure_over
 from baselines.rl.evaluation import HELD_OUT_SEEDS
-from baselines.rl.marl import MarlConfig, save
+from baselines.rl.marl import MarlConfig, held_out_settings, save
 from baselines.rl.training_runs import train_population
 
 
@@ -64,6 +64,12 @@ def main() -> None:
     parser.add_argument("--intents", type=int, default=4)
     parser.add_argument("--frames", type=int, default=100_000, help="environment steps per run")
     parser.add_argument("--num-samples", type=int, default=10, help="T, for training and tests")
+    parser.add_argument(
+        "--discrimination-window",
+        type=int,
+        default=32,
+        help="the reward's window of recent demonstrations, in training and held out (default 32)",
+    )
     parser.add_argument("--similarity", type=float, default=1.0, help="training shaping weight")
     parser.add_argument(
         "--similarity-end",
@@ -124,6 +130,7 @@ def main() -> None:
             intents=args.intents,
             frames=args.frames,
             num_samples=args.num_samples,
+            discrimination_window=args.discrimination_window,
             similarity=args.similarity,
             similarity_end=args.similarity_end,
             initial_scale=args.initial_scale,
@@ -168,6 +175,7 @@ def main() -> None:
             args.eval_last,
             num_agents=args.agents,
             num_samples=args.num_samples,
+            **held_out_settings(config),
         )
         print(f"seed {seed} held out: {held_out['mean']}", flush=True)
         runs.append(

@@ -446,3 +446,49 @@ def test_logging_a_loss_does_not_warn_about_requires_grad():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert scalar(loss) == 6.0
+
+
+def test_a_minibatch_whose_loss_is_not_finite_takes_no_step_and_is_counted():
+    torch = pytest.importorskip("torch")
+    from baselines.rl.marl import _ppo_update
+
+    weight = torch.nn.Parameter(torch.ones(1))
+    losses = iter([float("inf"), 1.0, float("nan"), 1.0])
+
+    class Loss:
+        critic_network_params = target_critic_network_params = None
+
+        def value_estimator(self, batch, params, target_params):
+            pass
+
+        def __call__(self, sample):
+            scale = next(losses)
+            zero = torch.zeros(())
+            return {
+                "loss_objective": scale * weight.sum(),
+                "loss_critic": zero,
+                "loss_entropy": zero,
+            }
+
+        def parameters(self):
+            return [weight]
+
+    class Buffer:
+        def extend(self, batch):
+            pass
+
+        def sample(self):
+            return None
+
+    class Batch:
+        def reshape(self, *shape):
+            return self
+
+    config = MarlConfig(frames_per_batch=200, minibatch=100, epochs=2)  # 4 minibatches
+    optimiser = torch.optim.SGD([weight], lr=0.5)
+    skipped = [0]
+    _ppo_update(config, Loss(), optimiser, Buffer(), Batch(), skipped)
+    assert skipped == [2]
+    # two steps of 0.5 from 1.0 (the gradient clipped to norm 1), none from inf or nan
+    assert float(weight) == pytest.approx(0.0, abs=1e-5)
+    assert torch.isfinite(weight).all()

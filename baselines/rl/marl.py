@@ -74,6 +74,7 @@ __all__ = [
     "build_modules",
     "fit_intents",
     "game_settings",
+    "held_out_settings",
     "intent_motions",
     "intent_observations",
     "load_population",
@@ -116,7 +117,7 @@ class MarlConfig:
 
     The settings the environment has too carry its names and defaults: ``num_agents``,
     ``num_games`` (games per training episode), ``num_samples`` (T), ``intents``,
-    ``execution_noise``, ``observation_noise`` and ``noise_mode``.
+    ``discrimination_window``, ``execution_noise``, ``observation_noise`` and ``noise_mode``.
 
     ``num_envs``: 0 trains on the parallel game (SB3: SuperSuit's vector env, every seat a
     transition, the idle ones too; TorchRL: its ``PettingZooWrapper``); N > 0 on
@@ -157,6 +158,7 @@ class MarlConfig:
     invent_every: int = 0
     identity: bool = False
     num_samples: int = 50
+    discrimination_window: int = 32
     execution_noise: float = 0.05
     observation_noise: float = 0.05
     noise_mode: NoiseMode = "physical"
@@ -181,6 +183,12 @@ class MarlConfig:
         for name in ("execution_noise", "observation_noise"):
             checks.number(name, getattr(self, name), 0)
         checks.choice("noise_mode", self.noise_mode, get_args(NoiseMode))
+        checks.integer(
+            "discrimination_window",
+            self.discrimination_window,
+            1,
+            imitation_game_v0.MAX_DISCRIMINATION_WINDOW,
+        )
         if self.similarity_end is not None:
             checks.number("similarity_end", self.similarity_end, 0)
         if self.library == "torchrl" and self.frames_per_batch % ppo_minibatch(self):
@@ -235,7 +243,7 @@ def ppo_minibatch(config: MarlConfig) -> int:
 
 def game_settings(config: MarlConfig, copies: int = 1) -> dict[str, Any]:
     """Return the environment arguments of the training game: ``reward="discrimination"`` with
-    ``config``'s intents, shaping, population, games, samples and noise.
+    ``config``'s intents, shaping, population, games, samples, noise and window.
 
     ``copies``: how many copies of it the training steps side by side (each makes
     ``config.frames / copies`` steps, the horizon of an annealed shaping weight).
@@ -250,6 +258,7 @@ def game_settings(config: MarlConfig, copies: int = 1) -> dict[str, Any]:
         "similarity": config.similarity,
         "similarity_end": config.similarity_end,
         "similarity_horizon": max(1, config.frames // copies),
+        "discrimination_window": config.discrimination_window,
     }
 
 
@@ -271,6 +280,12 @@ def noise_settings(config: MarlConfig) -> dict[str, Any]:
         "observation_noise": config.observation_noise,
         "noise_mode": config.noise_mode,
     }
+
+
+def held_out_settings(config: MarlConfig) -> dict[str, Any]:
+    """Return the environment arguments, besides the population and T, that a held-out measure of
+    ``config``'s population plays with: the training game's noise and discrimination window."""
+    return {**noise_settings(config), "discrimination_window": config.discrimination_window}
 
 
 INTENT_MARGIN = 0.9
@@ -548,7 +563,8 @@ def train(
     :class:`~baselines.rl.invention.Invention`); ``logger``: a
     ``torch.utils.tensorboard.SummaryWriter`` or ``None``. ``stats``: ``"frames"``,
     ``"train_seconds"`` (wall clock of sampling, updates and inventions), ``"curve"`` (the
-    points), ``"intent_fit_residual"``, ``"intent_motions_start"`` and ``"intent_motions_end"``
+    points), ``"intent_fit_residual"``, ``"skipped_minibatches"`` (minibatches left out because
+    their loss was not finite), ``"intent_motions_start"`` and ``"intent_motions_end"``
     (the intents' distinct motions before and after training; None without intents) and
     ``"redrawn"`` (intents given a fresh motion by ``invent_every``).
 
@@ -575,10 +591,11 @@ def train(
     optimiser = torch.optim.Adam(loss.parameters(), config.learning_rate)
     curve: list[dict[str, float]] = []
     frames = 0
+    skipped = [0]  # minibatches whose loss was not finite (_ppo_update)
     start = time.perf_counter()
     excluded = 0.0  # time spent in on_batch (evaluations), left out of the training time
     for batch in collector:
-        terms = _ppo_update(config, loss, optimiser, buffer, batch)
+        terms = _ppo_update(config, loss, optimiser, buffer, batch, skipped)
         frames += batch.numel()
         repertoire = _grow(invention, frames)
         collector.update_policy_weights_()
@@ -602,6 +619,7 @@ def train(
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
         "intent_fit_residual": residual,
+        "skipped_minibatches": skipped[0],
         **_repertoire_stats(invention, start_motions),
     }
     return actor, critic, stats
@@ -706,9 +724,12 @@ def _ppo_loss(config: MarlConfig, actor: Any, critic: Any) -> Any:
     return loss
 
 
-def _ppo_update(config: MarlConfig, loss: Any, optimiser: Any, buffer: Any, batch: Any) -> Any:
+def _ppo_update(
+    config: MarlConfig, loss: Any, optimiser: Any, buffer: Any, batch: Any, skipped: list[int]
+) -> Any:
     """One PPO update on ``batch``: its advantages (GAE), then ``epochs`` passes over it in
-    minibatches, gradients clipped to norm 1; return the last minibatch's loss terms."""
+    minibatches, gradients clipped to norm 1; return the last minibatch's loss terms. A minibatch
+    whose loss is not finite takes no step and is counted in ``skipped[0]``."""
     import torch
 
     with torch.no_grad():
@@ -723,6 +744,12 @@ def _ppo_update(config: MarlConfig, loss: Any, optimiser: Any, buffer: Any, batc
             sample = buffer.sample()
             terms = loss(sample)
             total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
+            if not torch.isfinite(total):
+                # A TanhNormal action sampled at the edge of [-1, 1] can have a log-probability of
+                # minus several thousand, and its ratio overflows: one such step would make every
+                # parameter NaN. The minibatch is left out and counted instead.
+                skipped[0] += 1
+                continue
             optimiser.zero_grad()
             total.backward()
             torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)

@@ -25,10 +25,12 @@ A run returns one row (:data:`TRAINING_ROWS`): the held-out measures' means over
 ``motions``, ``cv_ratio``), the training's environment steps (``frames``), its wall-clock seconds
 (``train_seconds``, the machine's, not the code's), the training bits per game of its last
 batch (``train_bits``, stochastic actions, shaped training game), the distinct motions of the
-actor's intents before and after training (``intent_motions_start``, ``intent_motions_end``) and
-the intents given a fresh motion (``redrawn``; :class:`~baselines.rl.invention.Invention`; the
-three are null without intents, and absent from records stored before they were measured). The
-spread a report shows is over the sweep's seeds, that is, over training seeds.
+actor's intents before and after training (``intent_motions_start``, ``intent_motions_end``), the
+intents given a fresh motion (``redrawn``; :class:`~baselines.rl.invention.Invention`; the three
+null without intents) and the PPO minibatches left out because their loss was not finite
+(``skipped_minibatches``; TorchRL's trainings, null for SB3's). These four are absent from records
+stored before they were measured. The spread a report shows is over the sweep's seeds, that is,
+over training seeds.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ from baselines.rl.evaluation import HELD_OUT_SEEDS
 from baselines.rl.marl import (
     RENAMED,
     MarlConfig,
-    noise_settings,
+    held_out_settings,
     population,
     sb3_population,
     train,
@@ -74,6 +76,7 @@ TRAINING_ROWS = {
     "intent_motions_start": Column(int, 0, optional=True),
     "intent_motions_end": Column(int, 0, optional=True),
     "redrawn": Column(int, 0, optional=True),
+    "skipped_minibatches": Column(int, 0, optional=True),
 }
 """The one row of a training run (see the module docstring); a stored record whose row does not
 match is invalid (:mod:`baselines.sweep.store`)."""
@@ -183,7 +186,7 @@ def train_run(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
         evaluation["eval_last"],
         num_agents=config.num_agents,
         num_samples=config.num_samples,
-        **noise_settings(config),
+        **held_out_settings(config),
     )
     mean = held_out["mean"]
     curve = stats["curve"]
@@ -197,4 +200,5 @@ def train_run(parameters: Mapping[str, Any], seed: int) -> list[dict[str, Any]]:
     row["cv_ratio"] = None if mean["cv_ratio"] is None else float(mean["cv_ratio"])
     for name in ("intent_motions_start", "intent_motions_end", "redrawn"):
         row[name] = stats[name]
+    row["skipped_minibatches"] = stats.get("skipped_minibatches")  # TorchRL's trainings only
     return [row]
