@@ -448,12 +448,14 @@ def test_logging_a_loss_does_not_warn_about_requires_grad():
         assert scalar(loss) == 6.0
 
 
-def test_a_minibatch_whose_loss_is_not_finite_takes_no_step_and_is_counted():
+def test_a_minibatch_whose_gradient_is_not_finite_takes_no_step_and_is_counted():
     torch = pytest.importorskip("torch")
     from baselines.rl.marl import _ppo_update
 
     weight = torch.nn.Parameter(torch.ones(1))
-    losses = iter([float("inf"), 1.0, float("nan"), 1.0])
+    # an infinite loss, a NaN loss and a finite loss (0) with an infinite gradient, each followed
+    # by a good one
+    objectives = iter(["inf", "good", "nan", "good", "sqrt", "good"])
 
     class Loss:
         critic_network_params = target_critic_network_params = None
@@ -462,13 +464,15 @@ def test_a_minibatch_whose_loss_is_not_finite_takes_no_step_and_is_counted():
             pass
 
         def __call__(self, sample):
-            scale = next(losses)
+            kind = next(objectives)
+            if kind == "sqrt":
+                objective = torch.sqrt(weight.sum() - weight.sum().detach())
+            else:
+                objective = {"inf": float("inf"), "nan": float("nan"), "good": 1.0}[
+                    kind
+                ] * weight.sum()
             zero = torch.zeros(())
-            return {
-                "loss_objective": scale * weight.sum(),
-                "loss_critic": zero,
-                "loss_entropy": zero,
-            }
+            return {"loss_objective": objective, "loss_critic": zero, "loss_entropy": zero}
 
         def parameters(self):
             return [weight]
@@ -484,11 +488,11 @@ def test_a_minibatch_whose_loss_is_not_finite_takes_no_step_and_is_counted():
         def reshape(self, *shape):
             return self
 
-    config = MarlConfig(frames_per_batch=200, minibatch=100, epochs=2)  # 4 minibatches
+    config = MarlConfig(frames_per_batch=200, minibatch=100, epochs=3)  # 6 minibatches
     optimiser = torch.optim.SGD([weight], lr=0.5)
     skipped = [0]
     _ppo_update(config, Loss(), optimiser, Buffer(), Batch(), skipped)
-    assert skipped == [2]
-    # two steps of 0.5 from 1.0 (the gradient clipped to norm 1), none from inf or nan
-    assert float(weight) == pytest.approx(0.0, abs=1e-5)
+    assert skipped == [3]
+    # three steps of 0.5 from 1.0 (each gradient clipped to norm 1), none from the other three
+    assert float(weight) == pytest.approx(-0.5, abs=1e-5)
     assert torch.isfinite(weight).all()

@@ -564,7 +564,7 @@ def train(
     ``torch.utils.tensorboard.SummaryWriter`` or ``None``. ``stats``: ``"frames"``,
     ``"train_seconds"`` (wall clock of sampling, updates and inventions), ``"curve"`` (the
     points), ``"intent_fit_residual"``, ``"skipped_minibatches"`` (minibatches left out because
-    their loss was not finite), ``"intent_motions_start"`` and ``"intent_motions_end"``
+    their gradient was not finite), ``"intent_motions_start"`` and ``"intent_motions_end"``
     (the intents' distinct motions before and after training; None without intents) and
     ``"redrawn"`` (intents given a fresh motion by ``invent_every``).
 
@@ -591,7 +591,7 @@ def train(
     optimiser = torch.optim.Adam(loss.parameters(), config.learning_rate)
     curve: list[dict[str, float]] = []
     frames = 0
-    skipped = [0]  # minibatches whose loss was not finite (_ppo_update)
+    skipped = [0]  # minibatches whose gradient was not finite (_ppo_update)
     start = time.perf_counter()
     excluded = 0.0  # time spent in on_batch (evaluations), left out of the training time
     for batch in collector:
@@ -729,7 +729,8 @@ def _ppo_update(
 ) -> Any:
     """One PPO update on ``batch``: its advantages (GAE), then ``epochs`` passes over it in
     minibatches, gradients clipped to norm 1; return the last minibatch's loss terms. A minibatch
-    whose loss is not finite takes no step and is counted in ``skipped[0]``."""
+    whose gradient is not finite (nor, then, its loss) takes no step and is counted in
+    ``skipped[0]``."""
     import torch
 
     with torch.no_grad():
@@ -744,15 +745,15 @@ def _ppo_update(
             sample = buffer.sample()
             terms = loss(sample)
             total = terms["loss_objective"] + terms["loss_critic"] + terms["loss_entropy"]
-            if not torch.isfinite(total):
-                # A TanhNormal action sampled at the edge of [-1, 1] can have a log-probability of
-                # minus several thousand, and its ratio overflows: one such step would make every
-                # parameter NaN. The minibatch is left out and counted instead.
-                skipped[0] += 1
-                continue
             optimiser.zero_grad()
             total.backward()
-            torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
+            norm = torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
+            if not torch.isfinite(norm):
+                # A TanhNormal action sampled at the edge of [-1, 1] can have a log-probability of
+                # minus several thousand: its ratio overflows, or its gradient does, and one such
+                # step would make every parameter NaN. The minibatch is left out and counted.
+                skipped[0] += 1
+                continue
             optimiser.step()
     return terms
 

@@ -27,7 +27,7 @@ A run returns one row (:data:`TRAINING_ROWS`): the held-out measures' means over
 batch (``train_bits``, stochastic actions, shaped training game), the distinct motions of the
 actor's intents before and after training (``intent_motions_start``, ``intent_motions_end``), the
 intents given a fresh motion (``redrawn``; :class:`~baselines.rl.invention.Invention`; the three
-null without intents) and the PPO minibatches left out because their loss was not finite
+null without intents) and the PPO minibatches left out because their gradient was not finite
 (``skipped_minibatches``; TorchRL's trainings, null for SB3's). These four are absent from records
 stored before they were measured. The spread a report shows is over the sweep's seeds, that is,
 over training seeds.
