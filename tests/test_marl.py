@@ -30,6 +30,8 @@ from baselines.rl.marl import MarlConfig, parallel_game
         {"frames": 0},
         {"similarity": -1.0},
         {"frames_per_batch": 1000, "minibatch": 300},
+        {"acting_seats": True},
+        {"acting_seats": True, "library": "sb3", "num_envs": 8},
     ],
 )
 def test_config_rejects_what_it_cannot_train(kwargs):
@@ -450,7 +452,7 @@ def test_logging_a_loss_does_not_warn_about_requires_grad():
 
 def test_a_minibatch_whose_gradient_is_not_finite_takes_no_step_and_is_counted():
     torch = pytest.importorskip("torch")
-    from baselines.rl.marl import _ppo_update
+    from baselines.rl.marl import ppo_update
 
     weight = torch.nn.Parameter(torch.ones(1))
     # an infinite loss, a NaN loss and a finite loss (0) with an infinite gradient, each followed
@@ -491,8 +493,31 @@ def test_a_minibatch_whose_gradient_is_not_finite_takes_no_step_and_is_counted()
     config = MarlConfig(frames_per_batch=200, minibatch=100, epochs=3)  # 6 minibatches
     optimiser = torch.optim.SGD([weight], lr=0.5)
     skipped = [0]
-    _ppo_update(config, Loss(), optimiser, Buffer(), Batch(), skipped)
+    ppo_update(config, Loss(), optimiser, Buffer(), Batch(), skipped)
     assert skipped == [3]
     # three steps of 0.5 from 1.0 (each gradient clipped to norm 1), none from the other three
     assert float(weight) == pytest.approx(-0.5, abs=1e-5)
     assert torch.isfinite(weight).all()
+
+
+@pytest.mark.parametrize("normalize", [True, False])
+def test_acting_seats_keep_only_the_acting_advantages(normalize):
+    torch = pytest.importorskip("torch")
+    from tensordict import TensorDict
+
+    from baselines.rl.marl import acting_advantages
+
+    advantage = torch.arange(12, dtype=torch.float32).reshape(2, 3, 2, 1)
+    active = torch.zeros(2, 3, 2, 1, dtype=torch.bool)
+    active[..., 0, 0] = torch.tensor([[True, False, True], [False, True, True]])
+    active[..., 1, 0] = ~active[..., 0, 0]  # one acting seat a step
+    batch = TensorDict({"advantage": advantage, ("agent", "active"): active}, batch_size=(2, 3))
+    acting_advantages(batch, normalize)
+    kept = batch.get("advantage")
+    assert (kept[~active] == 0).all()
+    acting = kept[active]
+    if normalize:
+        assert float(acting.mean()) == pytest.approx(0.0, abs=1e-6)
+        assert float(acting.std(unbiased=False)) == pytest.approx(1.0, rel=1e-5)
+    else:
+        assert torch.equal(acting, advantage[active])

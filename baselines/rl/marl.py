@@ -71,6 +71,7 @@ __all__ = [
     "GameTotals",
     "MarlConfig",
     "VectorTotals",
+    "acting_advantages",
     "build_modules",
     "fit_intents",
     "game_settings",
@@ -83,6 +84,7 @@ __all__ = [
     "parallel_game",
     "population",
     "ppo_minibatch",
+    "ppo_update",
     "read_checkpoint",
     "save",
     "sb3_model",
@@ -126,6 +128,12 @@ class MarlConfig:
     TorchRL: :class:`imitation_env.torchrl.ImitationGameTorchRLEnv`, every seat, the batch of
     ``frames_per_batch`` steps made ``frames_per_batch / N`` steps of every copy).
 
+    ``acting_seats`` (``library="torchrl"`` with ``num_envs > 0``): the policy loss reads only the
+    acting seats' transitions: the idle seats' advantages are set to 0 and the acting seats' are
+    standardised over each batch (with ``normalize_advantage``) instead of over each minibatch;
+    the value loss and the entropy bonus still read every seat, and every seat's step is still
+    computed.
+
     ``initial_motions`` (with ``intent_init``): how many distinct motions the intents start at
     (intent ``k`` at motion ``k mod initial_motions``, :func:`intent_motions`); None, one per
     intent. ``invent_every``: every that many frames (checked after each TorchRL batch, or each
@@ -156,6 +164,7 @@ class MarlConfig:
     intent_init: bool = False
     initial_motions: int | None = None
     invent_every: int = 0
+    acting_seats: bool = False
     identity: bool = False
     num_samples: int = 50
     discrimination_window: int = 32
@@ -169,7 +178,7 @@ class MarlConfig:
     def __post_init__(self) -> None:
         checks.choice("critic", self.critic, CRITICS)
         checks.choice("library", self.library, LIBRARIES)
-        for name in ("shared", "intent_init", "identity", "normalize_advantage"):
+        for name in ("shared", "intent_init", "identity", "normalize_advantage", "acting_seats"):
             checks.boolean(name, getattr(self, name))
         if self.library == "sb3" and (self.critic != "ippo" or not self.shared):
             raise ValueError("library='sb3' trains shared-parameter IPPO only")
@@ -200,6 +209,11 @@ class MarlConfig:
             if not self.intent_init:
                 raise ValueError("initial_motions sets the intent_init's motions: set intent_init")
         checks.integer("invent_every", self.invent_every, 0)
+        if self.acting_seats and (self.library != "torchrl" or not self.num_envs):
+            raise ValueError(
+                "acting_seats applies to library='torchrl' with num_envs > 0 (the vector game's "
+                "acting mask); SB3 with num_envs > 0 trains on the acting seats already"
+            )
         if self.invent_every and self.intents < 2:
             raise ValueError("invent_every needs at least 2 intents")
         checks.integer("num_envs", self.num_envs, 0)
@@ -571,7 +585,7 @@ def train(
     The steps, in this order (the seed's random streams are drawn in it): the environment and
     the networks, the intents' initial fit (``intent_init``), the collector and its buffer
     (:func:`_collector`), the loss (:func:`_ppo_loss`); then per batch one PPO update
-    (:func:`_ppo_update`) and the batch's training statistics (:func:`_batch_point`).
+    (:func:`ppo_update`) and the batch's training statistics (:func:`_batch_point`).
     """
     import torch
     from tensordict.nn import set_composite_lp_aggregate
@@ -591,11 +605,11 @@ def train(
     optimiser = torch.optim.Adam(loss.parameters(), config.learning_rate)
     curve: list[dict[str, float]] = []
     frames = 0
-    skipped = [0]  # minibatches whose gradient was not finite (_ppo_update)
+    skipped = [0]  # minibatches whose gradient was not finite (ppo_update)
     start = time.perf_counter()
     excluded = 0.0  # time spent in on_batch (evaluations), left out of the training time
     for batch in collector:
-        terms = _ppo_update(config, loss, optimiser, buffer, batch, skipped)
+        terms = ppo_update(config, loss, optimiser, buffer, batch, skipped)
         frames += batch.numel()
         repertoire = _grow(invention, frames)
         collector.update_policy_weights_()
@@ -710,7 +724,8 @@ def _ppo_loss(config: MarlConfig, actor: Any, critic: Any) -> Any:
         critic_network=critic,
         clip_epsilon=config.clip,
         entropy_coeff=config.entropy,
-        normalize_advantage=config.normalize_advantage,
+        # with acting_seats the advantages are standardised over the acting seats (ppo_update)
+        normalize_advantage=config.normalize_advantage and not config.acting_seats,
     )
     loss.set_keys(
         reward=("agent", "reward"),
@@ -724,13 +739,15 @@ def _ppo_loss(config: MarlConfig, actor: Any, critic: Any) -> Any:
     return loss
 
 
-def _ppo_update(
+def ppo_update(
     config: MarlConfig, loss: Any, optimiser: Any, buffer: Any, batch: Any, skipped: list[int]
 ) -> Any:
-    """One PPO update on ``batch``: its advantages (GAE), then ``epochs`` passes over it in
-    minibatches, gradients clipped to norm 1; return the last minibatch's loss terms. A minibatch
-    whose gradient is not finite (nor, then, its loss) takes no step and is counted in
-    ``skipped[0]``."""
+    """One PPO update on ``batch`` (a collected TorchRL tensordict of ``config.frames_per_batch``
+    steps): its advantages (GAE, the value estimator of ``loss``, TorchRL's ``ClipPPOLoss``; with
+    ``config.acting_seats`` the acting seats' only, :func:`acting_advantages`), then
+    ``config.epochs`` passes over it in minibatches from ``buffer``, gradients clipped to norm 1,
+    steps of ``optimiser``. Returns the last minibatch's loss terms. A minibatch whose gradient is
+    not finite (nor, then, its loss) takes no step and is counted in ``skipped[0]``."""
     import torch
 
     with torch.no_grad():
@@ -739,6 +756,8 @@ def _ppo_update(
             params=loss.critic_network_params,
             target_params=loss.target_critic_network_params,
         )
+        if config.acting_seats:
+            acting_advantages(batch, config.normalize_advantage)
     buffer.extend(batch.reshape(-1))
     for _ in range(config.epochs):
         for _ in range(config.frames_per_batch // ppo_minibatch(config)):
@@ -756,6 +775,22 @@ def _ppo_update(
                 continue
             optimiser.step()
     return terms
+
+
+def acting_advantages(batch: Any, normalize: bool) -> None:
+    """Keep only the acting seats' advantages of ``batch`` (``("agent", "active")``), standardised
+    over them when ``normalize``; the idle seats' become 0, so they add nothing to the policy loss.
+
+    ``batch``: a TorchRL tensordict with ``"advantage"`` and ``("agent", "active")`` of one shape
+    (``(..., agents, 1)``); the advantage is replaced in place. Returns None."""
+    advantage = batch.get("advantage")
+    active = batch.get(("agent", "active")).to(advantage.dtype)
+    if normalize:
+        count = active.sum().clamp(min=1.0)
+        mean = (advantage * active).sum() / count
+        std = (((advantage - mean) * active).pow(2).sum() / count).sqrt()
+        advantage = (advantage - mean) / std.clamp(min=1e-6)
+    batch.set("advantage", advantage * active)
 
 
 def _batch_point(
