@@ -53,7 +53,7 @@ nav:
   - Results:
       - Reproduction of the paper: REPRODUCTION.md
       - Findings: FINDINGS.md
-      - Learned policies: LEARNED.md
+      - Learned populations: LEARNED.md
       - Performance: PERFORMANCE.md
   - Environment: environment.md
   - API reference:
