@@ -51,15 +51,19 @@ def _linear_actor(config: MarlConfig, targets: np.ndarray):
     return mean, [weight]
 
 
-def test_the_repertoire_counts_merged_intents_once_and_regrows_them():
+def _invention(**changes):
+    """An Invention over the linear actor of its config's initial motions (4 intents, T = 10)."""
     pytest.importorskip("torch")
     from baselines.rl.invention import Invention
 
-    config = MarlConfig(
-        intents=4, intent_init=True, initial_motions=2, invent_every=1000, frames=3000,
-        num_samples=10, num_games=10, seed=2,
-    )  # fmt: skip
-    invention = Invention(config, *_linear_actor(config, intent_motions(config)[0]))
+    settings = {"intents": 4, "intent_init": True, "num_samples": 10, "num_games": 10, **changes}
+    config = MarlConfig(**settings)
+    return Invention(config, *_linear_actor(config, intent_motions(config)[0]))
+
+
+def test_the_repertoire_counts_merged_intents_once_and_regrows_them():
+    invention = _invention(initial_motions=2, invent_every=1000, frames=3000, seed=2)
+    assert (invention.start, invention.current) == (2, 2)
     assert invention.distinct() == 2  # intents 0 and 2, 1 and 3 demonstrate one motion each
     np.testing.assert_array_equal(invention.labels(invention.motions()), [[0, 1, 0, 1]])
     assert invention.after(999) == 0  # not due
@@ -68,32 +72,20 @@ def test_the_repertoire_counts_merged_intents_once_and_regrows_them():
     assert invention.after(1999) == 0
     assert invention.after(2000) == 0  # due, and nothing merged: nothing drawn
     assert invention.redrawn == 2
+    assert invention.update(3000) == 4  # the end of training: nothing invented, 4 motions read
+    assert (invention.start, invention.current, invention.redrawn) == (2, 4, 2)
 
 
 def test_nothing_is_invented_at_the_end_of_training():
-    pytest.importorskip("torch")
-    from baselines.rl.invention import Invention
-
-    config = MarlConfig(
-        intents=4, intent_init=True, initial_motions=2, invent_every=1000, frames=1000,
-        num_samples=10, num_games=10, seed=2,
-    )  # fmt: skip
-    invention = Invention(config, *_linear_actor(config, intent_motions(config)[0]))
+    invention = _invention(initial_motions=2, invent_every=1000, frames=1000, seed=2)
     assert invention.after(1000) == 0  # its motions would go untrained
     assert invention.distinct() == 2
 
 
 def test_the_same_seed_invents_the_same_motions():
-    pytest.importorskip("torch")
-    from baselines.rl.invention import Invention
-
-    config = MarlConfig(
-        intents=4, intent_init=True, initial_motions=1, invent_every=10, num_samples=10,
-        num_games=10, seed=7,
-    )  # fmt: skip
     runs = []
     for _ in range(2):
-        invention = Invention(config, *_linear_actor(config, intent_motions(config)[0]))
+        invention = _invention(initial_motions=1, invent_every=10, seed=7)
         assert invention.after(10) == 3
         runs.append(invention.motions())
     np.testing.assert_array_equal(runs[0], runs[1])

@@ -56,7 +56,9 @@ class Invention:
     for a float32 tensor of flat training observations ``(n, D)``, with gradients to
     ``parameters`` (as :func:`~baselines.rl.marl.fit_intents` takes it). Needs
     ``config.intents >= 1``. The fresh motions come from a stream named after ``config.seed``
-    alone, so the same training seed invents the same motions.
+    alone, so the same training seed invents the same motions. ``start``: the distinct motions
+    when it was made; ``current``: after the last :meth:`update`; ``redrawn``: the intents given a
+    fresh motion so far.
     """
 
     def __init__(self, config: MarlConfig, mean: Callable[[Any], Any], parameters: Any) -> None:
@@ -73,6 +75,7 @@ class Invention:
         self.rng = named_stream(config.seed, 0x1A7)  # apart from the initial motions' stream
         self.next = config.invent_every
         self.redrawn = 0
+        self.start = self.current = self.distinct()
 
     def motions(self) -> np.ndarray:
         """Return each intent's deterministic motion ``(groups, intents, 6)``, normalised units."""
@@ -124,3 +127,10 @@ class Invention:
             fit_intents(self.mean, self.parameters, self.observations, self.intents, targets)
         self.redrawn += redrawn
         return redrawn
+
+    def update(self, frames: int) -> int:
+        """After a batch: :meth:`after` (regrow if due), then return the distinct motions now
+        (also kept as ``current``)."""
+        self.after(frames)
+        self.current = self.distinct()
+        return self.current

@@ -137,8 +137,8 @@ class MarlConfig:
     ``initial_motions`` (with ``intent_init``): how many distinct motions the intents start at
     (intent ``k`` at motion ``k mod initial_motions``, :func:`intent_motions`); None, one per
     intent. ``invent_every``: every that many frames (checked after each TorchRL batch, or each
-    SB3 chunk of 20,480 transitions), the intents whose motion merged into a lower intent's get a fresh random
-    motion (:class:`baselines.rl.invention.Invention`); 0, never.
+    SB3 chunk of 20,480 transitions), the intents whose motion merged into a lower intent's get a
+    fresh random motion (:class:`baselines.rl.invention.Invention`); 0, never.
     """
 
     library: str = "torchrl"
@@ -209,14 +209,14 @@ class MarlConfig:
             if not self.intent_init:
                 raise ValueError("initial_motions sets the intent_init's motions: set intent_init")
         checks.integer("invent_every", self.invent_every, 0)
+        if self.invent_every and self.intents < 2:
+            raise ValueError("invent_every needs at least 2 intents")
+        checks.integer("num_envs", self.num_envs, 0)
         if self.acting_seats and (self.library != "torchrl" or not self.num_envs):
             raise ValueError(
                 "acting_seats applies to library='torchrl' with num_envs > 0 (the vector game's "
                 "acting mask); SB3 with num_envs > 0 trains on the acting seats already"
             )
-        if self.invent_every and self.intents < 2:
-            raise ValueError("invent_every needs at least 2 intents")
-        checks.integer("num_envs", self.num_envs, 0)
         if self.num_envs and self.identity:
             raise ValueError("num_envs > 0 (the vector env) trains without identity")
         if self.num_envs and self.library == "torchrl" and self.frames_per_batch % self.num_envs:
@@ -599,7 +599,6 @@ def train(
     mean, parameters = _torchrl_mean(config, actor)
     residual = _fit_initial_intents(config, mean, parameters) if config.intent_init else None
     invention = _invention(config, mean, parameters)
-    start_motions = None if invention is None else invention.distinct()
     collector, buffer = _collector(config, env, actor)
     loss = _ppo_loss(config, actor, critic)
     optimiser = torch.optim.Adam(loss.parameters(), config.learning_rate)
@@ -634,7 +633,7 @@ def train(
         "curve": curve,
         "intent_fit_residual": residual,
         "skipped_minibatches": skipped[0],
-        **_repertoire_stats(invention, start_motions),
+        **_repertoire_stats(invention),
     }
     return actor, critic, stats
 
@@ -677,17 +676,16 @@ def _grow(invention: Any, frames: int) -> dict[str, float]:
     ``{"intent_motions"}`` (distinct motions of the intents now), or ``{}`` without intents."""
     if invention is None:
         return {}
-    invention.after(frames)
-    return {"intent_motions": float(invention.distinct())}
+    return {"intent_motions": float(invention.update(frames))}
 
 
-def _repertoire_stats(invention: Any, start: int | None) -> dict[str, int | None]:
+def _repertoire_stats(invention: Any) -> dict[str, int | None]:
     """Return a training's ``{"intent_motions_start", "intent_motions_end", "redrawn"}``."""
     if invention is None:
         return {"intent_motions_start": None, "intent_motions_end": None, "redrawn": None}
     return {
-        "intent_motions_start": start,
-        "intent_motions_end": invention.distinct(),
+        "intent_motions_start": invention.start,
+        "intent_motions_end": invention.current,
         "redrawn": invention.redrawn,
     }
 
@@ -1032,7 +1030,6 @@ def train_sb3(
 
     model, residual = sb3_model(config, copies)
     invention = _invention(config, *_sb3_mean(model))
-    start_motions = None if invention is None else invention.distinct()
     vec = model.get_env()
     totals = {"games": 0.0, "bits": 0.0, "distance": 0.0}
     # SuperSuit gives a game's info to every agent's slot; the acting seats give it once
@@ -1073,7 +1070,7 @@ def train_sb3(
         "train_seconds": time.perf_counter() - start - excluded,
         "curve": curve,
         "intent_fit_residual": residual,
-        **_repertoire_stats(invention, start_motions),
+        **_repertoire_stats(invention),
     }
     return model, stats
 
