@@ -237,7 +237,12 @@ from imitation_env.imitation_game.config import (
 from imitation_env.imitation_game.core import INTENT_STREAM, GameRecord
 from imitation_env.imitation_game.order import OrderEnforcing
 from imitation_env.imitation_game.parallel import parallel_env
-from imitation_env.imitation_game.vector import ImitationGameVectorEnv, vector_env
+from imitation_env.imitation_game.vector import (
+    SEATS,
+    ActingStep,
+    ImitationGameVectorEnv,
+    vector_env,
+)
 from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict, make_action
 
 __all__ = [
@@ -255,7 +260,9 @@ __all__ = [
     "OBS_TYPES",
     "PAIRINGS",
     "REWARDS",
+    "SEATS",
     "VERDICT_INDEX",
+    "ActingStep",
     "GameConfig",
     "GameRecord",
     "ImitationGameVectorEnv",

@@ -120,7 +120,6 @@ class ActingSeatsVecEnv(VecEnv):
             spaces.Box(single.low, single.high, dtype=np.float32),
             spaces.Box(action.low, action.high, dtype=np.float32),
         )
-        self._rows = np.arange(env.num_envs)
         self._actions: np.ndarray | None = None
         self._started = False
 
@@ -140,26 +139,23 @@ class ActingSeatsVecEnv(VecEnv):
         """Keep the acting seats' ``actions`` (N, 7) for :meth:`step_wait`."""
         if not self._started:
             raise RuntimeError("step_async() called before reset(): call reset() first")
-        self._actions = self.env.scatter(np.asarray(actions))
+        self.env.scatter(np.asarray(actions))  # refuses a batch of the wrong shape or dtype now
+        self._actions = np.array(actions)  # a copy: the caller may reuse its buffer
 
     def step_wait(self) -> VecEnvStepReturn:
         """Step every copy; ``(obs (N, D), rewards (N,) float32, dones (N,), infos)``."""
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async()")
-        seats = self.env.acting_agent
         actions, self._actions = self._actions, None
-        obs, rewards, _, truncations, infos = self.env.step(actions)
-        dones = truncations[:, 0].copy()
-        out = [{"seat": int(seats[i])} for i in range(self.num_envs)]
-        self._game_infos(infos, out)
-        if dones.any():
-            final_obs = infos["final_obs"][self._rows, seats]
-            self._game_infos(infos["final_info"], out)
-            for i in np.flatnonzero(dones):
-                out[i]["terminal_observation"] = final_obs[i]
+        step = self.env.step_acting(actions)
+        out = [{"seat": int(step.seat[i])} for i in range(self.num_envs)]
+        self._game_infos(step.infos, out)
+        if step.done.any():
+            self._game_infos(step.infos["final_info"], out)
+            for i in np.flatnonzero(step.done):
+                out[i]["terminal_observation"] = step.next_obs[i]
                 out[i]["TimeLimit.truncated"] = True
-        reward = rewards[self._rows, seats].astype(np.float32)
-        return self.env.acting(obs), reward, dones, out
+        return step.obs, step.reward.astype(np.float32), step.done, out
 
     def close(self) -> None:
         self.env.close()

@@ -351,6 +351,30 @@ def test_spaces_and_acting_seats() -> None:
         vector.scatter(np.zeros((4, 6)))
 
 
+def test_step_acting_is_the_step_seen_through_the_seat_that_acted() -> None:
+    # num_games=2 of 4 steps (no feedback): both copies end their episode at the 8th step
+    settings = {"num_agents": 3, "num_samples": 10, "num_games": 2, "reward": "discrimination"}
+    acting, full = (imitation_game_v0.vector_env(num_envs=2, **settings) for _ in range(2))
+    acting.reset(seed=3)
+    obs, _ = full.reset(seed=3)
+    rng = np.random.default_rng(1)
+    rows = np.arange(2)
+    for t in range(10):
+        seat = full.acting_agent
+        chosen = rng.uniform(-1, 1, (2, 7))
+        step = acting.step_acting(chosen)
+        obs, rewards, _, truncations, infos = full.step(full.scatter(chosen))
+        assert step.seat.tolist() == seat.tolist()
+        np.testing.assert_array_equal(step.obs, obs[rows, full.acting_agent])
+        np.testing.assert_array_equal(step.reward, rewards[rows, seat])
+        assert step.done.tolist() == truncations[:, 0].tolist() == [t == 7] * 2
+        expected = infos["final_obs"][rows, seat] if t == 7 else step.obs
+        np.testing.assert_array_equal(step.next_obs, expected)
+        assert step.infos.keys() == infos.keys()
+    with pytest.raises(ValueError, match="shape"):
+        acting.step_acting(np.zeros((2, 3, 7)))
+
+
 @pytest.mark.parametrize(
     ("steps", "num_games"),
     [

@@ -72,6 +72,9 @@ API (Gymnasium's vector conventions, with an agent axis)
   (N, A, ...) array (``acting(obs)``: (N, D)); ``scatter(actions)`` turns the acting seats'
   actions (N, 7) into the (N, A, 7) array ``step`` takes (idle seats get zeros, which the game
   ignores): a shared-parameter learner computes only the acting seats.
+  ``step_acting(actions)`` steps with the acting seats' (N, 7) actions and returns the step as
+  the acting seats' stream (:class:`ActingStep`: each copy's next observation, the acting seat's
+  reward, done, the transition's next observation, the seat, the infos).
 * ``state() -> (N, S)`` float32: each copy's ``parallel_env.state()``.
 * ``single_observation_space``, ``single_action_space`` (one seat's ``Box``), ``observation_space``
   (N, A, D), ``action_space`` (N, A, 7) (batched ``Box``), ``state_space``, ``num_envs``,
@@ -88,7 +91,7 @@ wrong shape, or holding NaN or infinity (``ValueError`` naming the copy, the age
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -101,15 +104,38 @@ from imitation_env.imitation_game.config import GameConfig, checked_seed
 from imitation_env.imitation_game.core import Game, intent_stream
 from imitation_env.protocol import Phase
 
-__all__ = ["MAX_NUM_ENVS", "ImitationGameVectorEnv", "vector_env"]
+__all__ = ["MAX_NUM_ENVS", "SEATS", "ActingStep", "ImitationGameVectorEnv", "vector_env"]
 
 MAX_NUM_ENVS = 1 << 20
 """The most copies one vector env holds."""
+
+SEATS = ("every", "acting")
+"""The two views of a step: every seat's (:meth:`ImitationGameVectorEnv.step`) or the acting
+seats' stream (:meth:`ImitationGameVectorEnv.step_acting`), as the batched adapters name them."""
 
 _DISCRIMINATION_KEYS = ("ground_truth", "bits")
 _FIXED_MODES = {"obs_type": "flat", "action_type": "normalized"}
 _INFO_KEYS = ("game", "initiator", "imitator", "success", "distance", "intent", "ground_truth",
               "bits")  # fmt: skip
+
+
+class ActingStep(NamedTuple):
+    """One step of the acting-seat stream (:meth:`ImitationGameVectorEnv.step_acting`), per copy."""
+
+    obs: np.ndarray
+    """(N, D) float32: the observation of the seat that acts at the next step (for a copy whose
+    episode ended at this step, its new episode's first)."""
+    reward: np.ndarray
+    """(N,) float64: the reward the seat that acted earned at this step."""
+    done: np.ndarray
+    """(N,) bool: the copy's episode ended at this step (a truncation)."""
+    next_obs: np.ndarray
+    """(N, D) float32: the transition's next observation: ``obs``, or for a copy whose episode
+    ended, the last observation of the seat that acted (its terminal observation)."""
+    seat: np.ndarray
+    """(N,) int64: the index of the seat that acted."""
+    infos: dict[str, Any]
+    """The step's infos, as :meth:`ImitationGameVectorEnv.step` gives them."""
 
 
 class ImitationGameVectorEnv:
@@ -331,6 +357,25 @@ class ImitationGameVectorEnv:
         if ended.any():
             infos.update(_game_infos(values, ended, self._game.intents, self._windowed))
         return obs.copy(), rewards, terminations, truncations, infos
+
+    def step_acting(self, actions: Any) -> ActingStep:
+        """Step every copy with its acting seat's ``actions`` (N, 7) (:meth:`scatter`); return the
+        step as the acting seats' stream sees it (:class:`ActingStep`).
+
+        The stream of copy ``i`` is its acting seats' turns in order, whoever plays them: each
+        transition's reward is what the seat that acted earned at that step (in this game every
+        reward of a step goes to both players of its game, the acting seat one of them), and its
+        next observation is the next acting seat's. A shared-parameter learner over it computes
+        no idle seat.
+        """
+        seat = self.acting_agent
+        obs, rewards, _, truncations, infos = self.step(self.scatter(actions))
+        done = truncations[:, 0].copy()
+        acting = self.acting(obs)
+        next_obs = acting
+        if done.any():
+            next_obs = np.where(done[:, None], infos["final_obs"][self._rows, seat], acting)
+        return ActingStep(acting, rewards[self._rows, seat], done, next_obs, seat, infos)
 
     def close(self) -> None:
         """Nothing to release (Gymnasium's API)."""
