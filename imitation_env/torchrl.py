@@ -24,6 +24,15 @@ with ``return_state=True`` (one group ``"agent"`` of every agent), batched:
   step (exactly one per copy; none in ``"next"`` at the step that ends its episode), so that a
   loss can weight each seat's transition by it (the idle seats' actions change nothing).
 
+``seats="acting"``: the group holds only the seat that acts in each copy (one member,
+:data:`ACTING_SEAT`): ``("agent", "observation")`` (N, 1, D), ``("agent", "action")`` (N, 1, 7),
+``("agent", "reward")`` (N, 1, 1) and the done keys (N, 1, 1), the stream of
+:meth:`~imitation_env.imitation_game.vector.ImitationGameVectorEnv.step_acting` (each step's reward
+credited to the seat that acted, the next observation the next acting seat's; at the step that
+ends an episode, the last observation of the seat that acted). ``("agent", "seat")`` (N, 1, 1)
+int64 names the seat whose observation it is, for a learner with parameters per agent; no
+``"active"``. A shared-parameter learner over it computes no idle seat: one row per copy per step.
+
 Resets: TorchRL's protocol, not the vector env's same-step reset. At the step that ends a copy's
 episode, ``("next", ...)`` holds its last observation and state and ``done`` is True; the copy's
 next episode starts when TorchRL resets it (``_reset`` True for it, as collectors and
@@ -55,20 +64,30 @@ except ImportError as error:  # the marl extra is optional: say which one brings
         f'imitation_env.torchrl needs TorchRL ({error}): pip install "imitation-env[marl]"'
     ) from error
 
-from imitation_env import imitation_game_v0
+from imitation_env import checks, imitation_game_v0
+from imitation_env.imitation_game.vector import SEATS
 
-__all__ = ["GROUP", "ImitationGameTorchRLEnv"]
+__all__ = ["ACTING_SEAT", "GROUP", "ImitationGameTorchRLEnv"]
 
 GROUP = "agent"
 """The one group of every agent, as TorchRL's ``PettingZooWrapper`` names it."""
+
+ACTING_SEAT = "acting_seat"
+"""The one member of the group with ``seats="acting"``."""
 
 
 class ImitationGameTorchRLEnv(EnvBase):
     """N copies of the flat game as one TorchRL env of ``batch_size=[N]`` (see the module docstring)."""
 
     def __init__(
-        self, num_envs: int | None = None, env: Any = None, device: Any = "cpu", **kwargs: Any
+        self,
+        num_envs: int | None = None,
+        env: Any = None,
+        device: Any = "cpu",
+        seats: str = "every",
+        **kwargs: Any,
     ) -> None:
+        checks.choice("seats", seats, SEATS)
         if env is None:
             if num_envs is None:
                 raise TypeError(
@@ -80,15 +99,23 @@ class ImitationGameTorchRLEnv(EnvBase):
                 "ImitationGameTorchRLEnv: pass either env or num_envs and settings, not both"
             )
         self.vector_env = env
+        self.seats = seats
         super().__init__(batch_size=torch.Size([env.num_envs]), device=device)
         n, a = env.num_envs, env.num_agents
         self.num_agents = a
         self.possible_agents = list(env.possible_agents)
-        self.group_map = {GROUP: list(env.possible_agents)}
+        acting = seats == "acting"
+        self.group_map = {GROUP: [ACTING_SEAT] if acting else list(env.possible_agents)}
         observation = env.single_observation_space
         state = env.state_space
         action = env.single_action_space
-        group = (n, a)
+        group = (n, 1 if acting else a)
+        # the acting stream names its seat; every seat's view marks the acting one
+        marker = (
+            {"seat": Categorical(a, shape=(*group, 1), dtype=torch.int64, device=self.device)}
+            if acting
+            else {"active": Categorical(2, shape=(*group, 1), dtype=torch.bool, device=self.device)}
+        )
         self.observation_spec = Composite(
             {
                 GROUP: Composite(
@@ -100,9 +127,7 @@ class ImitationGameTorchRLEnv(EnvBase):
                             dtype=torch.float32,
                             device=self.device,
                         ),
-                        "active": Categorical(
-                            2, shape=(*group, 1), dtype=torch.bool, device=self.device
-                        ),
+                        **marker,
                     },
                     shape=group,
                 ),
@@ -165,23 +190,25 @@ class ImitationGameTorchRLEnv(EnvBase):
             },
             shape=(n,),
         )
+        self._group = group
         self._seed: int | None = None
         # copies whose next episode the vector env started in the step that ended the last one
         self._started = np.zeros(n, dtype=np.bool_)
-        self._obs: np.ndarray | None = None
+        self._obs: np.ndarray | None = None  # the group's observations a reset hands out
+        self._marker: np.ndarray | None = None  # and their "seat" or "active" (N, g, 1)
 
     # -- TorchRL's EnvBase API -------------------------------------------------------------------
 
     def _set_seed(self, seed: int | None) -> None:
         """Reset the vector env with ``seed`` (copy ``i``: ``seed + i``); the next reset keeps it."""
-        self._obs, _ = self.vector_env.reset(seed=seed)
+        self._first(self.vector_env.reset(seed=seed)[0])
         self._started[:] = True
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs: Any) -> TensorDictBase:
         mask = self._reset_mask(tensordict)
         if mask is None or mask.all():
             if not self._started.all() or self._obs is None:
-                self._obs, _ = self.vector_env.reset()
+                self._first(self.vector_env.reset()[0])
         elif (mask & ~self._started).any():
             copies = np.flatnonzero(mask & ~self._started).tolist()
             raise RuntimeError(
@@ -190,20 +217,21 @@ class ImitationGameTorchRLEnv(EnvBase):
             )
         self._started[:] = False if mask is None else self._started & ~mask
         assert self._obs is not None
-        n, a = self.vector_env.num_envs, self.num_agents
+        assert self._marker is not None
+        n = self.vector_env.num_envs
         no = torch.zeros((n, 1), dtype=torch.bool, device=self.device)
-        agent_no = torch.zeros((n, a, 1), dtype=torch.bool, device=self.device)
+        agent_no = torch.zeros((*self._group, 1), dtype=torch.bool, device=self.device)
         return TensorDict(
             {
                 GROUP: TensorDict(
                     {
                         "observation": self._tensor(self._obs),
-                        "active": self._tensor(self.vector_env.active[..., None]),
+                        self._marker_key: self._tensor(self._marker),
                         "done": agent_no,
                         "terminated": agent_no.clone(),
                         "truncated": agent_no.clone(),
                     },
-                    batch_size=(n, a),
+                    batch_size=self._group,
                     device=self.device,
                 ),
                 "state": self._tensor(self.vector_env.state()),
@@ -220,42 +248,80 @@ class ImitationGameTorchRLEnv(EnvBase):
             copies = np.flatnonzero(self._started).tolist()
             raise RuntimeError(f"copies {copies} ended their episode: reset them before stepping")
         actions = tensordict.get((GROUP, "action")).detach().cpu().numpy()
-        obs, rewards, terminations, truncations, infos = self.vector_env.step(actions)
-        state = self.vector_env.state()
-        active = self.vector_env.active
-        self._obs = obs
-        out_obs = obs
-        done = truncations[:, 0] | terminations[:, 0]
-        if done.any():  # the ended copies' last observation; the vector env already started anew
-            out_obs = np.where(done[:, None, None], infos["final_obs"], obs)
-            state = np.where(done[:, None], infos["final_state"], state)
-            active = active & ~done[:, None]
-            self._started |= done
-        n, a = self.vector_env.num_envs, self.num_agents
-        term = torch.as_tensor(terminations[..., None], device=self.device)
-        trunc = torch.as_tensor(truncations[..., None], device=self.device)
+        if self.seats == "acting":
+            out_obs, reward, done, state, marker = self._step_acting(actions)
+        else:
+            out_obs, reward, done, state, marker = self._step_every(actions)
+        self._started |= done
+        truncated = torch.as_tensor(done[:, None], device=self.device)
+        agent_truncated = truncated[:, None].expand(*self._group, 1).clone()
+        no = torch.zeros_like(truncated)
+        agent_no = torch.zeros_like(agent_truncated)
         return TensorDict(
             {
                 GROUP: TensorDict(
                     {
                         "observation": self._tensor(out_obs),
-                        "active": self._tensor(active[..., None]),
-                        "reward": self._tensor(rewards[..., None].astype(np.float32)),
-                        "done": term | trunc,
-                        "terminated": term,
-                        "truncated": trunc,
+                        self._marker_key: self._tensor(marker),
+                        "reward": self._tensor(reward.astype(np.float32)),
+                        "done": agent_truncated,
+                        "terminated": agent_no,
+                        "truncated": agent_truncated.clone(),
                     },
-                    batch_size=(n, a),
+                    batch_size=self._group,
                     device=self.device,
                 ),
                 "state": self._tensor(state),
-                "done": (term | trunc).any(dim=1),
-                "terminated": term.any(dim=1),
-                "truncated": trunc.any(dim=1),
+                "done": truncated,
+                "terminated": no,
+                "truncated": truncated.clone(),
             },
             batch_size=self.batch_size,
             device=self.device,
         )
+
+    # -- helpers ---------------------------------------------------------------------------------
+
+    @property
+    def _marker_key(self) -> str:
+        return "seat" if self.seats == "acting" else "active"
+
+    def _first(self, obs: np.ndarray) -> None:
+        """Keep what a reset hands out of the vector env's observations ``obs`` (N, A, D)."""
+        env = self.vector_env
+        if self.seats == "acting":
+            self._obs = env.acting(obs)[:, None]
+            self._marker = env.acting_agent[:, None, None]
+        else:
+            self._obs = obs
+            self._marker = env.active[..., None]
+
+    def _step_every(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Step every seat: ``(observations, rewards, done, state, active)`` of the "next" keys."""
+        obs, rewards, _, truncations, infos = self.vector_env.step(actions)
+        state = self.vector_env.state()
+        self._first(obs)
+        out_obs, active = obs, self._marker
+        assert active is not None
+        done = truncations[:, 0]  # nothing terminates: an episode ends by truncation
+        if done.any():  # the ended copies' last observation; the vector env already started anew
+            out_obs = np.where(done[:, None, None], infos["final_obs"], obs)
+            state = np.where(done[:, None], infos["final_state"], state)
+            active = active & ~done[:, None, None]
+        return out_obs, rewards[..., None], done, state, active
+
+    def _step_acting(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Step the acting seats (:meth:`ImitationGameVectorEnv.step_acting`): the "next" keys."""
+        env = self.vector_env
+        step = env.step_acting(actions[:, 0])
+        state = env.state()
+        self._obs = step.obs[:, None]
+        self._marker = env.acting_agent[:, None, None]
+        seat = self._marker
+        if step.done.any():
+            state = np.where(step.done[:, None], step.infos["final_state"], state)
+            seat = np.where(step.done[:, None, None], step.seat[:, None, None], seat)
+        return step.next_obs[:, None], step.reward[:, None, None], step.done, state, seat
 
     # -- helpers ---------------------------------------------------------------------------------
 

@@ -70,6 +70,62 @@ def test_a_rollout_is_the_vector_envs_with_the_last_observation_and_state_at_don
             td = env.reset(td.set("_reset", torch.ones(2, 1, dtype=torch.bool)))
 
 
+def test_the_acting_seats_keys_shapes_and_specs() -> None:
+    env = ImitationGameTorchRLEnv(num_envs=3, seats="acting", **{**SMALL, "num_agents": 3})
+    env.set_seed(0)
+    check_env_specs(env)
+    td = env.reset()
+    assert env.group_map == {"agent": ["acting_seat"]}
+    assert td["agent", "observation"].shape == (3, 1, 14 + 3 * 10)
+    assert td["agent", "seat"].shape == (3, 1, 1)
+    assert ("agent", "active") not in td.keys(include_nested=True)
+    assert env.full_action_spec["agent", "action"].shape == (3, 1, 7)
+    assert env.full_reward_spec["agent", "reward"].shape == (3, 1, 1)
+    assert env.full_done_spec["agent", "truncated"].shape == (3, 1, 1)
+
+
+def test_an_acting_seats_rollout_is_the_vector_envs_acting_stream() -> None:
+    # The same draws as every seat's view: the acting seat's observation, its action, the reward
+    # it earned; at the step that ends the episode (t = 7) its last observation and seat.
+    env = ImitationGameTorchRLEnv(num_envs=2, seats="acting", **SMALL)
+    game = imitation_game_v0.vector_env(2, **SMALL)
+    env.set_seed(5)
+    obs, _ = game.reset(seed=5)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (12, 2, 7)).astype(np.float32)
+    td = env.reset()
+    rows = np.arange(2)
+    for t in range(12):
+        seat = game.acting_agent
+        np.testing.assert_array_equal(td["agent", "observation"][:, 0].numpy(), obs[rows, seat])
+        assert td["agent", "seat"][:, 0, 0].tolist() == seat.tolist()
+        td["agent", "action"] = torch.as_tensor(actions[t][:, None])
+        td = env.step(td)
+        full = np.zeros((2, 2, 7), dtype=np.float32)
+        full[rows, seat] = actions[t]
+        obs, rewards, _, _, infos = game.step(full)
+        nxt = td["next"]
+        np.testing.assert_array_equal(nxt["agent", "reward"][:, 0, 0].numpy(), rewards[rows, seat])
+        assert nxt["done"][:, 0].tolist() == [t == 7] * 2
+        if t == 7:
+            last = infos["final_obs"][rows, seat]
+            np.testing.assert_array_equal(nxt["agent", "observation"][:, 0].numpy(), last)
+            assert nxt["agent", "seat"][:, 0, 0].tolist() == seat.tolist()
+            np.testing.assert_array_equal(nxt["state"].numpy(), infos["final_state"])
+        else:
+            np.testing.assert_array_equal(
+                nxt["agent", "observation"][:, 0].numpy(), obs[rows, game.acting_agent]
+            )
+        td = env.step_mdp(td)
+        if t == 7:
+            td = env.reset(td.set("_reset", torch.ones(2, 1, dtype=torch.bool)))
+
+
+def test_seats_must_be_every_or_acting() -> None:
+    with pytest.raises(ValueError, match="seats"):
+        ImitationGameTorchRLEnv(num_envs=2, seats="idle", **SMALL)
+
+
 def test_a_partial_reset_of_a_running_copy_is_refused() -> None:
     env = ImitationGameTorchRLEnv(num_envs=2, **SMALL)
     env.reset()
