@@ -17,8 +17,9 @@ measures the paper's agents and the degenerate populations. The spread is over t
 motion of its own before training (:func:`baselines.rl.marl.fit_intents`): the learned analogue of
 the paper's random category invention. ``--critic mappo`` is centralised on the environment's global
 ``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only). ``--num-envs N``
-trains on N copies of the vector game (SB3: its acting seats only; TorchRL: the batched env) instead
-of the parallel game. ``--similarity-end W`` anneals the similarity shaping's weight linearly from
+trains on N copies of the vector game (SB3: its acting seats only; TorchRL: the batched env, every
+seat or with ``--seats acting`` the acting seats' stream) instead of the parallel game.
+``--similarity-end W`` anneals the similarity shaping's weight linearly from
 ``--similarity`` to ``W`` over the training. ``--initial-motions M`` starts the intents on M
 motions (intent k on motion k mod M); ``--invent-every F`` gives every F frames each intent whose
 motion merged into another's a fresh random motion (:class:`baselines.rl.invention.Invention`).
@@ -84,6 +85,12 @@ def main() -> None:
         help="train on this many copies of the vector game (default 0: the parallel game)",
     )
     parser.add_argument(
+        "--seats",
+        choices=["every", "acting"],
+        default="every",
+        help="TorchRL with --num-envs: every seat's view or the acting seats' stream (default every)",
+    )
+    parser.add_argument(
         "--intent-init",
         action=argparse.BooleanOptionalAction,
         default=False,
@@ -122,27 +129,31 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     runs = []
     for seed in args.train_seeds:
-        config = MarlConfig(
-            library=args.library,
-            num_agents=args.agents,
-            critic=args.critic,
-            shared=args.params == "shared",
-            intents=args.intents,
-            frames=args.frames,
-            num_samples=args.num_samples,
-            discrimination_window=args.discrimination_window,
-            similarity=args.similarity,
-            similarity_end=args.similarity_end,
-            initial_scale=args.initial_scale,
-            num_envs=args.num_envs,
-            intent_init=args.intent_init,
-            initial_motions=args.initial_motions,
-            invent_every=args.invent_every,
-            identity=args.identity,
-            entropy=args.entropy,
-            seed=seed,
-            log_dir=str(args.out / "tensorboard" / f"seed{seed}"),
-        )
+        try:
+            config = MarlConfig(
+                library=args.library,
+                num_agents=args.agents,
+                critic=args.critic,
+                shared=args.params == "shared",
+                intents=args.intents,
+                frames=args.frames,
+                num_samples=args.num_samples,
+                discrimination_window=args.discrimination_window,
+                similarity=args.similarity,
+                similarity_end=args.similarity_end,
+                initial_scale=args.initial_scale,
+                num_envs=args.num_envs,
+                seats=args.seats,
+                intent_init=args.intent_init,
+                initial_motions=args.initial_motions,
+                invent_every=args.invent_every,
+                identity=args.identity,
+                entropy=args.entropy,
+                seed=seed,
+                log_dir=str(args.out / "tensorboard" / f"seed{seed}"),
+            )
+        except ValueError as error:  # a combination MarlConfig refuses
+            parser.error(str(error))
 
         def progress(point: dict[str, float], _model: Any, seed: int = seed) -> None:
             motions = (

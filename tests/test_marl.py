@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -32,6 +33,23 @@ from baselines.rl.marl import MarlConfig, parallel_game
         {"frames_per_batch": 1000, "minibatch": 300},
         {"acting_seats": True},
         {"acting_seats": True, "library": "sb3", "num_envs": 8},
+        {"seats": "idle"},
+        {"seats": "acting"},
+        {"seats": "acting", "library": "sb3", "num_envs": 8},
+        {
+            "seats": "acting",
+            "num_envs": 8,
+            "frames_per_batch": 400,
+            "minibatch": 200,
+            "shared": False,
+        },
+        {
+            "seats": "acting",
+            "num_envs": 8,
+            "frames_per_batch": 400,
+            "minibatch": 200,
+            "acting_seats": True,
+        },
     ],
 )
 def test_config_rejects_what_it_cannot_train(kwargs):
@@ -198,6 +216,27 @@ def test_torchrl_on_the_vector_env_trains_in_steps_of_every_copy_and_repeats_its
     assert [(p["bits_per_game"], p["distance"]) for p in again] == [
         (p["bits_per_game"], p["distance"]) for p in stats["curve"]
     ]
+
+
+@pytest.mark.slow
+def test_torchrl_on_the_acting_seats_stream_trains_one_row_per_copy_and_repeats_itself(tmp_path):
+    pytest.importorskip("torchrl")
+    from baselines.rl.marl import load_population, population, save, train
+
+    config = dataclasses.replace(VECTOR_TORCHRL, seats="acting", intents=4, intent_init=True)
+    actor, critic, stats = train(config)
+    assert [p["frames"] for p in stats["curve"]] == [400, 800]
+    assert stats["intent_motions_end"] is not None
+    assert actor.module[0].module[0].n_agents == 1  # one network row: the acting seat's
+    again = train(config)[2]["curve"]
+    assert [(p["bits_per_game"], p["distance"]) for p in again] == [
+        (p["bits_per_game"], p["distance"]) for p in stats["curve"]
+    ]
+    first = rollout(population(actor, config), 1000, 20, num_samples=10)
+    loaded, _ = load_population(save(tmp_path / "model.pt", actor, critic, config))
+    np.testing.assert_array_equal(
+        first["distance"], rollout(loaded, 1000, 20, num_samples=10)["distance"]
+    )
 
 
 @pytest.mark.slow

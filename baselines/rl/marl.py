@@ -75,6 +75,7 @@ __all__ = [
     "build_modules",
     "fit_intents",
     "game_settings",
+    "group_size",
     "held_out_settings",
     "intent_motions",
     "intent_observations",
@@ -134,6 +135,12 @@ class MarlConfig:
     the value loss and the entropy bonus still read every seat, and every seat's step is still
     computed.
 
+    ``seats`` (``library="torchrl"`` with ``num_envs > 0``): ``"every"``, the group of every seat
+    of each copy; ``"acting"``, only the seat that acts (``ImitationGameTorchRLEnv(seats=
+    "acting")``, the stream SB3 trains on with ``num_envs > 0``: each step's reward credited to
+    the seat that acted, the next observation the next acting seat's), so that the networks
+    compute one row per copy per step instead of ``num_agents``; shared parameters only.
+
     ``initial_motions`` (with ``intent_init``): how many distinct motions the intents start at
     (intent ``k`` at motion ``k mod initial_motions``, :func:`intent_motions`); None, one per
     intent. ``invent_every``: every that many frames (checked after each TorchRL batch, or each
@@ -165,6 +172,7 @@ class MarlConfig:
     initial_motions: int | None = None
     invent_every: int = 0
     acting_seats: bool = False
+    seats: str = "every"
     identity: bool = False
     num_samples: int = 50
     discrimination_window: int = 32
@@ -212,6 +220,14 @@ class MarlConfig:
         if self.invent_every and self.intents < 2:
             raise ValueError("invent_every needs at least 2 intents")
         checks.integer("num_envs", self.num_envs, 0)
+        checks.choice("seats", self.seats, imitation_game_v0.SEATS)
+        if self.seats == "acting" and (
+            self.library != "torchrl" or not self.num_envs or not self.shared or self.acting_seats
+        ):
+            raise ValueError(
+                "seats='acting' applies to library='torchrl' with num_envs > 0 and shared "
+                "parameters, without acting_seats (which masks every seat's view)"
+            )
         if self.acting_seats and (self.library != "torchrl" or not self.num_envs):
             raise ValueError(
                 "acting_seats applies to library='torchrl' with num_envs > 0 (the vector game's "
@@ -463,7 +479,7 @@ def make_env(config: MarlConfig, seed: int):
         vector = VectorTotals(
             imitation_game_v0.vector_env(config.num_envs, **game_settings(config, config.num_envs))
         )
-        batched = ImitationGameTorchRLEnv(env=vector)
+        batched = ImitationGameTorchRLEnv(env=vector, seats=config.seats)
         batched.set_seed(seed)
         return batched, vector
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
@@ -486,13 +502,20 @@ def spec_sizes(env: Any) -> tuple[int, int | None]:
     return observation, None if state is None else int(state.shape[-1])
 
 
+def group_size(config: MarlConfig) -> int:
+    """Return the seats of the TorchRL group ``"agent"`` of ``config``'s training env: 1 with
+    ``seats="acting"``, else ``num_agents``."""
+    return 1 if config.seats == "acting" else config.num_agents
+
+
 def build_modules(
     config: MarlConfig,
     observation_size: int,
     action_size: int = 7,
     state_size: int | None = None,
 ):
-    """Return ``(actor, critic)`` TensorDict modules over the group ``"agent"``.
+    """Return ``(actor, critic)`` TensorDict modules over the group ``"agent"`` (of
+    :func:`group_size` seats).
 
     ``state_size``: the length of the environment's ``state()``, needed by ``critic="mappo"``
     (whose critic reads the root key ``"state"`` and writes ``("agent", "state_value")``).
@@ -503,11 +526,12 @@ def build_modules(
     from torchrl.data import Bounded
     from torchrl.modules import MLP, MultiAgentMLP, ProbabilisticActor, TanhNormal
 
+    seats = group_size(config)
     actor_net = torch.nn.Sequential(
         MultiAgentMLP(
             n_agent_inputs=observation_size,
             n_agent_outputs=2 * action_size,
-            n_agents=config.num_agents,
+            n_agents=seats,
             centralised=False,
             share_params=config.shared,
             depth=2,
@@ -516,7 +540,7 @@ def build_modules(
         ),
         NormalParamExtractor(scale_mapping=f"biased_softplus_{config.initial_scale}"),
     )
-    spec = Bounded(-1.0, 1.0, (config.num_agents, action_size))
+    spec = Bounded(-1.0, 1.0, (seats, action_size))
     actor = ProbabilisticActor(
         TensorDictModule(
             actor_net,
@@ -538,12 +562,12 @@ def build_modules(
         net = torch.nn.Sequential(
             MLP(
                 in_features=state_size,
-                out_features=config.num_agents,
+                out_features=seats,
                 depth=2,
                 num_cells=config.cells,
                 activation_class=torch.nn.Tanh,
             ),
-            torch.nn.Unflatten(-1, (config.num_agents, 1)),  # (..., N) -> (..., N, 1), per agent
+            torch.nn.Unflatten(-1, (seats, 1)),  # (..., N) -> (..., N, 1), per seat
         )
         critic = TensorDictModule(net, in_keys=["state"], out_keys=[("agent", "state_value")])
         return actor, critic
@@ -551,7 +575,7 @@ def build_modules(
         MultiAgentMLP(
             n_agent_inputs=observation_size,
             n_agent_outputs=1,
-            n_agents=config.num_agents,
+            n_agents=seats,
             centralised=config.critic == "mappo-obs",
             share_params=config.shared,
             depth=2,
@@ -647,7 +671,7 @@ def _torchrl_mean(config: MarlConfig, actor: Any) -> tuple[Callable[[Any], Any],
     groups = 1 if config.shared else config.num_agents
 
     def mean(observations: Any) -> Any:
-        seats = observations.unsqueeze(1).expand(-1, config.num_agents, -1)
+        seats = observations.unsqueeze(1).expand(-1, group_size(config), -1)
         action = torch.tanh(net(seats)[0])  # TanhNormal's deterministic action, low -1, high 1
         return action[:, :groups]  # a shared network acts alike in every seat
 
@@ -812,17 +836,20 @@ def population(actor: Any, config: MarlConfig) -> dict[str, IntentPolicy]:
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     size = actor.module[0].module[0].n_agent_inputs
+    seats = group_size(config)
 
     def seat(index: int) -> Callable[[np.ndarray], np.ndarray]:
+        slot = index if seats == config.num_agents else 0  # the acting seat's network: shared
+
         def act(observation: np.ndarray) -> np.ndarray:
             if config.identity:
                 observation = with_identity(observation, index, config.num_agents)
-            batch = torch.zeros((config.num_agents, size))
-            batch[index] = torch.as_tensor(observation)
-            td = TensorDict({"agent": TensorDict({"observation": batch}, [config.num_agents])}, [])
+            batch = torch.zeros((seats, size))
+            batch[slot] = torch.as_tensor(observation)
+            td = TensorDict({"agent": TensorDict({"observation": batch}, [seats])}, [])
             with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
                 out = actor(td)
-            return out["agent", "action"][index].numpy()
+            return out["agent", "action"][slot].numpy()
 
         return act
 
