@@ -114,6 +114,13 @@ def main() -> None:
         help="append each seat's agent index (one-hot) to its observation (default: off)",
     )
     parser.add_argument("--entropy", type=float, default=1e-3, help="entropy coefficient")
+    parser.add_argument("--epochs", type=int, default=8, help="PPO epochs per batch")
+    parser.add_argument(
+        "--frames-per-batch", type=int, default=2_000, help="TorchRL: environment steps per batch"
+    )
+    parser.add_argument(
+        "--minibatch", type=int, help="transitions per PPO minibatch (default: the library's)"
+    )
     parser.add_argument("--train-seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--eval-seeds", type=int, nargs="+", default=list(HELD_OUT_SEEDS))
     parser.add_argument("--eval-games", type=int, default=500, help="games per held-out seed")
@@ -149,6 +156,9 @@ def main() -> None:
                 invent_every=args.invent_every,
                 identity=args.identity,
                 entropy=args.entropy,
+                epochs=args.epochs,
+                frames_per_batch=args.frames_per_batch,
+                minibatch=args.minibatch,
                 seed=seed,
                 log_dir=str(args.out / "tensorboard" / f"seed{seed}"),
             )
