@@ -4,7 +4,9 @@ numba's cache key for a kernel covers its own source file and its closure variab
 of the kernels it calls. A cached kernel of module A that inlines a kernel of module B would
 therefore survive a change of B and run the old B. The rule: such a kernel is built by a function
 that closes over :func:`source_digest` of the modules it inlines, so a change of any of their files
-changes the key and the kernel is compiled again.
+changes the key and the kernel is compiled again. Every kernel that function builds reads the
+digest (``if sources == "": ...``, never true), also one that only calls its siblings: a caller
+compiled again links in its callees' cached code, which would otherwise be the old one.
 """
 
 from __future__ import annotations

@@ -323,6 +323,66 @@ def test_the_category_variance_kernels_cache_is_reused_and_follows_dtw(tmp_path)
     )
 
 
+# Steps two copies of the vector game with the discrimination reward and intents, and reads their
+# state, so that every kernel of its loop is compiled (or loaded from numba's cache).
+_VECTOR = """
+import numpy as np, os, imitation_env
+from imitation_env import imitation_game_v0
+
+assert imitation_env.__file__.startswith(os.environ["PACKAGE_COPY"]), imitation_env.__file__
+env = imitation_game_v0.vector_env(2, num_samples=5, reward="discrimination", intents=2,
+                                   num_games=2)
+env.reset(seed=0)
+for _ in range(10):
+    env.step(np.random.default_rng(0).uniform(-1, 1, (2, 2, 7)))
+env.state()
+"""
+LOCKSTEP_KERNELS = (
+    "first_not_finite", "over", "actor", "start_game", "observe", "step", "start", "states"
+)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_the_vector_envs_kernels_follow_the_modules_they_call(tmp_path):
+    """The vector env's loop inlines the verdict's kernel (motions) and the encodings (flat): a
+    change of either must compile every kernel of the loop again, or the old code would run."""
+    copy = _copy_packages(tmp_path / "copy", "imitation_env")
+    called = [f"imitation_env/{module}.py" for module in ("motions", "flat")]
+    _check_cache(copy, tmp_path / "cache", _VECTOR, "lockstep", LOCKSTEP_KERNELS, called)
+
+
+def _kernel_factories() -> list[tuple[str, str, str, bool]]:
+    """Every njit kernel built inside a function of the package that takes the cache key
+    (``source`` or ``sources``): (file, factory, kernel, whether the kernel reads the key)."""
+    import ast
+
+    found = []
+    for path in sorted(Path(imitation_env.__file__).parent.rglob("*.py")):
+        for factory in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(factory, ast.FunctionDef) or not factory.args.args:
+                continue
+            key = factory.args.args[0].arg
+            if key not in ("source", "sources"):
+                continue
+            for kernel in factory.body:
+                if isinstance(kernel, ast.FunctionDef) and any(
+                    "njit" in ast.unparse(d) for d in kernel.decorator_list
+                ):
+                    names = {n.id for n in ast.walk(kernel) if isinstance(n, ast.Name)}
+                    found.append((path.name, factory.name, kernel.name, key in names))
+    return found
+
+
+def test_every_kernel_built_under_a_cache_key_reads_it():
+    # numba keys a cached kernel on its own file and closure: one whose closure lacks the digest
+    # survives a change of the modules it calls (the rule of imitation_env.kernel_cache).
+    kernels = _kernel_factories()
+    assert {(file, factory) for file, factory, _, _ in kernels} >= {
+        ("body.py", "_kernels"), ("lockstep.py", "_kernels"), ("motions.py", "_verdict_kernel")
+    }  # fmt: skip
+    assert [k for k in kernels if not k[3]] == []
+
+
 def test_the_source_digest_covers_every_module_in_order_and_refuses_a_built_in():
     from imitation_env import noise, robot
     from imitation_env.kernel_cache import source_digest

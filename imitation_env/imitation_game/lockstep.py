@@ -84,7 +84,11 @@ def _kernels(sources: str):
     @numba.njit(cache=True)
     def first_not_finite(actions):
         # The flat index (copy * A + agent) of the first seat whose action is not finite, or -1.
-        if sources == "":  # never true: it puts the called modules' digest into the cache key
+        # Never true: it puts the called modules' digest into the cache key. Every kernel here
+        # tests it: a kernel whose closure lacks it would be loaded from numba's cache after a
+        # change of a module it inlines (or calls: a callee's cached code is linked in), and run
+        # the old code.
+        if sources == "":
             return -1
         for i in range(actions.shape[0]):
             for a in range(actions.shape[1]):
@@ -95,10 +99,14 @@ def _kernels(sources: str):
 
     @numba.njit(cache=True)
     def over(i, games, steps, scalars):
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return False
         return games[i] >= scalars[_NUM_GAMES] or steps[i] >= scalars[_STEP_LIMIT]
 
     @numba.njit(cache=True)
     def actor(i, phase, initiator, imitator):
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return 0
         if phase[i] == _DEMONSTRATE or phase[i] == _JUDGE:
             return initiator[i]
         return imitator[i]
@@ -108,6 +116,8 @@ def _kernels(sources: str):
                    pair):  # fmt: skip
         # A new game of copy i: its pair (two doubles from its stream unless fixed), its intent
         # (from the intents' stream, with intents > 0), DEMONSTRATE.
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return
         if scalars[_FIXED]:
             initiator[i], imitator[i] = 0, 1
         else:
@@ -123,6 +133,8 @@ def _kernels(sources: str):
     def observe(i, scalars, phase, initiator, imitator, success, intent, games, steps, motion, o1,
                 o2, rotation, translation, low, span, points, world, active, acting, obs):  # fmt: skip
         # Every seat's observation of copy i into obs[i]; the acting seat into active and acting.
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return
         num_agents = scalars[_NUM_AGENTS]
         action_frame = scalars[_ACTION_FRAME] != 0
         who = -1
@@ -161,6 +173,8 @@ def _kernels(sources: str):
              ended_game, ended_initiator, ended_imitator, ended_success, ended_distance,
              ended_intent, ended_ground_truth, ended_bits, done, active, acting, obs):  # fmt: skip
         # One step of every copy (the parallel env's step, copy by copy), then its observations.
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return
         num_samples = demonstration.shape[1]
         draws = np.empty(ACTION_SIZE + 3 * num_samples)
         pair = np.empty(2)
@@ -251,6 +265,8 @@ def _kernels(sources: str):
               steps, has, motion, o1, o2, rotation, translation, low, span, active, acting,
               obs):  # fmt: skip
         # The first game of the listed copies (their cameras and streams already drawn).
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return
         num_samples = o1.shape[1]
         pair = np.empty(2)
         points = np.empty((num_samples, 3))
@@ -274,6 +290,8 @@ def _kernels(sources: str):
     def states(scalars, phase, initiator, imitator, success, last_success, games, steps, has,
                motion, demonstration, imitation, low, span, out):  # fmt: skip
         # Every copy's global state into out (N, S).
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return
         for i in range(out.shape[0]):
             verdict = 0
             judged = success[i] if success[i] >= 0 else last_success[i]
