@@ -4,33 +4,42 @@ An *acting transition* is one step of one seat that acts: one phase of one game,
 environment step of one copy (the game is turn-based, exactly one seat acts per step). The training
 game is that of ``baselines.rl.marl``: ``MarlConfig(num_agents=A, intents=8, num_samples=10,
 similarity=1.0, num_games=50)``, ``reward="discrimination"`` with the similarity shaping at weight
-1.0 (not annealed), for A = 2 and 5 agents. Four contenders per A, each with its library's
-settings from ``MarlConfig``'s defaults:
+1.0 (not annealed), for A = 2 and 5 agents. Seven contenders per A, each with its library's
+settings from ``MarlConfig``'s defaults except where said:
 
 * ``SB3 parallel``: :func:`baselines.rl.marl.sb3_model` with ``num_envs=0``, SuperSuit's vector env
   over 4 copies of the parallel game (one SB3 env per seat, ``n_steps=256``): every parallel step is
   A SB3 transitions of which exactly 1 acts, so its acting transitions are ``num_timesteps / A``;
-* ``SB3 vector``: the same with ``num_envs=64``, :class:`imitation_env.sb3.ActingSeatsVecEnv`
+* ``SB3 vector N=64``: the same with ``num_envs=64``, :class:`imitation_env.sb3.ActingSeatsVecEnv`
   (``n_steps=32``, rollouts of 2,048 acting transitions); each SB3 transition acts;
-* ``SB3 vector, minibatch 2048``: the same with ``minibatch=2048`` (one minibatch per epoch, 8
-  gradient steps per rollout instead of 64): ``sweeps/training/vector_minibatch.toml`` measures
-  what it does to the held-out bits (``docs/LEARNED.md``);
+* ``SB3 vector N=256, 2 epochs, minibatch 1024``: ``num_envs=256`` (``n_steps=8``, the same
+  rollouts of 2,048), ``epochs=2``, ``minibatch=1024`` (4 gradient steps per rollout instead of
+  64): ``sweeps/training/sb3_epochs.toml`` measures its held-out bits (``docs/LEARNED.md``);
 * ``TorchRL parallel``: :func:`baselines.rl.marl.train` (shared IPPO) with ``num_envs=0``, TorchRL's
   ``PettingZooWrapper`` over the parallel game; every step is one acting transition (the loss sees
   every seat);
-* ``TorchRL vector``: the same with ``num_envs=64``, the batched vector env.
+* ``TorchRL vector N=64``: the same with ``num_envs=64``, the batched vector env, every seat in the
+  group (each seat's own stream, A rows per step through the networks);
+* ``TorchRL vector N=64, acting seats``: the same with ``seats="acting"``, the acting seats' stream (one
+  row per copy per step, each step's reward credited to the seat that acted, as SB3's vector
+  contenders train): ``sweeps/training/acting_stream.toml`` measures its held-out bits;
+* ``TorchRL vector N=256, acting seats, 2 epochs, minibatch 1024``: the same on 256 copies with
+  ``epochs=2`` and ``minibatch=1024`` (4 gradient steps per batch instead of 32):
+  ``sweeps/training/torchrl_epochs.toml``.
 
 SB3's PPO: ``gamma=0.9``, ``gae_lambda=0.9``, ``batch_size=256``, ``n_epochs=8``,
 ``learning_rate=1e-3``, ``clip_range=0.2``, ``ent_coef=1e-3``, ``log_std_init=log 0.3``,
 ``net_arch=[128, 128]``. TorchRL's IPPO: the same discount, GAE, epochs, learning rate, clip,
-entropy and cells, ``frames_per_batch=2048`` and ``minibatch=512`` for both of its contenders
-(a multiple of 64 copies). CPU, seed 0, torch on one thread.
+entropy and cells, ``frames_per_batch=2048`` and ``minibatch=512`` unless said (a multiple of
+the copies). CPU, seed 0, torch on one thread.
 
 Measured in rounds after a warm-up of each: each round trains every contender for about
 ``--transitions`` acting transitions, in an order that rotates from round to round (SB3: one more
-``model.learn`` of the same model; TorchRL: one ``train`` call of that many frames, its set-up
-included), timed by the process's CPU time (``time.process_time``: torch on one thread, so this is
-the run's work, which other processes on a shared machine do not inflate) and by the wall clock.
+``model.learn`` of the same model; TorchRL: one ``train`` call of that many frames and one more
+batch, timed from the end of its first batch to the end of its last, so that its set-up is left
+out as SB3's is), timed by the process's CPU time (``time.process_time``: torch on one thread, so
+this is the run's work, which other processes on a shared machine do not inflate) and by the wall
+clock.
 Reported per contender: the median over the rounds of acting transitions per second, and the ratio
 of each vector contender to its library's parallel one taken within each round (median, min-max).
 Run by hand::
@@ -62,11 +71,10 @@ TORCHRL = {"frames_per_batch": 2_048, "minibatch": 512}
 Step = Callable[[int], tuple[float, float, float]]  # acting transitions -> (done, CPU s, wall s)
 
 
-def sb3_contender(agents: int, num_envs: int, minibatch: int | None = None) -> Step:
-    """Return one round of SB3 training: ``model.learn`` for about that many acting transitions."""
-    config = MarlConfig(
-        library="sb3", num_agents=agents, num_envs=num_envs, minibatch=minibatch, **GAME
-    )
+def sb3_contender(agents: int, num_envs: int, **settings: Any) -> Step:
+    """Return one round of SB3 training: ``model.learn`` for about that many acting transitions
+    (``settings``: further :class:`MarlConfig` fields)."""
+    config = MarlConfig(library="sb3", num_agents=agents, num_envs=num_envs, **GAME, **settings)
     model = sb3_model(config, COPIES)[0]
     per_timestep = 1.0 if num_envs else 1.0 / agents
 
@@ -80,17 +88,25 @@ def sb3_contender(agents: int, num_envs: int, minibatch: int | None = None) -> S
     return step
 
 
-def torchrl_contender(agents: int, num_envs: int) -> Step:
-    """Return one round of TorchRL training: one ``train`` call of that many frames."""
-    config = MarlConfig(library="torchrl", num_agents=agents, num_envs=num_envs, **GAME, **TORCHRL)
+def torchrl_contender(agents: int, num_envs: int, **settings: Any) -> Step:
+    """Return one round of TorchRL training: one ``train`` call of that many frames after a first
+    batch, timed from the end of its first batch to the end of its last (its set-up left out);
+    ``settings``: further :class:`MarlConfig` fields."""
+    config = MarlConfig(
+        library="torchrl", num_agents=agents, num_envs=num_envs, **{**GAME, **TORCHRL, **settings}
+    )
 
     def step(acting: int) -> tuple[float, float, float]:
         batch = TORCHRL["frames_per_batch"]
-        frames = max(batch, acting // batch * batch)
-        wall0, cpu0 = time.perf_counter(), time.process_time()
-        stats = train(dataclasses.replace(config, frames=frames))[2]
-        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-        return float(stats["frames"]), cpu, wall
+        frames = batch + max(batch, acting // batch * batch)
+        marks: list[tuple[float, float, float]] = []  # (frames, CPU s, wall s) after each batch
+
+        def on_batch(point: dict[str, float], actor: Any) -> None:
+            marks.append((point["frames"], time.process_time(), time.perf_counter()))
+
+        train(dataclasses.replace(config, frames=frames), on_batch=on_batch)
+        (frames0, cpu0, wall0), (frames1, cpu1, wall1) = marks[0], marks[-1]
+        return frames1 - frames0, cpu1 - cpu0, wall1 - wall0
 
     return step
 
@@ -99,10 +115,21 @@ MAKERS = {"sb3": sb3_contender, "torchrl": torchrl_contender}
 SIDES: dict[str, list[tuple[str, dict[str, Any]]]] = {
     "sb3": [
         ("parallel", {"num_envs": 0}),
-        ("vector", {"num_envs": N}),
-        ("vector, minibatch 2048", {"num_envs": N, "minibatch": 2_048}),
+        (f"vector N={N}", {"num_envs": N}),
+        (
+            "vector N=256, 2 epochs, minibatch 1024",
+            {"num_envs": 256, "epochs": 2, "minibatch": 1_024},
+        ),
     ],
-    "torchrl": [("parallel", {"num_envs": 0}), ("vector", {"num_envs": N})],
+    "torchrl": [
+        ("parallel", {"num_envs": 0}),
+        (f"vector N={N}", {"num_envs": N}),
+        (f"vector N={N}, acting seats", {"num_envs": N, "seats": "acting"}),
+        (
+            "vector N=256, acting seats, 2 epochs, minibatch 1024",
+            {"num_envs": 256, "seats": "acting", "epochs": 2, "minibatch": 1_024},
+        ),
+    ],
 }
 
 
@@ -152,7 +179,7 @@ def main() -> None:
     for name in names:
         spread = ratios(cpu, name)
         library, agents, side = name
-        game = side.replace("vector", f"vector N={N}")
+        game = side
         print(
             f"| {library} | {agents} | {game} | {statistics.median(cpu[name]):,.0f} "
             f"| {statistics.median(wall[name]):,.0f} | {statistics.median(spread):.2f} "
