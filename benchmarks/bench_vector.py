@@ -204,7 +204,7 @@ def main() -> None:
         print("\n(vmas is not installed: no VMAS rows)")
 
     print("\n## memory: vector_env, N=1024, T=10, num_games=20 (many resets)\n")
-    long_steps = 1_000 if args.quick else 5_000
+    long_steps = 1_000 if args.quick else 10_000  # 10,240,000 copy-steps: over 10^7
     for reward in ("verdict", "discrimination"):
         run = vector_runner({"num_samples": 10, "num_games": 20, "reward": reward}, 1024)
         run(200)
