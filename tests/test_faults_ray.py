@@ -30,8 +30,10 @@ from baselines.sweep import store
 ray = pytest.importorskip("ray")
 
 ROOT = Path(__file__).resolve().parents[1]
+# Runs of 6,000 games, long enough that the sweep is still running when the test kills a node
+# after its first stored run (with 600, a fast machine finished all 8 within one poll).
 FLAGS = [
-    "--seeds", "4", "--set", "experiment=fig2", "--set", "num_games=600", "--set", "num_samples=10",
+    "--seeds", "4", "--set", "experiment=fig2", "--set", "num_games=6000", "--set", "num_samples=10",
     "--grid", "execution_noise=0.0,0.1", "--name", "cluster", "--no-progress",
 ]  # fmt: skip
 TOTAL = 8
