@@ -20,7 +20,10 @@ batched env of ``batch_size=[num_envs]`` instead,
 :class:`imitation_env.torchrl.ImitationGameTorchRLEnv` over ``vector_env(num_envs, **config)``
 (the same keys, plus the acting mask ``("agent", "active")``; its specs are handed to BenchMARL
 unbatched), which BenchMARL steps as it steps VMAS's batched envs, with no ``SerialEnv`` or
-``ParallelEnv`` of per-copy envs (the vector env checks the config when the task is made). The env's
+``ParallelEnv`` of per-copy envs (the vector env checks the config when the task is made). A
+vectorised task also takes the key ``seats``: ``"every"`` (the default) or ``"acting"``, the
+group of the acting seat alone (``ImitationGameTorchRLEnv(seats="acting")``: one row per copy
+per step, the acting seats' stream), for shared-parameter algorithms. The env's
 settings check the config when the task is made (not later, inside an experiment's workers): an unknown
 name raises its ``TypeError`` listing the valid ones, a bad value its own error naming the
 argument.
@@ -60,6 +63,7 @@ from imitation_env.imitation_game_v0 import GameConfig
 __all__ = [
     "DEFAULT_CONFIG",
     "FIXED",
+    "SEATS",
     "VECTORISED",
     "ImitationGameClass",
     "ImitationGameTask",
@@ -71,6 +75,9 @@ FIXED = {"obs_type": "flat", "action_type": "normalized"}
 
 VECTORISED = "vectorised"
 """The task's own config key (not an env argument): build one batched env over ``vector_env``."""
+
+SEATS = "seats"
+"""The vectorised task's own config key: every seat in the group, or the acting seat's alone."""
 
 DEFAULT_CONFIG = Path(__file__).parent / "conf" / "task" / "imitation_game" / "imitation_game.yaml"
 """The task's default config (package data), read by :meth:`ImitationGameTask.get_from_yaml`."""
@@ -101,17 +108,22 @@ def checked_config(config: Mapping[str, Any] | None) -> dict[str, Any]:
         raise TypeError(
             f"imitation game task config: {error} (obs_type and action_type are set by the task)"
         ) from None
-    if checks.boolean(VECTORISED, config.get(VECTORISED, False)):
+    vectorised = checks.boolean(VECTORISED, config.get(VECTORISED, False))
+    if vectorised:
         try:
             imitation_game_v0.vector_env(1, **game)
         except ValueError as error:
             raise ValueError(f"imitation game task config, {VECTORISED}: {error}") from None
+    seats = checks.choice(SEATS, config.get(SEATS, "every"), imitation_game_v0.SEATS)
+    if seats != "every" and not vectorised:
+        raise ValueError(f"imitation game task config: {SEATS}={seats!r} needs {VECTORISED}: true")
     return dict(config)
 
 
 def game_kwargs(config: Mapping[str, Any]) -> dict[str, Any]:
-    """The env keyword arguments of a task config: all of it but :data:`VECTORISED`."""
-    return {name: value for name, value in config.items() if name != VECTORISED}
+    """The env keyword arguments of a task config: all of it but :data:`VECTORISED` and
+    :data:`SEATS`."""
+    return {name: value for name, value in config.items() if name not in (VECTORISED, SEATS)}
 
 
 class ImitationGameClass(PettingZooClass):
@@ -139,13 +151,15 @@ class ImitationGameClass(PettingZooClass):
             game = game_kwargs(self.config)
 
             def batched() -> EnvBase:
-                env = ImitationGameTorchRLEnv(num_envs=num_envs, device=device, **game)
+                env = ImitationGameTorchRLEnv(
+                    num_envs=num_envs, device=device, seats=self.config.get(SEATS, "every"), **game
+                )
                 if seed is not None:
                     env.set_seed(seed)
                 return env
 
             return batched
-        game = {**self.config, **FIXED}
+        game = {**game_kwargs(self.config), **FIXED}
         return lambda: PettingZooWrapper(
             imitation_game_v0.parallel_env(**game), return_state=True, seed=seed, device=device
         )

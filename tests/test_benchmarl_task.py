@@ -213,9 +213,26 @@ def test_the_vectorised_task_checks_its_flag_and_takes_the_default_config() -> N
     assert env.rollout(4)["next", "agent", "reward"].shape == (2, 4, 2, 1)
 
 
+def test_the_vectorised_task_on_the_acting_seats_has_a_group_of_one() -> None:
+    task = TASK.get_task(config={**VECTOR, "vectorised": True, "seats": "acting"})
+    env = task.get_env_fun(4, True, 0, "cpu")()
+    assert task.group_map(env) == {"agent": ["acting_seat"]}
+    assert task.observation_spec(env)["agent", "observation"].shape == (1, 14 + 3 * 10)
+    assert task.action_spec(env)["agent", "action"].shape == (1, 7)
+    assert env.rollout(4)["next", "agent", "reward"].shape == (4, 4, 1, 1)
+    # the flags with their defaults spelled out build the per-copy task too
+    plain = TASK.get_task(config={**VECTOR, "vectorised": False, "seats": "every"})
+    assert plain.get_env_fun(1, True, 0, "cpu")().reset()["agent", "observation"].shape == (2, 44)
+    with pytest.raises(ValueError, match="seats"):
+        TASK.get_task(config={**VECTOR, "vectorised": True, "seats": "idle"})
+    with pytest.raises(ValueError, match="vectorised"):
+        TASK.get_task(config={**VECTOR, "seats": "acting"})
+
+
 @pytest.mark.slow
-def test_a_tiny_mappo_experiment_runs_on_the_vectorised_task(tmp_path: Path) -> None:
-    task = TASK.get_task(config={**VECTOR, "vectorised": True})
+@pytest.mark.parametrize("seats", ["every", "acting"])
+def test_a_tiny_mappo_experiment_runs_on_the_vectorised_task(tmp_path: Path, seats: str) -> None:
+    task = TASK.get_task(config={**VECTOR, "vectorised": True, "seats": seats})
     experiment = tiny_mappo(
         tmp_path, task, 400, evaluation_episodes=2, on_policy_n_envs_per_worker=10
     )
