@@ -323,8 +323,6 @@ class ImitationGameTorchRLEnv(EnvBase):
             seat = np.where(step.done[:, None, None], step.seat[:, None, None], seat)
         return step.next_obs[:, None], step.reward[:, None, None], step.done, state, seat
 
-    # -- helpers ---------------------------------------------------------------------------------
-
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(np.ascontiguousarray(array), device=self.device)
 
