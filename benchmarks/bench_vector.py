@@ -13,7 +13,10 @@ without, T = 10 and T = 50, reward ``"verdict"`` (the default) and ``"discrimina
   vectorised multi-agent simulators do per copy-step, not a like-for-like game). torch runs on one
   thread, as the vector env's loop does.
 
-Actions are drawn before the clock starts (pools of random actions). Measured in rounds: each round
+Actions are drawn before the clock starts (pools of random actions). With the discrimination reward
+every contender first plays until its initiators' windows of recent demonstrations are full
+(:func:`window_filling_steps` steps of each copy), so that every one is timed at the window's
+steady cost. Measured in rounds: each round
 runs every contender once, in an order that rotates from round to round, each for about the same
 number of copy-steps, timed by the thread's CPU time (``time.thread_time``: what this process ran,
 which other processes on a shared machine do not inflate). Reported per contender: the median and
@@ -43,7 +46,9 @@ from _machine import print_end, print_machine  # benchmarks/_machine.py, beside 
 
 from imitation_env import imitation_game_v0
 
-POOL = 16  # distinct action batches per contender, cycled
+# Distinct steps of actions per contender, cycled: the same for every contender, so that each one's
+# recent demonstrations repeat alike (with the discrimination reward, repeats cost the verdict more).
+POOL = 256
 SIZES = (1, 64, 1024)
 SETTINGS = {
     "2 agents, feedback, T=10": {"num_agents": 2, "num_samples": 10},
@@ -73,7 +78,7 @@ def parallel_runner(settings: dict) -> Runner:
     rng = np.random.default_rng(0)
     pool = [
         {a: rng.uniform(-1, 1, 7).astype(np.float32) for a in env.possible_agents}
-        for _ in range(POOL * 16)
+        for _ in range(POOL)
     ]
 
     def run(steps: int) -> float:
@@ -101,6 +106,15 @@ def vector_runner(settings: dict, num_envs: int) -> Runner:
         return time.thread_time() - cpu0
 
     return run
+
+
+def window_filling_steps(settings: dict) -> int:
+    """Return the steps of each copy after which every initiator's discrimination window is full,
+    about (0 for the other rewards): each agent initiates one game in A, a window holds W
+    demonstrations, a game is at most 4 steps; twice that, for the draw of who initiates."""
+    if settings.get("reward") != "discrimination":
+        return 0
+    return 2 * settings["num_agents"] * imitation_game_v0.GameConfig.discrimination_window * 4
 
 
 def vmas_runner(num_agents: int, num_envs: int) -> Runner | None:
@@ -180,8 +194,12 @@ def main() -> None:
                 break
             runners[f"VMAS simple_spread (CPU), N={n}"] = (runner, n)
         steps = {name: max(10, budget // n) for name, (_, n) in runners.items()}
-        for name, (run, _) in runners.items():  # warm-up: numba kernels (from the cache), caches
-            run(max(2, steps[name] // 10))
+        # Warm-up: numba kernels (from the cache), caches; with the discrimination reward every
+        # contender plays until its windows are full, as in training (the verdict's cost grows
+        # with the window: measured on fresh windows, the vector env at N = 1024 would be timed
+        # over its first few games only).
+        for name, (run, _) in runners.items():
+            run(max(2, steps[name] // 10, window_filling_steps(settings)))
         rates: dict[str, list[float]] = {name: [] for name in runners}
         for r in range(rounds):
             for name in rotated(list(runners), r):
