@@ -35,6 +35,7 @@ from baselines.agents.probes import (
 from baselines.agents.random_policy import RandomPolicy
 from baselines.reproduction.population import measure_over
 from baselines.rl.evaluation import HELD_OUT_SEEDS
+from imitation_env.motions import DISCRIMINATION_WINDOW
 
 SHARED_SIZES = (1, 2, 4, 8, 16)
 
@@ -99,7 +100,7 @@ def main() -> None:
     parser.add_argument(
         "--discrimination-window",
         type=int,
-        default=32,
+        default=DISCRIMINATION_WINDOW,
         help="the reward's window of recent demonstrations (default 32)",
     )
     parser.add_argument(

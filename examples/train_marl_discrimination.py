@@ -49,6 +49,8 @@ from baselines.reproduction.population import MEASURES, measure_over
 from baselines.rl.evaluation import HELD_OUT_SEEDS
 from baselines.rl.marl import MarlConfig, held_out_settings, save
 from baselines.rl.training_runs import train_population
+from imitation_env import imitation_game_v0
+from imitation_env.motions import DISCRIMINATION_WINDOW
 
 
 def main() -> None:
@@ -68,7 +70,7 @@ def main() -> None:
     parser.add_argument(
         "--discrimination-window",
         type=int,
-        default=32,
+        default=DISCRIMINATION_WINDOW,
         help="the reward's window of recent demonstrations, in training and held out (default 32)",
     )
     parser.add_argument("--similarity", type=float, default=1.0, help="training shaping weight")
@@ -86,7 +88,7 @@ def main() -> None:
     )
     parser.add_argument(
         "--seats",
-        choices=["every", "acting"],
+        choices=imitation_game_v0.SEATS,
         default="every",
         help="TorchRL with --num-envs: every seat's view or the acting seats' stream (default every)",
     )

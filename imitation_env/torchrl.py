@@ -65,7 +65,6 @@ except ImportError as error:  # the marl extra is optional: say which one brings
     ) from error
 
 from imitation_env import checks, imitation_game_v0
-from imitation_env.imitation_game.vector import SEATS
 
 __all__ = ["ACTING_SEAT", "GROUP", "ImitationGameTorchRLEnv"]
 
@@ -87,7 +86,7 @@ class ImitationGameTorchRLEnv(EnvBase):
         seats: str = "every",
         **kwargs: Any,
     ) -> None:
-        checks.choice("seats", seats, SEATS)
+        checks.choice("seats", seats, imitation_game_v0.SEATS)
         if env is None:
             if num_envs is None:
                 raise TypeError(

@@ -61,6 +61,7 @@ from baselines.rl.identity import IdentityParallel, with_identity
 from baselines.rl.intent import IntentPolicy
 from imitation_env import checks, imitation_game_v0
 from imitation_env.flat import FlatSeatsParallel
+from imitation_env.motions import DISCRIMINATION_WINDOW
 from imitation_env.noise import NoiseMode
 from imitation_env.seeding import named_stream
 
@@ -175,7 +176,7 @@ class MarlConfig:
     seats: str = "every"
     identity: bool = False
     num_samples: int = 50
-    discrimination_window: int = 32
+    discrimination_window: int = DISCRIMINATION_WINDOW
     execution_noise: float = 0.05
     observation_noise: float = 0.05
     noise_mode: NoiseMode = "physical"

@@ -19,6 +19,7 @@ from imitation_env.imitation_game.config import GameConfig
 from imitation_env.imitation_game.core import Game
 from imitation_env.imitation_game.order import OrderEnforcing
 from imitation_env.imitation_game.readouts import GameReadouts
+from imitation_env.motions import DISCRIMINATION_WINDOW
 from imitation_env.noise import NoiseMode
 from imitation_env.vision import Layout
 
@@ -100,7 +101,7 @@ class raw_env(GameReadouts, AECEnv):
         similarity: float = 0.0,
         similarity_end: float | None = None,
         similarity_horizon: int = 1,
-        discrimination_window: int = 32,
+        discrimination_window: int = DISCRIMINATION_WINDOW,
         layout: Layout = "shared",
     ) -> None:
         # render_mode first: its error must not hide behind a combination of the settings'

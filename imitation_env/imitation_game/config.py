@@ -14,6 +14,7 @@ from typing import Any, get_args
 
 from imitation_env import checks
 from imitation_env.flat import FRAMES
+from imitation_env.motions import DISCRIMINATION_WINDOW
 from imitation_env.noise import NoiseMode
 from imitation_env.vision import LAYOUTS, Layout
 
@@ -109,7 +110,7 @@ class GameConfig:
     similarity_horizon: int = 1
     """The steps (>= 1) over which the weight moves from ``similarity`` to ``similarity_end``,
     counted over the environment's life (every reset), not per episode."""
-    discrimination_window: int = 32
+    discrimination_window: int = DISCRIMINATION_WINDOW
     """W, the initiator's recent executed demonstrations the discrimination reward clusters
     (``reward="discrimination"`` only), 1 to :data:`MAX_DISCRIMINATION_WINDOW`: its bits can tell
     apart at most ``(W + 1) // 2`` repeated motions (``log2`` of that: 4 bits at the default 32)."""
@@ -165,7 +166,8 @@ class GameConfig:
                 'frame="action" needs calibrated=True (an uncalibrated agent cannot map what it '
                 'sees to its action frame); use frame="camera"'
             )
-        if result["discrimination_window"] != 32 and result["reward"] != "discrimination":
+        window = result["discrimination_window"]
+        if window != DISCRIMINATION_WINDOW and result["reward"] != "discrimination":
             raise ValueError(
                 'discrimination_window applies to reward="discrimination" only, got '
                 f"reward={result['reward']!r}"
