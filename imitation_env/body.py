@@ -67,7 +67,7 @@ def _kernels(sources: str):
     would change the cache key in every process.
     """
 
-    @numba.njit(cache=True)
+    @numba.njit(cache=True, inline="always")
     def perturb(x, y, z, draws, start, vector):
         """:func:`imitation_env.noise.perturb_point` of (x, y, z) with ``draws[start:start + 3]``."""
         if sources == "":  # never true: it puts the called modules' digest into the cache key

@@ -176,7 +176,7 @@ MODE_CODES: dict[tuple[str, str], int] = {
 """Kernel code of each (mode, role): the ``code`` argument of :func:`perturb_point`."""
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def perturb_point(
     x, y, z, r0, r1, r2, code, level, extent, reach, centre, axes
 ):  # pragma: no cover
@@ -222,7 +222,7 @@ def perturb_point(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _stereo_point(x, y, z, u0, u1, u2, level, centre, axes):  # pragma: no cover
     # The pinhole stereo pair of the module docstring: project, add pixel error, quantise the
     # disparity, triangulate, back to the points' frame.
