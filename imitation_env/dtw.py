@@ -103,7 +103,8 @@ skips it (see :func:`nearest`).
 
 Every search runs one kernel, ``nearest_squared`` (numba; the index and the *squared* distance,
 nothing checked), and every distance one kernel, ``squared_distance`` (numba; the squared
-distance, nothing checked; ``squared_distance_within`` abandons it past a bound). They are public
+distance, nothing checked; ``squared_distance_within`` abandons it past a bound, and
+``squared_distances_within`` does so from one trajectory to many in one call). They are public
 for numba code that composes many small searches or distances over data it knows to be finite
 into one compiled call (the discrimination verdict of :mod:`imitation_env.motions`); everything
 else calls the checked functions above.
@@ -184,68 +185,60 @@ _U = numba.uint64
 
 
 @numba.njit(cache=True)
-def _dtw_diag(qs, n_, rb, m_, limit, allow_equal, d0, d1, d2):
+def _dtw_diag(qs, n_, rb, m_, limit, allow_equal, diagonals):
     """Accumulated squared cost acc(n-1, m-1), or inf once it provably cannot beat ``limit``.
 
-    ``qs`` (3, >=n) is the query by axis, ``rb`` the reversed padded prototype, ``d0..d2`` scratch
-    diagonals of length >= n + 1 (index p holds row p - 1; index 0 is row -1 and stays inf).
-    ``allow_equal``: a result equal to ``limit`` still counts (the candidate would win the tie).
+    ``qs`` (3, >=n) is the query by axis, ``rb`` the reversed padded prototype, ``diagonals``
+    (3, >= n + 1) scratch: three diagonals (index p holds row p - 1; index 0 is row -1 and stays
+    inf). ``allow_equal``: a result equal to ``limit`` still counts (the candidate would win the
+    tie).
     """
     # Unsigned indices: numba emits negative-index wrap-around code for signed ones, which keeps
     # LLVM from vectorising the diagonal loop. Every index below is provably >= 0, and
     # no literal enters the index arithmetic (int64 with uint64 would give float64 in numba).
+    # The three diagonals rotate as row numbers, not as array views: numba counts the references
+    # of every array variable it reassigns, two atomic operations per view and diagonal.
     n = _U(n_)
     m = _U(m_)
     one = _U(1)
     zero = _U(0)
     # "cell can still win" is v < thr, with thr the next float above limit when a tie would win.
     thr = np.nextafter(limit, np.inf) if allow_equal else limit
-    d0[: n_ + 1] = np.inf
-    d1[: n_ + 1] = np.inf
-    d2[: n_ + 1] = np.inf
-    qx = qs[0]
-    qy = qs[1]
-    qz = qs[2]
-    bx = rb[0]
-    by = rb[1]
-    bz = rb[2]
+    diagonals[:, : n_ + 1] = np.inf
     base = n + m - one
-    dx = qx[zero] - bx[base]
-    dy = qy[zero] - by[base]
-    dz = qz[zero] - bz[base]
+    dx = qs[0, zero] - rb[0, base]
+    dy = qs[1, zero] - rb[1, base]
+    dz = qs[2, zero] - rb[2, base]
     c = dx * dx + dy * dy + dz * dz
-    # acc(0, 0) = c(0, 0) + 0: stored as diagonal 0 in d1 (the "previous" diagonal of k = 1).
-    d1[one] = c
+    # acc(0, 0) = c(0, 0) + 0: stored as diagonal 0 in row 1 (the "previous" diagonal of k = 1).
+    diagonals[1, one] = c
     prev_alive = 1 if c < thr else 0
-    cur = d0
-    p1 = d1
-    p2 = d2
+    cur = 0
+    p1 = 1
+    p2 = 2
     for k in range(one, n + m - one):
         lo = k + one - m if k + one >= m else zero
         hi = k if k < n - one else n - one
         off = base - k
         alive = 0
         for i in range(lo, hi + one):
-            dx = qx[i] - bx[off + i]
-            dy = qy[i] - by[off + i]
-            dz = qz[i] - bz[off + i]
+            dx = qs[0, i] - rb[0, off + i]
+            dy = qs[1, i] - rb[1, off + i]
+            dz = qs[2, i] - rb[2, off + i]
             c = dx * dx + dy * dy + dz * dz
-            up = p1[i]  # acc(i-1, j)
-            left = p1[i + one]  # acc(i, j-1)
-            diag = p2[i]  # acc(i-1, j-1)
+            up = diagonals[p1, i]  # acc(i-1, j)
+            left = diagonals[p1, i + one]  # acc(i, j-1)
+            diag = diagonals[p2, i]  # acc(i-1, j-1)
             mn = up if up < left else left
             mn = diag if diag < mn else mn
             v = c + mn
-            cur[i + one] = v
+            diagonals[cur, i + one] = v
             alive += 1 if v < thr else 0
         if alive == 0 and prev_alive == 0:
             return np.inf
         prev_alive = alive
-        tmp = p2
-        p2 = p1
-        p1 = cur
-        cur = tmp
-    return p1[n]
+        p2, p1, cur = p1, cur, p2
+    return diagonals[p1, n]
 
 
 @numba.njit(cache=True)
@@ -258,10 +251,7 @@ def _dtw_sq(a, b):
     rb = _new_padded(n, m)
     _reversed_padded(b, n, rb)
     diagonals = np.empty((3, n + 1))
-    d0 = diagonals[0]
-    d1 = diagonals[1]
-    d2 = diagonals[2]
-    return _dtw_diag(qs, n, rb, m, np.inf, True, d0, d1, d2)
+    return _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
 
 
 @numba.njit(cache=True)
@@ -275,6 +265,22 @@ def squared_distance(a, b):
     return _dtw_sq(a, b)
 
 
+@numba.njit(cache=True, inline="always")
+def _within(a, qs, b, limit, rb, diagonals):
+    # D(a, b)^2 if acc <= limit, else inf: LB_Kim, then the DTW abandoned past limit. qs: a by axis
+    # (_soa); rb: a padded buffer of a's and b's lengths (_new_padded); diagonals (3, >= n + 1).
+    n = a.shape[0]
+    m = b.shape[0]
+    lb = _cost(a, 0, b, 0)
+    if not (n == 1 and m == 1):
+        lb = lb + _cost(a, n - 1, b, m - 1)
+    if lb > limit:
+        return np.inf
+    _reversed_padded(b, n, rb)
+    d = _dtw_diag(qs, n, rb, m, limit, True, diagonals)
+    return d if d <= limit else np.inf
+
+
 @numba.njit(cache=True)
 def squared_distance_within(a, b, bound):
     """``D(a, b)^2`` if ``D(a, b) <= bound`` (a distance >= 0, or inf), else inf; unchecked.
@@ -284,20 +290,25 @@ def squared_distance_within(a, b, bound):
     within the bound gets exactly :func:`squared_distance`'s value.
     """
     n = a.shape[0]
-    m = b.shape[0]
-    limit = np.inf if bound == np.inf else _limit_sq(bound)
-    lb = _cost(a, 0, b, 0)
-    if not (n == 1 and m == 1):
-        lb = lb + _cost(a, n - 1, b, m - 1)
-    if lb > limit:
-        return np.inf
     qs = np.empty((3, n))
     _soa(a, qs)
-    rb = _new_padded(n, m)
-    _reversed_padded(b, n, rb)
+    limit = np.inf if bound == np.inf else _limit_sq(bound)
+    return _within(a, qs, b, limit, _new_padded(n, b.shape[0]), np.empty((3, n + 1)))
+
+
+@numba.njit(cache=True)
+def squared_distances_within(a, protos, bound, out):
+    """:func:`squared_distance_within` of ``a`` (T, 3) and each of ``protos`` (K, U, 3) into
+    ``out`` (K,) float64, unchecked: the same values, in one call (``a``'s layout and the DTW's
+    buffers made once, for compiled code that compares one trajectory with many)."""
+    n = a.shape[0]
+    qs = np.empty((3, n))
+    _soa(a, qs)
+    limit = np.inf if bound == np.inf else _limit_sq(bound)
+    rb = _new_padded(n, protos.shape[1])
     diagonals = np.empty((3, n + 1))
-    d = _dtw_diag(qs, n, rb, m, limit, True, diagonals[0], diagonals[1], diagonals[2])
-    return d if d <= limit else np.inf
+    for k in range(protos.shape[0]):
+        out[k] = _within(a, qs, protos[k], limit, rb, diagonals)
 
 
 @numba.njit(cache=True)
@@ -490,12 +501,9 @@ def nearest_squared(q, protos, bound):
 
     rb = _new_padded(n, m)
     diagonals = np.empty((3, n + 1))
-    d0 = diagonals[0]
-    d1 = diagonals[1]
-    d2 = diagonals[2]
     if bound == np.inf:
         _reversed_padded(protos[first], n, rb)
-        best = _dtw_diag(qs, n, rb, m, np.inf, True, d0, d1, d2)
+        best = _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
         best_k = first
     else:
         # No prototype yet: index num loses every tie, so a prototype exactly at the limit counts.
@@ -565,7 +573,7 @@ def nearest_squared(q, protos, bound):
             continue
         # Stage 4: DTW, abandoned as soon as it cannot win.
         _reversed_padded(protos[k], n, rb)
-        d = _dtw_diag(qs, n, rb, m, cut, True, d0, d1, d2)
+        d = _dtw_diag(qs, n, rb, m, cut, True, diagonals)
         if d <= cut:
             d_root = math.sqrt(d)
             if d_root < root or (d_root == root and k < best_k):
@@ -605,11 +613,8 @@ def _row_distances(a, b_padded, m, out_row, start):
     qs = np.empty((3, n))
     _soa(a, qs)
     diagonals = np.empty((3, n + 1))
-    d0 = diagonals[0]
-    d1 = diagonals[1]
-    d2 = diagonals[2]
     for j in range(start, b_padded.shape[0]):
-        out_row[j] = math.sqrt(_dtw_diag(qs, n, b_padded[j], m, np.inf, True, d0, d1, d2))
+        out_row[j] = math.sqrt(_dtw_diag(qs, n, b_padded[j], m, np.inf, True, diagonals))
 
 
 @numba.njit(cache=True)

@@ -226,26 +226,32 @@ def _verdict_kernel(source: str):
         labels = scratch[1]
         stack = scratch[2]
         sizes = scratch[3]
+        length = d.shape[0]
+        uniform = length == trajectories.shape[1]  # every trajectory as long: one block
+        for a in range(h):
+            order[a] = (start + a) % slots
+            uniform = uniform and lengths[order[a]] == length
         # Only whether a distance is <= theta matters (the clusters), so the DTWs from d are
         # abandoned past theta and stored as inf.
+        to_d = np.empty(h)
+        if uniform:  # the members, oldest first, are one contiguous block
+            dtw.squared_distances_within(d, trajectories[start : start + h], threshold, to_d)
+        else:
+            for a in range(h):
+                slot = order[a]
+                to_d[a] = dtw.squared_distance_within(
+                    d, trajectories[slot, : lengths[slot]], threshold
+                )
         for a in range(h):
-            slot = (start + a) % slots
-            order[a] = slot
-            to_d = math.sqrt(
-                dtw.squared_distance_within(d, trajectories[slot, : lengths[slot]], threshold)
-            )
-            distances[new, slot] = to_d
-            distances[slot, new] = to_d
+            slot = order[a]
+            distances[new, slot] = math.sqrt(to_d[a])
+            distances[slot, new] = distances[new, slot]
         order[h] = new
         distances[new, new] = 0.0
-        length = d.shape[0]
         trajectories[new, :length] = d
         trajectories[new + slots, :length] = d
         lengths[new] = length
         # m's nearest of the members and d (d last): lowest index among equal distances.
-        uniform = True
-        for a in range(h + 1):
-            uniform = uniform and lengths[order[a]] == trajectories.shape[1]
         if uniform:
             nearest, _ = dtw.nearest_squared(m, trajectories[start : start + h + 1], np.inf)
         else:  # trajectories of several lengths: one full DTW each, first minimum kept

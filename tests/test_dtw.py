@@ -473,6 +473,21 @@ def test_accepts_views_ints_and_mixed_dtypes():
         )
 
 
+def test_squared_distances_within_gives_each_pairs_squared_distance_within():
+    rng = np.random.default_rng(10)
+    for t, u in [(50, 50), (10, 13), (1, 1), (1, 6)]:
+        a = rng.random((t, 3))
+        protos = rng.random((7, u, 3))
+        protos[3] = protos[1]  # a repeat: the buffers reused between members hold no state
+        far = [dtw.distance(a, p) for p in protos]
+        for bound in (math.inf, float(np.median(far)), 0.0, far[2]):
+            out = np.full(7, -1.0)
+            dtw.squared_distances_within(a, protos, bound, out)
+            expected = [dtw.squared_distance_within(a, p, bound) for p in protos]
+            assert out.tolist() == expected
+            assert any(math.isinf(v) for v in expected) == (bound < max(far))
+
+
 def test_squared_distance_within_is_the_squared_distance_or_inf():
     rng = np.random.default_rng(9)
     for t, u in [(50, 50), (10, 13), (1, 1), (1, 6)]:
