@@ -97,19 +97,23 @@ def _kernels(sources: str):
                         return i * actions.shape[1] + a
         return -1
 
-    @numba.njit(cache=True)
-    def over(i, games, steps, scalars):
-        if sources == "":  # never true: the cache key (first_not_finite says why)
-            return False
-        return games[i] >= scalars[_NUM_GAMES] or steps[i] >= scalars[_STEP_LIMIT]
+    # The per-copy helpers take numbers, not arrays: numba counts the references of every array
+    # argument (an atomic increment and decrement per call), which per copy-step cost more than
+    # the helpers' work (benchmarks/bench_vector.py).
 
     @numba.njit(cache=True)
-    def actor(i, phase, initiator, imitator):
+    def over(games, steps, num_games, step_limit):
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return False
+        return games >= num_games or steps >= step_limit
+
+    @numba.njit(cache=True)
+    def actor(phase, initiator, imitator):
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return 0
-        if phase[i] == _DEMONSTRATE or phase[i] == _JUDGE:
-            return initiator[i]
-        return imitator[i]
+        if phase in (_DEMONSTRATE, _JUDGE):
+            return initiator
+        return imitator
 
     @numba.njit(cache=True)
     def start_game(i, rng, intent_rng, intent, initiator, imitator, phase, success, has, scalars,
@@ -130,39 +134,49 @@ def _kernels(sources: str):
         has[i, :] = False
 
     @numba.njit(cache=True)
-    def observe(i, scalars, phase, initiator, imitator, success, intent, games, steps, motion, o1,
-                o2, rotation, translation, low, span, points, world, active, acting, obs):  # fmt: skip
-        # Every seat's observation of copy i into obs[i]; the acting seat into active and acting.
+    def observe(copies, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
+                o1, o2, rotation, translation, low, span, active, acting, obs):  # fmt: skip
+        # Every seat's observation of the listed copies into obs; their acting seats into active
+        # and acting. One call for many copies: its arrays are counted once, not once per copy.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
         num_agents = scalars[_NUM_AGENTS]
         action_frame = scalars[_ACTION_FRAME] != 0
-        who = -1
-        if not _over(i, games, steps, scalars):
-            who = _actor(i, phase, initiator, imitator)
-        acting[i] = who
-        for a in range(num_agents):
-            active[i, a] = a == who
-            if a != who:
-                encode_any_into(0, 0, world, motion[i], True, low, span, action_frame, obs[i, a])
-                continue
-            p = phase[i]
-            verdict = 0
-            seen = world
-            if p in (_IMITATE, _JUDGE):
-                trajectory = o1[i] if p == _IMITATE else o2[i]
-                for t in range(trajectory.shape[0]):
-                    for d in range(3):
-                        points[t, d] = np.float64(trajectory[t, d])
-                if action_frame:
-                    to_world_into(rotation[i, a], translation[i, a], points, world)
-                else:
-                    seen = points
-            elif p == _FEEDBACK_PHASE:
-                verdict = 2 if success[i] == 1 else 1
-            encode_any_into(p, verdict, seen, motion[i], True, low, span, action_frame, obs[i, a])
-            if p == _DEMONSTRATE and scalars[_INTENTS] > 0:  # the intent's one-hot, last
-                obs[i, a, obs.shape[2] - scalars[_INTENTS] + intent[i]] = 1.0
+        size = obs.shape[2]
+        num_samples = o1.shape[1]
+        points = np.empty((num_samples, 3))
+        world = np.empty((num_samples, 3))
+        idle = np.empty(size, dtype=obs.dtype)  # an idle seat's observation, the same for all
+        encode_any_into(0, 0, world, motion[0], True, low, span, action_frame, idle)
+        for i in copies:
+            who = -1
+            if not _over(games[i], steps[i], scalars[_NUM_GAMES], scalars[_STEP_LIMIT]):
+                who = _actor(phase[i], initiator[i], imitator[i])
+            acting[i] = who
+            for a in range(num_agents):
+                active[i, a] = a == who
+                if a != who:
+                    for k in range(size):
+                        obs[i, a, k] = idle[k]
+                    continue
+                p = phase[i]
+                verdict = 0
+                seen = world
+                if p in (_IMITATE, _JUDGE):
+                    for t in range(num_samples):
+                        for d in range(3):
+                            points[t, d] = np.float64(o1[i, t, d] if p == _IMITATE else o2[i, t, d])
+                    if action_frame:
+                        to_world_into(rotation[i, a], translation[i, a], points, world)
+                    else:
+                        seen = points
+                elif p == _FEEDBACK_PHASE:
+                    verdict = 2 if success[i] == 1 else 1
+                encode_any_into(
+                    p, verdict, seen, motion[i], True, low, span, action_frame, obs[i, a]
+                )
+                if p == _DEMONSTRATE and scalars[_INTENTS] > 0:  # the intent's one-hot, last
+                    obs[i, a, size - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
     def step(actions, scalars, weight, threshold, windows, window_lengths, window_distances,
@@ -179,33 +193,34 @@ def _kernels(sources: str):
         draws = np.empty(ACTION_SIZE + 3 * num_samples)
         pair = np.empty(2)
         action = np.empty(ACTION_SIZE + 1)
-        points = np.empty((num_samples, 3))
-        world = np.empty((num_samples, 3))
+        num_games, step_limit = scalars[_NUM_GAMES], scalars[_STEP_LIMIT]
         for i in range(actions.shape[0]):
             rewards[i, :] = 0.0
             ended[i] = False
             init, imit = initiator[i], imitator[i]
             p = phase[i]
-            who = _actor(i, phase, initiator, imitator)
+            who = _actor(p, init, imit)
             denormalise_into(actions[i, who], low, span, box_low, box_high, action)
             steps[i] += 1
             finished = False
-            if p == _DEMONSTRATE:
-                motion[i, :] = action[:ACTION_SIZE]
+            if p in (_DEMONSTRATE, _IMITATE):
+                # the acting seat executes, the other player observes: one call site, one copy of
+                # the kernel in the compiled loop
+                observer = imit if p == _DEMONSTRATE else init
+                executed = demonstration if p == _DEMONSTRATE else imitation
+                observed = o1 if p == _DEMONSTRATE else o2
                 pcg64_random_into(rng[i], draws)
                 perform_kernel(
-                    arm, execution, action[:ACTION_SIZE], rotation[i, imit], translation[i, imit],
-                    seen_noise[i, imit], OBSERVATION_BOUND, draws, demonstration[i], o1[i],
+                    arm, execution, action[:ACTION_SIZE], rotation[i, observer],
+                    translation[i, observer], seen_noise[i, observer], OBSERVATION_BOUND, draws,
+                    executed[i], observed[i],
                 )  # fmt: skip
+            if p == _DEMONSTRATE:
+                motion[i, :] = action[:ACTION_SIZE]
                 has[i, _HAS_MOTION] = True
                 has[i, _HAS_DEMONSTRATION] = True
                 phase[i] = _IMITATE
             elif p == _IMITATE:
-                pcg64_random_into(rng[i], draws)
-                perform_kernel(
-                    arm, execution, action[:ACTION_SIZE], rotation[i, init], translation[i, init],
-                    seen_noise[i, init], OBSERVATION_BOUND, draws, imitation[i], o2[i],
-                )  # fmt: skip
                 has[i, _HAS_IMITATION] = True
                 distance[i] = distance_kernel(demonstration[i], imitation[i])
                 if scalars[_REWARD] == 1:  # similarity
@@ -245,19 +260,18 @@ def _kernels(sources: str):
                     rewards[i, imit] -= weight * distance[i]
                 last_success[i] = success[i]
                 games[i] += 1
-                if _over(i, games, steps, scalars):
+                if _over(games[i], steps[i], num_games, step_limit):
                     phase[i] = 0  # IDLE
                 else:
                     _start_game(
                         i, rng, intent_rng, intent, initiator, imitator, phase, success, has,
                         scalars, pair,
                     )  # fmt: skip
-            done[i] = _over(i, games, steps, scalars)
-            _observe(
-                i, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
-                o1, o2,
-                rotation, translation, low, span, points, world, active, acting, obs,
-            )  # fmt: skip
+            done[i] = _over(games[i], steps[i], num_games, step_limit)
+        _observe(
+            np.arange(actions.shape[0]), scalars, phase, initiator, imitator, success, intent,
+            games, steps, motion, o1, o2, rotation, translation, low, span, active, acting, obs,
+        )  # fmt: skip
 
     @numba.njit(cache=True)
     def start(copies, scalars, rng, intent_rng, intent, phase, initiator, imitator, success,
@@ -267,10 +281,7 @@ def _kernels(sources: str):
         # The first game of the listed copies (their cameras and streams already drawn).
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
-        num_samples = o1.shape[1]
         pair = np.empty(2)
-        points = np.empty((num_samples, 3))
-        world = np.empty((num_samples, 3))
         for i in copies:
             games[i] = 0
             steps[i] = 0
@@ -280,11 +291,10 @@ def _kernels(sources: str):
                 i, rng, intent_rng, intent, initiator, imitator, phase, success, has, scalars,
                 pair,
             )  # fmt: skip
-            _observe(
-                i, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
-                o1, o2,
-                rotation, translation, low, span, points, world, active, acting, obs,
-            )  # fmt: skip
+        _observe(
+            copies, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
+            o1, o2, rotation, translation, low, span, active, acting, obs,
+        )  # fmt: skip
 
     @numba.njit(cache=True)
     def states(scalars, phase, initiator, imitator, success, last_success, games, steps, has,
@@ -297,7 +307,8 @@ def _kernels(sources: str):
             judged = success[i] if success[i] >= 0 else last_success[i]
             if judged >= 0:
                 verdict = 2 if judged == 1 else 1
-            p = 0 if _over(i, games, steps, scalars) else phase[i]
+            idle = _over(games[i], steps[i], scalars[_NUM_GAMES], scalars[_STEP_LIMIT])
+            p = 0 if idle else phase[i]
             state_into(
                 p, initiator[i], imitator[i], scalars[_NUM_AGENTS], verdict, games[i],
                 scalars[_NUM_GAMES], steps[i], scalars[_MAX_CYCLES], motion[i],
