@@ -390,11 +390,16 @@ def test_no_memory_growth_over_many_steps(steps: int, num_games: int) -> None:
     # lockstep): compiled, caches filled, every path a reset takes run once.
     for k in range(4 * num_games + 1000):
         vector.step(actions[k % 64])
-    gc.collect()
+    # Traced from the start of one half of the steps to the end of the other: what the first half
+    # keeps once (some 25 KB of scipy's and numpy's caches, as many after 10^4 steps as after
+    # 4 x 10^4) is not growth; a leak per step or per episode grows in the second half too.
     tracemalloc.start()
     try:
+        for k in range(steps // 2):
+            vector.step(actions[k % 64])
+        gc.collect()
         first = tracemalloc.take_snapshot()
-        for k in range(steps):
+        for k in range(steps // 2, steps):
             vector.step(actions[k % 64])
         gc.collect()  # the cycles a reset leaves (scipy's, the bodies') are garbage, not growth
         grown = sum(s.size_diff for s in tracemalloc.take_snapshot().compare_to(first, "filename"))
