@@ -141,14 +141,14 @@ def _encoded(value):
     return np.float32(min(max(value, -OBSERVATION_LIMIT), OBSERVATION_LIMIT))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _clipped_into(values, out, at):
     # Values (n,) float64 already in the encoding's units into ``out[at : at + n]``, encoded.
     for i in range(values.shape[0]):
         out[at + i] = _encoded(values[i])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def denormalise_into(unit, low, span, box_low, box_high, out):
     """Kernel: the game's action of a normalised action, into ``out`` (7,); False if not finite.
 
@@ -169,7 +169,7 @@ def denormalise_into(unit, low, span, box_low, box_high, out):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def encode_points_into(points, low, span, action_frame, out, at):
     """Kernel: points (T, 3) float64 into ``out[at : at + 3 T]`` (float32), encoded and clipped.
 
@@ -198,7 +198,7 @@ _LAYOUTS: dict[str, tuple[int | None, int | None, int | None, int]] = {
 }
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def encode_any_into(phase, verdict, points, motion, motion_in_metres, low, span, action_frame, out):
     """Kernel: the ``role="any"`` encoding of one seat into ``out`` (float32 (14 + 3 T + M,)).
 

@@ -94,7 +94,7 @@ def _multiply_high(a, b):
     return high_high + (high_low >> _S32) + (middle >> _S32)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def pcg64_next_uint64(state):
     """Kernel: advance a PCG64 ``state`` row (:data:`PCG64_WORDS` uint64, in place) and return
     its next 64-bit output, as numpy's ``PCG64`` does (the 128-bit LCG step, then XSL-RR)."""
@@ -112,7 +112,7 @@ def pcg64_next_uint64(state):
     return (value >> rotation) | (value << ((np.uint64(64) - rotation) & np.uint64(63)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def pcg64_random_into(state, out):
     """Kernel: fill ``out`` (float64) with ``Generator.random(len(out))``'s values from ``state``.
 

@@ -115,7 +115,7 @@ def _kernels(sources: str):
             return initiator
         return imitator
 
-    @numba.njit(cache=True)
+    @numba.njit(cache=True, inline="always")
     def start_game(i, rng, intent_rng, intent, initiator, imitator, phase, success, has, scalars,
                    pair):  # fmt: skip
         # A new game of copy i: its pair (two doubles from its stream unless fixed), its intent
