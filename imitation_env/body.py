@@ -67,6 +67,8 @@ def _kernels(sources: str):
     would change the cache key in every process.
     """
 
+    # Inlined (inline="always"), as perturb_point is: one call per point, whose array arguments
+    # and slices numba would count at every call.
     @numba.njit(cache=True, inline="always")
     def perturb(x, y, z, draws, start, vector):
         """:func:`imitation_env.noise.perturb_point` of (x, y, z) with ``draws[start:start + 3]``."""

@@ -112,7 +112,8 @@ def _motion_box(action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
 # -- kernels: the two maps of the module docstring, each formula written once (numba, no fast-math,
 # so every value is the one numpy's elementwise expression gives: same operations in the same
 # order). The public functions and RoleCodec validate and call them; the codec keeps the boxes
-# they read.
+# they read. The vector env's loop calls the encodings and the decoding per seat and copy, so they
+# are inlined there (inline="always"): a call would count the references of its array arguments.
 
 
 @numba.njit(cache=True)

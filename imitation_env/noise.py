@@ -176,6 +176,10 @@ MODE_CODES: dict[tuple[str, str], int] = {
 """Kernel code of each (mode, role): the ``code`` argument of :func:`perturb_point`."""
 
 
+# perturb_point and _stereo_point are inlined into their callers (inline="always"): compiled loops
+# call them once per point, and a call counts the references of its array arguments.
+
+
 @numba.njit(cache=True, inline="always")
 def perturb_point(
     x, y, z, r0, r1, r2, code, level, extent, reach, centre, axes

@@ -94,6 +94,10 @@ def _multiply_high(a, b):
     return high_high + (high_low >> _S32) + (middle >> _S32)
 
 
+# The draws are inlined into their callers (inline="always"): a call per draw would count the
+# references of its state row, two atomic operations, for a few multiplications.
+
+
 @numba.njit(cache=True, inline="always")
 def pcg64_next_uint64(state):
     """Kernel: advance a PCG64 ``state`` row (:data:`PCG64_WORDS` uint64, in place) and return
