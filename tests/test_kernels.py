@@ -237,7 +237,8 @@ action = body.random_action()[:6]
 body.perform(action, body, np.random.default_rng(2))
 body.observe(body.execute(action))
 """
-FUSED_KERNELS = ("perturb", "execute", "observe", "perform")
+# perturb is inlined into execute and observe: its code is cached in theirs, it has no entry.
+FUSED_KERNELS = ("execute", "observe", "perform")
 
 
 def _play_and_read_the_cache(
@@ -337,9 +338,8 @@ for _ in range(10):
     env.step(np.random.default_rng(0).uniform(-1, 1, (2, 2, 7)))
 env.state()
 """
-LOCKSTEP_KERNELS = (
-    "first_not_finite", "over", "actor", "start_game", "observe", "step", "start", "states"
-)  # fmt: skip
+# start_game is inlined into step and start: its code is cached in theirs, it has no entry.
+LOCKSTEP_KERNELS = ("first_not_finite", "over", "actor", "observe", "step", "start", "states")
 
 
 @pytest.mark.slow
