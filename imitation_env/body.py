@@ -79,7 +79,9 @@ def _kernels(sources: str):
             vector[3:6], vector[2], vector[6:9], vector[9:18],
         )  # fmt: skip
 
-    @numba.njit(cache=True)
+    # execute, observe and perform are inlined into compiled callers too (the vector env's loop
+    # calls perform at every turn of every copy): a call would count its arrays' references.
+    @numba.njit(cache=True, inline="always")
     def execute(arm, vector, action, draws, out):
         """The executed trajectory of ``action`` (6,) into ``out`` (T, 3); False if not finite.
 
@@ -95,7 +97,7 @@ def _kernels(sources: str):
         trajectory_into(arm, x0, y0, z0, x1, y1, z1, out)
         return True
 
-    @numba.njit(cache=True)
+    @numba.njit(cache=True, inline="always")
     def observe(rotation, translation, vector, bound, points, draws, out):
         """``points`` (N, 3), world frame, seen by the camera (noise, clip) into float32 ``out``.
 
@@ -112,7 +114,7 @@ def _kernels(sources: str):
             out[i, 1] = min(max(y, -bound), bound)
             out[i, 2] = min(max(z, -bound), bound)
 
-    @numba.njit(cache=True)
+    @numba.njit(cache=True, inline="always")
     def perform(arm, vector, action, rotation, translation, seen_vector, bound, draws, trajectory,
                 observation):  # fmt: skip
         """:func:`execute` then :func:`observe` in one call; ``draws``: 6 + 3 T variates."""

@@ -254,7 +254,9 @@ def _dtw_sq(a, b):
     return _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
 
 
-@numba.njit(cache=True)
+# squared_distance and distance_kernel are inlined into compiled callers (the vector env's loop,
+# once per game): thin wrappers whose call would count their arrays' references.
+@numba.njit(cache=True, inline="always")
 def squared_distance(a, b):
     """The distance kernel: ``D(a, b)^2`` of ``a`` (T, 3) and ``b`` (U, 3), unchecked.
 
@@ -311,7 +313,7 @@ def squared_distances_within(a, protos, bound, out):
         out[k] = _within(a, qs, protos[k], limit, rb, diagonals)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def distance_kernel(a, b):
     """Kernel: :func:`distance`, the square root of :func:`squared_distance`, unchecked.
 
