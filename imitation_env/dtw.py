@@ -268,16 +268,22 @@ def squared_distance(a, b):
 
 
 @numba.njit(cache=True, inline="always")
-def _within(a, qs, b, limit, rb, diagonals):
-    # D(a, b)^2 if acc <= limit, else inf: LB_Kim, then the DTW abandoned past limit. qs: a by axis
-    # (_soa); rb: a padded buffer of a's and b's lengths (_new_padded); diagonals (3, >= n + 1).
+def _lb_kim(a, b):
+    # LB_Kim of a (n, 3) and b (m, 3): the first and the last cells' costs (one cell if n = m = 1).
     n = a.shape[0]
     m = b.shape[0]
     lb = _cost(a, 0, b, 0)
     if not (n == 1 and m == 1):
         lb = lb + _cost(a, n - 1, b, m - 1)
-    if lb > limit:
-        return np.inf
+    return lb
+
+
+@numba.njit(cache=True, inline="always")
+def _dtw_within(qs, n, b, limit, rb, diagonals):
+    # D^2 of the query qs (a by axis, _soa, n points) and b if acc <= limit, else inf: the DTW
+    # abandoned past limit. rb: a padded buffer of n and b's length (_new_padded); diagonals
+    # (3, >= n + 1).
+    m = b.shape[0]
     _reversed_padded(b, n, rb)
     d = _dtw_diag(qs, n, rb, m, limit, True, diagonals)
     return d if d <= limit else np.inf
@@ -291,11 +297,13 @@ def squared_distance_within(a, b, bound):
     (LB_Kim first, then the early abandoning of the search), so a far pair costs little; a pair
     within the bound gets exactly :func:`squared_distance`'s value.
     """
+    limit = np.inf if bound == np.inf else _limit_sq(bound)
+    if _lb_kim(a, b) > limit:  # before any buffer is made: a far pair costs two cells
+        return np.inf
     n = a.shape[0]
     qs = np.empty((3, n))
     _soa(a, qs)
-    limit = np.inf if bound == np.inf else _limit_sq(bound)
-    return _within(a, qs, b, limit, _new_padded(n, b.shape[0]), np.empty((3, n + 1)))
+    return _dtw_within(qs, n, b, limit, _new_padded(n, b.shape[0]), np.empty((3, n + 1)))
 
 
 @numba.njit(cache=True)
@@ -310,7 +318,11 @@ def squared_distances_within(a, protos, bound, out):
     rb = _new_padded(n, protos.shape[1])
     diagonals = np.empty((3, n + 1))
     for k in range(protos.shape[0]):
-        out[k] = _within(a, qs, protos[k], limit, rb, diagonals)
+        proto = protos[k]
+        if _lb_kim(a, proto) > limit:
+            out[k] = np.inf
+        else:
+            out[k] = _dtw_within(qs, n, proto, limit, rb, diagonals)
 
 
 @numba.njit(cache=True, inline="always")
