@@ -163,9 +163,10 @@ def _kernels(sources: str):
                 verdict = 0
                 seen = world
                 if p in (_IMITATE, _JUDGE):
+                    observed = o1 if p == _IMITATE else o2
                     for t in range(num_samples):
                         for d in range(3):
-                            points[t, d] = np.float64(o1[i, t, d] if p == _IMITATE else o2[i, t, d])
+                            points[t, d] = np.float64(observed[i, t, d])
                     if action_frame:
                         to_world_into(rotation[i, a], translation[i, a], points, world)
                     else:
