@@ -40,10 +40,11 @@ policies) is judged the same way. Everything here is in the world frame, metres.
     Then d joins the window (the oldest demonstration leaves when it is full).
 
 The verdict is one compiled call per game (numba): the DTWs from d to the window, the window's
-distance matrix kept from game to game (distances within ``theta``, inf beyond), the clusters
-(the same components kernel as :func:`cluster_motions`), m's nearest member and the counts. Only
-whether a distance is within ``theta`` decides a cluster, so d's DTWs stop as soon as they exceed
-it (:func:`imitation_env.dtw.squared_distance_within`), and m's nearest member is one search of
+same-motion relation kept from game to game (a row of bits per member: which others are within
+``theta``), the clusters (the same components kernel as :func:`cluster_motions`, a depth-first
+search over those bits), m's nearest member and the counts. Only whether a distance is within
+``theta`` decides a cluster, so d's DTWs stop as soon as they exceed it
+(:func:`imitation_env.dtw.squared_distance_within`), and m's nearest member is one search of
 :func:`imitation_env.dtw.nearest_squared`, whose pruning never changes its result; the verdicts
 are exactly those of one full DTW per pair. The window lives in preallocated arrays: a ring of
 ``window + 1`` slots, so that d always has a free slot beside the members.
@@ -73,6 +74,7 @@ __all__ = [
     "discrimination_bits",
     "judge_kernel",
     "same_motion_threshold",
+    "window_arrays",
 ]
 
 DISCRIMINATION_WINDOW = 32
@@ -113,30 +115,81 @@ def _threshold(noise: Noise, num_samples: int, quantile: float, samples: int) ->
     return float(np.quantile(distances, quantile))
 
 
+# Index of the lowest set bit of a nonzero int64 word (de Bruijn: x & -x is a power of two,
+# whose product with the sequence has a distinct top 6 bits). Python's int.bit_length and numba's
+# intrinsics for it are not in numba's public API.
+_DE_BRUIJN = np.int64(0x03F79D71B4CB0A89)
+_DE_BRUIJN_INDEX = np.zeros(64, dtype=np.int64)
+for _bit in range(64):
+    _DE_BRUIJN_INDEX[(((1 << _bit) * 0x03F79D71B4CB0A89) % (1 << 64)) >> 58] = _bit
+del _bit
+
+
+@numba.njit(cache=True, inline="always")
+def _lowest_bit(x):
+    return _DE_BRUIJN_INDEX[((x & -x) * _DE_BRUIJN >> 58) & 63]
+
+
+@numba.njit(cache=True, inline="always")
+def _set_bit(words, node, on):
+    # Bit `node` of a row of int64 words, to `on`.
+    w = node >> 6
+    bit = np.int64(1) << (node & 63)
+    words[w] = (words[w] | bit) if on else (words[w] & ~bit)
+
+
 @numba.njit(cache=True)
-def _components(distances, order, n, threshold, labels, stack):
-    # Connected components of {(a, b): distances[order[a], order[b]] <= threshold} over the nodes
-    # 0..n-1, into labels[:n], numbered by first appearance (a node of a new component is the
-    # lowest unlabelled one); returns their number. Depth-first, O(n^2) reads: n is small.
+def _components(adjacency, order, n, labels, stack, unvisited):
+    # Connected components of the nodes order[0..n-1] under `adjacency` (a node's row of int64
+    # words: bit b set when node b is within theta of it), into labels[node], numbered by first
+    # appearance in `order` (a new component's first node is the earliest unlabelled one);
+    # returns their number. Depth-first over bit sets: a node's unvisited neighbours are one AND
+    # per word, so the work grows with the edges, not with n^2 reads of a matrix. `unvisited`
+    # (>= words,) int64 scratch.
+    words = adjacency.shape[1]
+    for w in range(words):
+        unvisited[w] = 0
     for a in range(n):
-        labels[a] = -1
+        _set_bit(unvisited, order[a], True)
     count = 0
-    for first in range(n):
-        if labels[first] >= 0:
+    for a in range(n):
+        first = order[a]
+        if (unvisited[first >> 6] >> (first & 63)) & 1 == 0:
             continue
+        _set_bit(unvisited, first, False)
         labels[first] = count
         stack[0] = first
         top = 1
         while top > 0:
             top -= 1
-            row = order[stack[top]]
-            for b in range(n):
-                if labels[b] < 0 and distances[row, order[b]] <= threshold:
+            node = stack[top]
+            for w in range(words):
+                fresh = adjacency[node, w] & unvisited[w]
+                unvisited[w] &= ~fresh
+                while fresh != 0:
+                    b = w * 64 + _lowest_bit(fresh)
+                    fresh &= fresh - 1
                     labels[b] = count
                     stack[top] = b
                     top += 1
         count += 1
     return count
+
+
+@numba.njit(cache=True)
+def _adjacency_of(distances, threshold, out):
+    # The same-motion relation of a distance matrix as bit rows (_components' adjacency).
+    n = distances.shape[0]
+    out[:, :] = 0
+    for a in range(n):
+        for b in range(n):
+            if a != b and distances[a, b] <= threshold:
+                _set_bit(out[a], b, True)
+
+
+def _words(nodes: int) -> int:
+    # int64 words of a row of bits over `nodes` nodes
+    return (nodes + 63) // 64
 
 
 def cluster_motions(distances: ArrayLike, threshold: float) -> np.ndarray:
@@ -161,8 +214,11 @@ def cluster_motions(distances: ArrayLike, threshold: float) -> np.ndarray:
         return labels
     # Within allclose's tolerance a matrix may be asymmetric: both halves count alike.
     symmetric = np.ascontiguousarray((matrix + matrix.T) / 2.0)
+    adjacency = np.empty((n, _words(n)), dtype=np.int64)
+    _adjacency_of(symmetric, float(threshold), adjacency)
     order = np.arange(n, dtype=np.int64)
-    _components(symmetric, order, n, float(threshold), labels, np.empty(n, dtype=np.int64))
+    scratch = np.empty((2, max(n, _words(n))), dtype=np.int64)
+    _components(adjacency, order, n, labels, scratch[0], scratch[1])
     return labels
 
 
@@ -206,12 +262,13 @@ def _verdict_kernel(source: str):
     """
 
     @numba.njit(cache=True)
-    def judge(trajectories, lengths, distances, state, scratch, d, m, threshold):
+    def judge(trajectories, lengths, adjacency, state, scratch, d, m, threshold):
         # One game -> (code, success, repeated, categories); a _BAD_* code changes nothing.
         # The window is a ring of slots = window + 1 slots (state: the oldest member's slot, the
         # number of members), so that d has a free slot. Each trajectory is stored twice, at
         # slot s and s + slots, so that the members and d, oldest first, are one contiguous
-        # block for dtw.nearest_squared; distances and lengths are indexed by slot.
+        # block for dtw.nearest_squared; lengths and adjacency (the same-motion relation, a row
+        # of bits per slot) are indexed by slot.
         if source == "":  # never true: it puts dtw's digest into the cache key
             return _BAD_DEMONSTRATION, False, False, 0
         if not _finite(d):
@@ -226,13 +283,14 @@ def _verdict_kernel(source: str):
         labels = scratch[1]
         stack = scratch[2]
         sizes = scratch[3]
+        unvisited = scratch[4]
         length = d.shape[0]
         uniform = length == trajectories.shape[1]  # every trajectory as long: one block
         for a in range(h):
             order[a] = (start + a) % slots
             uniform = uniform and lengths[order[a]] == length
         # Only whether a distance is <= theta matters (the clusters), so the DTWs from d are
-        # abandoned past theta and stored as inf.
+        # abandoned past theta.
         to_d = np.empty(h)
         if uniform:  # the members, oldest first, are one contiguous block
             dtw.squared_distances_within(d, trajectories[start : start + h], threshold, to_d)
@@ -242,12 +300,14 @@ def _verdict_kernel(source: str):
                 to_d[a] = dtw.squared_distance_within(
                     d, trajectories[slot, : lengths[slot]], threshold
                 )
+        for w in range(adjacency.shape[1]):
+            adjacency[new, w] = 0
         for a in range(h):
             slot = order[a]
-            distances[new, slot] = math.sqrt(to_d[a])
-            distances[slot, new] = distances[new, slot]
+            same = math.sqrt(to_d[a]) <= threshold
+            _set_bit(adjacency[new], slot, same)
+            _set_bit(adjacency[slot], new, same)
         order[h] = new
-        distances[new, new] = 0.0
         trajectories[new, :length] = d
         trajectories[new + slots, :length] = d
         lengths[new] = length
@@ -263,17 +323,17 @@ def _verdict_kernel(source: str):
                 if a == 0 or dist < best:
                     nearest = a
                     best = dist
-        count = _components(distances, order, h + 1, threshold, labels, stack)
+        count = _components(adjacency, order, h + 1, labels, stack, unvisited)
         for c in range(count):
             sizes[c] = 0
         for a in range(h + 1):
-            sizes[labels[a]] += 1
+            sizes[labels[order[a]]] += 1
         categories = 0
         for c in range(count):
             if sizes[c] >= 2:
                 categories += 1
-        success = labels[nearest] == labels[h]
-        repeated = sizes[labels[h]] >= 2
+        success = labels[order[nearest]] == labels[new]
+        repeated = sizes[labels[new]] >= 2
         # d joins the window; the oldest leaves when it is full.
         if h == slots - 1:
             state[0] = (start + 1) % slots
@@ -288,14 +348,35 @@ _judge = _verdict_kernel(_DTW_SOURCE)
 
 judge_kernel = _judge
 """The verdict's kernel, for compiled code that keeps many windows (the vector env):
-``judge_kernel(trajectories, lengths, distances, state, scratch, d, m, threshold)`` judges
+``judge_kernel(trajectories, lengths, adjacency, state, scratch, d, m, threshold)`` judges
 imitation ``m`` of demonstration ``d`` (float64 (T, 3), world frame) against one initiator's window
 and adds ``d`` to it, returning ``(code, success, repeated, categories)`` (``code`` 0, or negative
 for a non-finite input, which changes nothing). The window's arrays are those of
 :class:`RecentDemonstrations` (a ring of ``window + 1`` slots): ``trajectories`` (2 (window + 1),
-T, 3) float64, ``lengths`` (window + 1,) int64, ``distances`` (window + 1, window + 1) float64,
-``state`` (2,) int64 (zeros: an empty window), ``scratch`` (4, window + 1) int64;
+T, 3) float64, ``lengths`` (window + 1,) int64, ``adjacency`` (window + 1, words) int64 (the
+same-motion relation of the slots, a row of bits per slot), ``state`` (2,) int64 (zeros: an empty
+window), ``scratch`` (5, window + 1) int64, as :func:`window_arrays` makes them;
 :func:`discrimination_bits` turns the verdict into the game's bits."""
+
+
+def window_arrays(
+    window: int, length: int, batch: tuple[int, ...] = ()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return the arrays of empty windows for :data:`judge_kernel`:
+    ``(trajectories, lengths, adjacency, state, scratch)``.
+
+    One window of ``window`` demonstrations of ``length`` points per index of ``batch`` (the leading
+    axes of the first four arrays; the vector env's copies and agents); ``scratch`` is one, shared
+    by every call. All zeros: every window empty.
+    """
+    slots = window + 1  # the members and this game's demonstration
+    return (
+        np.zeros((*batch, 2 * slots, length, 3)),  # each slot twice (the kernel's comment)
+        np.zeros((*batch, slots), dtype=np.int64),
+        np.zeros((*batch, slots, _words(slots)), dtype=np.int64),
+        np.zeros((*batch, 2), dtype=np.int64),  # oldest member's slot, number of members
+        np.zeros((5, slots), dtype=np.int64),
+    )
 
 
 @numba.njit(cache=True)
@@ -315,20 +396,16 @@ def _trajectory(x: ArrayLike, name: str) -> np.ndarray:
 
 
 class RecentDemonstrations:
-    """An initiator's last ``window`` executed demonstrations (world frame) and their distances."""
+    """An initiator's last ``window`` executed demonstrations (world frame) and which are the same motion."""
 
     def __init__(self, threshold: float, window: int = DISCRIMINATION_WINDOW) -> None:
         """``threshold``: ``theta`` in metres (:func:`same_motion_threshold`)."""
         self.threshold = number("threshold", threshold, 0.0)
         self.window = integer("window", window, 1)
-        slots = self.window + 1  # the members and this game's demonstration
-        # Each slot twice (the kernel's comment); grows to the longest demonstration.
-        self._trajectories = np.empty((2 * slots, 0, 3))
-        self._lengths = np.zeros(slots, dtype=np.int64)
-        # DTW between the slots' trajectories (m), inf above the threshold
-        self._distances = np.zeros((slots, slots))
-        self._state = np.zeros(2, dtype=np.int64)  # oldest member's slot, number of members
-        self._scratch = np.empty((4, slots), dtype=np.int64)
+        # The trajectories grow to the longest demonstration.
+        (self._trajectories, self._lengths, self._adjacency, self._state, self._scratch) = (
+            window_arrays(self.window, 0)
+        )
 
     def __len__(self) -> int:
         return int(self._state[1])
@@ -348,7 +425,7 @@ class RecentDemonstrations:
         code, success, repeated, categories = _judge(
             self._trajectories,
             self._lengths,
-            self._distances,
+            self._adjacency,
             self._state,
             self._scratch,
             d,

@@ -143,6 +143,28 @@ def test_verdicts_equal_the_oracle_with_many_categories():
     assert max(bits) > 2.0
 
 
+@pytest.mark.parametrize("window", [63, 64, 65, 130])
+def test_verdicts_equal_the_oracle_across_words_of_the_relation(window):
+    # The same-motion relation is kept as bits, 64 slots to a word: windows whose W + 1 slots
+    # end just below, on and past a word's edge, and span three words. Eight repeated motions,
+    # imitated well or by another one, so that clusters join slots of different words.
+    rng = np.random.default_rng(window)
+    bases = _motions(rng, 8, 6)
+    ours, oracle = RecentDemonstrations(0.01, window), OracleWindow(0.01, window)
+    verdicts = []
+    for _ in range(window + 40):
+        d = bases[int(rng.integers(8))] + 0.001 * rng.standard_normal((6, 3))
+        m = d + 0.001 * rng.standard_normal((6, 3))
+        if rng.random() < 0.3:
+            m = bases[int(rng.integers(8))].copy()
+        expected = oracle.judge(d, m)
+        assert ours.judge(d, m) == expected
+        verdicts.append(expected)
+    assert max(v.categories for v in verdicts) == 8
+    assert any(v.bits > 0 for v in verdicts)
+    assert any(not v.success for v in verdicts)
+
+
 def test_a_refused_game_leaves_the_window_unchanged():
     rng = np.random.default_rng(4)
     games = list(_games(rng, 30, 0.01, [8]))
@@ -171,7 +193,7 @@ def test_recent_demonstrations_checks_its_arguments_by_the_common_rule():
     assert RecentDemonstrations(np.float32(0.5), np.int64(3)).window == 3
 
 
-@pytest.mark.parametrize("n", [0, 1, 2, 5, 17, 40])
+@pytest.mark.parametrize("n", [0, 1, 2, 5, 17, 40, 64, 65, 150])
 def test_cluster_motions_equals_scipy(n):
     rng = np.random.default_rng(n)
     for trial in range(30):

@@ -180,7 +180,7 @@ def _kernels(sources: str):
                     obs[i, a, size - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
-    def step(actions, scalars, weight, threshold, windows, window_lengths, window_distances,
+    def step(actions, scalars, weight, threshold, windows, window_lengths, window_adjacency,
              window_states, window_scratch, ground_truth, bits, rng, intent_rng, intent, phase,
              initiator, imitator, success, last_success, games,
              steps, has, motion, demonstration, imitation, o1, o2, distance, arm, execution,
@@ -228,7 +228,7 @@ def _kernels(sources: str):
                     rewards[i, init] = rewards[i, imit] = -distance[i]
                 elif scalars[_REWARD] == 2:  # discrimination: the initiator's window judges
                     _, judged, repeated, categories = judge_kernel(
-                        windows[i, init], window_lengths[i, init], window_distances[i, init],
+                        windows[i, init], window_lengths[i, init], window_adjacency[i, init],
                         window_states[i, init], window_scratch, demonstration[i], imitation[i],
                         threshold,
                     )  # fmt: skip

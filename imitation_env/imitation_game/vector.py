@@ -97,7 +97,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding as gym_seeding
 
-from imitation_env import checks, seeding
+from imitation_env import checks, motions, seeding
 from imitation_env.body import ACTION_SIZE
 from imitation_env.imitation_game import lockstep
 from imitation_env.imitation_game.config import GameConfig, checked_seed
@@ -194,15 +194,14 @@ class ImitationGameVectorEnv:
         self._intent = np.zeros(n, dtype=np.int64)
         # The discrimination reward's windows: one RecentDemonstrations' arrays per (copy, agent)
         # (a ring of W + 1 slots, each trajectory twice); empty arrays for the other rewards.
-        slots = config.discrimination_window + 1
         windowed = self._windowed = config.reward == "discrimination"
-        w_n, w_a = (n, a) if windowed else (0, 0)
         self._threshold = 0.0 if game.motion_threshold is None else float(game.motion_threshold)
-        self._windows = np.zeros((w_n, w_a, 2 * slots, t, 3))
-        self._window_lengths = np.zeros((w_n, w_a, slots), dtype=np.int64)
-        self._window_distances = np.zeros((w_n, w_a, slots, slots))
-        self._window_states = np.zeros((w_n, w_a, 2), dtype=np.int64)
-        self._window_scratch = np.zeros((4, slots), dtype=np.int64)
+        (
+            self._windows, self._window_lengths, self._window_adjacency, self._window_states,
+            self._window_scratch,
+        ) = motions.window_arrays(
+            config.discrimination_window, t, (n, a) if windowed else (0, 0)
+        )  # fmt: skip
         self._ground_truth = np.zeros(n, dtype=np.bool_)
         self._bits = np.zeros(n)
         self._lifetime_steps = 0  # the shaping's weights are those of the steps since construction
@@ -321,7 +320,7 @@ class ImitationGameVectorEnv:
         obs = self._obs
         lockstep.step(
             actions, self._scalars, weight, self._threshold, self._windows,
-            self._window_lengths, self._window_distances, self._window_states,
+            self._window_lengths, self._window_adjacency, self._window_states,
             self._window_scratch, self._ground_truth, self._bits, self._rng, self._intent_rng,
             self._intent, self._phase, self._initiator, self._imitator,
             self._success, self._last_success, self._games, self._steps, self._has, self._motion,
