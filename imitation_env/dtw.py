@@ -164,16 +164,19 @@ def _soa(a, out):
 
 
 @numba.njit(cache=True, inline="always")
-def _reversed_padded(b, n, out):
-    # Cell (i, j) of diagonal k = i + j reads prototype point j at out[:, n + m - 1 - k + i], which is
-    # contiguous and increasing in i. Columns outside [n, n + m - 1] stay +inf: cells off the grid then
-    # cost inf and never win a minimum. out has shape (3, 2 n + m - 1) and is filled with inf once.
-    m = b.shape[0]
+def _reversed_padded(bs, k, n, out):
+    # Trajectory k of bs (K, m, 3), laid out for queries of n points. Cell (i, j) of diagonal
+    # k = i + j reads prototype point j at out[:, n + m - 1 - k + i], which is contiguous and
+    # increasing in i. Columns outside [n, n + m - 1] stay +inf: cells off the grid then cost inf
+    # and never win a minimum. out has shape (3, 2 n + m - 1) and is filled with inf once. By
+    # index, not by a view bs[k]: numba counts a view's references (two atomic operations each),
+    # which in the many small DTWs of a search cost more than the copy.
+    m = bs.shape[1]
     base = n + m - 1
     for j in range(m):
-        out[0, base - j] = np.float64(b[j, 0])
-        out[1, base - j] = np.float64(b[j, 1])
-        out[2, base - j] = np.float64(b[j, 2])
+        out[0, base - j] = np.float64(bs[k, j, 0])
+        out[1, base - j] = np.float64(bs[k, j, 1])
+        out[2, base - j] = np.float64(bs[k, j, 2])
 
 
 @numba.njit(cache=True, inline="always")
@@ -204,7 +207,9 @@ def _dtw_diag(qs, n_, rb, m_, limit, allow_equal, diagonals):
     zero = _U(0)
     # "cell can still win" is v < thr, with thr the next float above limit when a tie would win.
     thr = np.nextafter(limit, np.inf) if allow_equal else limit
-    diagonals[:, : n_ + 1] = np.inf
+    for r in range(3):  # loops, not a slice: a slice is a view, its references counted
+        for i in range(n_ + 1):
+            diagonals[r, i] = np.inf
     base = n + m - one
     dx = qs[0, zero] - rb[0, base]
     dy = qs[1, zero] - rb[1, base]
@@ -249,7 +254,7 @@ def _dtw_sq(a, b):
     qs = np.empty((3, n))
     _soa(a, qs)
     rb = _new_padded(n, m)
-    _reversed_padded(b, n, rb)
+    _reversed_padded(b[np.newaxis], 0, n, rb)
     diagonals = np.empty((3, n + 1))
     return _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
 
@@ -268,23 +273,24 @@ def squared_distance(a, b):
 
 
 @numba.njit(cache=True, inline="always")
-def _lb_kim(a, b):
-    # LB_Kim of a (n, 3) and b (m, 3): the first and the last cells' costs (one cell if n = m = 1).
+def _lb_kim(a, bs, k):
+    # LB_Kim of a (n, 3) and trajectory k of bs (K, m, 3): the first and the last cells' costs
+    # (one cell if n = m = 1).
     n = a.shape[0]
-    m = b.shape[0]
-    lb = _cost(a, 0, b, 0)
+    m = bs.shape[1]
+    lb = _pcost(a, 0, bs, k, 0)
     if not (n == 1 and m == 1):
-        lb = lb + _cost(a, n - 1, b, m - 1)
+        lb = lb + _pcost(a, n - 1, bs, k, m - 1)
     return lb
 
 
 @numba.njit(cache=True, inline="always")
-def _dtw_within(qs, n, b, limit, rb, diagonals):
-    # D^2 of the query qs (a by axis, _soa, n points) and b if acc <= limit, else inf: the DTW
-    # abandoned past limit. rb: a padded buffer of n and b's length (_new_padded); diagonals
-    # (3, >= n + 1).
-    m = b.shape[0]
-    _reversed_padded(b, n, rb)
+def _dtw_within(qs, n, bs, k, limit, rb, diagonals):
+    # D^2 of the query qs (a by axis, _soa, n points) and trajectory k of bs if acc <= limit,
+    # else inf: the DTW abandoned past limit. rb: a padded buffer of n and bs's length
+    # (_new_padded); diagonals (3, >= n + 1).
+    m = bs.shape[1]
+    _reversed_padded(bs, k, n, rb)
     d = _dtw_diag(qs, n, rb, m, limit, True, diagonals)
     return d if d <= limit else np.inf
 
@@ -298,12 +304,13 @@ def squared_distance_within(a, b, bound):
     within the bound gets exactly :func:`squared_distance`'s value.
     """
     limit = np.inf if bound == np.inf else _limit_sq(bound)
-    if _lb_kim(a, b) > limit:  # before any buffer is made: a far pair costs two cells
+    bs = b[np.newaxis]
+    if _lb_kim(a, bs, 0) > limit:  # before any buffer is made: a far pair costs two cells
         return np.inf
     n = a.shape[0]
     qs = np.empty((3, n))
     _soa(a, qs)
-    return _dtw_within(qs, n, b, limit, _new_padded(n, b.shape[0]), np.empty((3, n + 1)))
+    return _dtw_within(qs, n, bs, 0, limit, _new_padded(n, b.shape[0]), np.empty((3, n + 1)))
 
 
 @numba.njit(cache=True)
@@ -318,11 +325,10 @@ def squared_distances_within(a, protos, bound, out):
     rb = _new_padded(n, protos.shape[1])
     diagonals = np.empty((3, n + 1))
     for k in range(protos.shape[0]):
-        proto = protos[k]
-        if _lb_kim(a, proto) > limit:
+        if _lb_kim(a, protos, k) > limit:
             out[k] = np.inf
         else:
-            out[k] = _dtw_within(qs, n, proto, limit, rb, diagonals)
+            out[k] = _dtw_within(qs, n, protos, k, limit, rb, diagonals)
 
 
 @numba.njit(cache=True, inline="always")
@@ -340,15 +346,6 @@ def _distance_checked(a, b):
     if not (_all_finite(a) and _all_finite(b)):
         return np.nan
     return distance_kernel(a, b)
-
-
-@numba.njit(cache=True, inline="always")
-def _cost(a, i, b, j):
-    # c(i, j) between point i of a and point j of b; same expression as in _dtw_diag.
-    dx = np.float64(a[i, 0]) - np.float64(b[j, 0])
-    dy = np.float64(a[i, 1]) - np.float64(b[j, 1])
-    dz = np.float64(a[i, 2]) - np.float64(b[j, 2])
-    return dx * dx + dy * dy + dz * dz
 
 
 @numba.njit(cache=True, inline="always")
@@ -516,7 +513,7 @@ def nearest_squared(q, protos, bound):
     rb = _new_padded(n, m)
     diagonals = np.empty((3, n + 1))
     if bound == np.inf:
-        _reversed_padded(protos[first], n, rb)
+        _reversed_padded(protos, first, n, rb)
         best = _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
         best_k = first
     else:
@@ -586,7 +583,7 @@ def nearest_squared(q, protos, bound):
         if lb > cut:
             continue
         # Stage 4: DTW, abandoned as soon as it cannot win.
-        _reversed_padded(protos[k], n, rb)
+        _reversed_padded(protos, k, n, rb)
         d = _dtw_diag(qs, n, rb, m, cut, True, diagonals)
         if d <= cut:
             d_root = math.sqrt(d)
@@ -638,7 +635,7 @@ def _prepare_set(b_set, n):
     m = b_set.shape[1]
     out = np.full((num, 3, 2 * n + m - 1), np.inf)
     for j in range(num):
-        _reversed_padded(b_set[j], n, out[j])
+        _reversed_padded(b_set, j, n, out[j])
     return out
 
 
