@@ -28,6 +28,7 @@ import supersuit as ss
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 
 from baselines.rl.evaluation import evaluate_population, population_table
 from baselines.rl.marl import seeded_vec_env
@@ -98,6 +99,7 @@ def main(args: Arguments) -> dict:
         learning_rate=1e-3, ent_coef=1e-3, seed=args.seed, device="cpu",
         policy_kwargs={"log_std_init": float(np.log(args.initial_scale)), "net_arch": [128, 128]},
     )  # fmt: skip
+    model.set_logger(Logger(folder=None, output_formats=[]))  # else SB3 makes a folder in /tmp
     residual = None
     if args.warm_start:
         residual = warm_start(

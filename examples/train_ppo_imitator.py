@@ -42,6 +42,7 @@ def main() -> None:
 
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.monitor import Monitor
 
     from baselines.rl.evaluation import eval_callback, print_tables, write_results
@@ -72,6 +73,7 @@ def main() -> None:
         device="cpu",
         verbose=0,
     )
+    model.set_logger(Logger(folder=None, output_formats=[]))  # else SB3 makes a folder in /tmp
 
     curve: list[dict] = []
 

@@ -48,6 +48,7 @@ def main() -> None:
     import supersuit as ss
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.vec_env import VecMonitor
 
     from baselines.rl.evaluation import describe_point, eval_callback, print_tables, write_results
@@ -83,6 +84,7 @@ def main() -> None:
         device="cpu",
         verbose=0,
     )
+    model.set_logger(Logger(folder=None, output_formats=[]))  # else SB3 makes a folder in /tmp
 
     class Recording(SB3Policy):
         """The shared policy, remembering the motions it demonstrates (metres, action frame)."""

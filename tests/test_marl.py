@@ -560,3 +560,18 @@ def test_acting_seats_keep_only_the_acting_advantages(normalize):
         assert float(acting.std(unbiased=False)) == pytest.approx(1.0, rel=1e-5)
     else:
         assert torch.equal(acting, advantage[active])
+
+
+def test_sb3_training_writes_nothing_outside_its_log_dir(tmp_path, monkeypatch):
+    # SB3 without a logger of its own makes an empty folder in the temporary directory at every
+    # learn(); with no log_dir the model writes nowhere.
+    pytest.importorskip("stable_baselines3")
+    import tempfile
+
+    from baselines.rl.marl import sb3_model
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    model, _ = sb3_model(MarlConfig(library="sb3", num_envs=4, num_samples=10))
+    model.learn(64)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith("SB3-")] == []

@@ -965,8 +965,9 @@ def sb3_ppo(config: MarlConfig, venv: Any, n_steps: int = 256) -> Any:
     on the CPU.
     """
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
-    return PPO(
+    model = PPO(
         "MlpPolicy",
         venv,
         gamma=config.gamma,
@@ -986,6 +987,11 @@ def sb3_ppo(config: MarlConfig, venv: Any, n_steps: int = 256) -> Any:
         tensorboard_log=config.log_dir,
         verbose=0,
     )
+    if config.log_dir is None:
+        # Without a logger of its own, SB3 makes an empty folder in the system's temporary
+        # directory at every learn(): a write to a place nobody named.
+        model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 VECTOR_ROLLOUT = 2_048
