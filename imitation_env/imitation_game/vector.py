@@ -177,7 +177,12 @@ class ImitationGameVectorEnv:
             game.num_agents, game.num_games, game.step_limit, game.max_cycles, game.feedback,
             config.reward, config.pairing == "fixed", game.frame == "action", game.intents,
         )  # fmt: skip
-        self._low, self._span, self._box_low, self._box_high = game.codec.kernel_arguments()
+        # The codec's boxes as tuples, not arrays: the loop passes them to its inlined kernels at
+        # every copy-step, and numba counts an array's references at each pass, not a tuple's.
+        self._low, self._span, self._box_low, self._box_high = (
+            tuple(box)
+            for box in game.codec.kernel_arguments()  # numpy scalars: dtypes kept
+        )
         # Every body has the same arm and execution noise; the cameras differ (drawn at reset).
         any_body = next(iter(game.draw_bodies(np.random.default_rng(0)).values()))
         self._arm, self._execution = any_body.kernel_arguments()[:2]
