@@ -318,17 +318,38 @@ def squared_distances_within(a, protos, bound, out):
     """:func:`squared_distance_within` of ``a`` (T, 3) and each of ``protos`` (K, U, 3) into
     ``out`` (K,) float64, unchecked: the same values, in one call (``a``'s layout and the DTW's
     buffers made once, for compiled code that compares one trajectory with many)."""
-    n = a.shape[0]
-    qs = np.empty((3, n))
-    _soa(a, qs)
     limit = np.inf if bound == np.inf else _limit_sq(bound)
-    rb = _new_padded(n, protos.shape[1])
-    diagonals = np.empty((3, n + 1))
+    # LB_Kim for every pair first, in a loop that calls nothing and names no buffer: numba
+    # counts the references of a loop's arrays at every iteration, branch taken or not (six
+    # atomic operations per pair), and most pairs stop at LB_Kim. The others are marked (-1: no
+    # D^2 is negative) for _within_marked.
+    marked = 0
     for k in range(protos.shape[0]):
         if _lb_kim(a, protos, k) > limit:
             out[k] = np.inf
         else:
-            out[k] = _dtw_within(qs, n, protos, k, limit, rb, diagonals)
+            out[k] = -1.0
+            marked += 1
+    if marked > 0:
+        _within_marked(a, protos, limit, marked, out)
+
+
+@numba.njit(cache=True)
+def _within_marked(a, protos, limit, marked, out):
+    # The abandoned DTWs of the `marked` pairs whose out[k] is -1, into out[k].
+    n = a.shape[0]
+    which = np.empty(marked, dtype=np.int64)
+    j = 0
+    for k in range(protos.shape[0]):
+        if out[k] < 0.0:
+            which[j] = k
+            j += 1
+    qs = np.empty((3, n))
+    _soa(a, qs)
+    rb = _new_padded(n, protos.shape[1])
+    diagonals = np.empty((3, n + 1))
+    for j in range(marked):
+        out[which[j]] = _dtw_within(qs, n, protos, which[j], limit, rb, diagonals)
 
 
 @numba.njit(cache=True, inline="always")
