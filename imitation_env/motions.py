@@ -131,46 +131,53 @@ def _lowest_bit(x):
 
 
 @numba.njit(cache=True, inline="always")
-def _set_bit(words, node, on):
-    # Bit `node` of a row of int64 words, to `on`.
+def _set_bit(rows, row, node, on):
+    # Bit `node` of row `row` of int64 words, to `on`. By index, not through a view of the row:
+    # numba counts a view's references, which in the verdict's loop over the members cost more
+    # than the bit.
     w = node >> 6
     bit = np.int64(1) << (node & 63)
-    words[w] = (words[w] | bit) if on else (words[w] & ~bit)
+    rows[row, w] = (rows[row, w] | bit) if on else (rows[row, w] & ~bit)
+
+
+# Rows of the int64 scratch of _components and the verdict (window_arrays: (5, window + 1)).
+_ORDER, _LABELS, _STACK, _SIZES, _UNVISITED = range(5)
 
 
 @numba.njit(cache=True)
-def _components(adjacency, order, n, labels, stack, unvisited):
-    # Connected components of the nodes order[0..n-1] under `adjacency` (a node's row of int64
-    # words: bit b set when node b is within theta of it), into labels[node], numbered by first
-    # appearance in `order` (a new component's first node is the earliest unlabelled one);
-    # returns their number. Depth-first over bit sets: a node's unvisited neighbours are one AND
-    # per word, so the work grows with the edges, not with n^2 reads of a matrix. `unvisited`
-    # (>= words,) int64 scratch.
+def _components(adjacency, n, scratch):
+    # Connected components of the nodes scratch[_ORDER, 0..n-1] under `adjacency` (a node's row
+    # of int64 words: bit b set when node b is within theta of it), into scratch[_LABELS, node],
+    # numbered by first appearance in the order (a new component's first node is the earliest
+    # unlabelled one); returns their number. Depth-first over bit sets: a node's unvisited
+    # neighbours are one AND per word, so the work grows with the edges, not with n^2 reads of
+    # a matrix. The scratch's rows are read by index, not through views: numba counts a view's
+    # references.
     words = adjacency.shape[1]
     for w in range(words):
-        unvisited[w] = 0
+        scratch[_UNVISITED, w] = 0
     for a in range(n):
-        _set_bit(unvisited, order[a], True)
+        _set_bit(scratch, _UNVISITED, scratch[_ORDER, a], True)
     count = 0
     for a in range(n):
-        first = order[a]
-        if (unvisited[first >> 6] >> (first & 63)) & 1 == 0:
+        first = scratch[_ORDER, a]
+        if (scratch[_UNVISITED, first >> 6] >> (first & 63)) & 1 == 0:
             continue
-        _set_bit(unvisited, first, False)
-        labels[first] = count
-        stack[0] = first
+        _set_bit(scratch, _UNVISITED, first, False)
+        scratch[_LABELS, first] = count
+        scratch[_STACK, 0] = first
         top = 1
         while top > 0:
             top -= 1
-            node = stack[top]
+            node = scratch[_STACK, top]
             for w in range(words):
-                fresh = adjacency[node, w] & unvisited[w]
-                unvisited[w] &= ~fresh
+                fresh = adjacency[node, w] & scratch[_UNVISITED, w]
+                scratch[_UNVISITED, w] &= ~fresh
                 while fresh != 0:
                     b = w * 64 + _lowest_bit(fresh)
                     fresh &= fresh - 1
-                    labels[b] = count
-                    stack[top] = b
+                    scratch[_LABELS, b] = count
+                    scratch[_STACK, top] = b
                     top += 1
         count += 1
     return count
@@ -184,7 +191,7 @@ def _adjacency_of(distances, threshold, out):
     for a in range(n):
         for b in range(n):
             if a != b and distances[a, b] <= threshold:
-                _set_bit(out[a], b, True)
+                _set_bit(out, a, b, True)
 
 
 def _words(nodes: int) -> int:
@@ -209,17 +216,16 @@ def cluster_motions(distances: ArrayLike, threshold: float) -> np.ndarray:
         raise ValueError("distances must be symmetric")
     threshold = number("threshold", threshold, 0.0)
     n = matrix.shape[0]
-    labels = np.empty(n, dtype=np.int64)
     if n == 0:
-        return labels
+        return np.empty(0, dtype=np.int64)
     # Within allclose's tolerance a matrix may be asymmetric: both halves count alike.
     symmetric = np.ascontiguousarray((matrix + matrix.T) / 2.0)
     adjacency = np.empty((n, _words(n)), dtype=np.int64)
     _adjacency_of(symmetric, float(threshold), adjacency)
-    order = np.arange(n, dtype=np.int64)
-    scratch = np.empty((2, max(n, _words(n))), dtype=np.int64)
-    _components(adjacency, order, n, labels, scratch[0], scratch[1])
-    return labels
+    scratch = np.empty((5, max(n, _words(n))), dtype=np.int64)
+    scratch[_ORDER, :n] = np.arange(n)
+    _components(adjacency, n, scratch)
+    return scratch[_LABELS, :n].copy()
 
 
 @dataclass(frozen=True)
@@ -279,16 +285,12 @@ def _verdict_kernel(source: str):
         start = state[0]
         h = state[1]
         new = (start + h) % slots
-        order = scratch[0]
-        labels = scratch[1]
-        stack = scratch[2]
-        sizes = scratch[3]
-        unvisited = scratch[4]
+        # The scratch's rows by index, not through views (numba counts a view's references).
         length = d.shape[0]
         uniform = length == trajectories.shape[1]  # every trajectory as long: one block
         for a in range(h):
-            order[a] = (start + a) % slots
-            uniform = uniform and lengths[order[a]] == length
+            scratch[_ORDER, a] = (start + a) % slots
+            uniform = uniform and lengths[scratch[_ORDER, a]] == length
         # Only whether a distance is <= theta matters (the clusters), so the DTWs from d are
         # abandoned past theta.
         to_d = np.empty(h)
@@ -296,20 +298,22 @@ def _verdict_kernel(source: str):
             dtw.squared_distances_within(d, trajectories[start : start + h], threshold, to_d)
         else:
             for a in range(h):
-                slot = order[a]
+                slot = scratch[_ORDER, a]
                 to_d[a] = dtw.squared_distance_within(
                     d, trajectories[slot, : lengths[slot]], threshold
                 )
         for w in range(adjacency.shape[1]):
             adjacency[new, w] = 0
         for a in range(h):
-            slot = order[a]
+            slot = scratch[_ORDER, a]
             same = math.sqrt(to_d[a]) <= threshold
-            _set_bit(adjacency[new], slot, same)
-            _set_bit(adjacency[slot], new, same)
-        order[h] = new
-        trajectories[new, :length] = d
-        trajectories[new + slots, :length] = d
+            _set_bit(adjacency, new, slot, same)
+            _set_bit(adjacency, slot, new, same)
+        scratch[_ORDER, h] = new
+        for t in range(length):
+            for k in range(3):
+                trajectories[new, t, k] = d[t, k]
+                trajectories[new + slots, t, k] = d[t, k]
         lengths[new] = length
         # m's nearest of the members and d (d last): lowest index among equal distances.
         if uniform:
@@ -318,22 +322,23 @@ def _verdict_kernel(source: str):
             nearest = 0
             best = np.inf
             for a in range(h + 1):
-                slot = order[a]
+                slot = scratch[_ORDER, a]
                 dist = math.sqrt(dtw.squared_distance(m, trajectories[slot, : lengths[slot]]))
                 if a == 0 or dist < best:
                     nearest = a
                     best = dist
-        count = _components(adjacency, order, h + 1, labels, stack, unvisited)
+        count = _components(adjacency, h + 1, scratch)
         for c in range(count):
-            sizes[c] = 0
+            scratch[_SIZES, c] = 0
         for a in range(h + 1):
-            sizes[labels[order[a]]] += 1
+            scratch[_SIZES, scratch[_LABELS, scratch[_ORDER, a]]] += 1
         categories = 0
         for c in range(count):
-            if sizes[c] >= 2:
+            if scratch[_SIZES, c] >= 2:
                 categories += 1
-        success = labels[order[nearest]] == labels[new]
-        repeated = sizes[labels[new]] >= 2
+        label = scratch[_LABELS, new]
+        success = scratch[_LABELS, scratch[_ORDER, nearest]] == label
+        repeated = scratch[_SIZES, label] >= 2
         # d joins the window; the oldest leaves when it is full.
         if h == slots - 1:
             state[0] = (start + 1) % slots
