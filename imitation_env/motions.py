@@ -116,8 +116,8 @@ def _threshold(noise: Noise, num_samples: int, quantile: float, samples: int) ->
 
 
 # Index of the lowest set bit of a nonzero int64 word (de Bruijn: x & -x is a power of two,
-# whose product with the sequence has a distinct top 6 bits). Python's int.bit_length and numba's
-# intrinsics for it are not in numba's public API.
+# whose product with the sequence has a distinct top 6 bits). numba compiles no int.bit_length,
+# and its bit-counting intrinsics are not public API.
 _DE_BRUIJN = np.int64(0x03F79D71B4CB0A89)
 _DE_BRUIJN_INDEX = np.zeros(64, dtype=np.int64)
 for _bit in range(64):

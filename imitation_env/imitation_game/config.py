@@ -52,7 +52,7 @@ reward's window of W tells apart at most (W + 1) // 2 repeated motions, 16 by de
 never needs more than a few dozen)."""
 MAX_DISCRIMINATION_WINDOW = 256
 """The largest ``discrimination_window`` accepted: 128 repeated motions, 7 bits (each initiator
-keeps 2 (W + 1) trajectories and a (W + 1)^2 DTW matrix)."""
+keeps 2 (W + 1) trajectories and their same-motion relation, (W + 1)^2 bits)."""
 
 
 @dataclass(frozen=True)
