@@ -22,6 +22,8 @@ number of copy-steps, timed by the thread's CPU time (``time.thread_time``: what
 which other processes on a shared machine do not inflate). Reported per contender: the median and
 the best (the minimum time) over the rounds of the copy-steps per second, and the ratio to the
 baseline of the same settings, taken within each round (median, and min-max over the rounds).
+The discrimination tables also time ``parallel_env`` with the verdict reward, whose loop the targets
+measure the discrimination reward against, and give each contender's ratio to it as well.
 Then the resident memory before, during and after a long run at N = 1024 (no growth expected).
 Run by hand::
 
@@ -63,6 +65,9 @@ SETTINGS.update(
     }
 )
 BASELINE = "parallel_env, Python loop"
+# The targets measure the discrimination reward against the verdict reward's loop: its tables
+# time that loop too, in the same rounds.
+VERDICT_LOOP = "parallel_env, reward='verdict', Python loop"
 
 Runner = Callable[[int], float]  # runs that many steps, returns CPU seconds
 
@@ -185,6 +190,10 @@ def main() -> None:
     no_vmas = False
     for title, settings in {} if args.memory else SETTINGS.items():
         runners: dict[str, tuple[Runner, int]] = {BASELINE: (parallel_runner(settings), 1)}
+        discrimination = settings.get("reward") == "discrimination"
+        if discrimination:
+            verdict = {k: v for k, v in settings.items() if k != "reward"}
+            runners[VERDICT_LOOP] = (parallel_runner(verdict), 1)
         for n in SIZES:
             runners[f"vector_env, N={n}"] = (vector_runner(settings, n), n)
         for n in SIZES if "reward" not in settings else ():
@@ -206,18 +215,19 @@ def main() -> None:
                 run, n = runners[name]
                 rates[name].append(steps[name] * n / run(steps[name]))
         print(f"\n## {title}: copy-steps per second, CPU time ({rounds} rounds)\n")
+        extra = " ratio to the verdict loop (median) | min-max |" if discrimination else ""
         print(
             "| contender | copy-steps/s (median) | best | us per copy-step | "
-            "ratio to parallel_env (median) | min-max |"
+            "ratio to parallel_env (median) | min-max |" + extra
         )
-        print("|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|" + ("---|---|" if discrimination else ""))
         for name, values in rates.items():
-            ratios = sorted(a / b for a, b in zip(values, rates[BASELINE], strict=True))
             median = statistics.median(values)
-            print(
-                f"| {name} | {median:,.0f} | {max(values):,.0f} | {1e6 / median:.2f} | "
-                f"{statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
-            )
+            row = f"| {name} | {median:,.0f} | {max(values):,.0f} | {1e6 / median:.2f} |"
+            for baseline in (BASELINE, VERDICT_LOOP) if discrimination else (BASELINE,):
+                ratios = sorted(a / b for a, b in zip(values, rates[baseline], strict=True))
+                row += f" {statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
+            print(row)
     if no_vmas:
         print("\n(vmas is not installed: no VMAS rows)")
 
