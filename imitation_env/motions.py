@@ -121,7 +121,7 @@ def _threshold(noise: Noise, num_samples: int, quantile: float, samples: int) ->
 _DE_BRUIJN = np.int64(0x03F79D71B4CB0A89)
 _DE_BRUIJN_INDEX = np.zeros(64, dtype=np.int64)
 for _bit in range(64):
-    _DE_BRUIJN_INDEX[(((1 << _bit) * 0x03F79D71B4CB0A89) % (1 << 64)) >> 58] = _bit
+    _DE_BRUIJN_INDEX[(((1 << _bit) * int(_DE_BRUIJN)) % (1 << 64)) >> 58] = _bit
 del _bit
 
 
