@@ -98,13 +98,21 @@ from exactly the same cell costs (same expression, same operand order), and ever
 from ``fl(lo - v)`` or ``fl(v - hi)``, never larger than ``|fl(v - x)|`` for ``x`` in the box. The
 kernels are compiled without fast-math, so nothing is reassociated or fused into FMAs.
 
+The same argument gives an *upper* bound: the computed ``acc(i, j)`` is ``fl(c(i, j) + min(...))``,
+and each of the minimum's operands is, by induction, at most the left-to-right sum along any path to
+it, so the computed ``D^2`` never exceeds the left-to-right sum of the same cell costs along any one
+path. For trajectories of equal length the diagonal path ``(i, i)`` is one, and its cost, O(T) to
+sum, decides some questions without a DTW: whether a distance is within a bound, and whether some
+candidate is nearer than a known best (a question, not a search: see ``nearer_squared`` below).
+
 The only O(K T) pass left in a search is the NaN/inf check of the prototypes; ``check_finite=False``
 skips it (see :func:`nearest`).
 
 Every search runs one kernel, ``nearest_squared`` (numba; the index and the *squared* distance,
-nothing checked), and every distance one kernel, ``squared_distance`` (numba; the squared
-distance, nothing checked; ``squared_distance_within`` abandons it past a bound, and
-``squared_distances_within`` does so from one trajectory to many in one call). They are public
+nothing checked; ``nearer_squared`` is the same search over some candidates from a known best, and
+can stop at the first candidate that beats it), and every distance one kernel, ``squared_distance``
+(numba; the squared distance, nothing checked; ``squared_distance_within`` abandons it past a bound,
+and ``within_bound`` decides it from one trajectory to many in one call). They are public
 for numba code that composes many small searches or distances over data it knows to be finite
 into one compiled call (the discrimination verdict of :mod:`imitation_env.motions`); everything
 else calls the checked functions above.
@@ -314,42 +322,49 @@ def squared_distance_within(a, b, bound):
 
 
 @numba.njit(cache=True)
-def squared_distances_within(a, protos, bound, out):
-    """:func:`squared_distance_within` of ``a`` (T, 3) and each of ``protos`` (K, U, 3) into
-    ``out`` (K,) float64, unchecked: the same values, in one call (``a``'s layout and the DTW's
-    buffers made once, for compiled code that compares one trajectory with many)."""
+def within_bound(a, protos, bound, out):
+    """Whether ``D(a, protos[k]) <= bound``, for each of ``protos`` (K, U, 3), into ``out`` (K,)
+    bool, unchecked (inputs as in :func:`squared_distance_within`).
+
+    Each pair is decided by the cheapest test that can: LB_Kim above the bound (no), the
+    diagonal path's cost within it when the lengths are equal (yes, module docstring), else the
+    DTW abandoned past the bound. For compiled code that only needs the answer (the
+    discrimination verdict's same-motion relation).
+    """
     limit = np.inf if bound == np.inf else _limit_sq(bound)
     # LB_Kim for every pair first, in a loop that calls nothing and names no buffer: numba
     # counts the references of a loop's arrays at every iteration, branch taken or not (six
-    # atomic operations per pair), and most pairs stop at LB_Kim. The others are marked (-1: no
-    # D^2 is negative) for _within_marked.
+    # atomic operations per pair), and most pairs stop at LB_Kim. The others are marked True
+    # for _within_marked, which decides them.
     marked = 0
     for k in range(protos.shape[0]):
-        if _lb_kim(a, protos, k) > limit:
-            out[k] = np.inf
-        else:
-            out[k] = -1.0
-            marked += 1
+        out[k] = _lb_kim(a, protos, k) <= limit
+        marked += 1 if out[k] else 0
     if marked > 0:
         _within_marked(a, protos, limit, marked, out)
 
 
 @numba.njit(cache=True)
 def _within_marked(a, protos, limit, marked, out):
-    # The abandoned DTWs of the `marked` pairs whose out[k] is -1, into out[k].
+    # The `marked` pairs whose out[k] is True: kept True when the diagonal path (equal lengths)
+    # or the DTW abandoned past limit is within it.
     n = a.shape[0]
+    m = protos.shape[1]
     which = np.empty(marked, dtype=np.int64)
     j = 0
     for k in range(protos.shape[0]):
-        if out[k] < 0.0:
+        if out[k]:
             which[j] = k
             j += 1
     qs = np.empty((3, n))
     _soa(a, qs)
-    rb = _new_padded(n, protos.shape[1])
+    rb = _new_padded(n, m)
     diagonals = np.empty((3, n + 1))
     for j in range(marked):
-        out[which[j]] = _dtw_within(qs, n, protos, which[j], limit, rb, diagonals)
+        k = which[j]
+        if n == m and _diagonal_cost(a, protos, k) <= limit:
+            continue
+        out[k] = _dtw_within(qs, n, protos, k, limit, rb, diagonals) <= limit
 
 
 @numba.njit(cache=True, inline="always")
@@ -488,74 +503,61 @@ def _limit_sq(bound):
     return limit
 
 
+@numba.njit(cache=True, inline="always")
+def _diagonal_cost(q, protos, k):
+    # The cost of the diagonal path (i, i) of q and prototype k, of the same length: summed in
+    # path order from the DTW's own cell costs, so never below the computed D^2 (module
+    # docstring, "upper bound").
+    total = _pcost(q, 0, protos, k, 0)
+    for i in range(1, q.shape[0]):
+        total = total + _pcost(q, i, protos, k, i)
+    return total
+
+
+@numba.njit(cache=True, inline="always")
+def _beats(squared, k, root, best_k):
+    # Whether prototype k at squared distance `squared` beats the best (its distance `root`,
+    # index best_k): a smaller distance, or the same and a lower index. On the distance, not
+    # its square (see _tie_ceiling).
+    d_root = math.sqrt(squared)
+    return d_root < root or (d_root == root and k < best_k)
+
+
 @numba.njit(cache=True)
-def nearest_squared(q, protos, bound):
-    """The search kernel: ``(index, squared distance)`` of ``q``'s nearest prototype, unchecked.
-
-    For numba code that composes searches (module docstring); every checked search calls it.
-    ``q`` (U, 3) float64, ``protos`` (K, T, 3) float32 or float64, K >= 1, all finite (nothing
-    here checks it: NaN or inf give an unspecified result); the squared distance is in the
-    squared units of the input. ``bound`` (a distance, >= 0 or inf): only prototypes at a distance
-    <= bound count; (-1, inf) when none does. An infinite bound seeds the search with the DTW of
-    the smallest LB_Kim; a finite one seeds it with the bound itself (no prototype yet), which
-    prunes from the start.
-    """
+def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, rb, diagonals, small):
+    # Stages 2-5 of the search (module docstring) over the candidates heap[:size] (indices into
+    # protos, heap[c]'s LB_Kim at lb_kim[heap[c]]), from the best so far (best, best_k): returns
+    # the least of it and the candidates, (index, squared distance), by distance then index.
+    # heap is reordered. first: return the first candidate found to beat the best, with an upper
+    # bound of its squared distance (when its diagonal path already beats the best, its DTW is
+    # not run). small (6, 4): rows 0 and 1 the query's bounding box, the others scratch.
     n = q.shape[0]
-    num = protos.shape[0]
     m = protos.shape[1]
-    single = n == 1 and m == 1
-    # Corner layers (front and back, disjoint when 2 r <= min(n, m)) used by stages 2 and 3.
+    # Corner layers (front and back, disjoint when 2 r <= min(n, m)) used by stages 3 and 4.
     r = min(3, n // 2, m // 2)
-
-    # Few allocations: small work arrays are rows of one array.
-    qs = np.empty((3, n))
-    _soa(q, qs)
     q3 = q.reshape((1, n, 3))
-    small = np.empty((6, 4))
     q_lo = small[0]
     q_hi = small[1]
     p_lo = small[2]
     p_hi = small[3]
     front = small[4]
     back = small[5]
-    _bounding_box(q3, 0, q_lo, q_hi)
-
-    # Stage 1: LB_Kim for everyone; its minimum (lowest index) seeds the best so far.
-    lb_kim = np.empty(num)
-    first = 0
-    for k in range(num):
-        lb = _pcost(q, 0, protos, k, 0)
-        if not single:
-            lb = lb + _pcost(q, n - 1, protos, k, m - 1)
-        lb_kim[k] = lb
-        if lb < lb_kim[first]:
-            first = k
-
-    rb = _new_padded(n, m)
-    diagonals = np.empty((3, n + 1))
-    if bound == np.inf:
-        _reversed_padded(protos, first, n, rb)
-        best = _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
-        best_k = first
-    else:
-        # No prototype yet: index num loses every tie, so a prototype exactly at the limit counts.
-        best = _limit_sq(bound)
-        best_k = num
-        first = num
     # The cuts: a prototype of index below best_k may tie best (up to hi); one above must beat it.
     root = math.sqrt(best)
     hi = _tie_ceiling(best)
     below = np.nextafter(best, -np.inf)
 
-    # The others that might beat or tie the seed, visited in increasing LB_Kim (a heap: the visit
-    # usually stops long before the last candidate). The order of equal bounds does not matter: the
-    # loop stops only at a bound above every tie of the best, and ties are decided by the cuts.
-    heap = np.empty(num, dtype=np.int64)
-    size = 0
-    for k in range(num):
-        if k != first and lb_kim[k] <= (hi if k < first else below):
-            heap[size] = k
-            size += 1
+    # The candidates that might beat or tie the best, visited in increasing LB_Kim (a heap: the
+    # visit usually stops long before the last candidate). The order of equal bounds does not
+    # matter: the loop stops only at a bound above every tie of the best, and ties are decided
+    # by the cuts.
+    kept = 0
+    for c in range(size):
+        k = heap[c]
+        if lb_kim[k] <= (hi if k < best_k else below):
+            heap[kept] = k
+            kept += 1
+    size = kept
     for pos in range(size // 2 - 1, -1, -1):
         _sift_down(heap, lb_kim, pos, size)
 
@@ -570,7 +572,11 @@ def nearest_squared(q, protos, bound):
         cut = hi if k < best_k else below
         if lb_kim[k] > cut:
             continue
-        # Stage 2: corner layers, one pair at a time. Each bound sums cell costs in path order:
+        if first and n == m:  # an upper bound that beats the best is an answer, without a DTW
+            ub = _diagonal_cost(q, protos, k)
+            if _beats(ub, k, root, best_k):
+                return k, ub
+        # Stage 3: corner layers, one pair at a time. Each bound sums cell costs in path order:
         # front layers 0..l, then back layers l..0.
         if r >= 1:
             front[0] = _pcost(q, 0, protos, k, 0)
@@ -591,7 +597,7 @@ def nearest_squared(q, protos, bound):
                 continue
         else:
             head = 0.0
-        # Stage 3: LB_Box both ways on the middle columns / rows, corner layers at the ends.
+        # Stage 4: LB_Box both ways on the middle columns / rows, corner layers at the ends.
         lb = _box_sum(protos, k, r, m - r, q_lo, q_hi, head)
         for b in range(r - 1, -1, -1):
             lb = lb + back[b]
@@ -603,20 +609,114 @@ def nearest_squared(q, protos, bound):
             lb = lb + back[b]
         if lb > cut:
             continue
-        # Stage 4: DTW, abandoned as soon as it cannot win.
+        # Stage 5: DTW, abandoned as soon as it cannot win.
         _reversed_padded(protos, k, n, rb)
         d = _dtw_diag(qs, n, rb, m, cut, True, diagonals)
-        if d <= cut:
-            d_root = math.sqrt(d)
-            if d_root < root or (d_root == root and k < best_k):
-                best = d
-                best_k = k
-                root = d_root
-                hi = _tie_ceiling(best)
-                below = np.nextafter(best, -np.inf)
+        if d <= cut and _beats(d, k, root, best_k):
+            if first:
+                return k, d
+            best = d
+            best_k = k
+            root = math.sqrt(d)
+            hi = _tie_ceiling(best)
+            below = np.nextafter(best, -np.inf)
+    return best_k, best
+
+
+@numba.njit(cache=True, inline="always")
+def _query_buffers(q, m):
+    # The search's buffers for query q against prototypes of m points: q by axis (_soa), the
+    # padded prototype, the diagonals and small (_nearer), its rows 0 and 1 q's bounding box.
+    n = q.shape[0]
+    qs = np.empty((3, n))
+    _soa(q, qs)
+    small = np.empty((6, 4))
+    _bounding_box(q.reshape((1, n, 3)), 0, small[0], small[1])
+    return qs, _new_padded(n, m), np.empty((3, n + 1)), small
+
+
+@numba.njit(cache=True)
+def nearest_squared(q, protos, bound):
+    """The search kernel: ``(index, squared distance)`` of ``q``'s nearest prototype, unchecked.
+
+    For numba code that composes searches (module docstring); every checked search calls it.
+    ``q`` (U, 3) float64, ``protos`` (K, T, 3) float32 or float64, K >= 1, all finite (nothing
+    here checks it: NaN or inf give an unspecified result); the squared distance is in the
+    squared units of the input. ``bound`` (a distance, >= 0 or inf): only prototypes at a distance
+    <= bound count; (-1, inf) when none does. An infinite bound seeds the search with the DTW of
+    the smallest LB_Kim; a finite one seeds it with the bound itself (no prototype yet), which
+    prunes from the start.
+    """
+    n = q.shape[0]
+    num = protos.shape[0]
+    m = protos.shape[1]
+    qs, rb, diagonals, small = _query_buffers(q, m)
+
+    # Stage 1: LB_Kim for everyone; its minimum (lowest index) seeds the best so far.
+    heap = np.arange(num)
+    lb_kim = np.empty(num)
+    first = _lb_kims(q, protos, heap, num, lb_kim)
+    if bound == np.inf:
+        _reversed_padded(protos, first, n, rb)
+        best = _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
+        best_k = first
+    else:
+        # No prototype yet: index num loses every tie, so a prototype exactly at the limit counts.
+        best = _limit_sq(bound)
+        best_k = num
+    size = 0
+    for k in range(num):
+        if k != best_k:
+            heap[size] = k
+            size += 1
+    best_k, best = _nearer(
+        q, qs, protos, lb_kim, heap, size, best, best_k, False, rb, diagonals, small
+    )
     if best_k == num:
         return -1, np.inf
     return best_k, best
+
+
+@numba.njit(cache=True)
+def nearer_squared(q, protos, candidates, count, best, best_k, first):
+    """The search kernel from a known best: ``(index, squared distance)``, unchecked.
+
+    The least, by distance and then by index, of ``(best, best_k)`` (a squared distance >= 0 or
+    inf, and an index; it need not be a prototype's) and ``(D(q, protos[k])^2, k)`` for ``k`` in
+    ``candidates[:count]`` (int64 indices into ``protos``; reordered in place: they become the
+    search's heap). ``first``: return the first candidate found to beat ``(best, best_k)``, with
+    an upper bound of its squared distance, and not necessarily the least: the answer to "is
+    any candidate nearer?" (the index is ``best_k`` when none is). Inputs as in
+    :func:`nearest_squared`. For numba code that already knows one distance (the discrimination
+    verdict of :mod:`imitation_env.motions` knows the demonstration's).
+    """
+    lb_kim = np.empty(protos.shape[0])
+    c = _lb_kims(q, protos, candidates, count, lb_kim)
+    if first and count > 0 and q.shape[0] == protos.shape[1]:
+        # The candidate of the smallest LB_Kim is usually the nearest, and its diagonal path
+        # often beats the best already: then it is the answer, before the search's buffers.
+        k = candidates[c]
+        ub = _diagonal_cost(q, protos, k)
+        if _beats(ub, k, math.sqrt(best), best_k):
+            return k, ub
+    qs, rb, diagonals, small = _query_buffers(q, protos.shape[1])
+    return _nearer(
+        q, qs, protos, lb_kim, candidates, count, best, best_k, first, rb, diagonals, small
+    )
+
+
+@numba.njit(cache=True)
+def _lb_kims(q, protos, candidates, count, out):
+    # LB_Kim of q and each of protos[candidates[:count]], into out[candidates[c]]; returns the
+    # c of the smallest (0 when count is 0). A kernel of its own: in a function that also calls
+    # kernels with these arrays, numba counts their references at every pass of the loop (six
+    # atomic operations per candidate).
+    least = 0
+    for c in range(count):
+        out[candidates[c]] = _lb_kim(q, protos, candidates[c])
+        if out[candidates[c]] < out[candidates[least]]:
+            least = c
+    return least
 
 
 @numba.njit(cache=True)

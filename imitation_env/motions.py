@@ -42,12 +42,15 @@ policies) is judged the same way. Everything here is in the world frame, metres.
 The verdict is one compiled call per game (numba): the DTWs from d to the window, the window's
 same-motion relation kept from game to game (a row of bits per member: which others are within
 ``theta``), the clusters (the same components kernel as :func:`cluster_motions`, a depth-first
-search over those bits), m's nearest member and the counts. Only whether a distance is within
-``theta`` decides a cluster, so d's DTWs stop as soon as they exceed it
-(:func:`imitation_env.dtw.squared_distance_within`), and m's nearest member is one search of
-:func:`imitation_env.dtw.nearest_squared`, whose pruning never changes its result; the verdicts
-are exactly those of one full DTW per pair. The window lives in preallocated arrays: a ring of
-``window + 1`` slots, so that d always has a free slot beside the members.
+search over those bits), whether m's nearest member is in d's cluster, and the counts. Only
+whether a distance is within ``theta`` decides a cluster, so d's distances are decided, not
+measured (:func:`imitation_env.dtw.within_bound`: a DTW only when no bound settles it). And only
+the side of m's nearest member counts, not which member it is: the verdict measures ``D(d, m)``
+(the game's distance, which it returns), searches d's cluster from it for the nearest inside, then
+asks whether any member outside is nearer than that (:func:`imitation_env.dtw.nearer_squared`,
+which stops at the first it finds). No pruning changes a result: the verdicts are exactly those of
+one full DTW per pair. The window lives in preallocated arrays: a ring of ``window + 1`` slots, so
+that d always has a free slot beside the members.
 """
 
 from __future__ import annotations
@@ -234,13 +237,15 @@ class Discrimination:
 
     ``success``: the imitation is nearest to the demonstrated motion; ``repeated``: the
     demonstration repeats a motion of the window; ``categories``: ``k``, the repeated motions;
-    ``bits``: ``log2(k)`` if success and repeated, else 0.
+    ``bits``: ``log2(k)`` if success and repeated, else 0; ``distance``: the DTW distance of the
+    demonstration and the imitation (m), exactly :func:`imitation_env.dtw.distance`'s.
     """
 
     success: bool
     repeated: bool
     categories: int
     bits: float
+    distance: float
 
 
 # The verdict's kernel inlines dtw's distance kernel: it closes over dtw's digest (the rule of
@@ -269,18 +274,19 @@ def _verdict_kernel(source: str):
 
     @numba.njit(cache=True)
     def judge(trajectories, lengths, adjacency, state, scratch, d, m, threshold):
-        # One game -> (code, success, repeated, categories); a _BAD_* code changes nothing.
+        # One game -> (code, success, repeated, categories, D(d, m)^2); a _BAD_* code changes
+        # nothing.
         # The window is a ring of slots = window + 1 slots (state: the oldest member's slot, the
         # number of members), so that d has a free slot. Each trajectory is stored twice, at
         # slot s and s + slots, so that the members and d, oldest first, are one contiguous
         # block for dtw.nearest_squared; lengths and adjacency (the same-motion relation, a row
         # of bits per slot) are indexed by slot.
         if source == "":  # never true: it puts dtw's digest into the cache key
-            return _BAD_DEMONSTRATION, False, False, 0
+            return _BAD_DEMONSTRATION, False, False, 0, np.nan
         if not _finite(d):
-            return _BAD_DEMONSTRATION, False, False, 0
+            return _BAD_DEMONSTRATION, False, False, 0, np.nan
         if not _finite(m):
-            return _BAD_IMITATION, False, False, 0
+            return _BAD_IMITATION, False, False, 0, np.nan
         slots = lengths.shape[0]
         start = state[0]
         h = state[1]
@@ -291,22 +297,26 @@ def _verdict_kernel(source: str):
         for a in range(h):
             scratch[_ORDER, a] = (start + a) % slots
             uniform = uniform and lengths[scratch[_ORDER, a]] == length
-        # Only whether a distance is <= theta matters (the clusters), so the DTWs from d are
-        # abandoned past theta.
-        to_d = np.empty(h)
+        # Only whether a distance is <= theta matters (the clusters): decided, not measured.
+        to_d = np.empty(h, dtype=np.bool_)
         if uniform:  # the members, oldest first, are one contiguous block
-            dtw.squared_distances_within(d, trajectories[start : start + h], threshold, to_d)
+            dtw.within_bound(d, trajectories[start : start + h], threshold, to_d)
         else:
             for a in range(h):
                 slot = scratch[_ORDER, a]
-                to_d[a] = dtw.squared_distance_within(
-                    d, trajectories[slot, : lengths[slot]], threshold
+                to_d[a] = (
+                    math.sqrt(
+                        dtw.squared_distance_within(
+                            d, trajectories[slot, : lengths[slot]], threshold
+                        )
+                    )
+                    <= threshold
                 )
         for w in range(adjacency.shape[1]):
             adjacency[new, w] = 0
         for a in range(h):
             slot = scratch[_ORDER, a]
-            same = math.sqrt(to_d[a]) <= threshold
+            same = to_d[a]
             _set_bit(adjacency, new, slot, same)
             _set_bit(adjacency, slot, new, same)
         scratch[_ORDER, h] = new
@@ -315,18 +325,7 @@ def _verdict_kernel(source: str):
                 trajectories[new, t, k] = d[t, k]
                 trajectories[new + slots, t, k] = d[t, k]
         lengths[new] = length
-        # m's nearest of the members and d (d last): lowest index among equal distances.
-        if uniform:
-            nearest, _ = dtw.nearest_squared(m, trajectories[start : start + h + 1], np.inf)
-        else:  # trajectories of several lengths: one full DTW each, first minimum kept
-            nearest = 0
-            best = np.inf
-            for a in range(h + 1):
-                slot = scratch[_ORDER, a]
-                dist = math.sqrt(dtw.squared_distance(m, trajectories[slot, : lengths[slot]]))
-                if a == 0 or dist < best:
-                    nearest = a
-                    best = dist
+        squared = dtw.squared_distance(d, m)  # the game's D(d, m)^2, and d's in the search
         count = _components(adjacency, h + 1, scratch)
         for c in range(count):
             scratch[_SIZES, c] = 0
@@ -337,14 +336,49 @@ def _verdict_kernel(source: str):
             if scratch[_SIZES, c] >= 2:
                 categories += 1
         label = scratch[_LABELS, new]
-        success = scratch[_LABELS, scratch[_ORDER, nearest]] == label
         repeated = scratch[_SIZES, label] >= 2
+        # m's nearest member (lowest index among equal distances, d last) is in d's cluster
+        # when no member outside it is nearer than the nearest inside: one search over d's
+        # cluster from D(d, m), then one that stops at the first nearer member outside it.
+        if uniform:
+            # After the clusters, rows _STACK and _UNVISITED are free: the members (block
+            # positions) inside d's cluster and outside it.
+            block = trajectories[start : start + h + 1]
+            inside = 0
+            outside = 0
+            for a in range(h):
+                if scratch[_LABELS, scratch[_ORDER, a]] == label:
+                    scratch[_STACK, inside] = a
+                    inside += 1
+                else:
+                    scratch[_UNVISITED, outside] = a
+                    outside += 1
+            best_k = h
+            best = squared
+            if inside > 0:
+                best_k, best = dtw.nearer_squared(
+                    m, block, scratch[_STACK], inside, best, best_k, False
+                )
+            success = outside == 0 or (
+                dtw.nearer_squared(m, block, scratch[_UNVISITED], outside, best, best_k, True)[0]
+                == best_k
+            )
+        else:  # trajectories of several lengths: one full DTW each, first minimum kept
+            nearest = 0
+            best = np.inf
+            for a in range(h + 1):
+                slot = scratch[_ORDER, a]
+                dist = math.sqrt(dtw.squared_distance(m, trajectories[slot, : lengths[slot]]))
+                if a == 0 or dist < best:
+                    nearest = a
+                    best = dist
+            success = scratch[_LABELS, scratch[_ORDER, nearest]] == label
         # d joins the window; the oldest leaves when it is full.
         if h == slots - 1:
             state[0] = (start + 1) % slots
         else:
             state[1] = h + 1
-        return 0, success, repeated, categories
+        return 0, success, repeated, categories, squared
 
     return judge
 
@@ -355,8 +389,9 @@ judge_kernel = _judge
 """The verdict's kernel, for compiled code that keeps many windows (the vector env):
 ``judge_kernel(trajectories, lengths, adjacency, state, scratch, d, m, threshold)`` judges
 imitation ``m`` of demonstration ``d`` (float64 (T, 3), world frame) against one initiator's window
-and adds ``d`` to it, returning ``(code, success, repeated, categories)`` (``code`` 0, or negative
-for a non-finite input, which changes nothing). The window's arrays are those of
+and adds ``d`` to it, returning ``(code, success, repeated, categories, squared)`` (``code`` 0, or
+negative for a non-finite input, which changes nothing; ``squared`` is ``D(d, m)^2``, exactly
+:func:`imitation_env.dtw.squared_distance`'s). The window's arrays are those of
 :class:`RecentDemonstrations` (a ring of ``window + 1`` slots): ``trajectories`` (2 (window + 1),
 T, 3) float64, ``lengths`` (window + 1,) int64, ``adjacency`` (window + 1, words) int64 (the
 same-motion relation of the slots, a row of bits per slot), ``state`` (2,) int64 (zeros: an empty
@@ -427,7 +462,7 @@ class RecentDemonstrations:
             grown = np.empty((2 * (self.window + 1), d.shape[0], 3))
             grown[:, : self._trajectories.shape[1]] = self._trajectories
             self._trajectories = grown
-        code, success, repeated, categories = _judge(
+        code, success, repeated, categories, squared = _judge(
             self._trajectories,
             self._lengths,
             self._adjacency,
@@ -442,4 +477,6 @@ class RecentDemonstrations:
         if code == _BAD_IMITATION:
             raise ValueError("imitation contains NaN or infinite values")
         bits = discrimination_bits(bool(success), bool(repeated), int(categories))
-        return Discrimination(bool(success), bool(repeated), int(categories), float(bits))
+        return Discrimination(
+            bool(success), bool(repeated), int(categories), float(bits), math.sqrt(squared)
+        )

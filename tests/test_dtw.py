@@ -473,19 +473,20 @@ def test_accepts_views_ints_and_mixed_dtypes():
         )
 
 
-def test_squared_distances_within_gives_each_pairs_squared_distance_within():
+def test_within_bound_decides_each_pair_as_the_distance_does():
     rng = np.random.default_rng(10)
-    for t, u in [(50, 50), (10, 13), (1, 1), (1, 6)]:
+    for t, u in [(50, 50), (10, 13), (1, 1), (1, 6), (10, 10)]:
         a = rng.random((t, 3))
-        protos = rng.random((7, u, 3))
+        protos = rng.random((9, u, 3))
         protos[3] = protos[1]  # a repeat: the buffers reused between members hold no state
+        if t == u:  # near copies of a: the diagonal path decides them, and one exactly at
+            protos[5] = a + rng.normal(0.0, 0.001, a.shape)  # the bound
+            protos[6] = a
         far = [dtw.distance(a, p) for p in protos]
-        for bound in (math.inf, float(np.median(far)), 0.0, far[2]):
-            out = np.full(7, -1.0)
-            dtw.squared_distances_within(a, protos, bound, out)
-            expected = [dtw.squared_distance_within(a, p, bound) for p in protos]
-            assert out.tolist() == expected
-            assert any(math.isinf(v) for v in expected) == (bound < max(far))
+        for bound in (math.inf, float(np.median(far)), 0.0, far[2], far[5], max(far)):
+            out = np.zeros(9, dtype=bool)
+            dtw.within_bound(a, protos, bound, out)
+            assert out.tolist() == [d <= bound for d in far]
 
 
 def test_squared_distance_within_is_the_squared_distance_or_inf():
@@ -501,3 +502,53 @@ def test_squared_distance_within_is_the_squared_distance_or_inf():
         assert dtw.squared_distance_within(a, b, math.nextafter(at, 0.0)) == math.inf
         assert dtw.squared_distance_within(a, b, 0.0) == math.inf
         assert dtw.squared_distance_within(a, a, 0.0) == 0.0
+
+
+def _lexmin(query, protos, candidates, best, best_k):
+    """The least (distance, index) of the seed and the candidates, by one reference DTW each."""
+    result = (math.sqrt(best), best_k)
+    for k in candidates:
+        result = min(result, (reference(query, protos[k]), int(k)))
+    return result
+
+
+@SETTINGS
+@given(case=adversarial_set(), data=st.data())
+def test_nearer_squared_is_the_least_of_the_seed_and_the_candidates(case, data):
+    query, protos = case
+    candidates = data.draw(st.lists(st.sampled_from(range(len(protos))), unique=True))
+    # Seeds: a prototype's own distance (the discrimination verdict's case), at or past the
+    # candidates, and none at all.
+    seed_k = data.draw(st.integers(0, len(protos)))
+    seed = reference_sq(query, protos[seed_k]) if seed_k < len(protos) else data.draw(coords) ** 2
+    for best, best_k in ((seed, seed_k), (math.inf, len(protos))):
+        expected = _lexmin(query, protos, candidates, best, best_k)
+        buffer = np.array([*candidates, 0], dtype=np.int64)
+        k, squared = dtw.nearer_squared(query, protos, buffer, len(candidates), best, best_k, False)
+        assert (math.sqrt(squared), k) == pytest.approx(expected, rel=RTOL, abs=0.0)
+        assert k == expected[1]
+        # first: some candidate that beats the seed, with a bound on its distance; the seed's
+        # index exactly when none does.
+        buffer = np.array([*candidates, 0], dtype=np.int64)
+        k, bound = dtw.nearer_squared(query, protos, buffer, len(candidates), best, best_k, True)
+        if expected[1] == best_k:
+            assert k == best_k
+        else:
+            assert k in candidates
+            assert (reference(query, protos[k]), k) < (math.sqrt(best), best_k)
+            assert reference_sq(query, protos[k]) <= bound * (1 + 1e-12)
+
+
+def test_nearer_squared_first_answers_from_the_diagonal_path():
+    # Equal lengths, a candidate whose diagonal path already beats the seed: found, its bound
+    # at least its DTW; far candidates are never nearer.
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 30)[:, None]
+    protos = rng.random((8, 1, 3)) * (1 - t) + rng.random((8, 1, 3)) * t
+    query = protos[5] + rng.normal(0.0, 0.01, protos[5].shape)
+    seed = dtw.squared_distance(query, protos[2])
+    k, bound = dtw.nearer_squared(query, protos, np.arange(8), 8, seed, 2, True)
+    assert (dtw.distance(query, protos[k]), k) < (math.sqrt(seed), 2)
+    assert dtw.squared_distance(query, protos[k]) <= bound
+    nearest = dtw.nearest(query, protos)[0]
+    assert dtw.nearer_squared(query, protos, np.array([nearest]), 1, 0.0, 8, True)[0] == 8

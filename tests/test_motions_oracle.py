@@ -63,7 +63,7 @@ class OracleWindow:
         self.trajectories.append(d)
         start = full.shape[0] - len(self.trajectories)
         self.distances = full[start:, start:].copy()
-        return Discrimination(success, repeated, categories, bits)
+        return Discrimination(success, repeated, categories, bits, dtw.distance(d, m))
 
 
 def _motions(rng: np.random.Generator, count: int, length: int) -> list[np.ndarray]:

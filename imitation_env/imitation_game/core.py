@@ -398,13 +398,15 @@ class Game:
                 action[:ACTION_SIZE], self.bodies[record.initiator], self.np_random
             )
             demonstration = _recorded(record.demonstration, "demonstration", phase)
-            record.distance = dtw.distance(demonstration, record.imitation)
-            if self.reward == "similarity":
-                rewards[record.initiator] = rewards[record.imitator] = -record.distance
-            elif self.reward == "discrimination":
+            if self.reward == "discrimination":  # the judge measures D(d, m) too
                 verdict = self.recent[record.initiator].judge(demonstration, record.imitation)
+                record.distance = verdict.distance
                 record.extra = {"ground_truth": verdict.success, "bits": verdict.bits}
                 rewards[record.initiator] = rewards[record.imitator] = verdict.bits
+            else:
+                record.distance = dtw.distance(demonstration, record.imitation)
+                if self.reward == "similarity":
+                    rewards[record.initiator] = rewards[record.imitator] = -record.distance
             self.phase = _JUDGE
         elif phase is _JUDGE:
             record.success = bool(action[VERDICT_INDEX] > 0)

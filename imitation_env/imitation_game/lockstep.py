@@ -17,6 +17,8 @@ computes, with the same operations.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -223,18 +225,20 @@ def _kernels(sources: str):
                 phase[i] = _IMITATE
             elif p == _IMITATE:
                 has[i, _HAS_IMITATION] = True
-                distance[i] = distance_kernel(demonstration[i], imitation[i])
-                if scalars[_REWARD] == 1:  # similarity
-                    rewards[i, init] = rewards[i, imit] = -distance[i]
-                elif scalars[_REWARD] == 2:  # discrimination: the initiator's window judges
-                    _, judged, repeated, categories = judge_kernel(
+                if scalars[_REWARD] == 2:  # discrimination: the initiator's window judges
+                    _, judged, repeated, categories, squared = judge_kernel(
                         windows[i, init], window_lengths[i, init], window_adjacency[i, init],
                         window_states[i, init], window_scratch, demonstration[i], imitation[i],
                         threshold,
                     )  # fmt: skip
+                    distance[i] = math.sqrt(squared)  # the judge's D(d, m): no second DTW
                     ground_truth[i] = judged
                     bits[i] = discrimination_bits(judged, repeated, categories)
                     rewards[i, init] = rewards[i, imit] = bits[i]
+                else:
+                    distance[i] = distance_kernel(demonstration[i], imitation[i])
+                    if scalars[_REWARD] == 1:  # similarity
+                        rewards[i, init] = rewards[i, imit] = -distance[i]
                 phase[i] = _JUDGE
             elif p == _JUDGE:
                 judged = action[VERDICT_INDEX] > 0
