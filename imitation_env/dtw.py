@@ -347,24 +347,24 @@ def within_bound(a, protos, bound, out):
 @numba.njit(cache=True)
 def _within_marked(a, protos, limit, marked, out):
     # The `marked` pairs whose out[k] is True: kept True when the diagonal path (equal lengths)
-    # or the DTW abandoned past limit is within it.
+    # or the DTW abandoned past limit is within it. The DTW's buffers are made only when a pair
+    # needs one.
     n = a.shape[0]
     m = protos.shape[1]
     which = np.empty(marked, dtype=np.int64)
-    j = 0
+    left = 0
     for k in range(protos.shape[0]):
-        if out[k]:
-            which[j] = k
-            j += 1
+        if out[k] and not (n == m and _diagonal_cost(a, protos, k) <= limit):
+            which[left] = k
+            left += 1
+    if left == 0:
+        return
     qs = np.empty((3, n))
     _soa(a, qs)
     rb = _new_padded(n, m)
     diagonals = np.empty((3, n + 1))
-    for j in range(marked):
-        k = which[j]
-        if n == m and _diagonal_cost(a, protos, k) <= limit:
-            continue
-        out[k] = _dtw_within(qs, n, protos, k, limit, rb, diagonals) <= limit
+    for j in range(left):
+        out[which[j]] = _dtw_within(qs, n, protos, which[j], limit, rb, diagonals) <= limit
 
 
 @numba.njit(cache=True, inline="always")

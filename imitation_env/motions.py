@@ -257,8 +257,10 @@ _BAD_DEMONSTRATION = -1
 _BAD_IMITATION = -2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath={"reassoc"})
 def _finite(x):
+    # A sum of zeros and NaNs is NaN iff one is, in any order: reassociation (which vectorises
+    # the loop) cannot change it.
     total = 0.0
     for v in x.reshape(-1):
         total += v * 0.0  # 0 for a finite v, NaN for NaN or inf, and NaN stays
