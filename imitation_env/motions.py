@@ -46,11 +46,12 @@ search over those bits), whether m's nearest member is in d's cluster, and the c
 whether a distance is within ``theta`` decides a cluster, so d's distances are decided, not
 measured (:func:`imitation_env.dtw.within_bound`: a DTW only when no bound settles it). And only
 the side of m's nearest member counts, not which member it is: the verdict measures ``D(d, m)``
-(the game's distance, which it returns), searches d's cluster from it for the nearest inside, then
-asks whether any member outside is nearer than that (:func:`imitation_env.dtw.nearer_squared`,
-which stops at the first it finds). No pruning changes a result: the verdicts are exactly those of
-one full DTW per pair. The window lives in preallocated arrays: a ring of ``window + 1`` slots, so
-that d always has a free slot beside the members.
+(the game's distance, which it returns), then asks the members outside d's cluster whether one is
+nearer (:func:`imitation_env.dtw.nearer_squared`, which stops at the first it finds), and if one
+is, asks the cluster the same of it, and so on, until the side asked has none. No pruning changes
+a result: the verdicts are exactly those of one full DTW per pair. The window lives in
+preallocated arrays: a ring of ``window + 1`` slots, so that d always has a free slot beside the
+members.
 """
 
 from __future__ import annotations
@@ -340,8 +341,12 @@ def _verdict_kernel(source: str):
         label = scratch[_LABELS, new]
         repeated = scratch[_SIZES, label] >= 2
         # m's nearest member (lowest index among equal distances, d last) is in d's cluster
-        # when no member outside it is nearer than the nearest inside: one search over d's
-        # cluster from D(d, m), then one that stops at the first nearer member outside it.
+        # when no member outside it is nearer than the nearest inside. Decided from D(d, m) by
+        # asking each side in turn whether one of its members is nearer than the best so far
+        # (dtw.nearer_squared, which stops at the first it finds): when the side that is asked
+        # has none, the best's side holds the nearest. The best only ever gets nearer, so this
+        # ends; usually after one question (a learned imitation nearest to its demonstration,
+        # or a random one nearer to some other motion).
         if uniform:
             # After the clusters, rows _STACK and _UNVISITED are free: the members (block
             # positions) inside d's cluster and outside it.
@@ -357,14 +362,18 @@ def _verdict_kernel(source: str):
                     outside += 1
             best_k = h
             best = squared
-            if inside > 0:
-                best_k, best = dtw.nearer_squared(
-                    m, block, scratch[_STACK], inside, best, best_k, False
+            success = True  # the best's side
+            while (outside if success else inside) > 0:
+                row = _UNVISITED if success else _STACK
+                k, _ = dtw.nearer_squared(
+                    m, block, scratch[row], outside if success else inside, best, best_k, True
                 )
-            success = outside == 0 or (
-                dtw.nearer_squared(m, block, scratch[_UNVISITED], outside, best, best_k, True)[0]
-                == best_k
-            )
+                if k == best_k:
+                    break
+                success = not success
+                best_k = k
+                if (outside if success else inside) > 0:  # asked next: it needs k's distance
+                    best = dtw.squared_distance(m, block[k])
         else:  # trajectories of several lengths: one full DTW each, first minimum kept
             nearest = 0
             best = np.inf

@@ -207,3 +207,26 @@ def test_cluster_motions_equals_scipy(n):
         assert (
             cluster_motions(matrix, threshold).tolist() == oracle_labels(matrix, threshold).tolist()
         )
+
+
+def test_a_verdict_that_takes_four_questions():
+    # Trajectories on the x axis, the imitation m at the origin: each distance from m is the sum
+    # of a trajectory's squared points, and LB_Kim sees only its ends. Asked in LB_Kim order,
+    # the members outside d's cluster first offer o1 (nearer than d), d's cluster then c1
+    # (nearer than o1), the outside o2 (nearer still), and the cluster nothing: m's nearest,
+    # o2, is outside, and the imitation fails. A verdict that stopped asking after two
+    # questions would call it a success.
+    def on_x(*xs: float) -> np.ndarray:
+        points = np.zeros((len(xs), 3))
+        points[:, 0] = xs
+        return points
+
+    o1, c1, o2 = on_x(0.1, 1.35, 1.35, 0.1), on_x(0.8, 0.8, 0.8, 0.8), on_x(0.5, 0.5, 0.5, 0.5)
+    d, m = on_x(1.0, 1.0, 1.0, 1.0), on_x(0.0, 0.0, 0.0, 0.0)
+    assert dtw.distance(m, o2) < dtw.distance(m, c1) < dtw.distance(m, o1) < dtw.distance(m, d)
+    ours, oracle = RecentDemonstrations(0.45, 8), OracleWindow(0.45, 8)  # only c1 and d the same
+    for member in (o1, c1, o2):
+        assert ours.judge(member, member) == oracle.judge(member, member)
+    verdict = ours.judge(d, m)
+    assert verdict == oracle.judge(d, m)
+    assert (verdict.success, verdict.repeated, verdict.categories) == (False, True, 1)
