@@ -551,10 +551,13 @@ def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, rb, diagonal
     # visit usually stops long before the last candidate). The order of equal bounds does not
     # matter: the loop stops only at a bound above every tie of the best, and ties are decided
     # by the cuts.
+    # Swaps, not overwrites: heap stays a permutation of the candidates, for a caller that asks
+    # again.
     kept = 0
     for c in range(size):
         k = heap[c]
         if lb_kim[k] <= (hi if k < best_k else below):
+            heap[c] = heap[kept]
             heap[kept] = k
             kept += 1
     size = kept
@@ -565,6 +568,7 @@ def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, rb, diagonal
         k = heap[0]
         size -= 1
         heap[0] = heap[size]
+        heap[size] = k
         _sift_down(heap, lb_kim, 0, size)
         if lb_kim[k] > hi:
             break
@@ -683,10 +687,11 @@ def nearer_squared(q, protos, candidates, count, best, best_k, first):
 
     The least, by distance and then by index, of ``(best, best_k)`` (a squared distance >= 0 or
     inf, and an index; it need not be a prototype's) and ``(D(q, protos[k])^2, k)`` for ``k`` in
-    ``candidates[:count]`` (int64 indices into ``protos``; reordered in place: they become the
-    search's heap). ``first``: return the first candidate found to beat ``(best, best_k)``, with
-    an upper bound of its squared distance, and not necessarily the least: the answer to "is
-    any candidate nearer?" (the index is ``best_k`` when none is). Inputs as in
+    ``candidates[:count]`` (int64 indices into ``protos``; permuted in place: they become the
+    search's heap, and the same candidates can be asked again). ``first``: return the first
+    candidate found to beat ``(best, best_k)``, with an upper bound of its squared distance, and
+    not necessarily the least: the answer to "is any candidate nearer?" (the index is
+    ``best_k`` when none is). Inputs as in
     :func:`nearest_squared`. For numba code that already knows one distance (the discrimination
     verdict of :mod:`imitation_env.motions` knows the demonstration's).
     """

@@ -345,8 +345,8 @@ def _verdict_kernel(source: str):
         # asking each side in turn whether one of its members is nearer than the best so far
         # (dtw.nearer_squared, which stops at the first it finds): when the side that is asked
         # has none, the best's side holds the nearest. The best only ever gets nearer, so this
-        # ends; usually after one question (a learned imitation nearest to its demonstration,
-        # or a random one nearer to some other motion).
+        # ends; usually after one or two questions (a learned imitation nearest to its
+        # demonstration, or a random one nearer to some other motion).
         if uniform:
             # After the clusters, rows _STACK and _UNVISITED are free: the members (block
             # positions) inside d's cluster and outside it.
@@ -360,20 +360,28 @@ def _verdict_kernel(source: str):
                 else:
                     scratch[_UNVISITED, outside] = a
                     outside += 1
+            # best: the best's squared distance, or (not exact) an upper bound of it. A side
+            # with no member nearer than the bound has none nearer than the best; a member
+            # nearer than the bound is checked against the best's measured distance.
             best_k = h
             best = squared
+            exact = True
             success = True  # the best's side
             while (outside if success else inside) > 0:
                 row = _UNVISITED if success else _STACK
-                k, _ = dtw.nearer_squared(
+                k, bound = dtw.nearer_squared(
                     m, block, scratch[row], outside if success else inside, best, best_k, True
                 )
                 if k == best_k:
                     break
+                if not exact:  # measured, and the same side asked again
+                    best = dtw.squared_distance(m, block[best_k])
+                    exact = True
+                    continue
                 success = not success
                 best_k = k
-                if (outside if success else inside) > 0:  # asked next: it needs k's distance
-                    best = dtw.squared_distance(m, block[k])
+                best = bound
+                exact = False
         else:  # trajectories of several lengths: one full DTW each, first minimum kept
             nearest = 0
             best = np.inf

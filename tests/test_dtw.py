@@ -531,6 +531,7 @@ def test_nearer_squared_is_the_least_of_the_seed_and_the_candidates(case, data):
         # index exactly when none does.
         buffer = np.array([*candidates, 0], dtype=np.int64)
         k, bound = dtw.nearer_squared(query, protos, buffer, len(candidates), best, best_k, True)
+        assert sorted(buffer[: len(candidates)]) == sorted(candidates)  # asked again: the same
         if expected[1] == best_k:
             assert k == best_k
         else:
