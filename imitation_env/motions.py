@@ -282,8 +282,8 @@ def _verdict_kernel(source: str):
         # The window is a ring of slots = window + 1 slots (state: the oldest member's slot, the
         # number of members), so that d has a free slot. Each trajectory is stored twice, at
         # slot s and s + slots, so that the members and d, oldest first, are one contiguous
-        # block for dtw.nearest_squared; lengths and adjacency (the same-motion relation, a row
-        # of bits per slot) are indexed by slot.
+        # block for dtw.within_bound and dtw.nearer_squared; lengths and adjacency (the
+        # same-motion relation, a row of bits per slot) are indexed by slot.
         if source == "":  # never true: it puts dtw's digest into the cache key
             return _BAD_DEMONSTRATION, False, False, 0, np.nan
         if not _finite(d):
@@ -328,7 +328,8 @@ def _verdict_kernel(source: str):
                 trajectories[new, t, k] = d[t, k]
                 trajectories[new + slots, t, k] = d[t, k]
         lengths[new] = length
-        squared = dtw.squared_distance(d, m)  # the game's D(d, m)^2, and d's in the search
+        # The game's D(d, m)^2: also d's in the search from m, DTW being exactly symmetric.
+        squared = dtw.squared_distance(d, m)
         count = _components(adjacency, h + 1, scratch)
         for c in range(count):
             scratch[_SIZES, c] = 0
