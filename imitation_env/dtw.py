@@ -528,7 +528,7 @@ def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, rb, diagonal
     # Stages 2-5 of the search (module docstring) over the candidates heap[:size] (indices into
     # protos, heap[c]'s LB_Kim at lb_kim[heap[c]]), from the best so far (best, best_k): returns
     # the least of it and the candidates, (index, squared distance), by distance then index.
-    # heap is reordered. first: return the first candidate found to beat the best, with an upper
+    # heap is permuted. first: return the first candidate found to beat the best, with an upper
     # bound of its squared distance (when its diagonal path already beats the best, its DTW is
     # not run). small (6, 4): rows 0 and 1 the query's bounding box, the others scratch.
     n = q.shape[0]
