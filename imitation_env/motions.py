@@ -383,12 +383,16 @@ def _verdict_kernel(source: str):
                 best_k = k
                 best = bound
                 exact = False
-        else:  # trajectories of several lengths: one full DTW each, first minimum kept
+        else:  # trajectories of several lengths: one full DTW per member, first minimum kept
             nearest = 0
             best = np.inf
             for a in range(h + 1):
                 slot = scratch[_ORDER, a]
-                dist = math.sqrt(dtw.squared_distance(m, trajectories[slot, : lengths[slot]]))
+                dist = math.sqrt(
+                    squared  # d, last: measured above
+                    if a == h
+                    else dtw.squared_distance(m, trajectories[slot, : lengths[slot]])
+                )
                 if a == 0 or dist < best:
                     nearest = a
                     best = dist
