@@ -64,7 +64,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from imitation_env import dtw
+from imitation_env import borrow, dtw
+from imitation_env.borrow import borrowed
 from imitation_env.checks import integer, number
 from imitation_env.kernel_cache import source_digest
 from imitation_env.noise import Noise, NoiseAnchor
@@ -249,9 +250,10 @@ class Discrimination:
     distance: float
 
 
-# The verdict's kernel inlines dtw's distance kernel: it closes over dtw's digest (the rule of
-# imitation_env.kernel_cache), or numba's cache would keep it through a change of dtw.py.
-_DTW_SOURCE = source_digest(dtw)
+# The verdict's kernel inlines dtw's kernels and borrow's intrinsic: it closes over their digest
+# (the rule of imitation_env.kernel_cache), or numba's cache would keep it through a change of
+# dtw.py or borrow.py.
+_DTW_SOURCE = source_digest(borrow, dtw)
 
 # Codes the kernel returns instead of a verdict: the input it refused, before changing anything.
 _BAD_DEMONSTRATION = -1
@@ -286,6 +288,10 @@ def _verdict_kernel(source: str):
         # same-motion relation, a row of bits per slot) are indexed by slot.
         if source == "":  # never true: it puts dtw's digest into the cache key
             return _BAD_DEMONSTRATION, False, False, 0, np.nan
+        # Borrowed (imitation_env.borrow): the views of the window below are not counted.
+        trajectories, lengths, adjacency, state, scratch, d, m = borrowed(
+            (trajectories, lengths, adjacency, state, scratch, d, m)
+        )
         if not _finite(d):
             return _BAD_DEMONSTRATION, False, False, 0, np.nan
         if not _finite(m):

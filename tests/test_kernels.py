@@ -339,15 +339,19 @@ for _ in range(10):
 env.state()
 """
 # start_game is inlined into step and start: its code is cached in theirs, it has no entry.
-LOCKSTEP_KERNELS = ("first_not_finite", "over", "actor", "observe", "step", "start", "states")
+LOCKSTEP_KERNELS = (
+    "first_not_finite", "over", "actor", "observe", "step_borrowed", "step", "start",
+    "states_borrowed", "states",
+)  # fmt: skip
 
 
 @pytest.mark.slow
 def test_the_vector_envs_kernels_follow_the_modules_they_call(tmp_path):
-    """The vector env's loop inlines the verdict's kernel (motions) and the encodings (flat): a
-    change of either must compile every kernel of the loop again, or the old code would run."""
+    """The vector env's loop inlines the verdict's kernel (motions), the encodings (flat) and the
+    borrowing of its arrays (borrow): a change of any must compile every kernel of the loop again,
+    or the old code would run."""
     copy = _copy_packages(tmp_path / "copy", "imitation_env")
-    called = [f"imitation_env/{module}.py" for module in ("motions", "flat")]
+    called = [f"imitation_env/{module}.py" for module in ("motions", "flat", "borrow")]
     _check_cache(copy, tmp_path / "cache", _VECTOR, "lockstep", LOCKSTEP_KERNELS, called)
 
 

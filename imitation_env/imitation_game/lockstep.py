@@ -22,8 +22,9 @@ import math
 import numba
 import numpy as np
 
-from imitation_env import body, dtw, flat, motions, noise, robot, seeding, vision
+from imitation_env import body, borrow, dtw, flat, motions, noise, robot, seeding, vision
 from imitation_env.body import ACTION_SIZE, perform_kernel
+from imitation_env.borrow import borrowed
 from imitation_env.dtw import distance_kernel
 from imitation_env.flat import denormalise_into, encode_any_into
 from imitation_env.imitation_game import kernels
@@ -182,14 +183,14 @@ def _kernels(sources: str):
                     obs[i, a, size - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
-    def step(actions, scalars, weight, threshold, windows, window_lengths, window_adjacency,
+    def step_borrowed(actions, scalars, weight, threshold, windows, window_lengths, window_adjacency,
              window_states, window_scratch, ground_truth, bits, rng, intent_rng, intent, phase,
              initiator, imitator, success, last_success, games,
              steps, has, motion, demonstration, imitation, o1, o2, distance, arm, execution,
              rotation, translation, seen_noise, low, span, box_low, box_high, rewards, ended,
              ended_game, ended_initiator, ended_imitator, ended_success, ended_distance,
              ended_intent, ended_ground_truth, ended_bits, done, active, acting, obs):  # fmt: skip
-        # One step of every copy (the parallel env's step, copy by copy), then its observations.
+        # step's work, its arrays borrowed.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
         num_samples = demonstration.shape[1]
@@ -279,6 +280,14 @@ def _kernels(sources: str):
         )  # fmt: skip
 
     @numba.njit(cache=True)
+    def step(*arguments):
+        # One step of every copy (the parallel env's step, copy by copy), then its observations.
+        # Its arrays borrowed (imitation_env.borrow): the loop's views of them are not counted.
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return
+        _step_borrowed(*borrowed(arguments))
+
+    @numba.njit(cache=True)
     def start(copies, scalars, rng, intent_rng, intent, phase, initiator, imitator, success,
               last_success, games,
               steps, has, motion, o1, o2, rotation, translation, low, span, active, acting,
@@ -302,9 +311,17 @@ def _kernels(sources: str):
         )  # fmt: skip
 
     @numba.njit(cache=True)
-    def states(scalars, phase, initiator, imitator, success, last_success, games, steps, has,
+    def states(*arguments):
+        # Every copy's global state into the last argument, out (N, S); the arrays borrowed, as
+        # in step.
+        if sources == "":  # never true: the cache key (first_not_finite says why)
+            return
+        _states_borrowed(*borrowed(arguments))
+
+    @numba.njit(cache=True)
+    def states_borrowed(scalars, phase, initiator, imitator, success, last_success, games, steps, has,
                motion, demonstration, imitation, low, span, out):  # fmt: skip
-        # Every copy's global state into out (N, S).
+        # states' work, its arrays borrowed.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
         for i in range(out.shape[0]):
@@ -321,7 +338,10 @@ def _kernels(sources: str):
                 has[i, _HAS_IMITATION], low, span, out[i],
             )  # fmt: skip
 
-    return first_not_finite, over, actor, start_game, observe, step, start, states
+    return (
+        first_not_finite, over, actor, start_game, observe, step_borrowed, step, start,
+        states_borrowed, states,
+    )  # fmt: skip
 
 
 (
@@ -330,7 +350,11 @@ def _kernels(sources: str):
     _actor,
     _start_game,
     _observe,
+    _step_borrowed,
     step,
     start,
+    _states_borrowed,
     states,
-) = _kernels(source_digest(body, noise, robot, vision, dtw, flat, kernels, motions, seeding))
+) = _kernels(
+    source_digest(body, borrow, noise, robot, vision, dtw, flat, kernels, motions, seeding)
+)
