@@ -48,8 +48,10 @@ from _machine import print_end, print_machine  # benchmarks/_machine.py, beside 
 
 from imitation_env import imitation_game_v0
 
-# Distinct steps of actions per contender, cycled: the same for every contender, so that each one's
-# recent demonstrations repeat alike (with the discrimination reward, repeats cost the verdict more).
+# Distinct steps of actions per contender, cycled from the first at every round. A contender that
+# runs fewer steps a round replays fewer of them: at N = 1024 a round is 10 steps, so its windows
+# hold more repeats than the loop's (with the discrimination reward, repeats cost the verdict
+# more; docs/PERFORMANCE.md counts them).
 POOL = 256
 SIZES = (1, 64, 1024)
 SETTINGS = {
