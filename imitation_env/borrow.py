@@ -58,6 +58,8 @@ def _uncounted(value_type: Any) -> bool:
 
 
 def _borrow(context, builder, array_type, value):
+    # The array's struct with a null meminfo: numba skips the count of a null one. _getvalue is
+    # cgutils' documented way to read a struct proxy back as a value.
     view = context.make_array(array_type)(context, builder, value=value)
     view.meminfo = cgutils.get_null_value(view.meminfo.type)
     return view._getvalue()
