@@ -5,7 +5,7 @@ No training code of this project: the environment's arguments make the task lear
 env :class:`imitation_env.torchrl.ImitationGameTorchRLEnv` steps ``num_envs`` copies of the game
 (one group ``"agent"``, the acting mask ``("agent", "active")``), and TorchRL's pieces train it:
 ``MultiAgentMLP`` actor and critic (IPPO: each seat's value from its own observation, one set of
-parameters for every seat), ``ProbabilisticActor``, ``SyncDataCollector``, GAE, a replay buffer and
+parameters for every seat), ``ProbabilisticActor``, ``Collector``, GAE, a replay buffer and
 ``ClipPPOLoss``. One call of :func:`baselines.rl.warm_start.warm_start` starts every intent at a
 motion of its own. Then the trained population is measured on held-out seeds beside the paper's
 agents, the lying judge and random play (:func:`baselines.rl.evaluation.evaluate_population`).
@@ -40,7 +40,7 @@ from tensordict.nn import (
     TensorDictModule,
     set_composite_lp_aggregate,
 )
-from torchrl.collectors import SyncDataCollector
+from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.modules import IndependentNormal, MultiAgentMLP, ProbabilisticActor, TanhNormal
@@ -217,7 +217,7 @@ def main(args: Arguments) -> dict:
             num_samples=args.num_samples, seed=args.seed,
         )  # fmt: skip
 
-    collector = SyncDataCollector(
+    collector = Collector(
         env, actor, frames_per_batch=args.frames_per_batch, total_frames=args.frames, device="cpu"
     )
     buffer = ReplayBuffer(

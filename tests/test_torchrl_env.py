@@ -13,7 +13,7 @@ pytest.importorskip("torchrl")
 
 import torch
 from tensordict import TensorDict
-from torchrl.collectors import SyncDataCollector
+from torchrl.collectors import Collector
 from torchrl.envs.utils import check_env_specs
 
 from imitation_env import imitation_game_v0
@@ -136,7 +136,7 @@ def test_a_partial_reset_of_a_running_copy_is_refused() -> None:
 def test_a_sync_data_collector_with_a_random_policy_runs() -> None:
     env = ImitationGameTorchRLEnv(num_envs=4, **SMALL)
     env.set_seed(1)
-    collector = SyncDataCollector(env, None, frames_per_batch=40, total_frames=120)
+    collector = Collector(env, None, frames_per_batch=40, total_frames=120)
     batches = list(collector)
     collector.shutdown()
     assert len(batches) == 3

@@ -718,12 +718,12 @@ def _repertoire_stats(invention: Any) -> dict[str, int | None]:
 def _collector(config: MarlConfig, env: Any, actor: Any) -> tuple[Any, Any]:
     """Return ``(collector, buffer)``: batches of ``frames_per_batch`` steps of ``actor`` in
     ``env`` up to ``frames``, and the buffer that serves one batch as shuffled minibatches."""
-    from torchrl.collectors import SyncDataCollector
+    from torchrl.collectors import Collector
     from torchrl.data.replay_buffers import ReplayBuffer
     from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
     from torchrl.data.replay_buffers.storages import LazyTensorStorage
 
-    collector = SyncDataCollector(
+    collector = Collector(
         env,
         actor,
         frames_per_batch=config.frames_per_batch,
