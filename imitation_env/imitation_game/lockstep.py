@@ -183,13 +183,14 @@ def _kernels(sources: str):
                     obs[i, a, size - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
-    def step_borrowed(actions, scalars, weight, threshold, windows, window_lengths, window_adjacency,
-             window_states, window_scratch, ground_truth, bits, rng, intent_rng, intent, phase,
-             initiator, imitator, success, last_success, games,
-             steps, has, motion, demonstration, imitation, o1, o2, distance, arm, execution,
-             rotation, translation, seen_noise, low, span, box_low, box_high, rewards, ended,
-             ended_game, ended_initiator, ended_imitator, ended_success, ended_distance,
-             ended_intent, ended_ground_truth, ended_bits, done, active, acting, obs):  # fmt: skip
+    def step_borrowed(actions, scalars, weight, threshold, windows, window_lengths,
+                      window_adjacency, window_states, window_scratch, ground_truth, bits, rng,
+                      intent_rng, intent, phase, initiator, imitator, success, last_success,
+                      games, steps, has, motion, demonstration, imitation, o1, o2, distance, arm,
+                      execution, rotation, translation, seen_noise, low, span, box_low, box_high,
+                      rewards, ended, ended_game, ended_initiator, ended_imitator, ended_success,
+                      ended_distance, ended_intent, ended_ground_truth, ended_bits, done, active,
+                      acting, obs):  # fmt: skip
         # step's work, its arrays borrowed.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
@@ -319,8 +320,9 @@ def _kernels(sources: str):
         _states_borrowed(*borrowed(arguments))
 
     @numba.njit(cache=True)
-    def states_borrowed(scalars, phase, initiator, imitator, success, last_success, games, steps, has,
-               motion, demonstration, imitation, low, span, out):  # fmt: skip
+    def states_borrowed(scalars, phase, initiator, imitator, success, last_success, games,
+                        steps, has, motion, demonstration, imitation, low, span,
+                        out):  # fmt: skip
         # states' work, its arrays borrowed.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
