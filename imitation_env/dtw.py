@@ -115,7 +115,8 @@ can stop at the first candidate that beats it), and every distance one kernel, `
 and ``within_bound`` decides it from one trajectory to many in one call). They are public
 for numba code that composes many small searches or distances over data it knows to be finite
 into one compiled call (the discrimination verdict of :mod:`imitation_env.motions`); everything
-else calls the checked functions above.
+else calls the checked functions above. ``all_finite`` is the check those kernels skip, for such
+code to run on its own inputs.
 
 The set operations run in parallel over both cores (numba ``prange``): ``nearest_many`` over the
 queries, ``pairwise`` over the rows (over the pairs of the upper triangle when both arguments are the
@@ -149,7 +150,10 @@ _NOT_FINITE = -2  # index returned by the kernels when an input holds NaN or inf
 
 
 @numba.njit(cache=True, fastmath={"reassoc"})
-def _all_finite(x):
+def all_finite(x):
+    """The finiteness kernel: True when no value of the float array ``x`` (any shape) is NaN or
+    infinite. The check the checked functions run and the unchecked kernels skip, for numba code
+    that checks its own inputs (the discrimination verdict of :mod:`imitation_env.motions`)."""
     # x * 0 is 0 for a finite x and NaN for NaN or inf; a sum of zeros and NaNs is NaN iff any NaN is
     # present, whatever the order, so reassociation (which vectorises the loop) cannot change it.
     # In the array's own precision: float32 prototypes are checked 16 lanes at a time, not 8, at
@@ -379,7 +383,7 @@ def distance_kernel(a, b):
 @numba.njit(cache=True)
 def _distance_checked(a, b):
     # One dispatch for the whole of distance(): NaN signals a non-finite input.
-    if not (_all_finite(a) and _all_finite(b)):
+    if not (all_finite(a) and all_finite(b)):
         return np.nan
     return distance_kernel(a, b)
 
@@ -726,7 +730,7 @@ def _lb_kims(q, protos, candidates, count, out):
 
 @numba.njit(cache=True)
 def _nearest_checked(q, protos, check_protos, bound):
-    if not (_all_finite(q) and (not check_protos or _all_finite(protos))):
+    if not (all_finite(q) and (not check_protos or all_finite(protos))):
         return _NOT_FINITE, np.nan
     k, d = nearest_squared(q, protos, bound)
     return k, math.sqrt(d)
@@ -734,7 +738,7 @@ def _nearest_checked(q, protos, check_protos, bound):
 
 @numba.njit(cache=True, parallel=True)
 def _nearest_many(qs, protos, check_protos, bounds, out_idx, out_dist):
-    if not (_all_finite(qs) and (not check_protos or _all_finite(protos))):
+    if not (all_finite(qs) and (not check_protos or all_finite(protos))):
         return False
     for i in numba.prange(qs.shape[0]):
         k, d = nearest_squared(qs[i], protos, bounds[i])
@@ -904,7 +908,7 @@ def nearest(
     # the default skips the check (the game's hot path)
     limit = math.inf if bound is math.inf else checks.number("bound", bound, 0.0, finite=False)
     if p.shape[0] == 0:
-        if not _all_finite(q):
+        if not all_finite(q):
             _raise_not_finite(query=q)
         return -1, math.inf
     k, d = _nearest_checked(q, p, bool(check_finite), limit)
@@ -933,7 +937,7 @@ def nearest_many(
     # about a thousand calls per block in a population of 20, most with a few queries.
     bounds = np.full(num_q, math.inf) if bound is math.inf else _as_bounds(bound, num_q)
     if p.shape[0] == 0 or num_q == 0:
-        if not (_all_finite(qs) and (not check_finite or _all_finite(p))):
+        if not (all_finite(qs) and (not check_finite or all_finite(p))):
             _raise_not_finite(queries=qs, prototypes=p)
         return np.full(num_q, -1, dtype=np.int64), np.full(num_q, np.inf)
     idx = np.empty(num_q, dtype=np.int64)  # the kernel writes every entry
@@ -952,7 +956,7 @@ def pairwise(a_set: ArrayLike, b_set: ArrayLike) -> np.ndarray:
     same = a_set is b_set
     a_arr = _as_array(a_set, "a_set", 3, keep_float32=False)
     b_arr = a_arr if same else _as_array(b_set, "b_set", 3, keep_float32=False)
-    if not (_all_finite(a_arr) and _all_finite(b_arr)):
+    if not (all_finite(a_arr) and all_finite(b_arr)):
         _raise_not_finite(a_set=a_arr, b_set=b_arr)
     out = np.empty((a_arr.shape[0], b_arr.shape[0]))
     if out.size == 0:

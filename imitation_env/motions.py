@@ -260,16 +260,6 @@ _BAD_DEMONSTRATION = -1
 _BAD_IMITATION = -2
 
 
-@numba.njit(cache=True, fastmath={"reassoc"})
-def _finite(x):
-    # A sum of zeros and NaNs is NaN iff one is, in any order: reassociation (which vectorises
-    # the loop) cannot change it.
-    total = 0.0
-    for v in x.reshape(-1):
-        total += v * 0.0  # 0 for a finite v, NaN for NaN or inf, and NaN stays
-    return total == 0.0
-
-
 def _verdict_kernel(source: str):
     """The verdict's kernel (module docstring); ``source`` only keys numba's cache.
 
@@ -292,9 +282,9 @@ def _verdict_kernel(source: str):
         trajectories, lengths, adjacency, state, scratch, d, m = borrowed(
             (trajectories, lengths, adjacency, state, scratch, d, m)
         )
-        if not _finite(d):
+        if not dtw.all_finite(d):
             return _BAD_DEMONSTRATION, False, False, 0, np.nan
-        if not _finite(m):
+        if not dtw.all_finite(m):
             return _BAD_IMITATION, False, False, 0, np.nan
         slots = lengths.shape[0]
         start = state[0]

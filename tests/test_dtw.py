@@ -436,9 +436,11 @@ def test_the_finiteness_check_finds_every_non_finite_value_and_only_those(dtype)
         for bad in (np.nan, np.inf, -np.inf):
             with pytest.raises(ValueError, match=r"^prototypes: contains NaN or infinite"):
                 dtw.nearest(query, _with(protos, index, bad))
+            assert not dtw.all_finite(_with(protos, index, bad))  # the kernel the check runs
         info = np.finfo(dtype)
         for extreme in (info.max, -info.max, info.smallest_subnormal):
             dtw.nearest(query, _with(protos, index, extreme))  # finite: no error
+            assert dtw.all_finite(_with(protos, index, extreme))
 
 
 def _with(arr: np.ndarray, index: tuple[int, ...], value: float) -> np.ndarray:
