@@ -132,10 +132,12 @@ perform_kernel = _perform
 """Kernel of one game turn, for compiled code that steps many games (the vector env):
 ``perform_kernel(arm, execution_vector, action, rotation, translation, observation_vector,
 bound, draws, trajectory, observation)`` executes ``action`` (6,) float64 with the execution noise
-and ``draws[:6]``, writes the trajectory (T, 3) float64, world frame, then the observer's view of it
-(its camera's ``rotation``, ``translation``, observation noise, ``draws[6:6 + 3 T]``, clip to
-``bound``) into ``observation`` (T, 3) float32; False (nothing valid) if ``action`` is not finite.
-The arguments of a body are :meth:`Body.kernel_arguments`; :meth:`Body.perform` is this call."""
+and ``draws[:6]``, writes the trajectory (T, 3) float64, the performer's base frame, then the
+observer's view of it (``rotation``, ``translation``: the map from that base frame to the
+observer's camera frame, :meth:`Body.view_of`; the observation noise, ``draws[6:6 + 3 T]``, clip
+to ``bound``) into ``observation`` (T, 3) float32; False (nothing valid) if ``action`` is not
+finite. The arguments of a body are :meth:`Body.kernel_arguments`; :meth:`Body.perform` is this
+call, then the base's placement (world frame)."""
 
 
 class CalibrationError(RuntimeError):
@@ -240,14 +242,7 @@ class Body:
             )
         trajectory = np.empty((self.num_samples, 3))
         observation = np.empty((self.num_samples, 3), dtype=np.float32)
-        camera = observer._camera
-        rotation, translation = camera.rotation, camera.translation
-        if self._placed:
-            # the kernel executes in this agent's base frame: the observer's camera sees through
-            # the base's placement, base -> world -> camera, one rigid map
-            base = self.placement.base
-            rotation = rotation @ base.rotation
-            translation = camera.rotation @ base.translation + camera.translation
+        rotation, translation = observer.view_of(self)
         if not _perform(
             self._arm, self._execution, action, rotation, translation, observer._observation,
             OBSERVATION_BOUND, rng.random(self._draws), trajectory, observation,
@@ -259,19 +254,33 @@ class Body:
 
     def kernel_arguments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Return what :data:`perform_kernel` reads of this body: ``(arm record, execution noise
-        vector, camera rotation, camera translation, observation noise vector)`` (read-only).
+        vector, camera rotation, camera translation, observation noise vector)`` (read-only; the
+        camera maps the world frame to this body's camera frame).
 
         For compiled code that steps many games (the vector env), not for policies: it holds the
-        camera's transform, which an uncalibrated agent must not use. Only for the ``"shared"``
-        layout (the kernel executes in the world frame); ValueError otherwise.
+        camera's transform, which an uncalibrated agent must not use. The kernel's observer
+        transform is :meth:`view_of` the performer, which is the camera's own in the ``"shared"``
+        layout.
         """
-        if self._placed:
-            raise ValueError(
-                "Body.kernel_arguments: the fused kernel supports layout='shared' only "
-                "(this body's base is not the world frame)"
-            )
         camera = self._camera
         return self._arm, self._execution, camera.rotation, camera.translation, self._observation
+
+    def view_of(self, performer: Body) -> tuple[np.ndarray, np.ndarray]:
+        """Return the rigid map ``(rotation (3, 3), translation (3,) m)`` from ``performer``'s base
+        frame (where its arm executes) to this body's camera frame: base -> world -> camera.
+
+        This camera's own transform when the base is the world frame (the ``"shared"`` layout).
+        For compiled code that executes in the base frame (:data:`perform_kernel`), like
+        :meth:`kernel_arguments`.
+        """
+        camera = self._camera
+        if not performer._placed:
+            return camera.rotation, camera.translation
+        base = performer.placement.base
+        return (
+            camera.rotation @ base.rotation,
+            camera.rotation @ base.translation + camera.translation,
+        )
 
     def execute_and_observe(self, action: ArrayLike) -> np.ndarray:
         """Execute ``action`` and observe it with the body's own stream: ``(T, 3)`` float32, camera frame."""

@@ -174,7 +174,7 @@ run), ``num_samples`` (T, default 50), ``execution_noise`` and ``observation_noi
 the paper's "noise (e.g. 5%)"), ``noise_mode`` (``"physical"``, default, ``"range"``,
 ``"relative"`` or ``"stereo"``: see :mod:`imitation_env.noise`), ``layout`` (``"shared"``, default:
 every arm and head at one place; ``"facing"``: the robots around a table, each head above its own
-base, see :mod:`imitation_env.vision`; ``vector_env`` refuses ``"facing"``), ``reward``,
+base, see :mod:`imitation_env.vision`), ``reward``,
 ``pairing``, ``obs_type``, ``action_type``, ``frame``, ``max_cycles``, ``intents`` (default 0, at most
 :data:`MAX_INTENTS`), ``similarity`` (default 0.0), ``similarity_end`` (default None) and
 ``similarity_horizon`` (default 1), ``discrimination_window`` (default 32): :class:`GameConfig`

@@ -275,18 +275,30 @@ def test_bad_option_values_are_refused(kwargs: dict, match: str) -> None:
         imitation_game_v0.raw_env(**kwargs)
 
 
-def test_the_vector_env_refuses_the_facing_layout_and_runs_stereo() -> None:
-    with pytest.raises(ValueError, match="layout"):
-        imitation_game_v0.vector_env(2, layout="facing")
-    env = imitation_game_v0.vector_env(2, noise_mode="stereo", num_games=3)
-    observations, _ = env.reset(seed=0)
-    assert np.isfinite(observations).all()
+def test_the_vector_env_runs_the_facing_layout_and_stereo() -> None:
+    # bit for bit against parallel_env: tests/test_vector_env.py
+    for kwargs in ({"layout": "facing"}, {"noise_mode": "stereo"}):
+        env = imitation_game_v0.vector_env(2, num_games=3, **kwargs)
+        observations, _ = env.reset(seed=0)
+        assert np.isfinite(observations).all()
 
 
-def test_the_fused_kernel_arguments_refuse_a_posed_body() -> None:
-    body = facing_env().unwrapped.body("agent_0")
-    with pytest.raises(ValueError, match="layout='shared'"):
-        body.kernel_arguments()
+def test_a_posed_body_sees_another_through_both_placements() -> None:
+    # view_of: base p -> world -> camera o, what perform executes and observes through
+    env = facing_env()
+    first, second = (env.unwrapped.body(agent) for agent in env.possible_agents)
+    rotation, translation = second.view_of(first)
+    camera_rotation, camera_translation = second.kernel_arguments()[2:4]
+    points = np.array([[0.2, 0.05, 0.3], [0.25, -0.1, 0.1]])
+    expected = first.placement.to_world(points) @ camera_rotation.T + camera_translation
+    assert np.allclose(points @ rotation.T + translation, expected, atol=1e-12)
+    assert not np.allclose(rotation, camera_rotation)  # the base's pose is in the map
+    shared = imitation_game_v0.raw_env()
+    shared.reset(seed=0)
+    one, other = (shared.body(agent) for agent in shared.possible_agents)
+    assert all(  # a shared base is the world frame: the camera's own map, the same arrays
+        a is b for a, b in zip(other.view_of(one), other.kernel_arguments()[2:4], strict=True)
+    )
 
 
 def test_bad_head_axes_are_refused() -> None:

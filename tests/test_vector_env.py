@@ -145,6 +145,18 @@ CONFIGS = [
     ),
     pytest.param({"num_samples": 10, "num_games": 3, "intents": 4}, id="intents"),
     pytest.param(
+        {"num_agents": 3, "num_samples": 10, "num_games": 4, "layout": "facing"},
+        id="facing-calibrated",
+    ),
+    pytest.param(
+        {"num_samples": 10, "num_games": 3, "layout": "facing", "calibrated": False},
+        id="facing-uncalibrated",
+    ),
+    pytest.param(
+        {"num_samples": 10, "num_games": 3, "layout": "facing", "noise_mode": "stereo"},
+        id="facing-stereo",
+    ),
+    pytest.param(
         {"num_agents": 3, "num_samples": 10, "num_games": 4, "intents": 1, "feedback": False},
         id="one-intent",
     ),
@@ -184,6 +196,7 @@ def test_every_copy_is_its_parallel_env_bit_for_bit(kwargs: dict[str, Any], seed
         pytest.param(
             {"num_samples": 10, "num_games": 20, "discrimination_window": 5}, id="window-5"
         ),
+        pytest.param({"num_samples": 10, "num_games": 40, "layout": "facing"}, id="facing"),
     ],
 )
 def test_the_discrimination_reward_is_its_parallel_envs_bit_for_bit(kwargs) -> None:

@@ -33,7 +33,7 @@ from imitation_env.kernel_cache import source_digest
 from imitation_env.motions import discrimination_bits, judge_kernel
 from imitation_env.protocol import VERDICT_INDEX, Phase
 from imitation_env.seeding import pcg64_integer_below, pcg64_random_into
-from imitation_env.vision import OBSERVATION_BOUND, to_world_into
+from imitation_env.vision import OBSERVATION_BOUND, to_camera_into, to_world_into
 
 __all__ = ["REWARDS", "first_not_finite", "game_scalars", "start", "states", "step"]
 
@@ -48,13 +48,15 @@ def game_scalars(
     fixed_pairing: bool,
     action_frame: bool,
     intents: int,
+    placed: bool,
 ) -> np.ndarray:
     """Return the game's settings as the kernels read them: an int64 array (``max_cycles`` None
-    is 0; ``reward`` its index in :data:`REWARDS`)."""
+    is 0; ``reward`` its index in :data:`REWARDS`; ``placed``: the bases are not the world frame,
+    the ``"facing"`` layout)."""
     return np.array(
         [
             num_agents, num_games, step_limit, 0 if max_cycles is None else max_cycles, feedback,
-            REWARDS.index(reward), fixed_pairing, action_frame, intents,
+            REWARDS.index(reward), fixed_pairing, action_frame, intents, placed,
         ],
         dtype=np.int64,
     )  # fmt: skip
@@ -66,8 +68,8 @@ REWARDS = ("verdict", "similarity", "discrimination")
 # the game's scalars as the kernels read them: one int64 array (game_scalars)
 (
     _NUM_AGENTS, _NUM_GAMES, _STEP_LIMIT, _MAX_CYCLES, _FEEDBACK, _REWARD, _FIXED, _ACTION_FRAME,
-    _INTENTS,
-) = range(9)  # fmt: skip
+    _INTENTS, _PLACED,
+) = range(10)  # fmt: skip
 # the flags of each copy's game: whether its record holds a motion, a demonstration, an imitation
 _HAS_MOTION, _HAS_DEMONSTRATION, _HAS_IMITATION = range(3)
 
@@ -138,7 +140,8 @@ def _kernels(sources: str):
 
     @numba.njit(cache=True)
     def observe(copies, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
-                o1, o2, rotation, translation, low, span, active, acting, obs):  # fmt: skip
+                o1, o2, rotation, translation, base_rotation, base_translation, low, span, active,
+                acting, obs):  # fmt: skip
         # Every seat's observation of the listed copies into obs; their acting seats into active
         # and acting. One call for many copies: its arrays are counted once, not once per copy.
         if sources == "":  # never true: the cache key (first_not_finite says why)
@@ -170,8 +173,10 @@ def _kernels(sources: str):
                     for t in range(num_samples):
                         for d in range(3):
                             points[t, d] = np.float64(observed[i, t, d])
-                    if action_frame:
+                    if action_frame:  # camera -> world -> this agent's base (Body.to_action_frame)
                         to_world_into(rotation[i, a], translation[i, a], points, world)
+                        if scalars[_PLACED]:
+                            to_world_into(base_rotation[a], base_translation[a], world, world)
                     else:
                         seen = points
                 elif p == _FEEDBACK_PHASE:
@@ -187,7 +192,9 @@ def _kernels(sources: str):
                       window_adjacency, window_states, window_scratch, ground_truth, bits, rng,
                       intent_rng, intent, phase, initiator, imitator, success, last_success,
                       games, steps, has, motion, demonstration, imitation, o1, o2, distance, arm,
-                      execution, rotation, translation, seen_noise, low, span, box_low, box_high,
+                      execution, rotation, translation, seen_noise, view_rotation,
+                      view_translation, base_rotation, base_translation, low, span, box_low,
+                      box_high,
                       rewards, ended, ended_game, ended_initiator, ended_imitator, ended_success,
                       ended_distance, ended_intent, ended_ground_truth, ended_bits, done, active,
                       acting, obs):  # fmt: skip
@@ -216,10 +223,13 @@ def _kernels(sources: str):
                 observed = o1 if p == _DEMONSTRATE else o2
                 pcg64_random_into(rng[i], draws)
                 perform_kernel(
-                    arm, execution, action[:ACTION_SIZE], rotation[i, observer],
-                    translation[i, observer], seen_noise[i, observer], OBSERVATION_BOUND, draws,
-                    executed[i], observed[i],
+                    arm, execution, action[:ACTION_SIZE], view_rotation[i, who, observer],
+                    view_translation[i, who, observer], seen_noise[i, observer],
+                    OBSERVATION_BOUND, draws, executed[i], observed[i],
                 )  # fmt: skip
+                if scalars[_PLACED]:  # executed in the performer's base frame: to the world's
+                    to_camera_into(base_rotation[who], base_translation[who], executed[i],
+                                   executed[i])  # fmt: skip
             if p == _DEMONSTRATE:
                 motion[i, :] = action[:ACTION_SIZE]
                 has[i, _HAS_MOTION] = True
@@ -277,7 +287,8 @@ def _kernels(sources: str):
             done[i] = _over(games[i], steps[i], num_games, step_limit)
         _observe(
             np.arange(actions.shape[0]), scalars, phase, initiator, imitator, success, intent,
-            games, steps, motion, o1, o2, rotation, translation, low, span, active, acting, obs,
+            games, steps, motion, o1, o2, rotation, translation, base_rotation, base_translation,
+            low, span, active, acting, obs,
         )  # fmt: skip
 
     @numba.njit(cache=True)
@@ -291,8 +302,8 @@ def _kernels(sources: str):
     @numba.njit(cache=True)
     def start(copies, scalars, rng, intent_rng, intent, phase, initiator, imitator, success,
               last_success, games,
-              steps, has, motion, o1, o2, rotation, translation, low, span, active, acting,
-              obs):  # fmt: skip
+              steps, has, motion, o1, o2, rotation, translation, base_rotation, base_translation,
+              low, span, active, acting, obs):  # fmt: skip
         # The first game of the listed copies (their cameras and streams already drawn).
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
@@ -308,7 +319,8 @@ def _kernels(sources: str):
             )  # fmt: skip
         _observe(
             copies, scalars, phase, initiator, imitator, success, intent, games, steps, motion,
-            o1, o2, rotation, translation, low, span, active, acting, obs,
+            o1, o2, rotation, translation, base_rotation, base_translation, low, span, active,
+            acting, obs,
         )  # fmt: skip
 
     @numba.njit(cache=True)

@@ -15,7 +15,8 @@ Description
 ``imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **kwargs)``, every copy
 stepped at every step, in one compiled loop over the copies (numba,
 :mod:`imitation_env.imitation_game.lockstep`) that calls the very kernels the per-copy game calls:
-the arm's execution and the camera's view (:data:`imitation_env.body.perform_kernel`), the DTW
+the arm's execution and the camera's view (:data:`imitation_env.body.perform_kernel`, through the
+base's placement in the ``"facing"`` layout, :meth:`imitation_env.body.Body.view_of`), the DTW
 distance (:func:`imitation_env.dtw.distance_kernel`), the discrimination verdict
 (:data:`imitation_env.motions.judge_kernel`), the action decoding and the observation encoding
 (:mod:`imitation_env.flat`'s kernels), the pairing and the global state
@@ -155,11 +156,6 @@ class ImitationGameVectorEnv:
                     f"got {kwargs[name]!r}"
                 )
         config = GameConfig.from_kwargs(**{**kwargs, **_FIXED_MODES})
-        if config.layout != "shared":
-            raise ValueError(
-                f"vector_env supports layout='shared' only, got layout={config.layout!r} "
-                "(its fused kernel executes every arm in the world frame); use parallel_env"
-            )
         self.config = config
         self._shaped = config.similarity != 0.0 or config.similarity_end not in (None, 0.0)
         self.num_envs = num_envs
@@ -176,6 +172,7 @@ class ImitationGameVectorEnv:
         self._scalars = lockstep.game_scalars(
             game.num_agents, game.num_games, game.step_limit, game.max_cycles, game.feedback,
             config.reward, config.pairing == "fixed", game.frame == "action", game.intents,
+            not all(placement.shared for placement in game.placements),
         )  # fmt: skip
         # The codec's boxes as tuples, not arrays: the loop passes them to its inlined kernels at
         # every copy-step, and numba counts an array's references at each pass, not a tuple's.
@@ -210,8 +207,14 @@ class ImitationGameVectorEnv:
         self._ground_truth = np.zeros(n, dtype=np.bool_)
         self._bits = np.zeros(n)
         self._lifetime_steps = 0  # the shaping's weights are those of the steps since construction
-        self._rotation = np.zeros((n, a, 3, 3))
+        self._rotation = np.zeros((n, a, 3, 3))  # every agent's camera (world -> camera)
         self._translation = np.zeros((n, a, 3))
+        # What the arm of agent p executes, seen by agent o's camera: base p -> camera o
+        # (Body.view_of), at [copy, p, o]; and every base's placement (base -> world).
+        self._view_rotation = np.zeros((n, a, a, 3, 3))
+        self._view_translation = np.zeros((n, a, a, 3))
+        self._base_rotation = np.stack([p.base.rotation for p in game.placements])
+        self._base_translation = np.stack([p.base.translation for p in game.placements])
         self._seen_noise = np.zeros((n, a, self._execution.shape[0]))
         self._phase = np.zeros(n, dtype=np.int64)
         self._initiator = np.zeros(n, dtype=np.int64)
@@ -330,8 +333,10 @@ class ImitationGameVectorEnv:
             self._intent, self._phase, self._initiator, self._imitator,
             self._success, self._last_success, self._games, self._steps, self._has, self._motion,
             self._demonstration, self._imitation, self._o1, self._o2, self._distance, self._arm,
-            self._execution, self._rotation, self._translation, self._seen_noise, self._low,
-            self._span, self._box_low, self._box_high, rewards, ended, game, initiator, imitator,
+            self._execution, self._rotation, self._translation, self._seen_noise,
+            self._view_rotation, self._view_translation, self._base_rotation,
+            self._base_translation, self._low, self._span, self._box_low, self._box_high,
+            rewards, ended, game, initiator, imitator,
             success, distance, intent, ground_truth, bits, done, self._active, self._acting, obs,
         )  # fmt: skip
         self._lifetime_steps += 1
@@ -418,11 +423,15 @@ class ImitationGameVectorEnv:
         elif self._started:  # bring the Generator up to the kernels' draws
             seeding.set_pcg64_state(self._generators[i], self._rng[i])
         rng = self._generators[i]
-        for a, agent_body in enumerate(self._game.draw_bodies(rng).values()):
+        bodies = list(self._game.draw_bodies(rng).values())
+        for a, agent_body in enumerate(bodies):
             _, _, rotation, translation, seen_noise = agent_body.kernel_arguments()
             self._rotation[i, a] = rotation
             self._translation[i, a] = translation
             self._seen_noise[i, a] = seen_noise
+            for p, performer in enumerate(bodies):
+                view = agent_body.view_of(performer)
+                self._view_rotation[i, p, a], self._view_translation[i, p, a] = view
         seeding.pcg64_state(rng, self._rng[i])
         if self._window_states.shape[0]:  # every initiator's window empty, as a new game's
             self._window_states[i] = 0
@@ -433,8 +442,8 @@ class ImitationGameVectorEnv:
             self._scalars, self._rng, self._intent_rng, self._intent, self._phase,
             self._initiator, self._imitator,
             self._success, self._last_success, self._games, self._steps, self._has, self._motion,
-            self._o1, self._o2, self._rotation, self._translation, self._low, self._span,
-            self._active, self._acting, self._obs,
+            self._o1, self._o2, self._rotation, self._translation, self._base_rotation,
+            self._base_translation, self._low, self._span, self._active, self._acting, self._obs,
         )  # fmt: skip
 
     def _checked_actions(self, actions: Any) -> np.ndarray:
