@@ -9,9 +9,10 @@ without, T = 10 and T = 50, reward ``"verdict"`` (the default) and ``"discrimina
   baseline, what a trainer without the vector env runs;
 * ``vector_env(num_envs=N)`` with the same settings, N = 1, 64 and 1024;
 * VMAS's ``simple_spread`` on CPU with as many agents, at the same N, when ``vmas`` is installed,
-  in the verdict tables (another simulator entirely, vectorised in PyTorch: a yardstick of what
-  vectorised multi-agent simulators do per copy-step, not a like-for-like game). torch runs on one
-  thread, as the vector env's loop does.
+  in every table (another simulator entirely, vectorised in PyTorch: a yardstick of what
+  vectorised multi-agent simulators do per copy-step, not a like-for-like game), and the vector
+  env's ratio to it at each N, taken within each round. torch runs on one thread, as the vector
+  env's loop does.
 
 Actions are drawn before the clock starts (pools of random actions). With the discrimination reward
 every contender first plays until its initiators' windows of recent demonstrations are full
@@ -198,7 +199,7 @@ def main() -> None:
             runners[VERDICT_LOOP] = (parallel_runner(verdict), 1)
         for n in SIZES:
             runners[f"vector_env, N={n}"] = (vector_runner(settings, n), n)
-        for n in SIZES if "reward" not in settings else ():
+        for n in SIZES:
             runner = vmas_runner(settings["num_agents"], n)
             if runner is None:
                 no_vmas = True
@@ -230,6 +231,16 @@ def main() -> None:
                 ratios = sorted(a / b for a, b in zip(values, rates[baseline], strict=True))
                 row += f" {statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
             print(row)
+        for n in SIZES:  # the anchor, at the same N, in the same rounds
+            ours, theirs = f"vector_env, N={n}", f"VMAS simple_spread (CPU), N={n}"
+            if theirs in rates:
+                ratios = sorted(a / b for a, b in zip(rates[ours], rates[theirs], strict=True))
+                print(
+                    f"\n{ours} / VMAS at N={n}: {statistics.median(ratios):.2f}x (median over "
+                    f"the rounds; {ratios[0]:.2f}-{ratios[-1]:.2f})",
+                    end="",
+                )
+        print()
     if no_vmas:
         print("\n(vmas is not installed: no VMAS rows)")
 
