@@ -6,14 +6,16 @@
 ``render_mode="rgb_array"`` and for videos. It shows
 
 * the arm (:meth:`imitation_env.robot.Arm.link_points`) as grey links, its foot as a square and
-  its joint axes and gripper point as dots, when ``joints`` are given;
+  its joint axes and gripper point as dots, when ``joints`` are given; with ``bases`` (the
+  ``"facing"`` layout's placements) every agent's arm, each at its own base;
 * the initiator's demonstration (blue) and the imitator's imitation (orange) as gripper
   trajectories, world frame, each with a filled circle at its start and a small cross at its end;
 * the table (z = 0) as a light square under the workspace, and a legend.
 
 The axes are in metres, world frame (x forward, y left, z up), and their limits are the arm's
-workspace bounding box (``workspace_low`` / ``workspace_high``, a little padded) whatever is drawn,
-with equal scale on the three axes, so that successive frames are comparable.
+workspace bounding box (``workspace_low`` / ``workspace_high``, a little padded; with ``bases``,
+the box around every base's workspace box in the world frame) whatever is drawn, with equal scale
+on the three axes, so that successive frames are comparable. :func:`scene` is that geometry.
 
 ## Implementation
 
@@ -24,6 +26,7 @@ and dropped at the end of every call).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -35,8 +38,9 @@ from mpl_toolkits.mplot3d import Axes3D
 
 from imitation_env import checks
 from imitation_env.robot import Arm
+from imitation_env.vision import Camera
 
-__all__ = ["ARM_COLOUR", "DEMONSTRATION_COLOUR", "IMITATION_COLOUR", "render_game"]
+__all__ = ["ARM_COLOUR", "DEMONSTRATION_COLOUR", "IMITATION_COLOUR", "render_game", "scene"]
 
 DEMONSTRATION_COLOUR = "#1f77b4"
 IMITATION_COLOUR = "#ff7f0e"
@@ -69,6 +73,46 @@ def _as_size(size: tuple[int, int]) -> tuple[int, int]:
     )
 
 
+def scene(
+    arm: Arm, joints: np.ndarray | None, bases: Sequence[Camera] | None = None
+) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Return what :func:`render_game` draws besides the trajectories: ``(skeletons, low, high)``.
+
+    ``skeletons``: each arm's :meth:`~imitation_env.robot.Arm.link_points`, world frame, m (none
+    when ``joints`` is None); ``low``, ``high`` (3,): the axes' limits, m (z from the table, 0).
+    ``bases`` None: one arm, its base the world frame, ``joints`` (5,) rad. Else one base per arm
+    (:attr:`imitation_env.vision.Placement.base`: base frame -> world frame) and ``joints``
+    (len(bases), 5), each arm's posture in its own base frame. Raises ``ValueError`` on
+    malformed input.
+    """
+    if not isinstance(arm, Arm):
+        raise ValueError(f"arm must be an Arm, got {type(arm).__name__}")
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=bool)
+    box = np.where(corners, arm.workspace_high, arm.workspace_low)  # the workspace box's corners
+    if bases is None:
+        postures = None if joints is None else [joints]
+        places: list[Camera | None] = [None]
+    else:
+        places = list(bases)
+        if not places or not all(isinstance(base, Camera) for base in places):
+            raise ValueError("bases must be a non-empty sequence of Camera (base -> world maps)")
+        postures = None if joints is None else list(np.asarray(joints, dtype=np.float64))
+        if postures is not None and len(postures) != len(places):
+            raise ValueError(
+                f"joints must have one posture per base ({len(places)}), got {len(postures)}"
+            )
+    skeletons = []
+    for k, base in enumerate(places):
+        if postures is not None:
+            points = arm.link_points(postures[k])
+            skeletons.append(points if base is None else base.to_camera(points))
+    world = np.concatenate([box if base is None else base.to_camera(box) for base in places])
+    low = world.min(axis=0) - _PAD
+    high = world.max(axis=0) + _PAD
+    low[2] = 0.0  # show the table itself as the floor of the picture
+    return skeletons, low, high
+
+
 def render_game(
     arm: Arm,
     joints: np.ndarray | None,
@@ -76,16 +120,16 @@ def render_game(
     imitation: np.ndarray | None,
     title: str = "",
     size: tuple[int, int] = (640, 480),
+    bases: Sequence[Camera] | None = None,
 ) -> np.ndarray:
     """Return a picture of the game: an (H, W, 3) uint8 RGB image with ``size = (W, H)`` pixels.
 
-    ``joints`` (5,), rad: the arm's posture to draw, or None for no arm. ``demonstration`` and
-    ``imitation``: gripper trajectories (T, 3), world frame, m, or None. Raises ``ValueError`` on
-    malformed or non-finite input.
+    ``joints`` (5,), rad: the arm's posture to draw, or None for no arm; with ``bases``, one base
+    per agent and ``joints`` (agents, 5), every arm at its own base (:func:`scene`).
+    ``demonstration`` and ``imitation``: gripper trajectories (T, 3), world frame, m, or None.
+    Raises ``ValueError`` on malformed or non-finite input.
     """
-    if not isinstance(arm, Arm):
-        raise ValueError(f"arm must be an Arm, got {type(arm).__name__}")
-    skeleton = None if joints is None else arm.link_points(joints)
+    skeletons, low, high = scene(arm, joints, bases)
     demonstration = _as_path(demonstration, "demonstration")
     imitation = _as_path(imitation, "imitation")
     width, height = _as_size(size)
@@ -96,7 +140,7 @@ def render_game(
     figure = Figure(figsize=((width + 0.5) / _DPI, (height + 0.5) / _DPI), dpi=_DPI)
     canvas = FigureCanvasAgg(figure)
     try:
-        _draw(figure, arm, skeleton, demonstration, imitation, title)
+        _draw(figure, skeletons, low, high, demonstration, imitation, title)
         canvas.draw()
         image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     finally:
@@ -113,15 +157,13 @@ def render_game(
 
 def _draw(
     figure: Figure,
-    arm: Arm,
-    skeleton: np.ndarray | None,
+    skeletons: list[np.ndarray],
+    low: np.ndarray,
+    high: np.ndarray,
     demonstration: np.ndarray | None,
     imitation: np.ndarray | None,
     title: str,
 ) -> None:
-    low = arm.workspace_low - _PAD
-    high = arm.workspace_high + _PAD
-    low[2] = 0.0  # show the table itself as the floor of the picture
     # Fill the figure: the 3-D axes get the whole canvas, the title and legend sit inside it.
     # Layers in drawing order (table, arm, trajectories, markers) rather than by depth, so that the
     # start and end markers are never hidden behind the arm.
@@ -147,10 +189,11 @@ def _draw(
     ax.plot_surface(xs, ys, np.zeros_like(xs), color="#d9cbb3", alpha=0.35, linewidth=0, zorder=0)
 
     handles = []
-    if skeleton is not None:
+    for skeleton in skeletons:
         ax.plot(*skeleton.T, color=ARM_COLOUR, linewidth=5, solid_capstyle="round", zorder=1)
         ax.scatter(*skeleton[:1].T, color="0.25", s=90, marker="s", depthshade=False, zorder=2)
         ax.scatter(*skeleton[1:].T, color="0.15", s=22, depthshade=False, zorder=2)
+    if skeletons:
         handles.append(Line2D([], [], color=ARM_COLOUR, linewidth=5, label="arm"))
     for path, colour, label in (
         (demonstration, DEMONSTRATION_COLOUR, "demonstration"),

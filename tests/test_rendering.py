@@ -7,8 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from imitation_env.rendering import DEMONSTRATION_COLOUR, IMITATION_COLOUR, render_game
+from imitation_env import imitation_game_v0
+from imitation_env.rendering import DEMONSTRATION_COLOUR, IMITATION_COLOUR, render_game, scene
 from imitation_env.robot import Arm
+from imitation_env.vision import placements
 
 ARM = Arm()
 _POINTS = ARM.sample_reachable(np.random.default_rng(4), 4)
@@ -87,3 +89,40 @@ def test_a_size_of_the_wrong_type_raises_type_error() -> None:
     arguments = {"arm": ARM, "joints": None, "demonstration": None, "imitation": None}
     with pytest.raises(TypeError, match=r"width \(pixels\) must be an integer"):
         render_game(**arguments, size=(640.0, 480))
+
+
+def test_the_scene_of_one_arm_is_its_workspace_and_skeleton() -> None:
+    skeletons, low, high = scene(ARM, JOINTS)
+    assert len(skeletons) == 1
+    assert np.array_equal(skeletons[0], ARM.link_points(JOINTS))
+    assert np.allclose(skeletons[0][-1], _POINTS[3])  # the gripper at the motion's end
+    assert low[2] == 0.0  # the table
+    assert (low[:2] < ARM.workspace_low[:2]).all()
+    assert (high > ARM.workspace_high).all()
+    assert scene(ARM, None)[0] == []
+
+
+def test_facing_arms_stand_at_their_own_bases_inside_the_axes() -> None:
+    bases = [placement.base for placement in placements("facing", 3)]
+    postures = np.stack([JOINTS, ARM.inverse_kinematics(_POINTS[1]), JOINTS])
+    skeletons, low, high = scene(ARM, postures, bases)
+    for base, posture, skeleton in zip(bases, postures, skeletons, strict=True):
+        assert np.allclose(skeleton[0], base.translation)  # the foot on the base's place
+        gripper = base.to_camera(ARM.link_points(posture)[-1])  # base -> world
+        assert np.allclose(skeleton[-1], gripper)
+        assert (skeleton >= low - 1e-12).all()
+        assert (skeleton <= high + 1e-12).all()
+    with pytest.raises(ValueError, match="one posture per base"):
+        scene(ARM, postures[:2], bases)
+    with pytest.raises(ValueError, match="bases"):
+        scene(ARM, postures, [None, None, None])  # type: ignore[list-item]
+
+
+def test_a_facing_game_renders_its_arms_and_motions() -> None:
+    env = imitation_game_v0.raw_env(layout="facing", num_samples=10, render_mode="rgb_array")
+    env.reset(seed=0)
+    for agent in env.agent_iter(4):
+        env.step(env.action_space(agent).sample() if not env.terminations[agent] else None)
+    image = env.render()
+    assert image.shape == (480, 640, 3)
+    assert _has_colour(image, DEMONSTRATION_COLOUR)

@@ -441,28 +441,50 @@ class Game:
     def render_frame(self) -> np.ndarray:
         """Return an RGB picture (H, W, 3) uint8 of the arm and of the latest game's trajectories.
 
-        Before the first demonstration, the arm at rest and no trajectory.
+        The arm in the posture that ends the latest motion; in the ``"facing"`` layout every arm
+        at its own base, the others at rest. Before the first demonstration, at rest and no
+        trajectory.
         """
         # Imported here, not at the top: it loads matplotlib, which an env that never renders
         # (every training and reproduction run) does not need.
         from imitation_env.rendering import render_game
 
+        # Every arm at its own base when the bases stand apart (the "facing" layout); one arm,
+        # whose base is the world frame, otherwise.
+        placed = not all(placement.shared for placement in self.placements)
+        bases = [placement.base for placement in self.placements] if placed else None
+        # At rest: the posture that reaches the point of the workspace nearest its centre.
+        centre = self.arm.reachable_point((self.arm.workspace_low + self.arm.workspace_high) / 2)
+        rest = self.arm.inverse_kinematics(centre)
         record = self.record
         if record is None or record.demonstration is None:
             record = self.last_record  # between games: show the one just played
         if record is None or record.demonstration is None:
-            # At rest: the posture that reaches the point of the workspace nearest its centre.
-            centre = self.arm.reachable_point(
-                (self.arm.workspace_low + self.arm.workspace_high) / 2
-            )
-            rest = self.arm.inverse_kinematics(centre)
-            return render_game(self.arm, rest, None, None, title="no game played yet")
+            joints = np.stack([rest] * self.num_agents) if placed else rest
+            return render_game(self.arm, joints, None, None, "no game played yet", bases=bases)
         latest = record.imitation if record.imitation is not None else record.demonstration
         verdict = (
             "" if record.success is None else (" (success)" if record.success else " (failure)")
         )
         title = f"game {record.index}: {record.initiator} demonstrates, {record.imitator} imitates"
-        joints = self.arm.inverse_kinematics(latest[-1])
+        if placed:  # the agent that moved last, at the end of its motion (its own base frame)
+            performer = self.agents.index(
+                record.imitator if record.imitation is not None else record.initiator
+            )
+            end = self.placements[performer].to_base(latest[-1])
+            joints = np.stack(
+                [
+                    self.arm.inverse_kinematics(end) if agent == performer else rest
+                    for agent in range(self.num_agents)
+                ]
+            )
+        else:
+            joints = self.arm.inverse_kinematics(latest[-1])
         return render_game(
-            self.arm, joints, record.demonstration, record.imitation, title=title + verdict
+            self.arm,
+            joints,
+            record.demonstration,
+            record.imitation,
+            title=title + verdict,
+            bases=bases,
         )
