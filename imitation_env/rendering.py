@@ -96,7 +96,12 @@ def scene(
         places = list(bases)
         if not places or not all(isinstance(base, Camera) for base in places):
             raise ValueError("bases must be a non-empty sequence of Camera (base -> world maps)")
-        postures = None if joints is None else list(np.asarray(joints, dtype=np.float64))
+        try:
+            postures = None if joints is None else list(np.asarray(joints, dtype=np.float64))
+        except (TypeError, ValueError) as error:
+            raise ValueError(
+                "joints must be a numeric (agents, 5) array of angles (rad)"
+            ) from error
         if postures is not None and len(postures) != len(places):
             raise ValueError(
                 f"joints must have one posture per base ({len(places)}), got {len(postures)}"

@@ -114,6 +114,8 @@ def test_facing_arms_stand_at_their_own_bases_inside_the_axes() -> None:
         assert (skeleton <= high + 1e-12).all()
     with pytest.raises(ValueError, match="one posture per base"):
         scene(ARM, postures[:2], bases)
+    with pytest.raises(ValueError, match="numeric"):
+        scene(ARM, [["a"] * 5] * 3, bases)
     with pytest.raises(ValueError, match="bases"):
         scene(ARM, postures, [None, None, None])  # type: ignore[list-item]
 
