@@ -388,6 +388,22 @@ def test_step_acting_is_the_step_seen_through_the_seat_that_acted() -> None:
         acting.step_acting(np.zeros((2, 3, 7)))
 
 
+def test_only_the_facing_layout_keeps_a_map_per_pair_of_agents() -> None:
+    # The shared layout's observers see through their cameras: nothing of size N A^2.
+    kwargs = {"num_envs": 64, "num_agents": 300, "num_samples": 10}
+    tracemalloc.start()
+    try:
+        imitation_game_v0.vector_env(**kwargs)
+        shared = tracemalloc.get_traced_memory()[1]
+        tracemalloc.reset_peak()
+        imitation_game_v0.vector_env(**kwargs, layout="facing")
+        facing = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    pairs = 64 * 300 * 300 * 12 * 8  # bytes of the facing layout's maps
+    assert shared < pairs / 10 < facing
+
+
 @pytest.mark.parametrize(
     ("steps", "num_games"),
     [

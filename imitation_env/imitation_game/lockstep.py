@@ -222,10 +222,16 @@ def _kernels(sources: str):
                 executed = demonstration if p == _DEMONSTRATE else imitation
                 observed = o1 if p == _DEMONSTRATE else o2
                 pcg64_random_into(rng[i], draws)
+                # base -> camera: the observer's camera itself when the bases are the world
+                if scalars[_PLACED]:
+                    seen_rotation = view_rotation[i, who, observer]
+                    seen_translation = view_translation[i, who, observer]
+                else:
+                    seen_rotation = rotation[i, observer]
+                    seen_translation = translation[i, observer]
                 perform_kernel(
-                    arm, execution, action[:ACTION_SIZE], view_rotation[i, who, observer],
-                    view_translation[i, who, observer], seen_noise[i, observer],
-                    OBSERVATION_BOUND, draws, executed[i], observed[i],
+                    arm, execution, action[:ACTION_SIZE], seen_rotation, seen_translation,
+                    seen_noise[i, observer], OBSERVATION_BOUND, draws, executed[i], observed[i],
                 )  # fmt: skip
                 if scalars[_PLACED]:  # executed in the performer's base frame: to the world's
                     to_camera_into(base_rotation[who], base_translation[who], executed[i],

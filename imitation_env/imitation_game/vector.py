@@ -39,7 +39,8 @@ draws them, numpy's ``Generator.integers``: :func:`imitation_env.seeding.pcg64_i
 ``reward="discrimination"`` keeps, per copy and agent, the arrays of one
 :class:`~imitation_env.motions.RecentDemonstrations` window and judges with its kernel
 (:data:`imitation_env.motions.judge_kernel`): N x A x 2 (W + 1) x T x 3 float64 of trajectories
-(W = 32; 32 MB at N = 1024, A = 2, T = 10). The similarity shaping's weight is that of the env's
+(W = 32; 32 MB at N = 1024, A = 2, T = 10). ``layout="facing"`` keeps a rigid map (12 float64)
+per copy and ordered pair of agents: N x A^2 of them. The similarity shaping's weight is that of the env's
 step counted since construction, as the per-copy env counts its steps over every reset.
 No rendering.
 
@@ -169,10 +170,11 @@ class ImitationGameVectorEnv:
         self.observation_space = _batched(self.single_observation_space, shape)
         self.action_space = _batched(self.single_action_space, shape)
         self._observation_size = int(self.single_observation_space.shape[0])
+        self._placed = placed = not all(placement.shared for placement in game.placements)
         self._scalars = lockstep.game_scalars(
             game.num_agents, game.num_games, game.step_limit, game.max_cycles, game.feedback,
             config.reward, config.pairing == "fixed", game.frame == "action", game.intents,
-            not all(placement.shared for placement in game.placements),
+            placed,
         )  # fmt: skip
         # The codec's boxes as tuples, not arrays: the loop passes them to its inlined kernels at
         # every copy-step, and numba counts an array's references at each pass, not a tuple's.
@@ -210,9 +212,11 @@ class ImitationGameVectorEnv:
         self._rotation = np.zeros((n, a, 3, 3))  # every agent's camera (world -> camera)
         self._translation = np.zeros((n, a, 3))
         # What the arm of agent p executes, seen by agent o's camera: base p -> camera o
-        # (Body.view_of), at [copy, p, o]; and every base's placement (base -> world).
-        self._view_rotation = np.zeros((n, a, a, 3, 3))
-        self._view_translation = np.zeros((n, a, a, 3))
+        # (Body.view_of), at [copy, p, o], when the bases stand apart (else the cameras serve:
+        # no N A^2 arrays); and every base's placement (base -> world).
+        pairs = (n, a, a) if placed else (0, 0, 0)
+        self._view_rotation = np.zeros((*pairs, 3, 3))
+        self._view_translation = np.zeros((*pairs, 3))
         self._base_rotation = np.stack([p.base.rotation for p in game.placements])
         self._base_translation = np.stack([p.base.translation for p in game.placements])
         self._seen_noise = np.zeros((n, a, self._execution.shape[0]))
@@ -429,7 +433,7 @@ class ImitationGameVectorEnv:
             self._rotation[i, a] = rotation
             self._translation[i, a] = translation
             self._seen_noise[i, a] = seen_noise
-            for p, performer in enumerate(bodies):
+            for p, performer in enumerate(bodies if self._placed else ()):
                 view = agent_body.view_of(performer)
                 self._view_rotation[i, p, a], self._view_translation[i, p, a] = view
         seeding.pcg64_state(rng, self._rng[i])
