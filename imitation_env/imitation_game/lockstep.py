@@ -194,10 +194,9 @@ def _kernels(sources: str):
                       games, steps, has, motion, demonstration, imitation, o1, o2, distance, arm,
                       execution, rotation, translation, seen_noise, view_rotation,
                       view_translation, base_rotation, base_translation, low, span, box_low,
-                      box_high,
-                      rewards, ended, ended_game, ended_initiator, ended_imitator, ended_success,
-                      ended_distance, ended_intent, ended_ground_truth, ended_bits, done, active,
-                      acting, obs):  # fmt: skip
+                      box_high, rewards, ended, ended_game, ended_initiator, ended_imitator,
+                      ended_success, ended_distance, ended_intent, ended_ground_truth, ended_bits,
+                      done, active, acting, obs):  # fmt: skip
         # step's work, its arrays borrowed.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return

@@ -40,8 +40,8 @@ draws them, numpy's ``Generator.integers``: :func:`imitation_env.seeding.pcg64_i
 :class:`~imitation_env.motions.RecentDemonstrations` window and judges with its kernel
 (:data:`imitation_env.motions.judge_kernel`): N x A x 2 (W + 1) x T x 3 float64 of trajectories
 (W = 32; 32 MB at N = 1024, A = 2, T = 10). ``layout="facing"`` keeps a rigid map (12 float64)
-per copy and ordered pair of agents: N x A^2 of them. The similarity shaping's weight is that of the env's
-step counted since construction, as the per-copy env counts its steps over every reset.
+per copy and ordered pair of agents: N x A^2 of them. The similarity shaping's weight is that of
+the env's step counted since construction, as the per-copy env counts its steps over every reset.
 No rendering.
 
 API (Gymnasium's vector conventions, with an agent axis)
