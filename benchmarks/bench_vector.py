@@ -14,14 +14,15 @@ without, T = 10 and T = 50, reward ``"verdict"`` (the default) and ``"discrimina
   env's ratio to it at each N, taken within each round. torch runs on one thread, as the vector
   env's loop does.
 
-Actions are drawn before the clock starts (pools of random actions). With the discrimination reward
+Actions are drawn before the clock starts (a pool of random actions per contender, cycled on from
+run to run, so that no copy meets an action twice within a window). With the discrimination reward
 every contender first plays until its initiators' windows of recent demonstrations are full
 (:func:`window_filling_steps` steps of each copy), so that every one is timed at the window's
-steady cost. Measured in rounds: each round
-runs every contender once, in an order that rotates from round to round, each for about the same
-number of copy-steps, timed by the thread's CPU time (``time.thread_time``: what this process ran,
-which other processes on a shared machine do not inflate). Reported per contender: the median and
-the best (the minimum time) over the rounds of the copy-steps per second, and the ratio to the
+steady cost. Measured in rounds: each round runs every contender once, in an order that rotates
+from round to round, each for about the same number of copy-steps in whole games
+(:func:`whole_games`), timed by the thread's CPU time (``time.thread_time``: what this process
+ran, which other processes on a shared machine do not inflate). Reported per contender: the median
+and the best (the minimum time) over the rounds of the copy-steps per second, and the ratio to the
 baseline of the same settings, taken within each round (median, and min-max over the rounds).
 The discrimination tables also time ``parallel_env`` with the verdict reward, whose loop the targets
 measure the discrimination reward against, and give each contender's ratio to it as well.
@@ -49,10 +50,11 @@ from _machine import print_end, print_machine  # benchmarks/_machine.py, beside 
 
 from imitation_env import imitation_game_v0
 
-# Distinct steps of actions per contender, cycled from the first at every round. A contender that
-# runs fewer steps a round replays fewer of them: at N = 1024 a round is 10 steps, so its windows
-# hold more repeats than the loop's (with the discrimination reward, repeats cost the verdict
-# more; docs/PERFORMANCE.md counts them).
+# Distinct steps of actions per contender, cycled on from where the last run stopped: a copy meets
+# an action again only after POOL steps, far outside any discrimination window, whatever the
+# contender's steps per round (restarting the pool at every round would replay the first 10
+# batches at N = 1024, filling its windows with repeats that the loop never sees; the
+# discrimination verdict costs more on repeats, docs/PERFORMANCE.md).
 POOL = 256
 SIZES = (1, 64, 1024)
 SETTINGS = {
@@ -89,12 +91,16 @@ def parallel_runner(settings: dict) -> Runner:
         for _ in range(POOL)
     ]
 
+    played = 0
+
     def run(steps: int) -> float:
+        nonlocal played
         cpu0 = time.thread_time()
-        for k in range(steps):
-            env.step(pool[k % len(pool)])
+        for k in range(played, played + steps):
+            env.step(pool[k % POOL])
             if not env.agents:
                 env.reset()
+        played += steps
         return time.thread_time() - cpu0
 
     return run
@@ -107,13 +113,30 @@ def vector_runner(settings: dict, num_envs: int) -> Runner:
     shape = (num_envs, venv.num_agents, 7)
     pool = [rng.uniform(-1, 1, shape).astype(np.float32) for _ in range(POOL)]
 
+    played = 0
+
     def run(steps: int) -> float:
+        nonlocal played
         cpu0 = time.thread_time()
-        for k in range(steps):
+        for k in range(played, played + steps):
             venv.step(pool[k % POOL])
+        played += steps
         return time.thread_time() - cpu0
 
     return run
+
+
+def whole_games(steps: int, settings: dict) -> int:
+    """Return ``steps`` rounded up to whole games (4 steps with feedback, 3 without).
+
+    Every copy of a vector env is at the same phase of its game (all start together, and a game
+    always takes the same steps), and its phases cost very differently: the two that execute a
+    motion are most of the time, the judging one most with the discrimination reward. A round
+    of 10 steps at N = 1024 would alternate between holding three of the costly steps and two,
+    and the median over the rounds would report one kind; a round of whole games times every
+    phase equally often, as training does."""
+    per_game = 4 if settings.get("feedback", True) else 3
+    return -(-steps // per_game) * per_game
 
 
 def window_filling_steps(settings: dict) -> int:
@@ -147,11 +170,15 @@ def vmas_runner(num_agents: int, num_envs: int) -> Runner | None:
         for _ in range(POOL)
     ]
 
+    played = 0
+
     def run(steps: int) -> float:
+        nonlocal played
         cpu0 = time.thread_time()
         with torch.no_grad():
-            for k in range(steps):
+            for k in range(played, played + steps):
                 env.step(pool[k % POOL])
+        played += steps
         return time.thread_time() - cpu0
 
     return run
@@ -205,7 +232,9 @@ def main() -> None:
                 no_vmas = True
                 break
             runners[f"VMAS simple_spread (CPU), N={n}"] = (runner, n)
-        steps = {name: max(10, budget // n) for name, (_, n) in runners.items()}
+        steps = {
+            name: whole_games(max(10, budget // n), settings) for name, (_, n) in runners.items()
+        }
         # Warm-up: numba kernels (from the cache), caches; with the discrimination reward every
         # contender plays until its windows are full, as in training (the verdict's cost grows
         # with the window: measured on fresh windows, the vector env at N = 1024 would be timed
