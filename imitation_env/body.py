@@ -36,7 +36,13 @@ from imitation_env import noise, robot, vision
 from imitation_env.kernel_cache import source_digest
 from imitation_env.noise import Noise, NoiseAnchor, NoiseRole, perturb_point
 from imitation_env.robot import Arm, trajectory_into
-from imitation_env.vision import OBSERVATION_BOUND, Camera, Placement, placements, to_camera_into
+from imitation_env.vision import (
+    OBSERVATION_BOUND,
+    Camera,
+    Placement,
+    placements,
+    to_camera_point,
+)
 
 __all__ = ["ACTION_SIZE", "Body", "CalibrationError", "perform_kernel"]
 
@@ -106,10 +112,11 @@ def _kernels(sources: str):
         """
         if sources == "":
             return
-        seen = np.empty(points.shape)
-        to_camera_into(rotation, translation, points, seen)
         for i in range(points.shape[0]):
-            x, y, z = _perturb(seen[i, 0], seen[i, 1], seen[i, 2], draws, 3 * i, vector)
+            x, y, z = to_camera_point(
+                rotation, translation, points[i, 0], points[i, 1], points[i, 2]
+            )
+            x, y, z = _perturb(x, y, z, draws, 3 * i, vector)
             out[i, 0] = min(max(x, -bound), bound)
             out[i, 1] = min(max(y, -bound), bound)
             out[i, 2] = min(max(z, -bound), bound)

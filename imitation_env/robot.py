@@ -127,8 +127,11 @@ __all__ = [
     "elevation_bounds",
     "elevation_bounds_into",
     "forward_into",
+    "forward_point",
     "joint_path_into",
+    "path_joint",
     "sample_into",
+    "solve",
     "solve_into",
     "trajectory_into",
 ]
@@ -176,7 +179,7 @@ limit), link lengths and heights (m), and the range of the shoulder -> wrist-axi
 # record) and the points are finite floats.
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def elevation_bounds(arm, d):
     """Kernel: ``(low, high, elbow, lift)`` (rad) for the wrist at distance ``d`` (m) of the shoulder.
 
@@ -205,9 +208,12 @@ def elevation_bounds_into(arm, distances, low, high):
         low[i], high[i], _, _ = elevation_bounds(arm, distances[i])
 
 
-@numba.njit(cache=True)
-def solve_into(arm, x, y, z, out):
-    """Kernel: the inverse kinematics with projection of the point (x, y, z) (m) into ``out`` (5,)."""
+@numba.njit(cache=True, inline="always")
+def solve(arm, x, y, z):
+    """Kernel: the inverse kinematics with projection of the point (x, y, z) (m): the 5 joints (rad).
+
+    A tuple, not an array, so that the fused :func:`trajectory_into` needs no buffer.
+    """
     p = arm[0]
     base = math.atan2(y, x)
     if base < p.base_low or base > p.base_high:
@@ -225,26 +231,53 @@ def solve_into(arm, x, y, z, out):
     shoulder = elevation + lift
     wrist_pitch = HAND_PITCH - shoulder - elbow
     # The clamps above already keep every joint inside its limits; these only absorb rounding.
-    out[0] = min(max(base, p.base_low), p.base_high)
-    out[1] = min(max(shoulder, p.shoulder_low), p.shoulder_high)
-    out[2] = min(max(elbow, p.elbow_low), p.elbow_high)
-    out[3] = min(max(wrist_pitch, p.pitch_low), p.pitch_high)
-    out[4] = p.roll
+    return (
+        min(max(base, p.base_low), p.base_high),
+        min(max(shoulder, p.shoulder_low), p.shoulder_high),
+        min(max(elbow, p.elbow_low), p.elbow_high),
+        min(max(wrist_pitch, p.pitch_low), p.pitch_high),
+        p.roll,
+    )
+
+
+@numba.njit(cache=True)
+def solve_into(arm, x, y, z, out):
+    """Kernel: :func:`solve` of the point (x, y, z) (m) into ``out`` (5,) (rad)."""
+    out[0], out[1], out[2], out[3], out[4] = solve(arm, x, y, z)
+
+
+@numba.njit(cache=True, inline="always")
+def forward_point(arm, base, shoulder, elbow, pitch):
+    """Kernel: the forward kinematics of one posture (rad; the roll moves no point): (x, y, z), m."""
+    p = arm[0]
+    e1 = shoulder
+    e2 = e1 + elbow
+    e3 = e2 + pitch
+    radius = p.upper_arm * math.cos(e1) + p.forearm * math.cos(e2) + p.hand * math.cos(e3)
+    height = p.upper_arm * math.sin(e1) + p.forearm * math.sin(e2) + p.hand * math.sin(e3)
+    return radius * math.cos(base), radius * math.sin(base), p.base_height + height
+
+
+@numba.njit(cache=True, inline="always")
+def path_joint(start, end, t, n, low, high):
+    """Kernel: joint angle ``t`` of ``n`` (rad) on the straight joint-space path start -> end,
+    inside ``[low, high]``; the ends exactly ``start`` (t = 0) and ``end`` (t = n - 1)."""
+    if t == n - 1:
+        return end
+    if t == 0:
+        return start
+    s = t / (n - 1)
+    # A convex combination of two in-limit angles can round one ulp past a limit.
+    return min(max((1.0 - s) * start + s * end, low), high)
 
 
 @numba.njit(cache=True)
 def forward_into(arm, joints, out):
     """Kernel: the forward kinematics of joints (N, 5) (rad) into gripper points ``out`` (N, 3) (m)."""
-    p = arm[0]
     for i in range(joints.shape[0]):
-        e1 = joints[i, 1]
-        e2 = e1 + joints[i, 2]
-        e3 = e2 + joints[i, 3]
-        radius = p.upper_arm * math.cos(e1) + p.forearm * math.cos(e2) + p.hand * math.cos(e3)
-        height = p.upper_arm * math.sin(e1) + p.forearm * math.sin(e2) + p.hand * math.sin(e3)
-        out[i, 0] = radius * math.cos(joints[i, 0])
-        out[i, 1] = radius * math.sin(joints[i, 0])
-        out[i, 2] = p.base_height + height
+        out[i, 0], out[i, 1], out[i, 2] = forward_point(
+            arm, joints[i, 0], joints[i, 1], joints[i, 2], joints[i, 3]
+        )
 
 
 @numba.njit(cache=True)
@@ -252,16 +285,13 @@ def joint_path_into(arm, x0, y0, z0, x1, y1, z1, out):
     """Kernel: the joint-space path (T, 5) from IK(x0, y0, z0) to IK(x1, y1, z1) into ``out``."""
     p = arm[0]
     n = out.shape[0]
-    solve_into(arm, x0, y0, z0, out[0])
-    solve_into(arm, x1, y1, z1, out[n - 1])
+    start = solve(arm, x0, y0, z0)
+    end = solve(arm, x1, y1, z1)
     low = (p.base_low, p.shoulder_low, p.elbow_low, p.pitch_low, p.roll)
     high = (p.base_high, p.shoulder_high, p.elbow_high, p.pitch_high, p.roll)
-    for t in range(1, n - 1):
-        s = t / (n - 1)
+    for t in range(n):
         for j in range(5):
-            q = (1.0 - s) * out[0, j] + s * out[n - 1, j]
-            # A convex combination of two in-limit angles can round one ulp past a limit.
-            out[t, j] = min(max(q, low[j]), high[j])
+            out[t, j] = path_joint(start[j], end[j], t, n, low[j], high[j])
 
 
 @numba.njit(cache=True)
@@ -293,10 +323,22 @@ def sample_into(arm, sin_low, sin_high, draws, out, found):
 
 @numba.njit(cache=True)
 def trajectory_into(arm, x0, y0, z0, x1, y1, z1, out):
-    """Kernel: the gripper path (T, 3) (m) of :func:`joint_path_into` into ``out``."""
-    joints = np.empty((out.shape[0], 5))
-    joint_path_into(arm, x0, y0, z0, x1, y1, z1, joints)
-    forward_into(arm, joints, out)
+    """Kernel: the gripper path (T, 3) (m) of :func:`joint_path_into` into ``out``.
+
+    :func:`joint_path_into` then :func:`forward_into`, point by point: no joints array.
+    """
+    p = arm[0]
+    n = out.shape[0]
+    b0, s0, e0, w0, _ = solve(arm, x0, y0, z0)
+    b1, s1, e1, w1, _ = solve(arm, x1, y1, z1)
+    for t in range(n):
+        out[t, 0], out[t, 1], out[t, 2] = forward_point(
+            arm,
+            path_joint(b0, b1, t, n, p.base_low, p.base_high),
+            path_joint(s0, s1, t, n, p.shoulder_low, p.shoulder_high),
+            path_joint(e0, e1, t, n, p.elbow_low, p.elbow_high),
+            path_joint(w0, w1, t, n, p.pitch_low, p.pitch_high),
+        )
 
 
 def _deg(value: float) -> float:

@@ -120,6 +120,7 @@ __all__ = [
     "Placement",
     "placements",
     "to_camera_into",
+    "to_camera_point",
     "to_world_into",
 ]
 
@@ -145,6 +146,16 @@ _ORTHONORMAL_TOL = 1e-9
 # them; Body composes to_camera_into into its fused observation. They check only finiteness.
 
 
+@numba.njit(cache=True, inline="always")
+def to_camera_point(rotation, translation, x, y, z):
+    """Kernel: ``rotation @ (x, y, z) + translation`` for one world point (m): a tuple (x, y, z)."""
+    return (
+        (rotation[0, 0] * x + rotation[0, 1] * y + rotation[0, 2] * z) + translation[0],
+        (rotation[1, 0] * x + rotation[1, 1] * y + rotation[1, 2] * z) + translation[1],
+        (rotation[2, 0] * x + rotation[2, 1] * y + rotation[2, 2] * z) + translation[2],
+    )
+
+
 @numba.njit(cache=True)
 def to_camera_into(rotation, translation, points, out):
     """Kernel: ``out[i] = rotation @ points[i] + translation`` for world points (N, 3), m.
@@ -155,10 +166,7 @@ def to_camera_into(rotation, translation, points, out):
     for i in range(points.shape[0]):
         x, y, z = points[i, 0], points[i, 1], points[i, 2]
         finite &= np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
-        for j in range(3):
-            out[i, j] = (
-                rotation[j, 0] * x + rotation[j, 1] * y + rotation[j, 2] * z
-            ) + translation[j]
+        out[i, 0], out[i, 1], out[i, 2] = to_camera_point(rotation, translation, x, y, z)
     return finite
 
 

@@ -233,7 +233,8 @@ def test_trajectory_runs_between_the_projected_ends(
     np.testing.assert_array_equal(joints[-1], ARM.inverse_kinematics(end))
     assert (joints >= LOW).all()
     assert (joints <= HIGH).all()
-    np.testing.assert_allclose(path, ARM.forward_kinematics(joints), rtol=0, atol=1e-12)
+    # The trajectory kernel fuses the two (no joints array): bit for bit their composition.
+    np.testing.assert_array_equal(path, ARM.forward_kinematics(joints))
     # The hand stays vertical along the whole motion.
     np.testing.assert_allclose(joints[:, 1:4].sum(axis=1), HAND_PITCH, rtol=0, atol=1e-12)
 
