@@ -143,7 +143,7 @@ _ORTHONORMAL_TOL = 1e-9
 
 
 # -- kernels: the camera transform, once (numba, no fast-math). Camera's methods validate and call
-# them; Body composes to_camera_into into its fused observation. They check only finiteness.
+# them; Body composes to_camera_point into its fused observation. They check at most finiteness.
 
 
 @numba.njit(cache=True, inline="always")
