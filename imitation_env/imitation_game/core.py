@@ -140,6 +140,8 @@ class Game:
         self._agent_index = {agent: i for i, agent in enumerate(self.agents)}
         self.arm = Arm()
         self.placements = placements(config.layout, self.num_agents)
+        # The bases stand apart (the "facing" layout): each arm executes in its own base frame.
+        self.placed = not all(placement.shared for placement in self.placements)
         self.intents = config.intents
         parts: dict[str, spaces.Space] = {
             "phase": spaces.Discrete(len(Phase)),
@@ -449,9 +451,9 @@ class Game:
         # (every training and reproduction run) does not need.
         from imitation_env.rendering import render_game
 
-        # Every arm at its own base when the bases stand apart (the "facing" layout); one arm,
-        # whose base is the world frame, otherwise.
-        placed = not all(placement.shared for placement in self.placements)
+        # Every arm at its own base when the bases stand apart; one arm, whose base is the world
+        # frame, otherwise.
+        placed = self.placed
         bases = [placement.base for placement in self.placements] if placed else None
         # At rest: the posture that reaches the point of the workspace nearest its centre.
         centre = self.arm.reachable_point((self.arm.workspace_low + self.arm.workspace_high) / 2)

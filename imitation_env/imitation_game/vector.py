@@ -170,7 +170,7 @@ class ImitationGameVectorEnv:
         self.observation_space = _batched(self.single_observation_space, shape)
         self.action_space = _batched(self.single_action_space, shape)
         self._observation_size = int(self.single_observation_space.shape[0])
-        self._placed = placed = not all(placement.shared for placement in game.placements)
+        self._placed = placed = game.placed
         self._scalars = lockstep.game_scalars(
             game.num_agents, game.num_games, game.step_limit, game.max_cycles, game.feedback,
             config.reward, config.pairing == "fixed", game.frame == "action", game.intents,
