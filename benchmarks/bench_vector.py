@@ -39,6 +39,7 @@ Target: the vector env at N = 1024, 2 agents, T = 10 >= 10 x parallel_env's copy
 from __future__ import annotations
 
 import argparse
+import itertools
 import resource
 import statistics
 import time
@@ -50,11 +51,12 @@ from _machine import print_end, print_machine  # benchmarks/_machine.py, beside 
 
 from imitation_env import imitation_game_v0
 
-# Distinct steps of actions per contender, cycled on from where the last run stopped: a copy meets
-# an action again only after POOL steps, far outside any discrimination window, whatever the
-# contender's steps per round (restarting the pool at every round would replay the first 10
-# batches at N = 1024, filling its windows with repeats that the loop never sees; the
-# discrimination verdict costs more on repeats, docs/PERFORMANCE.md).
+# Distinct steps of actions per contender, cycled on from where the last run stopped (one
+# itertools.cycle per contender): a copy meets an action again only after POOL steps, far outside
+# any discrimination window, whatever the contender's steps per round (restarting the pool at
+# every round would replay the first 10 batches at N = 1024, filling its windows with repeats
+# that the loop never sees; the discrimination verdict costs more on repeats,
+# docs/PERFORMANCE.md).
 POOL = 256
 SIZES = (1, 64, 1024)
 SETTINGS = {
@@ -91,16 +93,14 @@ def parallel_runner(settings: dict) -> Runner:
         for _ in range(POOL)
     ]
 
-    played = 0
+    actions = itertools.cycle(pool)
 
     def run(steps: int) -> float:
-        nonlocal played
         cpu0 = time.thread_time()
-        for k in range(played, played + steps):
-            env.step(pool[k % POOL])
+        for _ in range(steps):
+            env.step(next(actions))
             if not env.agents:
                 env.reset()
-        played += steps
         return time.thread_time() - cpu0
 
     return run
@@ -113,14 +113,12 @@ def vector_runner(settings: dict, num_envs: int) -> Runner:
     shape = (num_envs, venv.num_agents, 7)
     pool = [rng.uniform(-1, 1, shape).astype(np.float32) for _ in range(POOL)]
 
-    played = 0
+    actions = itertools.cycle(pool)
 
     def run(steps: int) -> float:
-        nonlocal played
         cpu0 = time.thread_time()
-        for k in range(played, played + steps):
-            venv.step(pool[k % POOL])
-        played += steps
+        for _ in range(steps):
+            venv.step(next(actions))
         return time.thread_time() - cpu0
 
     return run
@@ -170,15 +168,13 @@ def vmas_runner(num_agents: int, num_envs: int) -> Runner | None:
         for _ in range(POOL)
     ]
 
-    played = 0
+    actions = itertools.cycle(pool)
 
     def run(steps: int) -> float:
-        nonlocal played
         cpu0 = time.thread_time()
         with torch.no_grad():
-            for k in range(played, played + steps):
-                env.step(pool[k % POOL])
-        played += steps
+            for _ in range(steps):
+                env.step(next(actions))
         return time.thread_time() - cpu0
 
     return run
