@@ -207,6 +207,8 @@ Version history
   across the table; ``GameRecord`` trajectories in the world frame) and ``noise_mode="stereo"``
   (a pinhole stereo pair with the SVS heads' baseline, image and disparity step). The defaults
   (``"shared"``, ``"physical"``) are unchanged: same spaces, same seeds, same results.
+* v0, later: ``vector_env(num_envs, num_threads=k)`` steps the copies in k threads (default 1).
+  Same seeds, same results, for every k.
 """
 
 from __future__ import annotations

@@ -60,11 +60,12 @@ def _play_against_parallel(
     steps: int,
     action_seed: int = 0,
     motions: int = 0,
+    num_threads: int = 1,
 ) -> int:
-    """Step a vector env and ``num_envs`` parallel envs with the same random actions (``motions >
-    0``: each action one of that many, so that motions repeat); assert every output equal.
-    Return how many episodes ended (auto-resets checked)."""
-    vector = imitation_game_v0.vector_env(num_envs=num_envs, **kwargs)
+    """Step a vector env (of ``num_threads``) and ``num_envs`` parallel envs with the same random
+    actions (``motions > 0``: each action one of that many, so that motions repeat); assert every
+    output equal. Return how many episodes ended (auto-resets checked)."""
+    vector = imitation_game_v0.vector_env(num_envs=num_envs, num_threads=num_threads, **kwargs)
     envs = [_parallel(kwargs) for _ in range(num_envs)]
     agents = envs[0].possible_agents
     obs, infos = vector.reset(seed=seed)
@@ -90,6 +91,8 @@ def _play_against_parallel(
         assert active.sum(axis=1).tolist() == [1] * num_envs
         assert np.array_equal(active, obs[:, :, 0] == 0)  # the acting seat's phase is not IDLE
         obs, rewards, terminations, truncations, infos = vector.step(actions)
+        if step == steps // 2:
+            vector.close()  # ends the threads; the next step starts them again
         assert rewards.dtype == np.float64
         assert obs.dtype == np.float32
         state = vector.state()
@@ -207,6 +210,51 @@ def test_the_discrimination_reward_is_its_parallel_envs_bit_for_bit(kwargs) -> N
     assert _play_against_parallel(2, kwargs, 3, steps=steps, motions=3) >= 2
 
 
+@pytest.mark.parametrize(
+    ("num_envs", "num_threads", "kwargs"),
+    [
+        pytest.param(5, 2, {"num_samples": 10, "num_games": 36}, id="5-copies-2-threads"),
+        pytest.param(
+            7, 3, {"num_samples": 10, "num_games": 36, "layout": "facing"}, id="facing-3-threads"
+        ),
+        pytest.param(
+            4, 4, {"num_agents": 3, "num_samples": 10, "num_games": 34, "intents": 2},
+            id="a-thread-a-copy",
+        ),
+    ],
+)  # fmt: skip
+def test_threads_step_every_copy_as_its_parallel_env(num_envs, num_threads, kwargs) -> None:
+    # The discrimination reward with repeated motions, past a window's wrap and an auto-reset:
+    # the verdict's scratch is a thread's own, the windows a copy's.
+    kwargs = {**kwargs, "reward": "discrimination"}
+    steps = 4 * kwargs["num_games"] + 8
+    resets = _play_against_parallel(num_envs, kwargs, 6, steps, motions=3, num_threads=num_threads)
+    assert resets >= num_envs
+
+
+def test_the_number_of_threads_changes_no_value() -> None:
+    kwargs = {"num_samples": 10, "num_games": 20, "reward": "discrimination"}
+    rng = np.random.default_rng(8)
+    actions = rng.uniform(-1, 1, (100, 64, 2, 7))
+    runs = []
+    for num_threads in (1, 2, 5):
+        vector = imitation_game_v0.vector_env(num_envs=64, num_threads=num_threads, **kwargs)
+        assert vector.num_threads == num_threads
+        outputs = [vector.reset(seed=3)[0]]
+        for step_actions in actions:
+            obs, rewards, _, truncations, infos = vector.step(step_actions)
+            outputs += [obs, rewards, truncations, vector.state()]
+            outputs += [infos[key] for key in sorted(infos) if key != "final_info"]
+        vector.close()
+        runs.append(outputs)
+    assert sum(bool(np.any(o)) for o in runs[0]) > 100  # the outputs hold something
+    for other in runs[1:]:
+        assert len(other) == len(runs[0])
+        for mine, theirs in zip(runs[0], other, strict=True):
+            assert mine.dtype == theirs.dtype
+            assert np.array_equal(mine, theirs)
+
+
 def test_a_copy_does_not_depend_on_the_batch() -> None:
     kwargs = {"num_samples": 10, "num_games": 3, "num_agents": 3}
     rng = np.random.default_rng(5)
@@ -312,6 +360,10 @@ def test_bad_seeds_are_refused_and_change_nothing(seed, error) -> None:
         ({"num_envs": 0}, ValueError, "num_envs"),
         ({"num_envs": 2.0}, TypeError, "num_envs"),
         ({"num_envs": True}, TypeError, "num_envs"),
+        ({"num_envs": 2, "num_threads": 0}, ValueError, "num_threads"),
+        ({"num_envs": 2, "num_threads": 3}, ValueError, "num_threads"),
+        ({"num_envs": 2, "num_threads": 1.0}, TypeError, "num_threads"),
+        ({"num_envs": 2, "num_threads": True}, TypeError, "num_threads"),
         ({"num_envs": 2, "obs_type": "dict"}, ValueError, "obs_type"),
         ({"num_envs": 2, "action_type": "metres"}, ValueError, "action_type"),
         ({"num_envs": 2, "similarity": 0.5}, ValueError, "similarity"),

@@ -9,10 +9,11 @@ computes, with the same operations.
 * :func:`game_scalars`: the settings of the game as the kernels read them (one int64 array).
 * ``first_not_finite(actions)``: the flat index (copy * A + agent) of the first seat whose action
   is not finite, or -1.
-* ``step(...)``, ``start(copies, ...)``, ``states(...)``: one step of every copy, a new episode
-  of the ``copies`` named, and every copy's global state (their arguments: the vector env's
-  arrays, in the order :class:`~imitation_env.imitation_game.vector.ImitationGameVectorEnv`
-  passes them).
+* ``step(first, stop, scratch, ...)``, ``start(copies, ...)``, ``states(...)``: one step of
+  copies ``first`` to ``stop - 1`` (``scratch``: the verdict's, one per concurrent call), a new
+  episode of the ``copies`` named, and every copy's global state (their arguments: the vector
+  env's arrays, in the order :class:`~imitation_env.imitation_game.vector.ImitationGameVectorEnv`
+  passes them). ``step`` releases the GIL, so that threads can step disjoint ranges at once.
 """
 
 from __future__ import annotations
@@ -188,8 +189,8 @@ def _kernels(sources: str):
                     obs[i, a, size - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
-    def step_borrowed(actions, scalars, weight, threshold, windows, window_lengths,
-                      window_adjacency, window_states, window_scratch, ground_truth, bits, rng,
+    def step_borrowed(first, stop, window_scratch, actions, scalars, weight, threshold, windows,
+                      window_lengths, window_adjacency, window_states, ground_truth, bits, rng,
                       intent_rng, intent, phase, initiator, imitator, success, last_success,
                       games, steps, has, motion, demonstration, imitation, o1, o2, distance, arm,
                       execution, rotation, translation, seen_noise, view_rotation,
@@ -197,7 +198,8 @@ def _kernels(sources: str):
                       box_high, rewards, ended, ended_game, ended_initiator, ended_imitator,
                       ended_success, ended_distance, ended_intent, ended_ground_truth, ended_bits,
                       done, active, acting, obs):  # fmt: skip
-        # step's work, its arrays borrowed.
+        # step's work for copies first..stop-1, its arrays borrowed. A call touches only those
+        # copies' rows and its own window_scratch, so calls over disjoint ranges may run at once.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
         num_samples = demonstration.shape[1]
@@ -205,7 +207,7 @@ def _kernels(sources: str):
         pair = np.empty(2)
         action = np.empty(ACTION_SIZE + 1)
         num_games, step_limit = scalars[_NUM_GAMES], scalars[_STEP_LIMIT]
-        for i in range(actions.shape[0]):
+        for i in range(first, stop):
             rewards[i, :] = 0.0
             ended[i] = False
             init, imit = initiator[i], imitator[i]
@@ -291,15 +293,16 @@ def _kernels(sources: str):
                     )  # fmt: skip
             done[i] = _over(games[i], steps[i], num_games, step_limit)
         _observe(
-            np.arange(actions.shape[0]), scalars, phase, initiator, imitator, success, intent,
+            np.arange(first, stop), scalars, phase, initiator, imitator, success, intent,
             games, steps, motion, o1, o2, rotation, translation, base_rotation, base_translation,
             low, span, active, acting, obs,
         )  # fmt: skip
 
-    @numba.njit(cache=True)
+    @numba.njit(cache=True, nogil=True)
     def step(*arguments):
-        # One step of every copy (the parallel env's step, copy by copy), then its observations.
-        # Its arrays borrowed (imitation_env.borrow): the loop's views of them are not counted.
+        # One step of copies first..stop-1 (the parallel env's step, copy by copy), then their
+        # observations. Its arrays borrowed (imitation_env.borrow): the loop's views of them are
+        # not counted. Without the GIL: the vector env's threads step disjoint ranges at once.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
         _step_borrowed(*borrowed(arguments))

@@ -1,13 +1,13 @@
 """N copies of the imitation game stepped in lockstep by compiled kernels: the vectorised game.
 
-| Import        | ``from imitation_env import imitation_game_v0``                      |
-|---------------|----------------------------------------------------------------------|
-| Make          | ``imitation_game_v0.vector_env(num_envs=N, **kwargs)``               |
-| Class         | :class:`ImitationGameVectorEnv`                                      |
-| Observations  | ``(N, A, 14 + 3 T + M)`` float32 (A agents, M ``intents``)           |
-| Actions       | ``(N, A, 7)`` float32 or float64, normalised                         |
-| Rewards       | ``(N, A)`` float64                                                   |
-| State         | ``(N, 15 + 2 A + 6 T)`` float32                                      |
+| Import        | ``from imitation_env import imitation_game_v0``                        |
+|---------------|------------------------------------------------------------------------|
+| Make          | ``imitation_game_v0.vector_env(num_envs=N, num_threads=1, **kwargs)``  |
+| Class         | :class:`ImitationGameVectorEnv`                                        |
+| Observations  | ``(N, A, 14 + 3 T + M)`` float32 (A agents, M ``intents``)             |
+| Actions       | ``(N, A, 7)`` float32 or float64, normalised                           |
+| Rewards       | ``(N, A)`` float64                                                     |
+| State         | ``(N, 15 + 2 A + 6 T)`` float32                                        |
 
 Description
 -----------
@@ -43,6 +43,12 @@ draws them, numpy's ``Generator.integers``: :func:`imitation_env.seeding.pcg64_i
 per copy and ordered pair of agents: N x A^2 of them. The similarity shaping's weight is that of
 the env's step counted since construction, as the per-copy env counts its steps over every reset.
 No rendering.
+
+``num_threads=k`` (default 1) steps the copies in k threads at once, each over its own range of
+about N / k copies: the compiled loop releases the GIL, and a range reads and writes only its own
+copies' arrays (and its own scratch of the verdict). So every value is the same for every k; only
+the time a step takes changes, and only the step is threaded (the resets, the state and the checks
+of the actions run in the calling thread). ``close()`` ends the threads.
 
 API (Gymnasium's vector conventions, with an agent axis)
 --------------------------------------------------------
@@ -83,7 +89,8 @@ API (Gymnasium's vector conventions, with an agent axis)
   ``num_agents``, ``possible_agents``, ``config`` (the :class:`GameConfig` of every copy).
 
 Bad input is refused as the per-copy envs refuse it, and a refused call changes nothing (no copy
-advances, no stream draws): ``num_envs`` not an integer in ``[1, MAX_NUM_ENVS]`` or a bad setting
+advances, no stream draws): ``num_envs`` not an integer in ``[1, MAX_NUM_ENVS]``, ``num_threads`` not one in
+``[1, min(num_envs, MAX_NUM_THREADS)]``, or a bad setting
 (``TypeError``/``ValueError`` naming it); a seed that is not an integer >= 0, or a sequence of the
 wrong length; actions that are not a real array (bool, complex, object: ``ValueError``), of the
 wrong shape, or holding NaN or infinity (``ValueError`` naming the copy, the agent and its phase);
@@ -93,6 +100,7 @@ wrong shape, or holding NaN or infinity (``ValueError`` naming the copy, the age
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
@@ -106,10 +114,20 @@ from imitation_env.imitation_game.config import GameConfig, checked_seed
 from imitation_env.imitation_game.core import Game, intent_stream
 from imitation_env.protocol import Phase
 
-__all__ = ["MAX_NUM_ENVS", "SEATS", "ActingStep", "ImitationGameVectorEnv", "vector_env"]
+__all__ = [
+    "MAX_NUM_ENVS",
+    "MAX_NUM_THREADS",
+    "SEATS",
+    "ActingStep",
+    "ImitationGameVectorEnv",
+    "vector_env",
+]
 
 MAX_NUM_ENVS = 1 << 20
 """The most copies one vector env holds."""
+
+MAX_NUM_THREADS = 256
+"""The most threads one vector env steps its copies with."""
 
 SEATS = ("every", "acting")
 """The two views of a step: every seat's (:meth:`ImitationGameVectorEnv.step`) or the acting
@@ -148,8 +166,9 @@ class ImitationGameVectorEnv:
 
     metadata: ClassVar[dict[str, Any]] = {"name": "imitation_game_v0", "autoreset_mode": "SameStep"}
 
-    def __init__(self, num_envs: int, **kwargs: Any) -> None:
+    def __init__(self, num_envs: int, num_threads: int = 1, **kwargs: Any) -> None:
         num_envs = checks.integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
+        num_threads = checks.integer("num_threads", num_threads, 1, min(num_envs, MAX_NUM_THREADS))
         for name, value in _FIXED_MODES.items():
             if name in kwargs and kwargs[name] != value:
                 raise ValueError(
@@ -160,6 +179,11 @@ class ImitationGameVectorEnv:
         self.config = config
         self._shaped = config.similarity != 0.0 or config.similarity_end not in (None, 0.0)
         self.num_envs = num_envs
+        self.num_threads = num_threads
+        # Thread k steps copies bounds[k]..bounds[k + 1] - 1; the pool runs all but the first
+        # range, made at the first threaded step (close() ends it).
+        self._bounds = [k * num_envs // num_threads for k in range(num_threads + 1)]
+        self._pool: ThreadPoolExecutor | None = None
         self._game = game = Game(config)  # the per-copy game: spaces, codec, how bodies are drawn
         self.num_agents = game.num_agents
         self.possible_agents = list(game.agents)
@@ -202,10 +226,11 @@ class ImitationGameVectorEnv:
         self._threshold = 0.0 if game.motion_threshold is None else float(game.motion_threshold)
         (
             self._windows, self._window_lengths, self._window_adjacency, self._window_states,
-            self._window_scratch,
+            scratch,
         ) = motions.window_arrays(
             config.discrimination_window, t, (n, a) if windowed else (0, 0)
         )  # fmt: skip
+        self._window_scratch = np.stack([scratch] * num_threads)  # one per thread
         self._ground_truth = np.zeros(n, dtype=np.bool_)
         self._bits = np.zeros(n)
         self._lifetime_steps = 0  # the shaping's weights are those of the steps since construction
@@ -330,10 +355,10 @@ class ImitationGameVectorEnv:
         config = self.config
         weight = config.similarity_weight(self._lifetime_steps) if self._shaped else 0.0
         obs = self._obs
-        lockstep.step(
+        arguments = (
             actions, self._scalars, weight, self._threshold, self._windows,
             self._window_lengths, self._window_adjacency, self._window_states,
-            self._window_scratch, self._ground_truth, self._bits, self._rng, self._intent_rng,
+            self._ground_truth, self._bits, self._rng, self._intent_rng,
             self._intent, self._phase, self._initiator, self._imitator,
             self._success, self._last_success, self._games, self._steps, self._has, self._motion,
             self._demonstration, self._imitation, self._o1, self._o2, self._distance, self._arm,
@@ -343,6 +368,7 @@ class ImitationGameVectorEnv:
             rewards, ended, game, initiator, imitator,
             success, distance, intent, ground_truth, bits, done, self._active, self._acting, obs,
         )  # fmt: skip
+        self._step_copies(arguments)
         self._lifetime_steps += 1
         values = (game, initiator, imitator, success, distance, intent, ground_truth, bits)
         infos: dict[str, Any] = {}
@@ -391,9 +417,31 @@ class ImitationGameVectorEnv:
         return ActingStep(acting, rewards[self._rows, seat], done, next_obs, seat, infos)
 
     def close(self) -> None:
-        """Nothing to release (Gymnasium's API)."""
+        """End the threads of ``num_threads > 1`` (a later step starts them again); Gymnasium's
+        API."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
 
     # -- helpers ---------------------------------------------------------------------------------
+
+    def _step_copies(self, arguments: tuple) -> None:
+        """One step of every copy: the compiled loop over each thread's range of copies."""
+        bounds, scratch = self._bounds, self._window_scratch
+        if self.num_threads == 1:
+            lockstep.step(0, self.num_envs, scratch[0], *arguments)
+            return
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(self.num_threads - 1, "imitation-game-vector")
+        # Each range's copies and scratch are its own (lockstep.step), so the ranges' order
+        # cannot change a value: the results are those of one thread.
+        pending = [
+            self._pool.submit(lockstep.step, bounds[k], bounds[k + 1], scratch[k], *arguments)
+            for k in range(1, self.num_threads)
+        ]
+        lockstep.step(bounds[0], bounds[1], scratch[0], *arguments)
+        for future in pending:
+            future.result()
 
     def _require_reset(self, what: str) -> None:
         if not self._started:
@@ -501,7 +549,7 @@ def _game_infos(
     return infos
 
 
-def vector_env(num_envs: int, **kwargs: Any) -> ImitationGameVectorEnv:
+def vector_env(num_envs: int, num_threads: int = 1, **kwargs: Any) -> ImitationGameVectorEnv:
     """Return ``num_envs`` copies of ``parallel_env(obs_type="flat", action_type="normalized",
-    **kwargs)`` stepped together (:class:`ImitationGameVectorEnv`)."""
-    return ImitationGameVectorEnv(num_envs, **kwargs)
+    **kwargs)`` stepped together (:class:`ImitationGameVectorEnv`), by ``num_threads`` threads."""
+    return ImitationGameVectorEnv(num_envs, num_threads, **kwargs)
