@@ -18,7 +18,8 @@ motion of its own before training (:func:`baselines.rl.marl.fit_intents`): the l
 the paper's random category invention. ``--critic mappo`` is centralised on the environment's global
 ``state()``, ``--critic mappo-obs`` on all agents' observations (TorchRL only). ``--num-envs N``
 trains on N copies of the vector game (SB3: its acting seats only; TorchRL: the batched env, every
-seat or with ``--seats acting`` the acting seats' stream) instead of the parallel game.
+seat or with ``--seats acting`` the acting seats' stream) instead of the parallel game, stepped by
+``--num-threads`` threads (default 1).
 ``--similarity-end W`` anneals the similarity shaping's weight linearly from
 ``--similarity`` to ``W`` over the training. ``--initial-motions M`` starts the intents on M
 motions (intent k on motion k mod M); ``--invent-every F`` gives every F frames each intent whose
@@ -87,6 +88,12 @@ def main() -> None:
         help="train on this many copies of the vector game (default 0: the parallel game)",
     )
     parser.add_argument(
+        "--num-threads",
+        type=int,
+        default=1,
+        help="with --num-envs: step the copies in this many threads (the same values, faster)",
+    )
+    parser.add_argument(
         "--seats",
         choices=imitation_game_v0.SEATS,
         default="every",
@@ -152,6 +159,7 @@ def main() -> None:
                 similarity_end=args.similarity_end,
                 initial_scale=args.initial_scale,
                 num_envs=args.num_envs,
+                num_threads=args.num_threads,
                 seats=args.seats,
                 intent_init=args.intent_init,
                 initial_motions=args.initial_motions,

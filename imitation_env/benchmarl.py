@@ -23,7 +23,9 @@ unbatched), which BenchMARL steps as it steps VMAS's batched envs, with no ``Ser
 ``ParallelEnv`` of per-copy envs (the vector env checks the config when the task is made). A
 vectorised task also takes the key ``seats``: ``"every"`` (the default) or ``"acting"``, the
 group of the acting seat alone (``ImitationGameTorchRLEnv(seats="acting")``: one row per copy
-per step, the acting seats' stream), for shared-parameter algorithms. The env's
+per step, the acting seats' stream), for shared-parameter algorithms, and the key
+``num_threads`` (default 1): the threads the vector env steps its copies with (the same values,
+at most one per copy: checked when BenchMARL builds the env of its ``num_envs``). The env's
 settings check the config when the task is made (not later, inside an experiment's workers): an unknown
 name raises its ``TypeError`` listing the valid ones, a bad value its own error naming the
 argument.
@@ -63,6 +65,7 @@ from imitation_env.imitation_game_v0 import GameConfig
 __all__ = [
     "DEFAULT_CONFIG",
     "FIXED",
+    "NUM_THREADS",
     "SEATS",
     "VECTORISED",
     "ImitationGameClass",
@@ -78,6 +81,9 @@ VECTORISED = "vectorised"
 
 SEATS = "seats"
 """The vectorised task's own config key: every seat in the group, or the acting seat's alone."""
+
+NUM_THREADS = "num_threads"
+"""The vectorised task's own config key: the threads that step the vector env's copies."""
 
 DEFAULT_CONFIG = Path(__file__).parent / "conf" / "task" / "imitation_game" / "imitation_game.yaml"
 """The task's default config (package data), read by :meth:`ImitationGameTask.get_from_yaml`."""
@@ -117,13 +123,19 @@ def checked_config(config: Mapping[str, Any] | None) -> dict[str, Any]:
     seats = checks.choice(SEATS, config.get(SEATS, "every"), imitation_game_v0.SEATS)
     if seats != "every" and not vectorised:
         raise ValueError(f"imitation game task config: {SEATS}={seats!r} needs {VECTORISED}: true")
+    threads = checks.integer(NUM_THREADS, config.get(NUM_THREADS, 1), 1)
+    if threads != 1 and not vectorised:
+        raise ValueError(
+            f"imitation game task config: {NUM_THREADS}={threads} needs {VECTORISED}: true"
+        )
     return dict(config)
 
 
 def game_kwargs(config: Mapping[str, Any]) -> dict[str, Any]:
-    """The env keyword arguments of a task config: all of it but :data:`VECTORISED` and
-    :data:`SEATS`."""
-    return {name: value for name, value in config.items() if name not in (VECTORISED, SEATS)}
+    """The env keyword arguments of a task config: all of it but :data:`VECTORISED`,
+    :data:`SEATS` and :data:`NUM_THREADS`."""
+    own = (VECTORISED, SEATS, NUM_THREADS)
+    return {name: value for name, value in config.items() if name not in own}
 
 
 class ImitationGameClass(PettingZooClass):
@@ -152,7 +164,11 @@ class ImitationGameClass(PettingZooClass):
 
             def batched() -> EnvBase:
                 env = ImitationGameTorchRLEnv(
-                    num_envs=num_envs, device=device, seats=self.config.get(SEATS, "every"), **game
+                    num_envs=num_envs,
+                    device=device,
+                    seats=self.config.get(SEATS, "every"),
+                    num_threads=self.config.get(NUM_THREADS, 1),
+                    **game,
                 )
                 if seed is not None:
                     env.set_seed(seed)

@@ -229,6 +229,19 @@ def test_the_vectorised_task_on_the_acting_seats_has_a_group_of_one() -> None:
         TASK.get_task(config={**VECTOR, "seats": "acting"})
 
 
+def test_the_vectorised_task_steps_its_copies_in_the_threads_it_names() -> None:
+    task = TASK.get_task(config={**VECTOR, "vectorised": True, "num_threads": 2})
+    env = task.get_env_fun(4, True, 0, "cpu")()
+    assert env.vector_env.num_threads == 2
+    assert env.rollout(8, break_when_any_done=False).batch_size == (4, 8)
+    with pytest.raises(ValueError, match="num_threads"):
+        task.get_env_fun(1, True, 0, "cpu")()  # more threads than copies
+    with pytest.raises(ValueError, match="vectorised"):
+        TASK.get_task(config={**VECTOR, "num_threads": 2})
+    with pytest.raises(ValueError, match="num_threads"):
+        TASK.get_task(config={**VECTOR, "vectorised": True, "num_threads": 0})
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seats", ["every", "acting"])
 def test_a_tiny_mappo_experiment_runs_on_the_vectorised_task(tmp_path: Path, seats: str) -> None:

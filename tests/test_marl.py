@@ -34,6 +34,9 @@ from baselines.rl.marl import MarlConfig, parallel_game
         {"acting_seats": True},
         {"acting_seats": True, "library": "sb3", "num_envs": 8},
         {"seats": "idle"},
+        {"num_threads": 2},
+        {"library": "sb3", "num_envs": 8, "num_threads": 9},
+        {"library": "sb3", "num_envs": 8, "num_threads": 0},
         {"seats": "acting"},
         {"seats": "acting", "library": "sb3", "num_envs": 8},
         {
@@ -202,6 +205,26 @@ def test_torchrl_on_the_vector_env_counts_every_game():
     assert game.totals["distance"] > 0.0
     with pytest.raises(ValueError, match="multiple of num_envs"):
         MarlConfig(num_envs=3, frames_per_batch=400, minibatch=200)
+
+
+def test_the_vector_envs_threads_give_the_same_rollout():
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("torchrl")
+    from baselines.rl.marl import make_env
+
+    rollouts = []
+    for num_threads in (1, 2):
+        env, game = make_env(dataclasses.replace(VECTOR_TORCHRL, num_threads=num_threads), 0)
+        assert game.env.num_threads == num_threads
+        torch.manual_seed(3)
+        rollouts.append((env.rollout(60, break_when_any_done=False), dict(game.totals)))
+    (one, one_totals), (two, two_totals) = rollouts
+    assert one_totals == two_totals
+    assert one_totals["games"] > 0
+    keys = one.keys(include_nested=True, leaves_only=True)
+    assert sorted(keys, key=str) == sorted(two.keys(include_nested=True, leaves_only=True), key=str)
+    for key in keys:
+        assert torch.equal(one[key], two[key]), key
 
 
 @pytest.mark.slow

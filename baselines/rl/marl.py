@@ -129,6 +129,8 @@ class MarlConfig:
     :class:`imitation_env.sb3.ActingSeatsVecEnv`, rollouts of :data:`VECTOR_ROLLOUT` transitions;
     TorchRL: :class:`imitation_env.torchrl.ImitationGameTorchRLEnv`, every seat, the batch of
     ``frames_per_batch`` steps made ``frames_per_batch / N`` steps of every copy).
+    ``num_threads`` (with ``num_envs > 0``): the threads the vector env steps its copies with
+    (``vector_env(num_threads=...)``; the same values for every number, a shorter step).
 
     ``acting_seats`` (``library="torchrl"`` with ``num_envs > 0``): the policy loss reads only the
     acting seats' transitions: the idle seats' advantages are set to 0 and the acting seats' are
@@ -181,6 +183,7 @@ class MarlConfig:
     observation_noise: float = 0.05
     noise_mode: NoiseMode = "physical"
     num_envs: int = 0
+    num_threads: int = 1
     seed: int = 0
     log_dir: str | None = None
 
@@ -221,6 +224,11 @@ class MarlConfig:
         if self.invent_every and self.intents < 2:
             raise ValueError("invent_every needs at least 2 intents")
         checks.integer("num_envs", self.num_envs, 0)
+        checks.integer("num_threads", self.num_threads, 1)
+        if self.num_threads > max(self.num_envs, 1):
+            raise ValueError(
+                "num_threads applies to num_envs > 0 (the vector env), at most one per copy"
+            )
         checks.choice("seats", self.seats, imitation_game_v0.SEATS)
         if self.seats == "acting" and (
             self.library != "torchrl" or not self.num_envs or not self.shared or self.acting_seats
@@ -478,7 +486,9 @@ def make_env(config: MarlConfig, seed: int):
         from imitation_env.torchrl import ImitationGameTorchRLEnv
 
         vector = VectorTotals(
-            imitation_game_v0.vector_env(config.num_envs, **game_settings(config, config.num_envs))
+            imitation_game_v0.vector_env(
+                config.num_envs, config.num_threads, **game_settings(config, config.num_envs)
+            )
         )
         batched = ImitationGameTorchRLEnv(env=vector, seats=config.seats)
         batched.set_seed(seed)
@@ -1014,7 +1024,9 @@ def sb3_model(config: MarlConfig, copies: int = 4) -> tuple[Any, float | None]:
         from imitation_env.sb3 import ActingSeatsVecEnv
 
         acting = ActingSeatsVecEnv(
-            num_envs=config.num_envs, **game_settings(config, config.num_envs)
+            num_envs=config.num_envs,
+            num_threads=config.num_threads,
+            **game_settings(config, config.num_envs),
         )
         n_steps = max(1, VECTOR_ROLLOUT // config.num_envs)
         model = sb3_ppo(config, VecMonitor(acting), n_steps)
