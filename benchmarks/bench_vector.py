@@ -27,11 +27,23 @@ baseline of the same settings, taken within each round (median, and min-max over
 The discrimination tables also time ``parallel_env`` with the verdict reward, whose loop the targets
 measure the discrimination reward against, and give each contender's ratio to it as well.
 Then the resident memory before, during and after a long run at N = 1024 (no growth expected).
+
+``--threads`` times instead ``vector_env(num_envs=1024, num_threads=k)`` for k = 1 and the
+machine's core count, 2 agents, T = 10 and 50, both rewards, against the verdict reward's loop and
+VMAS with torch on as many threads, in the same rotated rounds. These tables are timed by the wall
+clock (``time.perf_counter``), for every contender: a thread's CPU time does not see the other
+threads' work, and the process's sums it, so neither measures how much sooner a step ends. They
+also give each contender's process CPU time per copy-step (what the threads cost). On a shared
+machine the wall clock also counts other processes' load: read the ratios, taken within each round.
+torch's OpenMP threads wait passively (``OMP_WAIT_POLICY=PASSIVE``, unless set otherwise), so that
+they do not spin on the core the next contender runs on; each vector env row is also compared with
+VMAS at whichever of its thread counts was faster in the round.
 Run by hand::
 
     python benchmarks/bench_vector.py            # every table
     python benchmarks/bench_vector.py --quick    # a few rounds
     python benchmarks/bench_vector.py --memory   # the memory check alone
+    python benchmarks/bench_vector.py --threads  # the threads' tables alone
 
 Target: the vector env at N = 1024, 2 agents, T = 10 >= 10 x parallel_env's copy-steps per second.
 """
@@ -40,6 +52,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import os
 import resource
 import statistics
 import time
@@ -76,7 +89,8 @@ BASELINE = "parallel_env, Python loop"
 # time that loop too, in the same rounds.
 VERDICT_LOOP = "parallel_env, reward='verdict', Python loop"
 
-Runner = Callable[[int], float]  # runs that many steps, returns CPU seconds
+Runner = Callable[[int], float]  # runs that many steps, returns CPU seconds (or the clock's)
+Clock = Callable[[], float]
 
 
 def rotated(names: list[str], r: int) -> list[str]:
@@ -84,7 +98,7 @@ def rotated(names: list[str], r: int) -> list[str]:
     return names[r % len(names) :] + names[: r % len(names)]
 
 
-def parallel_runner(settings: dict) -> Runner:
+def parallel_runner(settings: dict, clock: Clock = time.thread_time) -> Runner:
     env = imitation_game_v0.parallel_env(obs_type="flat", action_type="normalized", **settings)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -96,18 +110,20 @@ def parallel_runner(settings: dict) -> Runner:
     actions = itertools.cycle(pool)
 
     def run(steps: int) -> float:
-        cpu0 = time.thread_time()
+        start = clock()
         for _ in range(steps):
             env.step(next(actions))
             if not env.agents:
                 env.reset()
-        return time.thread_time() - cpu0
+        return clock() - start
 
     return run
 
 
-def vector_runner(settings: dict, num_envs: int) -> Runner:
-    venv = imitation_game_v0.vector_env(num_envs=num_envs, **settings)
+def vector_runner(
+    settings: dict, num_envs: int, num_threads: int = 1, clock: Clock = time.thread_time
+) -> Runner:
+    venv = imitation_game_v0.vector_env(num_envs=num_envs, num_threads=num_threads, **settings)
     venv.reset(seed=0)
     rng = np.random.default_rng(0)
     shape = (num_envs, venv.num_agents, 7)
@@ -116,10 +132,10 @@ def vector_runner(settings: dict, num_envs: int) -> Runner:
     actions = itertools.cycle(pool)
 
     def run(steps: int) -> float:
-        cpu0 = time.thread_time()
+        start = clock()
         for _ in range(steps):
             venv.step(next(actions))
-        return time.thread_time() - cpu0
+        return clock() - start
 
     return run
 
@@ -146,13 +162,15 @@ def window_filling_steps(settings: dict) -> int:
     return 2 * settings["num_agents"] * imitation_game_v0.GameConfig.discrimination_window * 4
 
 
-def vmas_runner(num_agents: int, num_envs: int) -> Runner | None:
+def vmas_runner(
+    num_agents: int, num_envs: int, num_threads: int = 1, clock: Clock = time.thread_time
+) -> Runner | None:
     try:
         import torch
         import vmas
     except ImportError:
         return None
-    torch.set_num_threads(1)
+    torch.set_num_threads(num_threads)
     env = vmas.make_env(
         "simple_spread",
         num_envs=num_envs,
@@ -171,11 +189,12 @@ def vmas_runner(num_agents: int, num_envs: int) -> Runner | None:
     actions = itertools.cycle(pool)
 
     def run(steps: int) -> float:
-        cpu0 = time.thread_time()
+        torch.set_num_threads(num_threads)  # process-wide: each run sets its own
+        start = clock()
         with torch.no_grad():
             for _ in range(steps):
                 env.step(next(actions))
-        return time.thread_time() - cpu0
+        return clock() - start
 
     return run
 
@@ -205,14 +224,100 @@ def machine() -> None:
     print_machine(*modules)
 
 
+def timed(runner: Runner) -> Callable[[int], tuple[float, float]]:
+    """``runner`` (timed by the wall clock) returning (wall seconds, process CPU seconds)."""
+
+    def run(steps: int) -> tuple[float, float]:
+        cpu = time.process_time()
+        wall = runner(steps)
+        return wall, time.process_time() - cpu
+
+    return run
+
+
+def threads_tables(rounds: int, budget: int) -> None:
+    """The ``--threads`` tables (the module docstring), at N = 1024."""
+    n = 1024
+    counts = sorted({1, os.cpu_count() or 1})
+    wall = time.perf_counter
+    for title in [t for t in SETTINGS if t.startswith("2 agents")]:
+        settings = SETTINGS[title]
+        verdict = {k: v for k, v in settings.items() if k != "reward"}
+        runners: dict[str, tuple[Runner, int]] = {VERDICT_LOOP: (parallel_runner(verdict, wall), 1)}
+        for k in counts:
+            runners[f"vector_env, N={n}, num_threads={k}"] = (
+                vector_runner(settings, n, k, wall),
+                n,
+            )
+        for k in counts:
+            runner = vmas_runner(settings["num_agents"], n, k, wall)
+            if runner is not None:
+                runners[f"VMAS simple_spread (CPU), N={n}, torch threads={k}"] = (runner, n)
+        # 40 steps of the batched contenders a round (4 of the main tables' rounds): a round of
+        # wall clock must outlast the threads' wake-ups and the host's hiccups.
+        steps = {
+            name: whole_games(max(40, budget // m), settings) for name, (_, m) in runners.items()
+        }
+        for name, (run, _) in runners.items():
+            run(max(2, steps[name] // 10, window_filling_steps(settings)))
+        rates: dict[str, list[float]] = {name: [] for name in runners}
+        cpu: dict[str, list[float]] = {name: [] for name in runners}
+        for r in range(rounds):
+            for name in rotated(list(runners), r):
+                run, m = runners[name]
+                seconds, cpu_seconds = timed(run)(steps[name])
+                rates[name].append(steps[name] * m / seconds)
+                cpu[name].append(cpu_seconds / (steps[name] * m) * 1e6)
+        print(f"\n## threads, {title}: copy-steps per second, wall clock ({rounds} rounds)\n")
+        print(
+            "| contender | copy-steps/s (median) | us per copy-step, wall | us per copy-step, "
+            "process CPU | ratio to the verdict loop (median) | min-max |"
+        )
+        print("|---|---|---|---|---|---|")
+        for name, values in rates.items():
+            median = statistics.median(values)
+            ratios = sorted(a / b for a, b in zip(values, rates[VERDICT_LOOP], strict=True))
+            print(
+                f"| {name} | {median:,.0f} | {1e6 / median:.2f} | {statistics.median(cpu[name]):.2f} "
+                f"| {statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
+            )
+        print()
+        # VMAS at its faster thread count in each round: the anchor at its best on this machine
+        vmas = [name for name in rates if name.startswith("VMAS")]
+        best = [max(rates[name][r] for name in vmas) for r in range(rounds)] if vmas else []
+        for k in counts:
+            ours = f"vector_env, N={n}, num_threads={k}"
+            others = {
+                f"vector_env, N={n}, num_threads=1": rates[f"vector_env, N={n}, num_threads=1"]
+            }
+            if best:
+                others["VMAS at its faster thread count"] = best
+            for other, values in others.items():
+                if other != ours:
+                    ratios = sorted(a / b for a, b in zip(rates[ours], values, strict=True))
+                    print(
+                        f"- {ours} / {other}: {statistics.median(ratios):.2f}x (median over the "
+                        f"rounds; {ratios[0]:.2f}-{ratios[-1]:.2f})"
+                    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer copy-steps and rounds")
     parser.add_argument("--memory", action="store_true", help="only the memory check")
+    parser.add_argument("--threads", action="store_true", help="only the threads' tables")
     args = parser.parse_args()
     budget, rounds = (2_000, 3) if args.quick else (4_000, 7)
+    if args.threads:
+        # torch's OpenMP threads otherwise spin on a core for a while after each step, which the
+        # next contender's wall clock would pay for; set before torch is first imported.
+        os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
     machine()
+    if args.threads:
+        threads_tables(rounds, budget)
+        print_end()
+        return
     no_vmas = False
     for title, settings in {} if args.memory else SETTINGS.items():
         runners: dict[str, tuple[Runner, int]] = {BASELINE: (parallel_runner(settings), 1)}
