@@ -38,12 +38,19 @@ machine the wall clock also counts other processes' load: read the ratios, taken
 torch's OpenMP threads wait passively (``OMP_WAIT_POLICY=PASSIVE``, unless set otherwise), so that
 they do not spin on the core the next contender runs on; each vector env row is also compared with
 VMAS at whichever of its thread counts was faster in the round.
+
+``--resets`` times instead what a training's episodes cost: 2 agents, T = 10, both rewards, with
+``num_games=50`` (``MarlConfig``'s and the BenchMARL task's episode: every copy resets every 200
+steps, all at the same step, and a reset is Python's work, copy by copy) against
+``num_games=10000``, ``vector_env(num_envs=1024)`` in rounds of one whole 50-game episode, and
+``parallel_env`` with ``num_games=50`` in a Python loop, by thread CPU time.
 Run by hand::
 
     python benchmarks/bench_vector.py            # every table
     python benchmarks/bench_vector.py --quick    # a few rounds
     python benchmarks/bench_vector.py --memory   # the memory check alone
     python benchmarks/bench_vector.py --threads  # the threads' tables alone
+    python benchmarks/bench_vector.py --resets   # the resets' table alone
 
 Target: the vector env at N = 1024, 2 agents, T = 10 >= 10 x parallel_env's copy-steps per second.
 """
@@ -224,13 +231,53 @@ def machine() -> None:
     print_machine(*modules)
 
 
-def timed(runner: Runner) -> Callable[[int], tuple[float, float]]:
-    """``runner`` (timed by the wall clock) returning (wall seconds, process CPU seconds)."""
+def interleaved_rates(
+    runners: dict[str, tuple[Runner, int]], steps: dict[str, int], rounds: int
+) -> dict[str, list[float]]:
+    """Return each contender's copy-steps per second, round by round: every round runs each
+    ``(run, copies)`` of ``runners`` once for its ``steps``, in an order rotated from round to
+    round."""
+    rates: dict[str, list[float]] = {name: [] for name in runners}
+    for r in range(rounds):
+        for name in rotated(list(runners), r):
+            run, copies = runners[name]
+            rates[name].append(steps[name] * copies / run(steps[name]))
+    return rates
 
-    def run(steps: int) -> tuple[float, float]:
+
+def within_rounds(values: list[float], baseline: list[float]) -> list[float]:
+    """Return the ratios of ``values`` to ``baseline`` taken round by round, sorted."""
+    return sorted(a / b for a, b in zip(values, baseline, strict=True))
+
+
+def print_rates(
+    rates: dict[str, list[float]], baseline: str, extra: dict[str, dict[str, float]]
+) -> None:
+    """Print a table of ``rates``: each contender's median copy-steps per second, us per
+    copy-step, the ``extra`` columns (name -> contender -> value) and its ratio to ``baseline``
+    within the rounds (median, min-max)."""
+    names = "".join(f" {column} |" for column in extra)
+    head = "| contender | copy-steps/s (median) | us per copy-step |"
+    print(f"{head}{names} ratio to {baseline} (median) | min-max |")
+    print("|---|---|---|" + "---|" * len(extra) + "---|---|")
+    for name, values in rates.items():
+        median = statistics.median(values)
+        ratios = within_rounds(values, rates[baseline])
+        cells = "".join(f" {column[name]:.2f} |" for column in extra.values())
+        print(
+            f"| {name} | {median:,.0f} | {1e6 / median:.2f} |{cells} "
+            f"{statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
+        )
+
+
+def with_cpu(runner: Runner, copies: int, out: list[float]) -> Runner:
+    """``runner``, appending to ``out`` the process CPU time of each run per copy-step (us)."""
+
+    def run(steps: int) -> float:
         cpu = time.process_time()
-        wall = runner(steps)
-        return wall, time.process_time() - cpu
+        seconds = runner(steps)
+        out.append((time.process_time() - cpu) / (steps * copies) * 1e6)
+        return seconds
 
     return run
 
@@ -260,27 +307,15 @@ def threads_tables(rounds: int, budget: int) -> None:
         }
         for name, (run, _) in runners.items():
             run(max(2, steps[name] // 10, window_filling_steps(settings)))
-        rates: dict[str, list[float]] = {name: [] for name in runners}
         cpu: dict[str, list[float]] = {name: [] for name in runners}
-        for r in range(rounds):
-            for name in rotated(list(runners), r):
-                run, m = runners[name]
-                seconds, cpu_seconds = timed(run)(steps[name])
-                rates[name].append(steps[name] * m / seconds)
-                cpu[name].append(cpu_seconds / (steps[name] * m) * 1e6)
-        print(f"\n## threads, {title}: copy-steps per second, wall clock ({rounds} rounds)\n")
-        print(
-            "| contender | copy-steps/s (median) | us per copy-step, wall | us per copy-step, "
-            "process CPU | ratio to the verdict loop (median) | min-max |"
+        rates = interleaved_rates(
+            {name: (with_cpu(run, m, cpu[name]), m) for name, (run, m) in runners.items()},
+            steps,
+            rounds,
         )
-        print("|---|---|---|---|---|---|")
-        for name, values in rates.items():
-            median = statistics.median(values)
-            ratios = sorted(a / b for a, b in zip(values, rates[VERDICT_LOOP], strict=True))
-            print(
-                f"| {name} | {median:,.0f} | {1e6 / median:.2f} | {statistics.median(cpu[name]):.2f} "
-                f"| {statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
-            )
+        print(f"\n## threads, {title}: copy-steps per second, wall clock ({rounds} rounds)\n")
+        process = {name: statistics.median(values) for name, values in cpu.items()}
+        print_rates(rates, VERDICT_LOOP, {"us per copy-step, process CPU": process})
         print()
         # VMAS at its faster thread count in each round: the anchor at its best on this machine
         vmas = [name for name in rates if name.startswith("VMAS")]
@@ -294,11 +329,44 @@ def threads_tables(rounds: int, budget: int) -> None:
                 others["VMAS at its faster thread count"] = best
             for other, values in others.items():
                 if other != ours:
-                    ratios = sorted(a / b for a, b in zip(rates[ours], values, strict=True))
+                    ratios = within_rounds(rates[ours], values)
                     print(
                         f"- {ours} / {other}: {statistics.median(ratios):.2f}x (median over the "
                         f"rounds; {ratios[0]:.2f}-{ratios[-1]:.2f})"
                     )
+
+
+def resets_tables(rounds: int, budget: int) -> None:
+    """The ``--resets`` tables (the module docstring), at N = 1024."""
+    n = 1024
+    episode = 50 * 4  # steps of a 50-game episode with feedback
+    for reward in ("verdict", "discrimination"):
+        settings = {"num_agents": 2, "num_samples": 10, "reward": reward}
+        short, long = {**settings, "num_games": 50}, {**settings, "num_games": 10_000}
+        loop = "parallel_env, num_games=50, Python loop"
+        runners: dict[str, tuple[Runner, int]] = {
+            loop: (parallel_runner(short), 1),
+            f"vector_env, N={n}, num_games=10000": (vector_runner(long, n), n),
+            f"vector_env, N={n}, num_games=50": (vector_runner(short, n), n),
+        }
+        steps = {
+            name: episode if m > 1 else whole_games(budget, short)
+            for name, (_, m) in runners.items()
+        }
+        for name, (run, _) in runners.items():  # the windows full, and a reset of every copy
+            run(max(steps[name], window_filling_steps(settings)) + episode)
+        rates = interleaved_rates(runners, steps, rounds)
+        print(
+            f"\n## resets, reward={reward!r}, T=10: copy-steps per second, CPU time ({rounds} rounds)\n"
+        )
+        print_rates(rates, loop, {})
+        with_resets, without = (rates[f"vector_env, N={n}, num_games={g}"] for g in (50, 10000))
+        ratios = within_rounds(with_resets, without)
+        print(
+            f"\n- num_games=50 / num_games=10000 (what the resets leave): "
+            f"{statistics.median(ratios):.2f}x (median over the rounds; "
+            f"{ratios[0]:.2f}-{ratios[-1]:.2f})"
+        )
 
 
 def main() -> None:
@@ -306,6 +374,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer copy-steps and rounds")
     parser.add_argument("--memory", action="store_true", help="only the memory check")
     parser.add_argument("--threads", action="store_true", help="only the threads' tables")
+    parser.add_argument("--resets", action="store_true", help="only the resets' tables")
     args = parser.parse_args()
     budget, rounds = (2_000, 3) if args.quick else (4_000, 7)
     if args.threads:
@@ -314,8 +383,8 @@ def main() -> None:
         os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
     machine()
-    if args.threads:
-        threads_tables(rounds, budget)
+    if args.threads or args.resets:
+        (threads_tables if args.threads else resets_tables)(rounds, budget)
         print_end()
         return
     no_vmas = False
@@ -342,11 +411,7 @@ def main() -> None:
         # over its first few games only).
         for name, (run, _) in runners.items():
             run(max(2, steps[name] // 10, window_filling_steps(settings)))
-        rates: dict[str, list[float]] = {name: [] for name in runners}
-        for r in range(rounds):
-            for name in rotated(list(runners), r):
-                run, n = runners[name]
-                rates[name].append(steps[name] * n / run(steps[name]))
+        rates = interleaved_rates(runners, steps, rounds)
         print(f"\n## {title}: copy-steps per second, CPU time ({rounds} rounds)\n")
         extra = " ratio to the verdict loop (median) | min-max |" if discrimination else ""
         print(
@@ -358,13 +423,13 @@ def main() -> None:
             median = statistics.median(values)
             row = f"| {name} | {median:,.0f} | {max(values):,.0f} | {1e6 / median:.2f} |"
             for baseline in (BASELINE, VERDICT_LOOP) if discrimination else (BASELINE,):
-                ratios = sorted(a / b for a, b in zip(values, rates[baseline], strict=True))
+                ratios = within_rounds(values, rates[baseline])
                 row += f" {statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
             print(row)
         for n in SIZES:  # the anchor, at the same N, in the same rounds
             ours, theirs = f"vector_env, N={n}", f"VMAS simple_spread (CPU), N={n}"
             if theirs in rates:
-                ratios = sorted(a / b for a, b in zip(rates[ours], rates[theirs], strict=True))
+                ratios = within_rounds(rates[ours], rates[theirs])
                 print(
                     f"\n{ours} / VMAS at N={n}: {statistics.median(ratios):.2f}x (median over "
                     f"the rounds; {ratios[0]:.2f}-{ratios[-1]:.2f})",
