@@ -3,7 +3,8 @@
 A *copy-step* is one step of one copy of the game (one phase of one game): ``vector_env(num_envs=N)``
 does N of them per ``step``, ``parallel_env`` one. Contenders, for 2 agents with feedback and 5
 without, T = 10 and T = 50, reward ``"verdict"`` (the default) and ``"discrimination"``,
-``num_games=10000`` (the paper's episode; resets are as rare as in training):
+``num_games=10000`` (the paper's episode: resets are rare; ``--resets`` times the trainers'
+50-game episodes):
 
 * ``parallel_env(obs_type="flat", action_type="normalized")`` stepped by a Python loop: the
   baseline, what a trainer without the vector env runs;

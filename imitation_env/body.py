@@ -28,6 +28,9 @@ rehearses its categories never changes what happens in the game.
 
 from __future__ import annotations
 
+import functools
+from typing import NamedTuple
+
 import numba
 import numpy as np
 from numpy.typing import ArrayLike
@@ -44,7 +47,16 @@ from imitation_env.vision import (
     to_camera_point,
 )
 
-__all__ = ["ACTION_SIZE", "Body", "CalibrationError", "perform_kernel"]
+__all__ = [
+    "ACTION_SIZE",
+    "Body",
+    "CalibrationError",
+    "SetUp",
+    "observation_noise_vector",
+    "perform_kernel",
+    "set_up",
+    "view_of_base",
+]
 
 ACTION_SIZE = 6  # gripper start (x, y, z) then end (x, y, z), action frame, metres
 
@@ -151,6 +163,58 @@ class CalibrationError(RuntimeError):
     """Raised when an uncalibrated agent asks for the map from observations to actions."""
 
 
+class SetUp(NamedTuple):
+    """What an arm, a placement and an execution noise fix for every body made of them."""
+
+    placed: bool
+    """Whether the base stands apart from the world frame (not the ``"shared"`` layout's)."""
+    head: NoiseAnchor
+    """The anchor of the arm's set-up with the placement's stereo head, world frame."""
+    execution: np.ndarray
+    """The execution noise's vector for :data:`perform_kernel` (read-only; the base frame)."""
+
+
+@functools.lru_cache(maxsize=64)
+def _set_up(arm: Arm, placement: Placement, execution_noise: Noise) -> SetUp:
+    return SetUp(
+        not placement.shared,
+        NoiseAnchor.of_arm(arm, placement.optical_centre, placement.head_axes),
+        _noise_vector(execution_noise, NoiseAnchor.of_arm(arm), "execution"),
+    )
+
+
+def set_up(arm: Arm, placement: Placement, execution_noise: Noise) -> SetUp:
+    """Return the :class:`SetUp` of bodies of ``arm`` at ``placement`` with ``execution_noise``:
+    made once per three (cached), since every body of a game, and every reset, shares it."""
+    if not isinstance(arm, Arm):
+        raise ValueError(f"arm must be an Arm, got {type(arm).__name__}")
+    if not isinstance(placement, Placement):
+        raise ValueError(f"placement must be a Placement, got {type(placement).__name__}")
+    if not isinstance(execution_noise, Noise):
+        raise ValueError(f"execution_noise must be a Noise, got {type(execution_noise).__name__}")
+    return _set_up(arm, placement, execution_noise)
+
+
+def observation_noise_vector(
+    observation_noise: Noise, head: NoiseAnchor, rotation: np.ndarray, translation: np.ndarray
+) -> np.ndarray:
+    """Return the observation noise's vector for :data:`perform_kernel` (read-only) of a camera
+    with the map ``rotation`` (3, 3), ``translation`` (3,) m from the world frame: the noise is
+    anchored in that camera's frame, where its observations are (``head``: :attr:`SetUp.head`)."""
+    return _noise_vector(observation_noise, head.moved(rotation, translation), "observation")
+
+
+def view_of_base(
+    rotation: np.ndarray, translation: np.ndarray, base: Camera | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return the rigid map ``(rotation (3, 3), translation (3,) m)`` from a base frame to a camera
+    frame: the base's placement ``base`` (base -> world; None: the base is the world frame) then
+    the camera's map ``rotation``, ``translation`` (world -> camera)."""
+    if base is None:
+        return rotation, translation
+    return rotation @ base.rotation, rotation @ base.translation + translation
+
+
 class Body:
     """An agent's arm, camera and noise, with its own seeded random stream.
 
@@ -172,11 +236,14 @@ class Body:
     ) -> None:
         if placement is None:
             placement = placements("shared", 1)[0]
-        if not isinstance(placement, Placement):
-            raise ValueError(f"placement must be a Placement, got {type(placement).__name__}")
+        fixed = set_up(arm, placement, execution_noise)
+        if not isinstance(observation_noise, Noise):
+            raise ValueError(
+                f"observation_noise must be a Noise, got {type(observation_noise).__name__}"
+            )
         self.placement = placement
         # The shared layout's base is the world frame: no map to apply, the default path unchanged.
-        self._placed = not placement.shared
+        self._placed = fixed.placed
         self.arm = arm
         self.num_samples = int(num_samples)
         self.calibrated = bool(calibrated)
@@ -187,12 +254,10 @@ class Body:
         # What the kernels read, made once: they are called at every step of a game. The physical
         # set-up the noise refers to is in the base (action) frame for the execution, in this
         # agent's camera frame for the observation (its head, moved from the world frame).
-        own = NoiseAnchor.of_arm(arm)
-        head = NoiseAnchor.of_arm(arm, placement.optical_centre, placement.head_axes)
         self._arm = arm.record
-        self._execution = _noise_vector(execution_noise, own, "execution")
-        self._observation = _noise_vector(
-            observation_noise, head.moved(camera.rotation, camera.translation), "observation"
+        self._execution = fixed.execution
+        self._observation = observation_noise_vector(
+            observation_noise, fixed.head, camera.rotation, camera.translation
         )
         self._draws = ACTION_SIZE + 3 * self.num_samples
 
@@ -280,14 +345,8 @@ class Body:
         For compiled code that executes in the base frame (:data:`perform_kernel`), like
         :meth:`kernel_arguments`.
         """
-        camera = self._camera
-        if not performer._placed:
-            return camera.rotation, camera.translation
-        base = performer.placement.base
-        return (
-            camera.rotation @ base.rotation,
-            camera.rotation @ base.translation + camera.translation,
-        )
+        base = performer.placement.base if performer._placed else None
+        return view_of_base(self._camera.rotation, self._camera.translation, base)
 
     def execute_and_observe(self, action: ArrayLike) -> np.ndarray:
         """Execute ``action`` and observe it with the body's own stream: ``(T, 3)`` float32, camera frame."""

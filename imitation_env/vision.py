@@ -47,7 +47,8 @@ knows the map from its camera frame to its own base frame, ``p = R_bk^T (R_k^T (
 
 ## Random cameras
 
-:meth:`Camera.random` draws, from the given ``numpy.random.Generator`` only, a rotation uniformly
+:meth:`Camera.random` (:func:`random_pose`, the same draws as arrays) draws, from the given
+``numpy.random.Generator`` only, a rotation uniformly
 distributed over SO(3) (Haar measure: a unit quaternion from a normalised 4-D standard Gaussian)
 and a translation uniform in the ball of radius ``max_translation`` (a Gaussian direction and a
 radius ``max_translation * U^(1/3)``).
@@ -119,6 +120,7 @@ __all__ = [
     "Layout",
     "Placement",
     "placements",
+    "random_pose",
     "to_camera_into",
     "to_camera_point",
     "to_world_into",
@@ -257,15 +259,24 @@ class Camera:
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
         max_translation = checks.number("max_translation (m)", max_translation, 0.0)
-        rotation = Rotation.random(rng=rng).as_matrix()
-        direction = rng.standard_normal(3)
-        while np.linalg.norm(direction) < 1e-12:
-            direction = rng.standard_normal(3)
-        radius = max_translation * rng.random() ** (1.0 / 3.0)
-        return cls(rotation, radius * direction / np.linalg.norm(direction))
+        return cls(*random_pose(rng, max_translation))
 
     def __repr__(self) -> str:
         return f"Camera(rotation={self.rotation.tolist()}, translation={self.translation.tolist()})"
+
+
+def random_pose(rng: np.random.Generator, max_translation: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return the ``(rotation (3, 3), translation (3,) m)`` that :meth:`Camera.random` makes its
+    camera of, from the same draws of ``rng``; unchecked (``max_translation`` a float >= 0).
+
+    For code that needs a random camera's map and not the camera (the vector env's resets).
+    """
+    rotation = Rotation.random(rng=rng).as_matrix()
+    direction = rng.standard_normal(3)
+    while np.linalg.norm(direction) < 1e-12:
+        direction = rng.standard_normal(3)
+    radius = max_translation * rng.random() ** (1.0 / 3.0)
+    return rotation, radius * direction / np.linalg.norm(direction)
 
 
 @dataclass(frozen=True, eq=False)

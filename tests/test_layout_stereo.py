@@ -13,7 +13,7 @@ from baselines.agents.learners import make_learner
 from baselines.agents.parameters import GameParameters
 from baselines.agents.rollout import rollout
 from imitation_env import imitation_game_v0
-from imitation_env.body import Body
+from imitation_env.body import Body, observation_noise_vector, set_up, view_of_base
 from imitation_env.noise import (
     HEAD_AXES,
     OPTICAL_CENTRE,
@@ -331,3 +331,43 @@ def test_game_parameters_carry_the_layout_to_the_environment_and_refuse_an_unkno
     assert GameParameters(layout="facing").env_kwargs()["layout"] == "facing"
     with pytest.raises(ValueError, match=r"GameParameters\.layout"):
         GameParameters(layout="round")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("layout", ["shared", "facing"])
+def test_the_poses_a_game_draws_are_its_bodies_draws(layout: str) -> None:
+    # The vector env resets from draw_poses and the body's functions, without making bodies:
+    # they must be what the bodies hold, and leave the stream where draw_bodies leaves it.
+    game = imitation_game_v0.raw_env(num_agents=3, num_samples=10, layout=layout).game
+    poses_rng, bodies_rng = np.random.default_rng(4), np.random.default_rng(4)
+    poses = game.draw_poses(poses_rng)
+    bodies = list(game.draw_bodies(bodies_rng).values())
+    assert poses_rng.bit_generator.state == bodies_rng.bit_generator.state
+    fixed = [set_up(game.arm, p, game.execution_noise) for p in game.placements]
+    assert [f.placed for f in fixed] == [not p.shared for p in game.placements]
+    for (rotation, translation, seed), body, own in zip(poses, bodies, fixed, strict=True):
+        _, execution, camera_rotation, camera_translation, observation = body.kernel_arguments()
+        assert np.array_equal(rotation, camera_rotation)
+        assert np.array_equal(translation, camera_translation)
+        assert execution is own.execution  # made once for every body of the game
+        vector = observation_noise_vector(game.observation_noise, own.head, rotation, translation)
+        assert np.array_equal(vector, observation)
+        assert body.rng.bit_generator.state == np.random.default_rng(seed).bit_generator.state
+        for performer, placement, theirs in zip(bodies, game.placements, fixed, strict=True):
+            base = placement.base if theirs.placed else None
+            for mine, expected in zip(
+                view_of_base(rotation, translation, base), body.view_of(performer), strict=True
+            ):
+                assert np.array_equal(mine, expected)
+
+
+def test_a_set_up_refuses_what_is_not_an_arm_a_placement_or_a_noise() -> None:
+    placement = placements("shared", 1)[0]
+    with pytest.raises(ValueError, match="arm"):
+        set_up("arm", placement, Noise())  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="placement"):
+        set_up(ARM, "here", Noise())  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="execution_noise"):
+        set_up(ARM, placement, 0.05)  # type: ignore[arg-type]
+    camera = Camera.identity()
+    with pytest.raises(ValueError, match="observation_noise"):
+        Body(ARM, camera, 10, Noise(), [0.05], True, np.random.default_rng(0))  # type: ignore[arg-type]

@@ -29,7 +29,7 @@ from imitation_env.noise import Noise
 from imitation_env.protocol import VERDICT_INDEX, Phase, Verdict
 from imitation_env.robot import Arm
 from imitation_env.seeding import child_seed, named_stream
-from imitation_env.vision import OBSERVATION_BOUND, Camera, placements
+from imitation_env.vision import OBSERVATION_BOUND, Camera, placements, random_pose
 
 __all__ = ["INTENT_STREAM", "Game", "GameRecord", "intent_stream"]
 
@@ -233,25 +233,31 @@ class Game:
         self._start_game()
         self._update_turn()
 
+    def draw_poses(self, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray, int]]:
+        """Return, agent by agent, its camera's map from the world frame (``rotation`` (3, 3),
+        ``translation`` (3,) m) and its own stream's seed, drawn from ``rng`` as :meth:`reset` draws
+        them from the game's stream: agent by agent, the camera (``vision.random_pose``, as
+        ``Camera.random`` draws it), then the seed (the same draws in every layout)."""
+        return [(*random_pose(rng, _CAMERA_TRANSLATION), child_seed(rng)) for _ in self.agents]
+
     def draw_bodies(self, rng: np.random.Generator) -> dict[str, Body]:
-        """Return every agent's body, drawn from ``rng`` as :meth:`reset` draws them from the game's
-        stream: agent by agent, its camera (``Camera.random``), then its own stream's seed; each
-        stands at its place of the layout (the same draws in every layout)."""
-        bodies = {}
-        for agent, placement in zip(self.agents, self.placements, strict=True):
-            camera = Camera.random(rng, max_translation=_CAMERA_TRANSLATION)
-            body_rng = np.random.default_rng(child_seed(rng))
-            bodies[agent] = Body(
+        """Return every agent's body, from the draws of :meth:`draw_poses`: its camera, its own
+        stream, standing at its place of the layout."""
+        return {
+            agent: Body(
                 self.arm,
-                camera,
+                Camera(rotation, translation),
                 self.num_samples,
                 self.execution_noise,
                 self.observation_noise,
                 self.calibrated,
-                body_rng,
+                np.random.default_rng(seed),
                 placement,
             )
-        return bodies
+            for agent, placement, (rotation, translation, seed) in zip(
+                self.agents, self.placements, self.draw_poses(rng), strict=True
+            )
+        }
 
     @property
     def over(self) -> bool:

@@ -23,7 +23,9 @@ distance (:func:`imitation_env.dtw.distance_kernel`), the discrimination verdict
 (:mod:`imitation_env.imitation_game.kernels`). Each copy's game stream is numpy's PCG64
 ``Generator``; during an episode the game only draws uniform doubles, which the loop draws from the
 same 128-bit state (:func:`imitation_env.seeding.pcg64_random_into`); a reset draws the cameras and
-the bodies' streams in Python with the game's own code (``Game.draw_bodies``).
+the bodies' streams in Python with the game's own code (``Game.draw_poses``, the draws of
+``Game.draw_bodies``), and takes each camera's noise and views from the body's own functions
+(:func:`imitation_env.body.observation_noise_vector`, :func:`~imitation_env.body.view_of_base`).
 
 So copy ``i`` reset with seed ``s`` gives bit for bit what ``parallel_env(...).reset(seed=s)`` and
 the same actions give (observations, rewards, terminations, truncations, the game-end infos),
@@ -108,7 +110,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding as gym_seeding
 
 from imitation_env import checks, motions, seeding
-from imitation_env.body import ACTION_SIZE
+from imitation_env.body import ACTION_SIZE, observation_noise_vector, set_up, view_of_base
 from imitation_env.imitation_game import lockstep
 from imitation_env.imitation_game.config import GameConfig, checked_seed
 from imitation_env.imitation_game.core import Game, intent_stream
@@ -206,9 +208,12 @@ class ImitationGameVectorEnv:
             tuple(box)
             for box in game.codec.kernel_arguments()  # numpy scalars: dtypes kept
         )
-        # Every body has the same arm and execution noise; the cameras differ (drawn at reset).
-        any_body = next(iter(game.draw_bodies(np.random.default_rng(0)).values()))
-        self._arm, self._execution = any_body.kernel_arguments()[:2]
+        # Every body has the same arm and execution noise; the cameras differ (drawn at reset),
+        # and with them the observation noise's vectors, anchored in each camera's frame.
+        self._set_ups = [
+            set_up(game.arm, placement, game.execution_noise) for placement in game.placements
+        ]
+        self._arm, self._execution = game.arm.record, self._set_ups[0].execution
         n, a, t = num_envs, self.num_agents, self.num_samples
         # One stream per copy: the Generator Python draws the resets from, and its state as the
         # kernels advance it (the Generator is brought up to date before each reset's draws).
@@ -475,14 +480,19 @@ class ImitationGameVectorEnv:
         elif self._started:  # bring the Generator up to the kernels' draws
             seeding.set_pcg64_state(self._generators[i], self._rng[i])
         rng = self._generators[i]
-        bodies = list(self._game.draw_bodies(rng).values())
-        for a, agent_body in enumerate(bodies):
-            _, _, rotation, translation, seen_noise = agent_body.kernel_arguments()
+        # The draws of the game's bodies (Game.draw_bodies), and of each what the kernels read
+        # (Body.kernel_arguments, Body.view_of), without making the bodies: a reset of every copy
+        # at once is Python's work, copy by copy.
+        game = self._game
+        for a, (rotation, translation, _) in enumerate(game.draw_poses(rng)):
             self._rotation[i, a] = rotation
             self._translation[i, a] = translation
-            self._seen_noise[i, a] = seen_noise
-            for p, performer in enumerate(bodies if self._placed else ()):
-                view = agent_body.view_of(performer)
+            self._seen_noise[i, a] = observation_noise_vector(
+                game.observation_noise, self._set_ups[a].head, rotation, translation
+            )
+            for p, performer in enumerate(game.placements if self._placed else ()):
+                base = performer.base if self._set_ups[p].placed else None
+                view = view_of_base(rotation, translation, base)
                 self._view_rotation[i, p, a], self._view_translation[i, p, a] = view
         seeding.pcg64_state(rng, self._rng[i])
         if self._window_states.shape[0]:  # every initiator's window empty, as a new game's
