@@ -343,12 +343,26 @@ class NoiseAnchor:
         is a length and stays. The extent stays per axis: the ``"range"`` reading has no frame-free
         meaning, which is its known flaw.
         """
-        rotation = np.asarray(rotation, dtype=np.float64)
-        if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
-            raise ValueError(f"rotation must be a finite (3, 3) array, got {rotation.shape}")
+        rotation = _rotation(rotation, "rotation")
         centre = rotation @ self.optical_centre + _vector(translation, "translation")
+        if not np.isfinite(centre).all():
+            raise ValueError(f"translation moves the optical centre to {centre}")
         axes = np.asarray(self.head_axes) @ rotation.T
-        return NoiseAnchor(self.extent, self.reach, centre, axes)
+        # A proper rotation of valid axes is valid, and the extent and the reach do not move: the
+        # checks of __init__ would only repeat themselves (a moved anchor is made at every reset
+        # of every camera).
+        centre.flags.writeable = False
+        axes.flags.writeable = False
+        moved = object.__new__(NoiseAnchor)
+        object.__setattr__(moved, "extent", self.extent)
+        object.__setattr__(moved, "reach", self.reach)
+        object.__setattr__(moved, "optical_centre", centre)
+        object.__setattr__(moved, "head_axes", axes)
+        return moved
+
+
+_IDENTITY = np.eye(3)
+_IDENTITY.flags.writeable = False
 
 
 def _rotation(value: ArrayLike, name: str) -> np.ndarray:
@@ -358,7 +372,7 @@ def _rotation(value: ArrayLike, name: str) -> np.ndarray:
         raise ValueError(f"{name} must be a numeric array of shape (3, 3)") from error
     if array.shape != (3, 3) or not np.isfinite(array).all():
         raise ValueError(f"{name} must be a finite array of shape (3, 3), got {value!r}")
-    if np.abs(array @ array.T - np.eye(3)).max() > 1e-9 or np.linalg.det(array) < 0:
+    if np.abs(array @ array.T - _IDENTITY).max() > 1e-9 or np.linalg.det(array) < 0:
         raise ValueError(f"{name} must be a proper rotation (orthonormal rows, det +1)")
     array.flags.writeable = False
     return array

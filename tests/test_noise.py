@@ -257,3 +257,39 @@ def test_bad_anchor_raises_value_error(kwargs: dict, match: str) -> None:
     fields = dict(extent=EXTENT, reach=REACH, optical_centre=OPTICAL_CENTRE) | kwargs
     with pytest.raises(ValueError, match=match):
         NoiseAnchor(**fields)
+
+
+def test_a_moved_anchor_is_the_anchor_the_checks_would_make() -> None:
+    camera = Camera.random(np.random.default_rng(12))
+    moved = ANCHOR.moved(camera.rotation, camera.translation)
+    checked = NoiseAnchor(
+        ANCHOR.extent,
+        ANCHOR.reach,
+        camera.rotation @ ANCHOR.optical_centre + camera.translation,
+        np.asarray(ANCHOR.head_axes) @ camera.rotation.T,
+    )
+    for name in ("extent", "optical_centre", "head_axes"):
+        value = getattr(moved, name)
+        assert np.array_equal(value, getattr(checked, name))
+        assert not value.flags.writeable
+    assert moved.reach == checked.reach
+
+
+@pytest.mark.parametrize(
+    ("rotation", "translation", "match"),
+    [
+        (np.diag([1.0, 1.0, -1.0]), np.zeros(3), "rotation must be a proper rotation"),
+        (2 * np.eye(3), np.zeros(3), "rotation must be a proper rotation"),
+        (np.eye(3)[:2], np.zeros(3), "rotation must be a finite array of shape"),
+        (np.eye(3), np.array([np.nan, 0.0, 0.0]), "translation must be a finite array"),
+    ],
+)
+def test_a_move_that_is_not_rigid_is_refused(rotation, translation, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        ANCHOR.moved(rotation, translation)
+
+
+def test_a_move_beyond_float64_is_refused() -> None:
+    far = NoiseAnchor(ANCHOR.extent, ANCHOR.reach, np.array([1e308, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="moves the optical centre"):
+        far.moved(np.eye(3), np.array([1e308, 0.0, 0.0]))
