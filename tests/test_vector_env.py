@@ -10,6 +10,7 @@ the acting seats, and no memory growth.
 from __future__ import annotations
 
 import gc
+import pickle
 import tracemalloc
 from typing import Any
 
@@ -252,6 +253,19 @@ def test_the_number_of_threads_changes_no_value() -> None:
         assert len(other) == len(runs[0])
         for mine, theirs in zip(runs[0], other, strict=True):
             assert mine.dtype == theirs.dtype
+            assert np.array_equal(mine, theirs)
+
+
+def test_a_threaded_env_pickles_and_its_copy_plays_on_alike() -> None:
+    vector = imitation_game_v0.vector_env(num_envs=4, num_threads=2, num_samples=10)
+    vector.reset(seed=1)
+    rng = np.random.default_rng(2)
+    vector.step(rng.uniform(-1, 1, (4, 2, 7)))  # the threads are running
+    twin = pickle.loads(pickle.dumps(vector))
+    assert twin.num_threads == 2
+    for _ in range(12):
+        actions = rng.uniform(-1, 1, (4, 2, 7))
+        for mine, theirs in zip(vector.step(actions)[:4], twin.step(actions)[:4], strict=True):
             assert np.array_equal(mine, theirs)
 
 

@@ -50,7 +50,8 @@ No rendering.
 about N / k copies: the compiled loop releases the GIL, and a range reads and writes only its own
 copies' arrays (and its own scratch of the verdict). So every value is the same for every k; only
 the time a step takes changes, and only the step is threaded (the resets, the state and the checks
-of the actions run in the calling thread). ``close()`` ends the threads.
+of the actions run in the calling thread). ``close()`` ends the threads; a pickled or copied env
+starts its own.
 
 API (Gymnasium's vector conventions, with an agent axis)
 --------------------------------------------------------
@@ -420,6 +421,12 @@ class ImitationGameVectorEnv:
         if done.any():
             next_obs = np.where(done[:, None], infos["final_obs"][self._rows, seat], acting)
         return ActingStep(acting, rewards[self._rows, seat], done, next_obs, seat, infos)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What pickle and ``copy`` keep: everything but the threads (a copy starts its own)."""
+        state = self.__dict__.copy()
+        state["_pool"] = None
+        return state
 
     def close(self) -> None:
         """End the threads of ``num_threads > 1`` (a later step starts them again); Gymnasium's
