@@ -198,6 +198,13 @@ class ImitationGameTorchRLEnv(EnvBase):
 
     # -- TorchRL's EnvBase API -------------------------------------------------------------------
 
+    def close(self, **kwargs: Any) -> None:
+        """Close the vector env (its threads, with ``num_threads > 1``), then as TorchRL closes."""
+        vector = self.__dict__.get("vector_env")  # absent if __init__ failed (TorchRL's __del__)
+        if vector is not None:
+            vector.close()
+        super().close(**kwargs)
+
     def _set_seed(self, seed: int | None) -> None:
         """Reset the vector env with ``seed`` (copy ``i``: ``seed + i``); the next reset keeps it."""
         self._first(self.vector_env.reset(seed=seed)[0])

@@ -172,3 +172,14 @@ def test_without_the_extra_the_import_error_names_it(module: str, missing: str, 
         timeout=300,
     )
     assert f'pip install "imitation-env[{extra}]"' in result.stdout
+
+
+def test_closing_the_env_closes_the_vector_env(monkeypatch) -> None:
+    game = imitation_game_v0.vector_env(2, num_threads=2, **SMALL)
+    env = ImitationGameTorchRLEnv(env=game)
+    assert env.rollout(4, break_when_any_done=False).batch_size == (2, 4)
+    closed = []
+    monkeypatch.setattr(game, "close", lambda: closed.append(True))
+    env.close()
+    assert closed == [True]
+    assert env.is_closed
