@@ -92,8 +92,8 @@ API (Gymnasium's vector conventions, with an agent axis)
   ``num_agents``, ``possible_agents``, ``config`` (the :class:`GameConfig` of every copy).
 
 Bad input is refused as the per-copy envs refuse it, and a refused call changes nothing (no copy
-advances, no stream draws): ``num_envs`` not an integer in ``[1, MAX_NUM_ENVS]``, ``num_threads`` not one in
-``[1, min(num_envs, MAX_NUM_THREADS)]``, or a bad setting
+advances, no stream draws): ``num_envs`` not an integer in ``[1, MAX_NUM_ENVS]``,
+``num_threads`` not one in ``[1, min(num_envs, MAX_NUM_THREADS)]``, or a bad setting
 (``TypeError``/``ValueError`` naming it); a seed that is not an integer >= 0, or a sequence of the
 wrong length; actions that are not a real array (bool, complex, object: ``ValueError``), of the
 wrong shape, or holding NaN or infinity (``ValueError`` naming the copy, the agent and its phase);
