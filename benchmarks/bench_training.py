@@ -25,7 +25,10 @@ settings from ``MarlConfig``'s defaults except where said:
   contenders train): ``sweeps/training/acting_stream.toml`` measures its held-out bits;
 * ``TorchRL vector N=256, acting seats, 2 epochs, minibatch 1024``: the same on 256 copies with
   ``epochs=2`` and ``minibatch=1024`` (4 gradient steps per batch instead of 32):
-  ``sweeps/training/torchrl_epochs.toml``.
+  ``sweeps/training/torchrl_epochs.toml``;
+* each library's N=256 contender again with ``num_threads=2``: the vector game stepped by two
+  threads (the same values; while the networks and the update still run on one). Its CPU time
+  sums both threads, so its wall-clock rate is the one that says what the threads gain.
 
 SB3's PPO: ``gamma=0.9``, ``gae_lambda=0.9``, ``batch_size=256``, ``n_epochs=8``,
 ``learning_rate=1e-3``, ``clip_range=0.2``, ``ent_coef=1e-3``, ``log_std_init=log 0.3``,
@@ -38,8 +41,8 @@ Measured in rounds after a warm-up of each: each round trains every contender fo
 ``model.learn`` of the same model; TorchRL: one ``train`` call of that many frames and one more
 batch, timed from the end of its first batch to the end of its last, so that its set-up is left
 out as SB3's is), timed by the process's CPU time (``time.process_time``: torch on one thread, so
-this is the run's work, which other processes on a shared machine do not inflate) and by the wall
-clock.
+this is the run's work, which other processes on a shared machine do not inflate; with two env
+threads, both threads' work) and by the wall clock.
 Reported per contender: the median over the rounds of acting transitions per second, and the ratio
 of each vector contender to its library's parallel one taken within each round (median, min-max).
 Run by hand::
@@ -120,6 +123,10 @@ SIDES: dict[str, list[tuple[str, dict[str, Any]]]] = {
             "vector N=256, 2 epochs, minibatch 1024",
             {"num_envs": 256, "epochs": 2, "minibatch": 1_024},
         ),
+        (
+            "vector N=256, 2 epochs, minibatch 1024, 2 env threads",
+            {"num_envs": 256, "epochs": 2, "minibatch": 1_024, "num_threads": 2},
+        ),
     ],
     "torchrl": [
         ("parallel", {"num_envs": 0}),
@@ -128,6 +135,16 @@ SIDES: dict[str, list[tuple[str, dict[str, Any]]]] = {
         (
             "vector N=256, acting seats, 2 epochs, minibatch 1024",
             {"num_envs": 256, "seats": "acting", "epochs": 2, "minibatch": 1_024},
+        ),
+        (
+            "vector N=256, acting seats, 2 epochs, minibatch 1024, 2 env threads",
+            {
+                "num_envs": 256,
+                "seats": "acting",
+                "epochs": 2,
+                "minibatch": 1_024,
+                "num_threads": 2,
+            },
         ),
     ],
 }
