@@ -197,7 +197,7 @@ class ImitationGameVectorEnv:
         self.observation_space = _batched(self.single_observation_space, shape)
         self.action_space = _batched(self.single_action_space, shape)
         self._observation_size = int(self.single_observation_space.shape[0])
-        self._placed = placed = game.placed
+        placed = game.placed
         self._scalars = lockstep.game_scalars(
             game.num_agents, game.num_games, game.step_limit, game.max_cycles, game.feedback,
             config.reward, config.pairing == "fixed", game.frame == "action", game.intents,
@@ -497,7 +497,7 @@ class ImitationGameVectorEnv:
             self._seen_noise[i, a] = observation_noise_vector(
                 game.observation_noise, self._set_ups[a].head, rotation, translation
             )
-            for p, performer in enumerate(game.placements if self._placed else ()):
+            for p, performer in enumerate(game.placements if game.placed else ()):
                 base = performer.base if self._set_ups[p].placed else None
                 view = view_of_base(rotation, translation, base)
                 self._view_rotation[i, p, a], self._view_translation[i, p, a] = view
