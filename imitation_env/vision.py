@@ -273,10 +273,12 @@ def random_pose(rng: np.random.Generator, max_translation: float) -> tuple[np.nd
     """
     rotation = Rotation.random(rng=rng).as_matrix()
     direction = rng.standard_normal(3)
-    while np.linalg.norm(direction) < 1e-12:
+    norm = np.linalg.norm(direction)
+    while norm < 1e-12:
         direction = rng.standard_normal(3)
+        norm = np.linalg.norm(direction)
     radius = max_translation * rng.random() ** (1.0 / 3.0)
-    return rotation, radius * direction / np.linalg.norm(direction)
+    return rotation, radius * direction / norm
 
 
 @dataclass(frozen=True, eq=False)
