@@ -251,6 +251,16 @@ def within_rounds(values: list[float], baseline: list[float]) -> list[float]:
     return sorted(a / b for a, b in zip(values, baseline, strict=True))
 
 
+def spread(values: list[float], baseline: list[float]) -> str:
+    """Return the ratio of ``values`` to ``baseline`` within the rounds, as the tables' summary
+    lines print it: the median and the range."""
+    ratios = within_rounds(values, baseline)
+    return (
+        f"{statistics.median(ratios):.2f}x (median over the rounds; "
+        f"{ratios[0]:.2f}-{ratios[-1]:.2f})"
+    )
+
+
 def print_rates(
     rates: dict[str, list[float]], baseline: str, extra: dict[str, dict[str, float]]
 ) -> None:
@@ -330,11 +340,7 @@ def threads_tables(rounds: int, budget: int) -> None:
                 others["VMAS at its faster thread count"] = best
             for other, values in others.items():
                 if other != ours:
-                    ratios = within_rounds(rates[ours], values)
-                    print(
-                        f"- {ours} / {other}: {statistics.median(ratios):.2f}x (median over the "
-                        f"rounds; {ratios[0]:.2f}-{ratios[-1]:.2f})"
-                    )
+                    print(f"- {ours} / {other}: {spread(rates[ours], values)}")
 
 
 def resets_tables(rounds: int, budget: int) -> None:
@@ -362,20 +368,19 @@ def resets_tables(rounds: int, budget: int) -> None:
         )
         print_rates(rates, loop, {})
         with_resets, without = (rates[f"vector_env, N={n}, num_games={g}"] for g in (50, 10000))
-        ratios = within_rounds(with_resets, without)
         print(
-            f"\n- num_games=50 / num_games=10000 (what the resets leave): "
-            f"{statistics.median(ratios):.2f}x (median over the rounds; "
-            f"{ratios[0]:.2f}-{ratios[-1]:.2f})"
+            "\n- num_games=50 / num_games=10000 (what the resets leave): "
+            + spread(with_resets, without)
         )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer copy-steps and rounds")
-    parser.add_argument("--memory", action="store_true", help="only the memory check")
-    parser.add_argument("--threads", action="store_true", help="only the threads' tables")
-    parser.add_argument("--resets", action="store_true", help="only the resets' tables")
+    only = parser.add_mutually_exclusive_group()
+    only.add_argument("--memory", action="store_true", help="only the memory check")
+    only.add_argument("--threads", action="store_true", help="only the threads' tables")
+    only.add_argument("--resets", action="store_true", help="only the resets' tables")
     args = parser.parse_args()
     budget, rounds = (2_000, 3) if args.quick else (4_000, 7)
     if args.threads:
@@ -430,12 +435,7 @@ def main() -> None:
         for n in SIZES:  # the anchor, at the same N, in the same rounds
             ours, theirs = f"vector_env, N={n}", f"VMAS simple_spread (CPU), N={n}"
             if theirs in rates:
-                ratios = within_rounds(rates[ours], rates[theirs])
-                print(
-                    f"\n{ours} / VMAS at N={n}: {statistics.median(ratios):.2f}x (median over "
-                    f"the rounds; {ratios[0]:.2f}-{ratios[-1]:.2f})",
-                    end="",
-                )
+                print(f"\n{ours} / VMAS at N={n}: {spread(rates[ours], rates[theirs])}", end="")
         print()
     if no_vmas:
         print("\n(vmas is not installed: no VMAS rows)")
