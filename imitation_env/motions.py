@@ -64,7 +64,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from imitation_env import borrow, dtw
+from imitation_env import borrow, dtw, prefetch
 from imitation_env.borrow import borrowed
 from imitation_env.checks import integer, number
 from imitation_env.kernel_cache import source_digest
@@ -79,6 +79,7 @@ __all__ = [
     "discrimination_bits",
     "judge_kernel",
     "same_motion_threshold",
+    "warm_kernel",
     "window_arrays",
 ]
 
@@ -250,18 +251,19 @@ class Discrimination:
     distance: float
 
 
-# The verdict's kernel inlines dtw's kernels and borrow's intrinsic: it closes over their digest
-# (the rule of imitation_env.kernel_cache), or numba's cache would keep it through a change of
-# dtw.py or borrow.py.
-_DTW_SOURCE = source_digest(borrow, dtw)
+# The verdict's kernels inline dtw's kernels and the intrinsics of borrow and prefetch: they close
+# over their digest (the rule of imitation_env.kernel_cache), or numba's cache would keep them
+# through a change of those files.
+_DTW_SOURCE = source_digest(borrow, dtw, prefetch)
 
 # Codes the kernel returns instead of a verdict: the input it refused, before changing anything.
 _BAD_DEMONSTRATION = -1
 _BAD_IMITATION = -2
 
 
-def _verdict_kernel(source: str):
-    """The verdict's kernel (module docstring); ``source`` only keys numba's cache.
+def _verdict_kernels(source: str):
+    """The verdict's kernel (module docstring) and its window's warm-up; ``source`` only keys
+    numba's cache.
 
     The kernel calls the module's other kernels through its globals, not through this
     function's scope: a closure holding a function would change the cache key in every process.
@@ -400,10 +402,40 @@ def _verdict_kernel(source: str):
             state[1] = h + 1
         return 0, success, repeated, categories, squared
 
-    return judge
+    @numba.njit(cache=True)
+    def warm(trajectories, lengths, adjacency, state):
+        # Prefetch what judge reads and writes first: each member's first and last points (LB_Kim
+        # in dtw.within_bound and dtw.nearer_squared), d's two slots, the lengths, the relation.
+        if source == "":  # never true: the cache key (judge says why)
+            return
+        trajectories, lengths, adjacency, state = borrowed(
+            (trajectories, lengths, adjacency, state)
+        )
+        slots = lengths.shape[0]
+        row = trajectories.shape[1] * 3  # a slot's float64s
+        last = row - 3
+        start = state[0]
+        h = state[1]
+        for a in range(h):
+            slot = (start + a) * row
+            # a point is 3 float64s, 24 bytes: it may straddle two cache lines
+            prefetch.prefetch(trajectories, slot)
+            prefetch.prefetch(trajectories, slot + 2)
+            prefetch.prefetch(trajectories, slot + last)
+            prefetch.prefetch(trajectories, slot + last + 2)
+        new = (start + h) % slots
+        for k in range(0, row, 8):  # 8 float64s to a 64-byte line
+            prefetch.prefetch(trajectories, new * row + k)
+            prefetch.prefetch(trajectories, (new + slots) * row + k)
+        for k in range(0, slots, 8):
+            prefetch.prefetch(lengths, k)
+        for k in range(0, adjacency.size, 8):
+            prefetch.prefetch(adjacency, k)
+
+    return judge, warm
 
 
-_judge = _verdict_kernel(_DTW_SOURCE)
+_judge, _warm = _verdict_kernels(_DTW_SOURCE)
 
 judge_kernel = _judge
 """The verdict's kernel, for compiled code that keeps many windows (the vector env):
@@ -417,6 +449,14 @@ T, 3) float64, ``lengths`` (window + 1,) int64, ``adjacency`` (window + 1, words
 same-motion relation of the slots, a row of bits per slot), ``state`` (2,) int64 (zeros: an empty
 window), ``scratch`` (5, window + 1) int64, as :func:`window_arrays` makes them;
 :func:`discrimination_bits` turns the verdict into the game's bits."""
+
+
+warm_kernel = _warm
+"""Kernel for compiled code that judges many windows in turn (the vector env):
+``warm_kernel(trajectories, lengths, adjacency, state)`` asks the CPU to bring into its caches what
+:data:`judge_kernel`'s next call on this window (its arrays) reads first, so that the wait for
+memory overlaps the caller's other work (:mod:`imitation_env.prefetch`); it changes nothing and
+returns None."""
 
 
 def window_arrays(

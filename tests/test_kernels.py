@@ -347,11 +347,11 @@ LOCKSTEP_KERNELS = (
 
 @pytest.mark.slow
 def test_the_vector_envs_kernels_follow_the_modules_they_call(tmp_path):
-    """The vector env's loop inlines the verdict's kernel (motions), the encodings (flat) and the
-    borrowing of its arrays (borrow): a change of any must compile every kernel of the loop again,
-    or the old code would run."""
+    """The vector env's loop inlines the verdict's kernels (motions), the encodings (flat), the
+    borrowing of its arrays (borrow) and the windows' prefetches (prefetch): a change of any must
+    compile every kernel of the loop again, or the old code would run."""
     copy = _copy_packages(tmp_path / "copy", "imitation_env")
-    called = [f"imitation_env/{module}.py" for module in ("motions", "flat", "borrow")]
+    called = [f"imitation_env/{module}.py" for module in ("motions", "flat", "borrow", "prefetch")]
     _check_cache(copy, tmp_path / "cache", _VECTOR, "lockstep", LOCKSTEP_KERNELS, called)
 
 
@@ -382,7 +382,7 @@ def test_every_kernel_built_under_a_cache_key_reads_it():
     # survives a change of the modules it calls (the rule of imitation_env.kernel_cache).
     kernels = _kernel_factories()
     assert {(file, factory) for file, factory, _, _ in kernels} >= {
-        ("body.py", "_kernels"), ("lockstep.py", "_kernels"), ("motions.py", "_verdict_kernel")
+        ("body.py", "_kernels"), ("lockstep.py", "_kernels"), ("motions.py", "_verdict_kernels")
     }  # fmt: skip
     assert [k for k in kernels if not k[3]] == []
 

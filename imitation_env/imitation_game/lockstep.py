@@ -23,7 +23,7 @@ import math
 import numba
 import numpy as np
 
-from imitation_env import body, borrow, dtw, flat, motions, noise, robot, seeding, vision
+from imitation_env import body, borrow, dtw, flat, motions, noise, prefetch, robot, seeding, vision
 from imitation_env.body import ACTION_SIZE, perform_kernel
 from imitation_env.borrow import borrowed
 from imitation_env.dtw import distance_kernel
@@ -31,7 +31,7 @@ from imitation_env.flat import denormalise_into, encode_any_into
 from imitation_env.imitation_game import kernels
 from imitation_env.imitation_game.kernels import pair_of, state_into
 from imitation_env.kernel_cache import source_digest
-from imitation_env.motions import discrimination_bits, judge_kernel
+from imitation_env.motions import discrimination_bits, judge_kernel, warm_kernel
 from imitation_env.protocol import VERDICT_INDEX, Phase
 from imitation_env.seeding import pcg64_integer_below, pcg64_random_into
 from imitation_env.vision import OBSERVATION_BOUND, to_camera_into, to_world_into
@@ -208,6 +208,12 @@ def _kernels(sources: str):
         action = np.empty(ACTION_SIZE + 1)
         num_games, step_limit = scalars[_NUM_GAMES], scalars[_STEP_LIMIT]
         for i in range(first, stop):
+            # The next copy's window, if it judges at this step: a window is seldom in the caches
+            # (there are N A of them), and its first reads would wait for memory.
+            if scalars[_REWARD] == 2 and i + 1 < stop and phase[i + 1] == _IMITATE:
+                nxt = initiator[i + 1]
+                warm_kernel(windows[i + 1, nxt], window_lengths[i + 1, nxt],
+                            window_adjacency[i + 1, nxt], window_states[i + 1, nxt])  # fmt: skip
             rewards[i, :] = 0.0
             ended[i] = False
             init, imit = initiator[i], imitator[i]
@@ -378,5 +384,7 @@ def _kernels(sources: str):
     _states_borrowed,
     states,
 ) = _kernels(
-    source_digest(body, borrow, noise, robot, vision, dtw, flat, kernels, motions, seeding)
+    source_digest(
+        body, borrow, noise, robot, vision, dtw, flat, kernels, motions, prefetch, seeding
+    )
 )
