@@ -30,6 +30,9 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 __all__ = [
     "PCG64_WORDS",
@@ -81,17 +84,20 @@ _DOUBLE_SHIFT = np.uint64(11)
 _DOUBLE_UNIT = 1.0 / 9007199254740992.0  # 2**-53
 
 
-@numba.njit(cache=True, inline="always")
-def _multiply_high(a, b):
-    # The high 64 bits of the 128-bit product of two uint64, from their 32-bit halves.
-    a_low, a_high = a & _U32, a >> _S32
-    b_low, b_high = b & _U32, b >> _S32
-    low_low = a_low * b_low
-    high_low = a_high * b_low
-    low_high = a_low * b_high
-    high_high = a_high * b_high
-    middle = (low_low >> _S32) + (high_low & _U32) + low_high
-    return high_high + (high_low >> _S32) + (middle >> _S32)
+@intrinsic
+def _multiply_high(typingctx, a, b):
+    # The high 64 bits of the 128-bit product of two uint64: one 64 x 64 -> 128-bit multiply,
+    # which numba's integers cannot spell (the same bits as four 32-bit products, in one
+    # instruction instead of about a dozen).
+    if a != types.uint64 or b != types.uint64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        wide = ir.IntType(128)
+        product = builder.mul(builder.zext(args[0], wide), builder.zext(args[1], wide))
+        return builder.trunc(builder.lshr(product, ir.Constant(wide, 64)), ir.IntType(64))
+
+    return types.uint64(types.uint64, types.uint64), codegen
 
 
 # The draws are inlined into their callers (inline="always"): a call per draw would count the
@@ -99,21 +105,27 @@ def _multiply_high(a, b):
 
 
 @numba.njit(cache=True, inline="always")
-def pcg64_next_uint64(state):
-    """Kernel: advance a PCG64 ``state`` row (:data:`PCG64_WORDS` uint64, in place) and return
-    its next 64-bit output, as numpy's ``PCG64`` does (the 128-bit LCG step, then XSL-RR)."""
-    high, low = state[0], state[1]
+def _pcg64_step(high, low, increment_high, increment_low):
+    # numpy's PCG64 step of the 128-bit state (high, low): the LCG, then XSL-RR. Returns the new
+    # (high, low) and the 64-bit output.
     # state = state * multiplier + increment (mod 2**128)
     new_low = low * _MULTIPLIER_LOW
     new_high = (
         _multiply_high(low, _MULTIPLIER_LOW) + low * _MULTIPLIER_HIGH + high * _MULTIPLIER_LOW
     )
-    low = new_low + state[3]
-    high = new_high + state[2] + (np.uint64(1) if low < new_low else np.uint64(0))
-    state[0], state[1] = high, low
+    low = new_low + increment_low
+    high = new_high + increment_high + (np.uint64(1) if low < new_low else np.uint64(0))
     value = high ^ low
     rotation = high >> np.uint64(58)
-    return (value >> rotation) | (value << ((np.uint64(64) - rotation) & np.uint64(63)))
+    return high, low, (value >> rotation) | (value << ((np.uint64(64) - rotation) & np.uint64(63)))
+
+
+@numba.njit(cache=True, inline="always")
+def pcg64_next_uint64(state):
+    """Kernel: advance a PCG64 ``state`` row (:data:`PCG64_WORDS` uint64, in place) and return
+    its next 64-bit output, as numpy's ``PCG64`` does (the 128-bit LCG step, then XSL-RR)."""
+    state[0], state[1], value = _pcg64_step(state[0], state[1], state[2], state[3])
+    return value
 
 
 @numba.njit(cache=True, inline="always")
@@ -122,8 +134,14 @@ def pcg64_random_into(state, out):
 
     Each value is ``(next_uint64 >> 11) * 2**-53``, numpy's double of a 64-bit output.
     """
+    # The state in locals, written back once: through the row, each draw would wait for the
+    # last one's stores (numba cannot tell that ``out`` and ``state`` never overlap).
+    high, low = state[0], state[1]
+    increment_high, increment_low = state[2], state[3]
     for i in range(out.shape[0]):
-        out[i] = np.float64(pcg64_next_uint64(state) >> _DOUBLE_SHIFT) * _DOUBLE_UNIT
+        high, low, value = _pcg64_step(high, low, increment_high, increment_low)
+        out[i] = np.float64(value >> _DOUBLE_SHIFT) * _DOUBLE_UNIT
+    state[0], state[1] = high, low
 
 
 @numba.njit(cache=True)
