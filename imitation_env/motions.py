@@ -402,6 +402,16 @@ def _verdict_kernels(source: str):
             state[1] = h + 1
         return 0, success, repeated, categories, squared
 
+    @numba.njit(cache=True, inline="always")
+    def lines(array, first, count):
+        # Prefetch every cache line of elements first..first + count - 1 of a float64 or int64
+        # array: 8 to a 64-byte line, wherever the block starts, and its last element's line.
+        if source == "":  # never true: the cache key (judge says why)
+            return
+        for k in range(first, first + count, 8):
+            prefetch.prefetch(array, k)
+        prefetch.prefetch(array, first + count - 1)
+
     @numba.njit(cache=True)
     def warm(trajectories, lengths, adjacency, state):
         # Prefetch what judge reads and writes first: each member's first and last points (LB_Kim
@@ -413,29 +423,22 @@ def _verdict_kernels(source: str):
         )
         slots = lengths.shape[0]
         row = trajectories.shape[1] * 3  # a slot's float64s
-        last = row - 3
         start = state[0]
         h = state[1]
         for a in range(h):
             slot = (start + a) * row
-            # a point is 3 float64s, 24 bytes: it may straddle two cache lines
-            prefetch.prefetch(trajectories, slot)
-            prefetch.prefetch(trajectories, slot + 2)
-            prefetch.prefetch(trajectories, slot + last)
-            prefetch.prefetch(trajectories, slot + last + 2)
+            _lines(trajectories, slot, 3)  # a point, 24 bytes, may straddle two lines
+            _lines(trajectories, slot + row - 3, 3)
         new = (start + h) % slots
-        for k in range(0, row, 8):  # 8 float64s to a 64-byte line
-            prefetch.prefetch(trajectories, new * row + k)
-            prefetch.prefetch(trajectories, (new + slots) * row + k)
-        for k in range(0, slots, 8):
-            prefetch.prefetch(lengths, k)
-        for k in range(0, adjacency.size, 8):
-            prefetch.prefetch(adjacency, k)
+        _lines(trajectories, new * row, row)
+        _lines(trajectories, (new + slots) * row, row)
+        _lines(lengths, 0, slots)
+        _lines(adjacency, 0, adjacency.size)
 
-    return judge, warm
+    return judge, lines, warm
 
 
-_judge, _warm = _verdict_kernels(_DTW_SOURCE)
+_judge, _lines, _warm = _verdict_kernels(_DTW_SOURCE)
 
 judge_kernel = _judge
 """The verdict's kernel, for compiled code that keeps many windows (the vector env):
