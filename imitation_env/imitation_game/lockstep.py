@@ -65,6 +65,9 @@ def game_scalars(
 
 REWARDS = ("verdict", "similarity", "discrimination")
 """The rewards the kernels compute; a reward's code is its index here."""
+_VERDICT, _SIMILARITY, _DISCRIMINATION = (
+    REWARDS.index(r) for r in ("verdict", "similarity", "discrimination")
+)
 
 # the game's scalars as the kernels read them: one int64 array (game_scalars)
 (
@@ -210,7 +213,7 @@ def _kernels(sources: str):
         for i in range(first, stop):
             # The next copy's window, if it judges at this step: a window is seldom in the caches
             # (there are N A of them), and its first reads would wait for memory.
-            if scalars[_REWARD] == 2 and i + 1 < stop and phase[i + 1] == _IMITATE:
+            if scalars[_REWARD] == _DISCRIMINATION and i + 1 < stop and phase[i + 1] == _IMITATE:
                 nxt = initiator[i + 1]
                 warm_kernel(windows[i + 1, nxt], window_lengths[i + 1, nxt],
                             window_adjacency[i + 1, nxt], window_states[i + 1, nxt])  # fmt: skip
@@ -250,7 +253,7 @@ def _kernels(sources: str):
                 phase[i] = _IMITATE
             elif p == _IMITATE:
                 has[i, _HAS_IMITATION] = True
-                if scalars[_REWARD] == 2:  # discrimination: the initiator's window judges
+                if scalars[_REWARD] == _DISCRIMINATION:  # the initiator's window judges
                     _, judged, repeated, categories, squared = judge_kernel(
                         windows[i, init], window_lengths[i, init], window_adjacency[i, init],
                         window_states[i, init], window_scratch, demonstration[i], imitation[i],
@@ -262,13 +265,13 @@ def _kernels(sources: str):
                     rewards[i, init] = rewards[i, imit] = bits[i]
                 else:
                     distance[i] = distance_kernel(demonstration[i], imitation[i])
-                    if scalars[_REWARD] == 1:  # similarity
+                    if scalars[_REWARD] == _SIMILARITY:
                         rewards[i, init] = rewards[i, imit] = -distance[i]
                 phase[i] = _JUDGE
             elif p == _JUDGE:
                 judged = action[VERDICT_INDEX] > 0
                 success[i] = 1 if judged else 0
-                if scalars[_REWARD] == 0:  # verdict
+                if scalars[_REWARD] == _VERDICT:
                     rewards[i, init] = rewards[i, imit] = 1.0 if judged else 0.0
                 if scalars[_FEEDBACK]:
                     phase[i] = _FEEDBACK_PHASE
