@@ -450,7 +450,9 @@ class _Runs:
     def key(self) -> Any:
         """Return the key function its records are checked with on read."""
         schema = self.schema()
-        return functools.partial(record_key, defaults=schema.defaults(), renamed=schema.renamed)
+        return functools.partial(
+            record_key, defaults=schema.defaults(), renamed=schema.renamed, unkeyed=schema.unkeyed
+        )
 
     def upgrade(self) -> Any:
         """Return the function that reads its records' parameters under today's names."""

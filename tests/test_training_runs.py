@@ -109,3 +109,18 @@ def test_a_training_sweep_trains_measures_resumes_and_reports(tmp_path, capsys):
     assert "bits_final" in table
     assert "motions_final" in table
     assert not (out / "invalid").exists()  # the report read the training rows as valid
+
+
+def test_the_threads_leave_a_runs_key_seed_and_record_unchanged():
+    # The vector env's threads change no value: a run's key, derived seed and stored record are
+    # those of the same run on one thread, so a sweep resumed with other threads keeps its runs.
+    vector = {**TINY, "num_envs": 4}
+    one = build_spec({"sweep": {"seeds": 2}, "fixed": vector}, SCHEMA).runs()
+    two = build_spec({"sweep": {"seeds": 2}, "fixed": {**vector, "num_threads": 2}}, SCHEMA)
+    assert [(r.key, r.run_seed) for r in two.runs()] == [(r.key, r.run_seed) for r in one]
+    stored = {"parameters": two.runs()[1].parameters, "seed": two.runs()[1].seed}
+    assert stored["parameters"]["num_threads"] == 2
+    assert two.record_key(stored) == one[1].key
+    # a setting that changes what a run computes still makes a new run
+    other = build_spec({"sweep": {"seeds": 2}, "fixed": {**vector, "num_envs": 8}}, SCHEMA)
+    assert other.runs()[0].key != one[0].key

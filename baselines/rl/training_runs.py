@@ -18,7 +18,9 @@ The parameters a spec may set (:func:`training_schema`) are :class:`~baselines.r
 fields (``library``, ``num_agents``, ``intents``, ``intent_init``, ``similarity``, ``frames``, ...; not
 ``seed``, which is the run's, nor ``log_dir``) and :func:`train_run`'s evaluation keywords
 (``held_out``, ``eval_games``, ``eval_last``), checked before anything runs by building the
-``MarlConfig``.
+``MarlConfig``. ``num_threads`` is not in a run's key: the vector env's threads change no value,
+so a run's key, seed and stored record are the same for every number of threads (a sweep
+resumed with other threads keeps its runs).
 
 A run returns one row (:data:`TRAINING_ROWS`): the held-out measures' means over the held-out seeds
 (``bits`` per game, ``ground_truth_success``, ``judged_success``, ``distance`` in metres,
@@ -96,6 +98,10 @@ _NOT_SWEPT = {
 }
 
 
+# Settings of how a run is computed, never of what: the vector env's threads give the same values
+# for every number, so a run's key, seed and record are the same whatever the number.
+_UNKEYED = frozenset({"num_threads"})
+
 _EVALUATION = {
     "held_out": Parameter("held_out", int, 5, None, "train_run"),
     "eval_games": Parameter("eval_games", int, 500, None, "train_run"),
@@ -142,7 +148,9 @@ def training_schema() -> Schema:
         **_NOT_SWEPT,
         **{old: f"renamed {new} (the environment's name)" for old, new in RENAMED.items()},
     }
-    return Schema(parameters, check=check, hints=hints, resolve=resolve, renamed=renamed)
+    return Schema(
+        parameters, check=check, hints=hints, resolve=resolve, renamed=renamed, unkeyed=_UNKEYED
+    )
 
 
 def train_population(

@@ -59,7 +59,9 @@ Runs and their keys
 :meth:`SweepSpec.runs` expands the grid (in the order the grid's names are given, last name fastest)
 times the seeds. A run's *key* is a stable hash (SHA-256 of canonical JSON) of its parameters and
 seed; parameters set to their schema default are left out of the key, so spelling out a default does
-not make a new run. The seed the run function receives (``run_seed``) is derived from the key
+not make a new run, and so are the schema's ``unkeyed`` parameters, which change how fast a run goes
+and never what it computes (a training's ``num_threads``): its key, its seed and its stored record
+are the same whatever their value. The seed the run function receives (``run_seed``) is derived from the key
 (:func:`key_seed`), never from a position in a queue, so results depend neither on the backend nor
 on the number of workers.
 A stored record is checked against its key when it is read (:meth:`SweepSpec.record_key`,
@@ -205,7 +207,8 @@ class Schema:
     sets from another parameter) to the explanation an unknown-parameter error gives;
     ``resolve(parameters)`` returns every value a run uses, defaults included (stored with the run,
     so that a report compares runs whatever their specs spelt out); ``renamed``: the parameters'
-    earlier names (:data:`Renamed`).
+    earlier names (:data:`Renamed`); ``unkeyed``: the parameters left out of a run's key (the
+    module docstring).
     """
 
     parameters: Mapping[str, Parameter]
@@ -213,6 +216,7 @@ class Schema:
     hints: Mapping[str, str] = field(default_factory=dict)
     resolve: Resolver | None = None  # a run's parameters -> every value the run uses
     renamed: Renamed = field(default_factory=dict)
+    unkeyed: frozenset[str] = frozenset()
 
     def defaults(self) -> dict[str, Any]:
         """Return the parameters' defaults, normalised to their types (those that have one)."""
@@ -294,12 +298,14 @@ def run_key(parameters: Mapping[str, Any], seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
-def _explicit(parameters: Mapping[str, Any], defaults: Mapping[str, Any]) -> dict[str, Any]:
-    """Return the parameters a run's key holds: those not set to their default."""
+def _explicit(
+    parameters: Mapping[str, Any], defaults: Mapping[str, Any], unkeyed: frozenset[str]
+) -> dict[str, Any]:
+    """Return the parameters a run's key holds: those not set to their default, nor unkeyed."""
     return {
         name: value
         for name, value in sorted(parameters.items())
-        if not (name in defaults and _same(defaults[name], value))
+        if name not in unkeyed and not (name in defaults and _same(defaults[name], value))
     }
 
 
@@ -329,13 +335,17 @@ def key_names(explicit: Mapping[str, Any], renamed: Renamed) -> dict[str, Any]:
 
 
 def record_key(
-    record: Mapping[str, Any], defaults: Mapping[str, Any], renamed: Renamed | None = None
+    record: Mapping[str, Any],
+    defaults: Mapping[str, Any],
+    renamed: Renamed | None = None,
+    unkeyed: frozenset[str] = frozenset(),
 ) -> str:
     """Return the key a sweep's run record's ``parameters`` and ``seed`` give (``defaults``: the
     schema's, :meth:`Schema.defaults`; ``renamed``: its :data:`Renamed`, for records stored under
-    earlier names); a store checks every record against it on read."""
+    earlier names; ``unkeyed``: its :attr:`Schema.unkeyed`); a store checks every record against
+    it on read."""
     table = renamed or {}
-    explicit = _explicit(upgrade(record["parameters"], table), defaults)
+    explicit = _explicit(upgrade(record["parameters"], table), defaults, unkeyed)
     return run_key(key_names(explicit, table), record["seed"])
 
 
@@ -370,6 +380,7 @@ class SweepSpec:
     resolve: Resolver | None = field(default=None, compare=False, repr=False)
     tie: dict[str, str] = field(default_factory=dict)  # parameter -> the one whose value it takes
     renamed: Renamed = field(default_factory=dict)  # the schema's, for the keys
+    unkeyed: frozenset[str] = frozenset()  # the schema's, left out of the keys
 
     def points(self) -> list[dict[str, Any]]:
         """Return every grid point (name -> value), last grid name varying fastest."""
@@ -384,7 +395,7 @@ class SweepSpec:
         result = []
         for point in self.points():
             merged = _tied({**self.fixed, **point}, self.tie)
-            explicit = key_names(_explicit(merged, self.defaults), self.renamed)
+            explicit = key_names(_explicit(merged, self.defaults, self.unkeyed), self.renamed)
             resolved = None if self.resolve is None else self.resolve(merged)
             for seed in self.seeds:
                 key = run_key(explicit, seed)
@@ -393,7 +404,7 @@ class SweepSpec:
 
     def record_key(self, record: Mapping[str, Any]) -> str:
         """Return the key a stored record of this spec's runs must have (:func:`record_key`)."""
-        return record_key(record, self.defaults, self.renamed)
+        return record_key(record, self.defaults, self.renamed, self.unkeyed)
 
     def to_dict(self) -> dict[str, Any]:
         """Return the spec as plain data (what a sweep directory's ``sweep.json`` holds)."""
@@ -484,7 +495,7 @@ def build_spec(data: Mapping[str, Any], schema: Schema, origin: str = "spec") ->
     _check_complete(schema, fixed, grid, seeds, tie)
     spec = SweepSpec(
         fixed, grid, seeds, name, description, schema.defaults(), schema.resolve, tie,
-        schema.renamed,
+        schema.renamed, schema.unkeyed,
     )  # fmt: skip
     if schema.check is not None:
         _check_points_with(schema.check, fixed, grid, tie)
