@@ -1,17 +1,20 @@
-"""Argument checks: one rule for what an integer, a boolean, a choice and a number are.
+"""Argument checks: one rule for what an integer, a boolean, a choice, a number and a frame are.
 
-Every layer validates its arguments with these four functions, so the rules and the messages are
-the same everywhere (the environment, the robot, the learners, the sweeps):
+Every layer validates its arguments with these functions, so the rules and the messages are the
+same everywhere (the environment, the robot, the cameras, the noise, the learners, the sweeps):
 
 * an *integer* is any integral type (``int``, numpy integers) but a bool;
 * a *boolean* is ``bool`` or ``numpy.bool_``, never an integer;
 * a *choice* is one of a tuple of strings;
 * a *number* is any real type (``int``, ``float``, numpy integers and floats) but a bool, and
-  finite unless said otherwise.
+  finite unless said otherwise;
+* a *vector* (:func:`vector3`) is a finite ``(3,)`` array, and a *rotation* (:func:`rotation`) a
+  finite ``(3, 3)`` array with orthonormal rows (to :data:`ORTHONORMAL_TOLERANCE`) and
+  determinant +1: a proper rotation, no reflection.
 
-Each returns the value as a plain Python ``int``, ``bool``, ``str`` or ``float``, and raises
-``TypeError`` for a value of the wrong type and ``ValueError`` for one out of range, both naming
-the argument.
+The first four return the value as a plain Python ``int``, ``bool``, ``str`` or ``float``, and
+raise ``TypeError`` for a value of the wrong type and ``ValueError`` for one out of range, both
+naming the argument; the array checks return a read-only float64 copy and raise ``ValueError``.
 """
 
 from __future__ import annotations
@@ -21,7 +24,20 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["boolean", "choice", "integer", "is_integer", "is_number", "number"]
+__all__ = [
+    "ORTHONORMAL_TOLERANCE",
+    "boolean",
+    "choice",
+    "integer",
+    "is_integer",
+    "is_number",
+    "number",
+    "rotation",
+    "vector3",
+]
+
+ORTHONORMAL_TOLERANCE = 1e-9
+"""The largest entry of ``|R R^T - I|`` a rotation may have: rounding, not a shear."""
 
 _Choice = TypeVar("_Choice", bound=str)
 
@@ -97,3 +113,33 @@ def _interval(low: float | None, high: float | None, low_open: bool = False) -> 
     if low is None:
         return f"<= {high}"
     return f"in {'(' if low_open else '['}{low}, {high}]"
+
+
+def vector3(name: str, value: Any) -> np.ndarray:
+    """Return ``value`` as a read-only float64 ``(3,)`` array; ValueError unless it is a finite
+    numeric array of that shape."""
+    array = _float_array(name, value, (3,))
+    array.flags.writeable = False
+    return array
+
+
+def rotation(name: str, value: Any) -> np.ndarray:
+    """Return ``value`` as a read-only float64 ``(3, 3)`` proper rotation; ValueError unless it is
+    a finite numeric array of that shape with orthonormal rows and determinant +1."""
+    array = _float_array(name, value, (3, 3))
+    if np.abs(array @ array.T - np.eye(3)).max() > ORTHONORMAL_TOLERANCE:
+        raise ValueError(f"{name} must be orthonormal (R R^T = I), got {value!r}")
+    if np.linalg.det(array) < 0:
+        raise ValueError(f"{name} must be a proper rotation (det +1), not a reflection")
+    array.flags.writeable = False
+    return array
+
+
+def _float_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a numeric array of shape {shape}") from error
+    if array.shape != shape or not np.isfinite(array).all():
+        raise ValueError(f"{name} must be a finite array of shape {shape}, got {value!r}")
+    return array

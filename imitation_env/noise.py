@@ -273,17 +273,6 @@ def perturb_kernel(
         out[i, 2] = z
 
 
-def _vector(value: ArrayLike, name: str) -> np.ndarray:
-    try:
-        array = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a numeric array of shape (3,)") from error
-    if array.shape != (3,) or not np.isfinite(array).all():
-        raise ValueError(f"{name} must be a finite array of shape (3,), got {value!r}")
-    array.flags.writeable = False
-    return array
-
-
 @dataclass(frozen=True, eq=False)
 class NoiseAnchor:
     """The physical quantities the noise refers to, expressed in one frame (m).
@@ -302,12 +291,12 @@ class NoiseAnchor:
     head_axes: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        extent = _vector(self.extent, "extent")
+        extent = checks.vector3("extent", self.extent)
         if (extent < 0).any():
             raise ValueError(f"extent must be >= 0, got {extent}")
-        centre = _vector(self.optical_centre, "optical_centre")
+        centre = checks.vector3("optical_centre", self.optical_centre)
         reach = checks.number("reach (m)", self.reach, 0.0, low_open=True)
-        axes = _rotation(HEAD_AXES if self.head_axes is None else self.head_axes, "head_axes")
+        axes = checks.rotation("head_axes", HEAD_AXES if self.head_axes is None else self.head_axes)
         object.__setattr__(self, "extent", extent)
         object.__setattr__(self, "reach", float(reach))
         object.__setattr__(self, "optical_centre", centre)
@@ -343,8 +332,8 @@ class NoiseAnchor:
         is a length and stays. The extent stays per axis: the ``"range"`` reading has no frame-free
         meaning, which is its known flaw.
         """
-        rotation = _rotation(rotation, "rotation")
-        centre = rotation @ self.optical_centre + _vector(translation, "translation")
+        rotation = checks.rotation("rotation", rotation)
+        centre = rotation @ self.optical_centre + checks.vector3("translation", translation)
         if not np.isfinite(centre).all():
             raise ValueError(f"translation moves the optical centre to {centre}")
         axes = np.asarray(self.head_axes) @ rotation.T
@@ -359,23 +348,6 @@ class NoiseAnchor:
         object.__setattr__(moved, "optical_centre", centre)
         object.__setattr__(moved, "head_axes", axes)
         return moved
-
-
-_IDENTITY = np.eye(3)
-_IDENTITY.flags.writeable = False
-
-
-def _rotation(value: ArrayLike, name: str) -> np.ndarray:
-    try:
-        array = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a numeric array of shape (3, 3)") from error
-    if array.shape != (3, 3) or not np.isfinite(array).all():
-        raise ValueError(f"{name} must be a finite array of shape (3, 3), got {value!r}")
-    if np.abs(array @ array.T - _IDENTITY).max() > 1e-9 or np.linalg.det(array) < 0:
-        raise ValueError(f"{name} must be a proper rotation (orthonormal rows, det +1)")
-    array.flags.writeable = False
-    return array
 
 
 @dataclass(frozen=True)

@@ -141,9 +141,6 @@ the shoulder axis, the middle of the workspace's height)."""
 OBSERVATION_BOUND: float = 1.5
 """Bound (m) on |coordinate| of any camera-frame observation; derivation in the module docstring."""
 
-_ORTHONORMAL_TOL = 1e-9
-
-
 # -- kernels: the camera transform, once (numba, no fast-math). Camera's methods validate and call
 # them; Body composes to_camera_point into its fused observation. They check at most finiteness.
 
@@ -201,23 +198,8 @@ class Camera:
     translation: np.ndarray
 
     def __post_init__(self) -> None:
-        try:
-            rotation = np.array(self.rotation, dtype=np.float64)
-            translation = np.array(self.translation, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError("rotation and translation must be numeric arrays") from error
-        if rotation.shape != (3, 3) or not np.isfinite(rotation).all():
-            raise ValueError(f"rotation must be a finite (3, 3) array, got shape {rotation.shape}")
-        if translation.shape != (3,) or not np.isfinite(translation).all():
-            raise ValueError(
-                f"translation must be a finite (3,) array, got shape {translation.shape}"
-            )
-        if np.abs(rotation @ rotation.T - np.eye(3)).max() > _ORTHONORMAL_TOL:
-            raise ValueError("rotation must be orthonormal (R R^T = I)")
-        if np.linalg.det(rotation) < 0:
-            raise ValueError("rotation must be proper (det +1), not a reflection")
-        rotation.flags.writeable = False
-        translation.flags.writeable = False
+        rotation = checks.rotation("rotation", self.rotation)
+        translation = checks.vector3("translation", self.translation)
         object.__setattr__(self, "rotation", rotation)
         object.__setattr__(self, "translation", translation)
 

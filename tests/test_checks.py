@@ -163,3 +163,37 @@ def test_argument_checks_are_the_shared_ones():
     assert unlisted == {}, "use imitation_env.checks, or list a type dispatch in TYPE_DISPATCH"
     stale = sorted(set(TYPE_DISPATCH) - set(found))
     assert stale == [], "TYPE_DISPATCH lists places that no longer test a type"
+
+
+def test_a_rotation_is_a_finite_proper_orthonormal_three_by_three():
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    checked = checks.rotation("R", turn.tolist())
+    assert checked.dtype == np.float64
+    assert np.array_equal(checked, turn)
+    assert not checked.flags.writeable
+    rounded = turn + checks.ORTHONORMAL_TOLERANCE / 10  # rounding, not a shear
+    assert np.array_equal(checks.rotation("R", rounded), rounded)
+    for value, match in [
+        (np.diag([1.0, 1.0, -1.0]), "R must be a proper rotation"),
+        (2 * np.eye(3), "R must be orthonormal"),
+        (turn + 1e-6, "R must be orthonormal"),
+        (np.eye(2), r"R must be a finite array of shape \(3, 3\)"),
+        (np.full((3, 3), np.nan), r"R must be a finite array of shape \(3, 3\)"),
+        ("eye", r"R must be a numeric array of shape \(3, 3\)"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            checks.rotation("R", value)
+
+
+def test_a_vector_is_a_finite_triple():
+    checked = checks.vector3("t", [1, 2, 3])
+    assert checked.dtype == np.float64
+    assert checked.tolist() == [1.0, 2.0, 3.0]
+    assert not checked.flags.writeable
+    for value, match in [
+        (np.zeros(2), r"t must be a finite array of shape \(3,\)"),
+        ([0.0, np.inf, 0.0], r"t must be a finite array of shape \(3,\)"),
+        (["a", "b", "c"], r"t must be a numeric array of shape \(3,\)"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            checks.vector3("t", value)

@@ -279,7 +279,7 @@ def test_a_moved_anchor_is_the_anchor_the_checks_would_make() -> None:
     ("rotation", "translation", "match"),
     [
         (np.diag([1.0, 1.0, -1.0]), np.zeros(3), "rotation must be a proper rotation"),
-        (2 * np.eye(3), np.zeros(3), "rotation must be a proper rotation"),
+        (2 * np.eye(3), np.zeros(3), "rotation must be orthonormal"),
         (np.eye(3)[:2], np.zeros(3), "rotation must be a finite array of shape"),
         (np.eye(3), np.array([np.nan, 0.0, 0.0]), "translation must be a finite array"),
     ],
