@@ -528,13 +528,15 @@ def _beats(squared, k, root, best_k):
 
 
 @numba.njit(cache=True)
-def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, rb, diagonals, small):
+def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, probed, rb, diagonals, small):
     # Stages 2-5 of the search (module docstring) over the candidates heap[:size] (indices into
     # protos, heap[c]'s LB_Kim at lb_kim[heap[c]]), from the best so far (best, best_k): returns
     # the least of it and the candidates, (index, squared distance), by distance then index.
     # heap is permuted. first: return the first candidate found to beat the best, with an upper
     # bound of its squared distance (when its diagonal path already beats the best, its DTW is
-    # not run). small (6, 4): rows 0 and 1 the query's bounding box, the others scratch.
+    # not run); probed: a candidate whose diagonal path is known not to beat this best (-1 for
+    # none), not measured again. small (6, 4): rows 0 and 1 the query's bounding box, the others
+    # scratch.
     n = q.shape[0]
     m = protos.shape[1]
     # Corner layers (front and back, disjoint when 2 r <= min(n, m)) used by stages 3 and 4.
@@ -580,7 +582,9 @@ def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, rb, diagonal
         cut = hi if k < best_k else below
         if lb_kim[k] > cut:
             continue
-        if first and n == m:  # an upper bound that beats the best is an answer, without a DTW
+        # An upper bound that beats the best is an answer, without a DTW. With first the best
+        # does not change before the answer, so a probed candidate's path still does not beat it.
+        if first and n == m and k != probed:
             ub = _diagonal_cost(q, protos, k)
             if _beats(ub, k, root, best_k):
                 return k, ub
@@ -678,7 +682,7 @@ def nearest_squared(q, protos, bound):
             heap[size] = k
             size += 1
     best_k, best = _nearer(
-        q, qs, protos, lb_kim, heap, size, best, best_k, False, rb, diagonals, small
+        q, qs, protos, lb_kim, heap, size, best, best_k, False, -1, rb, diagonals, small
     )
     if best_k == num:
         return -1, np.inf
@@ -701,17 +705,19 @@ def nearer_squared(q, protos, candidates, count, best, best_k, first):
     """
     lb_kim = np.empty(protos.shape[0])
     c = _lb_kims(q, protos, candidates, count, lb_kim)
+    probed = -1
     if first and count > 0 and q.shape[0] == protos.shape[1]:
         # The candidate of the smallest LB_Kim is usually the nearest, and its diagonal path
         # often beats the best already: then it is the answer, before the search's buffers.
-        k = candidates[c]
-        ub = _diagonal_cost(q, protos, k)
-        if _beats(ub, k, math.sqrt(best), best_k):
-            return k, ub
+        probed = candidates[c]
+        ub = _diagonal_cost(q, protos, probed)
+        if _beats(ub, probed, math.sqrt(best), best_k):
+            return probed, ub
     qs, rb, diagonals, small = _query_buffers(q, protos.shape[1])
     return _nearer(
-        q, qs, protos, lb_kim, candidates, count, best, best_k, first, rb, diagonals, small
-    )
+        q, qs, protos, lb_kim, candidates, count, best, best_k, first, probed, rb, diagonals,
+        small,
+    )  # fmt: skip
 
 
 @numba.njit(cache=True)
