@@ -116,7 +116,9 @@ and ``within_bound`` decides it from one trajectory to many in one call). They a
 for numba code that composes many small searches or distances over data it knows to be finite
 into one compiled call (the discrimination verdict of :mod:`imitation_env.motions`); everything
 else calls the checked functions above. ``all_finite`` is the check those kernels skip, for such
-code to run on its own inputs.
+code to run on its own inputs. A caller that runs many keeps the DTW's buffers
+(``buffers(n, m)``) and passes them to ``squared_distance_in``, ``nearer_squared_in`` and
+``within_bound_in``, the same kernels with no array made per call (the vector env's loop).
 
 The set operations run in parallel over both cores (numba ``prange``): ``nearest_many`` over the
 queries, ``pairwise`` over the rows (over the pairs of the upper triangle when both arguments are the
@@ -259,20 +261,54 @@ def _dtw_diag(qs, n_, rb, m_, limit, allow_equal, diagonals):
 
 
 @numba.njit(cache=True)
-def _dtw_sq(a, b):
-    """Full (never abandoned) accumulated squared cost between (n, 3) and (m, 3)."""
+def buffers(n, m):
+    """Kernel: new buffers for the DTWs of ``n``-point queries and ``m``-point trajectories, for
+    compiled code that runs many (:func:`squared_distance_in`, :func:`nearer_squared_in`,
+    :func:`within_bound_in`): a tuple of float64 arrays, the query by axis (3, n), the padded
+    trajectory (3, 2 n + m - 1, +inf outside the trajectory's columns) and the diagonals (3, n + 1).
+
+    Held by the caller from call to call, so that a DTW makes no array (at T = 50 two of the three
+    are too large for the allocator's fast path). Nothing but these kernels may write them.
+    """
+    return np.empty((3, n)), _new_padded(n, m), np.empty((3, n + 1))
+
+
+@numba.njit(cache=True, inline="always")
+def _unfitted():
+    # Buffers that fit no query (n >= 1): the kernels below make their own when one is needed.
+    return np.empty((3, 0)), np.empty((3, 0)), np.empty((3, 0))
+
+
+@numba.njit(cache=True, inline="always")
+def _fitting(held, n, m):
+    # `held` (buffers()) if they are those of n-point queries and m-point trajectories (the
+    # shapes fix both), else new ones: a caller's buffers of other lengths are never overrun.
+    qs, rb, diagonals = held
+    if qs.shape[1] == n and rb.shape[1] == 2 * n + m - 1 and diagonals.shape[1] == n + 1:
+        return held
+    return buffers(n, m)
+
+
+@numba.njit(cache=True)
+def squared_distance_in(a, b, held):
+    """The distance kernel with the caller's buffers: :func:`squared_distance`, the same value,
+    with ``held`` from :func:`buffers` (``a``'s and ``b``'s lengths; others are replaced)."""
     n = a.shape[0]
     m = b.shape[0]
-    qs = np.empty((3, n))
+    qs, rb, diagonals = _fitting(held, n, m)
     _soa(a, qs)
-    rb = _new_padded(n, m)
     _reversed_padded(b[np.newaxis], 0, n, rb)
-    diagonals = np.empty((3, n + 1))
     return _dtw_diag(qs, n, rb, m, np.inf, True, diagonals)
 
 
-# squared_distance and distance_kernel are inlined into compiled callers (the vector env's loop,
-# once per game): thin wrappers whose call would count their arrays' references.
+@numba.njit(cache=True)
+def _dtw_sq(a, b):
+    """Full (never abandoned) accumulated squared cost between (n, 3) and (m, 3)."""
+    return squared_distance_in(a, b, buffers(a.shape[0], b.shape[0]))
+
+
+# squared_distance and distance_kernel are inlined into compiled callers: thin wrappers whose
+# call would count their arrays' references.
 @numba.njit(cache=True, inline="always")
 def squared_distance(a, b):
     """The distance kernel: ``D(a, b)^2`` of ``a`` (T, 3) and ``b`` (U, 3), unchecked.
@@ -335,6 +371,13 @@ def within_bound(a, protos, bound, out):
     DTW abandoned past the bound. For compiled code that only needs the answer (the
     discrimination verdict's same-motion relation).
     """
+    within_bound_in(a, protos, bound, out, _unfitted())
+
+
+@numba.njit(cache=True)
+def within_bound_in(a, protos, bound, out, held):
+    """:func:`within_bound` with the caller's buffers ``held`` (:func:`buffers` of ``a``'s and
+    the trajectories' lengths; others are replaced): the same answers."""
     limit = np.inf if bound == np.inf else _limit_sq(bound)
     # LB_Kim for every pair first, in a loop that calls nothing and names no buffer: numba
     # counts the references of a loop's arrays at every iteration, branch taken or not (six
@@ -345,14 +388,14 @@ def within_bound(a, protos, bound, out):
         out[k] = _lb_kim(a, protos, k) <= limit
         marked += 1 if out[k] else 0
     if marked > 0:
-        _within_marked(a, protos, limit, marked, out)
+        _within_marked(a, protos, limit, marked, out, held)
 
 
 @numba.njit(cache=True)
-def _within_marked(a, protos, limit, marked, out):
+def _within_marked(a, protos, limit, marked, out, held):
     # The `marked` pairs whose out[k] is True: kept True when the diagonal path (equal lengths)
-    # or the DTW abandoned past limit is within it. The DTW's buffers are made only when a pair
-    # needs one.
+    # or the DTW abandoned past limit is within it. The DTW's buffers are `held`'s, or made only
+    # when a pair needs one.
     n = a.shape[0]
     m = protos.shape[1]
     which = np.empty(marked, dtype=np.int64)
@@ -363,10 +406,8 @@ def _within_marked(a, protos, limit, marked, out):
             left += 1
     if left == 0:
         return
-    qs = np.empty((3, n))
+    qs, rb, diagonals = _fitting(held, n, m)
     _soa(a, qs)
-    rb = _new_padded(n, m)
-    diagonals = np.empty((3, n + 1))
     for j in range(left):
         out[which[j]] = _dtw_within(qs, n, protos, which[j], limit, rb, diagonals) <= limit
 
@@ -375,7 +416,7 @@ def _within_marked(a, protos, limit, marked, out):
 def distance_kernel(a, b):
     """Kernel: :func:`distance`, the square root of :func:`squared_distance`, unchecked.
 
-    For numba code over trajectories it knows to be finite (the vector env's ground truth).
+    For numba code over trajectories it knows to be finite.
     """
     return math.sqrt(squared_distance(a, b))
 
@@ -636,15 +677,20 @@ def _nearer(q, qs, protos, lb_kim, heap, size, best, best_k, first, probed, rb, 
 
 
 @numba.njit(cache=True, inline="always")
-def _query_buffers(q, m):
-    # The search's buffers for query q against prototypes of m points: q by axis (_soa), the
-    # padded prototype, the diagonals and small (_nearer), its rows 0 and 1 q's bounding box.
-    n = q.shape[0]
-    qs = np.empty((3, n))
+def _query_into(q, qs):
+    # The search's query: q by axis into qs (_soa), and small (_nearer), its rows 0 and 1 q's
+    # bounding box.
     _soa(q, qs)
     small = np.empty((6, 4))
-    _bounding_box(q.reshape((1, n, 3)), 0, small[0], small[1])
-    return qs, _new_padded(n, m), np.empty((3, n + 1)), small
+    _bounding_box(q.reshape((1, q.shape[0], 3)), 0, small[0], small[1])
+    return small
+
+
+@numba.njit(cache=True, inline="always")
+def _query_buffers(q, m):
+    # The search's buffers for query q against prototypes of m points (buffers, _query_into).
+    qs, rb, diagonals = buffers(q.shape[0], m)
+    return qs, rb, diagonals, _query_into(q, qs)
 
 
 @numba.njit(cache=True)
@@ -703,6 +749,13 @@ def nearer_squared(q, protos, candidates, count, best, best_k, first):
     :func:`nearest_squared`. For numba code that already knows one distance (the discrimination
     verdict of :mod:`imitation_env.motions` knows the demonstration's).
     """
+    return nearer_squared_in(q, protos, candidates, count, best, best_k, first, _unfitted())
+
+
+@numba.njit(cache=True)
+def nearer_squared_in(q, protos, candidates, count, best, best_k, first, held):
+    """:func:`nearer_squared` with the caller's buffers ``held`` (:func:`buffers` of ``q``'s and
+    the prototypes' lengths; others are replaced): the same answer."""
     lb_kim = np.empty(protos.shape[0])
     c = _lb_kims(q, protos, candidates, count, lb_kim)
     probed = -1
@@ -713,7 +766,8 @@ def nearer_squared(q, protos, candidates, count, best, best_k, first):
         ub = _diagonal_cost(q, protos, probed)
         if _beats(ub, probed, math.sqrt(best), best_k):
             return probed, ub
-    qs, rb, diagonals, small = _query_buffers(q, protos.shape[1])
+    qs, rb, diagonals = _fitting(held, q.shape[0], protos.shape[1])
+    small = _query_into(q, qs)
     return _nearer(
         q, qs, protos, lb_kim, candidates, count, best, best_k, first, probed, rb, diagonals,
         small,

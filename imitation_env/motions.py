@@ -270,7 +270,7 @@ def _verdict_kernels(source: str):
     """
 
     @numba.njit(cache=True)
-    def judge(trajectories, lengths, adjacency, state, scratch, d, m, threshold):
+    def judge(trajectories, lengths, adjacency, state, scratch, held, d, m, threshold):
         # One game -> (code, success, repeated, categories, D(d, m)^2); a _BAD_* code changes
         # nothing.
         # The window is a ring of slots = window + 1 slots (state: the oldest member's slot, the
@@ -284,6 +284,7 @@ def _verdict_kernels(source: str):
         trajectories, lengths, adjacency, state, scratch, d, m = borrowed(
             (trajectories, lengths, adjacency, state, scratch, d, m)
         )
+        held = borrowed(held)  # the DTWs' buffers (dtw.buffers): no DTW below makes an array
         if not dtw.all_finite(d):
             return _BAD_DEMONSTRATION, False, False, 0, np.nan
         if not dtw.all_finite(m):
@@ -301,7 +302,7 @@ def _verdict_kernels(source: str):
         # Only whether a distance is <= theta matters (the clusters): decided, not measured.
         to_d = np.empty(h, dtype=np.bool_)
         if uniform:  # the members, oldest first, are one contiguous block
-            dtw.within_bound(d, trajectories[start : start + h], threshold, to_d)
+            dtw.within_bound_in(d, trajectories[start : start + h], threshold, to_d, held)
         else:
             for a in range(h):
                 slot = scratch[_ORDER, a]
@@ -327,7 +328,7 @@ def _verdict_kernels(source: str):
                 trajectories[new + slots, t, k] = d[t, k]
         lengths[new] = length
         # The game's D(d, m)^2: also d's in the search from m, DTW being exactly symmetric.
-        squared = dtw.squared_distance(d, m)
+        squared = dtw.squared_distance_in(d, m, held)
         count = _components(adjacency, h + 1, scratch)
         for c in range(count):
             scratch[_SIZES, c] = 0
@@ -368,13 +369,14 @@ def _verdict_kernels(source: str):
             success = True  # the best's side
             while (outside if success else inside) > 0:
                 row = _UNVISITED if success else _STACK
-                k, bound = dtw.nearer_squared(
-                    m, block, scratch[row], outside if success else inside, best, best_k, True
-                )
+                k, bound = dtw.nearer_squared_in(
+                    m, block, scratch[row], outside if success else inside, best, best_k, True,
+                    held,
+                )  # fmt: skip
                 if k == best_k:
                     break
                 if not exact:  # measured, and the same side asked again
-                    best = dtw.squared_distance(m, block[best_k])
+                    best = dtw.squared_distance_in(m, block[best_k], held)
                     exact = True
                     continue
                 success = not success
@@ -442,7 +444,7 @@ _judge, _lines, _warm = _verdict_kernels(_DTW_SOURCE)
 
 judge_kernel = _judge
 """The verdict's kernel, for compiled code that keeps many windows (the vector env):
-``judge_kernel(trajectories, lengths, adjacency, state, scratch, d, m, threshold)`` judges
+``judge_kernel(trajectories, lengths, adjacency, state, scratch, held, d, m, threshold)`` judges
 imitation ``m`` of demonstration ``d`` (float64 (T, 3), world frame) against one initiator's window
 and adds ``d`` to it, returning ``(code, success, repeated, categories, squared)`` (``code`` 0, or
 negative for a non-finite input, which changes nothing; ``squared`` is ``D(d, m)^2``, exactly
@@ -450,7 +452,9 @@ negative for a non-finite input, which changes nothing; ``squared`` is ``D(d, m)
 :class:`RecentDemonstrations` (a ring of ``window + 1`` slots): ``trajectories`` (2 (window + 1),
 T, 3) float64, ``lengths`` (window + 1,) int64, ``adjacency`` (window + 1, words) int64 (the
 same-motion relation of the slots, a row of bits per slot), ``state`` (2,) int64 (zeros: an empty
-window), ``scratch`` (5, window + 1) int64, as :func:`window_arrays` makes them;
+window), ``scratch`` (5, window + 1) int64, as :func:`window_arrays` makes them; ``held``: the
+DTWs' buffers, :func:`imitation_env.dtw.buffers` ``(T, T)`` (buffers of other lengths are
+replaced, call by call); ``scratch`` and ``held`` are shared by every window of one caller;
 :func:`discrimination_bits` turns the verdict into the game's bits."""
 
 
@@ -509,6 +513,7 @@ class RecentDemonstrations:
         (self._trajectories, self._lengths, self._adjacency, self._state, self._scratch) = (
             window_arrays(self.window, 0)
         )
+        self._held = dtw.buffers(1, 1)  # the DTWs' buffers, made again for another length
 
     def __len__(self) -> int:
         return int(self._state[1])
@@ -525,12 +530,15 @@ class RecentDemonstrations:
             grown = np.empty((2 * (self.window + 1), d.shape[0], 3))
             grown[:, : self._trajectories.shape[1]] = self._trajectories
             self._trajectories = grown
+        if self._held[0].shape[1] != d.shape[0]:
+            self._held = dtw.buffers(d.shape[0], d.shape[0])
         code, success, repeated, categories, squared = _judge(
             self._trajectories,
             self._lengths,
             self._adjacency,
             self._state,
             self._scratch,
+            self._held,
             d,
             m,
             self.threshold,

@@ -542,6 +542,36 @@ def test_nearer_squared_is_the_least_of_the_seed_and_the_candidates(case, data):
             assert reference_sq(query, protos[k]) <= bound * (1 + 1e-12)
 
 
+def test_the_kernels_with_held_buffers_answer_as_without_and_never_overrun_them():
+    # The same buffers call after call (their padding stays +inf), and buffers of other lengths
+    # replaced, never written.
+    rng = np.random.default_rng(11)
+    held, other = dtw.buffers(20, 20), dtw.buffers(5, 7)
+    before = [b.copy() for b in other]
+    for t, u in [(20, 20), (20, 20), (13, 20), (20, 9), (20, 20)]:
+        q, protos = rng.random((t, 3)), rng.random((12, u, 3))
+        protos[4] = q[np.linspace(0, t - 1, u).astype(int)]  # one near: the bounds' later stages
+        for buffers in (held, other):
+            assert dtw.squared_distance_in(q, protos[0], buffers) == dtw.squared_distance(
+                q, protos[0]
+            )
+            bound = dtw.distance(q, protos[4]) * 1.5
+            given, own = np.zeros(12, dtype=bool), np.zeros(12, dtype=bool)
+            dtw.within_bound_in(q, protos, bound, given, buffers)
+            dtw.within_bound(q, protos, bound, own)
+            assert given.tolist() == own.tolist()
+            seed = dtw.squared_distance(q, protos[7])
+            for first in (False, True):
+                answer = dtw.nearer_squared_in(
+                    q, protos, np.arange(12), 12, seed, 7, first, buffers
+                )
+                assert answer == dtw.nearer_squared(q, protos, np.arange(12), 12, seed, 7, first)
+    assert all(np.array_equal(b, a) for b, a in zip(other, before, strict=True))
+    padded = held[1]
+    assert np.isinf(padded[:, :20]).all()
+    assert np.isinf(padded[:, 40:]).all()
+
+
 def test_nearer_squared_first_answers_from_the_diagonal_path():
     # Equal lengths, a candidate whose diagonal path already beats the seed: found, its bound
     # at least its DTW; far candidates are never nearer.

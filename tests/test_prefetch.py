@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from numba.core.errors import TypingError
 
+from imitation_env import dtw
 from imitation_env.motions import discrimination_bits, judge_kernel, warm_kernel, window_arrays
 from imitation_env.prefetch import prefetch
 from imitation_env.robot import Arm
@@ -44,18 +45,19 @@ def test_prefetch_takes_an_array_and_an_integer_index(arguments):
 
 
 @numba.njit
-def _play(window, warmed, scratch, demonstrations, imitations, threshold, out):
-    # The same games judged on two copies of a window, one warmed before every judge.
+def _play(window, warmed, scratch, held, other, demonstrations, imitations, threshold, out):
+    # The same games judged on two copies of a window, one warmed before every judge (and its
+    # DTWs given buffers of another length, which the judge replaces).
     trajectories, lengths, adjacency, state = window
     trajectories2, lengths2, adjacency2, state2 = warmed
     for g in range(demonstrations.shape[0]):
         d, m = demonstrations[g], imitations[g]
         _, success, repeated, categories, squared = judge_kernel(
-            trajectories, lengths, adjacency, state, scratch, d, m, threshold
+            trajectories, lengths, adjacency, state, scratch, held, d, m, threshold
         )
         warm_kernel(trajectories2, lengths2, adjacency2, state2)
         _, success2, repeated2, categories2, squared2 = judge_kernel(
-            trajectories2, lengths2, adjacency2, state2, scratch, d, m, threshold
+            trajectories2, lengths2, adjacency2, state2, scratch, other, d, m, threshold
         )
         out[g, 0] = discrimination_bits(success, repeated, categories)
         out[g, 1] = discrimination_bits(success2, repeated2, categories2)
@@ -74,7 +76,8 @@ def test_warming_a_window_changes_neither_the_window_nor_its_verdicts():
     *window, scratch = window_arrays(16, 10)
     warmed = [a.copy() for a in window]
     out = np.empty((80, 4))
-    _play(tuple(window), tuple(warmed), scratch, demonstrations, imitations, 0.01, out)
+    held, other = dtw.buffers(10, 10), dtw.buffers(4, 4)
+    _play(tuple(window), tuple(warmed), scratch, held, other, demonstrations, imitations, 0.01, out)
     assert np.array_equal(out[:, 0], out[:, 1])
     assert np.array_equal(out[:, 2], out[:, 3])
     assert (out[:, 0] > 0).any()  # some games told categories apart: the window was exercised

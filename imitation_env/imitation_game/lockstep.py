@@ -9,8 +9,10 @@ computes, with the same operations.
 * :func:`game_scalars`: the settings of the game as the kernels read them (one int64 array).
 * ``first_not_finite(actions)``: the flat index (copy * A + agent) of the first seat whose action
   is not finite, or -1.
-* ``step(first, stop, scratch, ...)``, ``start(copies, ...)``, ``states(...)``: one step of
-  copies ``first`` to ``stop - 1`` (``scratch``: the verdict's, one per concurrent call), a new
+* ``step(first, stop, scratch, queries, padded, diagonals, ...)``, ``start(copies, ...)``,
+  ``states(...)``: one step of copies ``first`` to ``stop - 1`` (``scratch``: the verdict's, and
+  the three arrays of :func:`imitation_env.dtw.buffers` ``(T, T)``, the DTWs', each one per
+  concurrent call), a new
   episode of the ``copies`` named, and every copy's global state (their arguments: the vector
   env's arrays, in the order :class:`~imitation_env.imitation_game.vector.ImitationGameVectorEnv`
   passes them). ``step`` releases the GIL, so that threads can step disjoint ranges at once.
@@ -26,7 +28,7 @@ import numpy as np
 from imitation_env import body, borrow, dtw, flat, motions, noise, prefetch, robot, seeding, vision
 from imitation_env.body import ACTION_SIZE, perform_kernel
 from imitation_env.borrow import borrowed
-from imitation_env.dtw import distance_kernel
+from imitation_env.dtw import squared_distance_in
 from imitation_env.flat import denormalise_into, encode_any_into
 from imitation_env.imitation_game import kernels
 from imitation_env.imitation_game.kernels import pair_of, state_into
@@ -192,8 +194,9 @@ def _kernels(sources: str):
                     obs[i, a, size - scalars[_INTENTS] + intent[i]] = 1.0
 
     @numba.njit(cache=True)
-    def step_borrowed(first, stop, window_scratch, actions, scalars, weight, threshold, windows,
-                      window_lengths, window_adjacency, window_states, ground_truth, bits, rng,
+    def step_borrowed(first, stop, window_scratch, queries, padded, diagonals, actions, scalars,
+                      weight, threshold, windows, window_lengths, window_adjacency, window_states,
+                      ground_truth, bits, rng,
                       intent_rng, intent, phase, initiator, imitator, success, last_success,
                       games, steps, has, motion, demonstration, imitation, o1, o2, distance, arm,
                       execution, rotation, translation, seen_noise, view_rotation,
@@ -202,7 +205,8 @@ def _kernels(sources: str):
                       ended_success, ended_distance, ended_intent, ended_ground_truth, ended_bits,
                       done, active, acting, obs):  # fmt: skip
         # step's work for copies first..stop-1, its arrays borrowed. A call touches only those
-        # copies' rows and its own window_scratch, so calls over disjoint ranges may run at once.
+        # copies' rows and its own window_scratch and DTW buffers, so calls over disjoint ranges
+        # may run at once.
         if sources == "":  # never true: the cache key (first_not_finite says why)
             return
         num_samples = demonstration.shape[1]
@@ -210,6 +214,7 @@ def _kernels(sources: str):
         pair = np.empty(2)
         action = np.empty(ACTION_SIZE + 1)
         num_games, step_limit = scalars[_NUM_GAMES], scalars[_STEP_LIMIT]
+        held = (queries, padded, diagonals)  # no DTW of the loop makes an array
         for i in range(first, stop):
             # The next copy's window, if it judges at this step: a window is seldom in the caches
             # (there are N A of them), and its first reads would wait for memory.
@@ -256,15 +261,17 @@ def _kernels(sources: str):
                 if scalars[_REWARD] == _DISCRIMINATION:  # the initiator's window judges
                     _, judged, repeated, categories, squared = judge_kernel(
                         windows[i, init], window_lengths[i, init], window_adjacency[i, init],
-                        window_states[i, init], window_scratch, demonstration[i], imitation[i],
-                        threshold,
+                        window_states[i, init], window_scratch, held, demonstration[i],
+                        imitation[i], threshold,
                     )  # fmt: skip
                     distance[i] = math.sqrt(squared)  # the judge's D(d, m): no second DTW
                     ground_truth[i] = judged
                     bits[i] = discrimination_bits(judged, repeated, categories)
                     rewards[i, init] = rewards[i, imit] = bits[i]
                 else:
-                    distance[i] = distance_kernel(demonstration[i], imitation[i])
+                    distance[i] = math.sqrt(
+                        squared_distance_in(demonstration[i], imitation[i], held)
+                    )
                     if scalars[_REWARD] == _SIMILARITY:
                         rewards[i, init] = rewards[i, imit] = -distance[i]
                 phase[i] = _JUDGE

@@ -17,7 +17,8 @@ stepped at every step, in one compiled loop over the copies (numba,
 :mod:`imitation_env.imitation_game.lockstep`) that calls the very kernels the per-copy game calls:
 the arm's execution and the camera's view (:data:`imitation_env.body.perform_kernel`, through the
 base's placement in the ``"facing"`` layout, :meth:`imitation_env.body.Body.view_of`), the DTW
-distance (:func:`imitation_env.dtw.distance_kernel`), the discrimination verdict
+distance (:func:`imitation_env.dtw.squared_distance_in`, the kernel under
+:func:`imitation_env.dtw.distance`, with buffers each thread keeps), the discrimination verdict
 (:data:`imitation_env.motions.judge_kernel`), the action decoding and the observation encoding
 (:mod:`imitation_env.flat`'s kernels), the pairing and the global state
 (:mod:`imitation_env.imitation_game.kernels`). Each copy's game stream is numpy's PCG64
@@ -110,7 +111,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding as gym_seeding
 
-from imitation_env import checks, motions, seeding
+from imitation_env import checks, dtw, motions, seeding
 from imitation_env.body import ACTION_SIZE, observation_noise_vector, set_up, view_of_base
 from imitation_env.imitation_game import lockstep
 from imitation_env.imitation_game.config import GameConfig, checked_seed
@@ -237,6 +238,8 @@ class ImitationGameVectorEnv:
             config.discrimination_window, t, (n, a) if windowed else (0, 0)
         )  # fmt: skip
         self._window_scratch = np.stack([scratch] * num_threads)  # one per thread
+        # The DTWs' buffers of the game's distance and of the verdict (dtw.buffers), one per thread.
+        self._held = tuple(np.stack([b] * num_threads) for b in dtw.buffers(t, t))
         self._ground_truth = np.zeros(n, dtype=np.bool_)
         self._bits = np.zeros(n)
         self._lifetime_steps = 0  # the shaping's weights are those of the steps since construction
@@ -439,19 +442,26 @@ class ImitationGameVectorEnv:
 
     def _step_copies(self, arguments: tuple) -> None:
         """One step of every copy: the compiled loop over each thread's range of copies."""
-        bounds, scratch = self._bounds, self._window_scratch
+        bounds, scratch, held = self._bounds, self._window_scratch, self._held
         if self.num_threads == 1:
-            lockstep.step(0, self.num_envs, scratch[0], *arguments)
+            lockstep.step(0, self.num_envs, scratch[0], *(b[0] for b in held), *arguments)
             return
         if self._pool is None:
             self._pool = ThreadPoolExecutor(self.num_threads - 1, "imitation-game-vector")
         # Each range's copies and scratch are its own (lockstep.step), so the ranges' order
         # cannot change a value: the results are those of one thread.
         pending = [
-            self._pool.submit(lockstep.step, bounds[k], bounds[k + 1], scratch[k], *arguments)
+            self._pool.submit(
+                lockstep.step,
+                bounds[k],
+                bounds[k + 1],
+                scratch[k],
+                *(b[k] for b in held),
+                *arguments,
+            )
             for k in range(1, self.num_threads)
         ]
-        lockstep.step(bounds[0], bounds[1], scratch[0], *arguments)
+        lockstep.step(bounds[0], bounds[1], scratch[0], *(b[0] for b in held), *arguments)
         for future in pending:
             future.result()
 
