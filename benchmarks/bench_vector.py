@@ -52,6 +52,12 @@ Run by hand::
     python benchmarks/bench_vector.py --memory   # the memory check alone
     python benchmarks/bench_vector.py --threads  # the threads' tables alone
     python benchmarks/bench_vector.py --resets   # the resets' table alone
+    python benchmarks/bench_vector.py --json benchmarks/results/vector-DATE-COMMIT-MACHINE.json
+
+``--json PATH`` also writes the main tables and the memory check to ``PATH`` (a new file: an
+existing one is refused before anything runs), the form of ``benchmarks/results/vector-*.json``:
+the command, the commit (``git describe --always --dirty``), the date and hours (UTC), the
+machine (versions, load and yardstick at the start and the end) and every table's numbers.
 
 Target: the vector env at N = 1024, 2 agents, T = 10 >= 10 x parallel_env's copy-steps per second.
 """
@@ -59,16 +65,27 @@ Target: the vector env at N = 1024, 2 agents, T = 10 >= 10 x parallel_env's copy
 from __future__ import annotations
 
 import argparse
+import datetime
 import itertools
+import json
 import os
+import platform
 import resource
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from _machine import print_end, print_machine  # benchmarks/_machine.py, beside this script
+from _machine import (  # benchmarks/_machine.py, beside this script
+    cpu_model,
+    print_end,
+    print_machine,
+    yardstick,
+)
 
 from imitation_env import imitation_game_v0
 
@@ -216,7 +233,8 @@ def rss_mib() -> float:
     return pages * resource.getpagesize() / 2**20
 
 
-def machine() -> None:
+def machine() -> list:
+    """Print the machine section; return the modules whose versions it gave."""
     import gymnasium
     import numba
     import pettingzoo
@@ -230,6 +248,39 @@ def machine() -> None:
     except ImportError:
         pass
     print_machine(*modules)
+    return modules
+
+
+MEASURE = (
+    "copy-steps per second, thread CPU time, interleaved rounds in a rotated order; median, "
+    "best, and the ratio to parallel_env in a Python loop of the same settings within each round "
+    "(median, min-max); the discrimination tables also give each contender's ratio to "
+    "parallel_env with the verdict reward, timed in the same rounds"
+)
+
+
+def _commit() -> str:
+    """The checkout's ``git describe --always --dirty``, or "unknown" outside a git checkout."""
+    try:
+        described = subprocess.run(
+            ["git", "describe", "--always", "--dirty"], capture_output=True, text=True,
+            cwd=Path(__file__).resolve().parent, timeout=30, check=True,
+        )  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return described.stdout.strip() or "unknown"
+
+
+def _now() -> datetime.datetime:
+    return datetime.datetime.now(datetime.timezone.utc)
+
+
+def _ratio_cells(ratios: list[float], digits: int = 1) -> tuple[float, str]:
+    """The median of sorted ``ratios`` and their range, as the tables print them."""
+    return (
+        round(statistics.median(ratios), digits),
+        f"{ratios[0]:.{digits}f}-{ratios[-1]:.{digits}f}",
+    )
 
 
 def interleaved_rates(
@@ -381,14 +432,36 @@ def main() -> None:
     only.add_argument("--memory", action="store_true", help="only the memory check")
     only.add_argument("--threads", action="store_true", help="only the threads' tables")
     only.add_argument("--resets", action="store_true", help="only the resets' tables")
+    parser.add_argument(
+        "--json", type=Path, metavar="PATH", help="also write the main tables to PATH (a new file)"
+    )
     args = parser.parse_args()
+    if args.json is not None:
+        if args.threads or args.resets:
+            parser.error("--json records the main tables and the memory check, not --threads "
+                         "or --resets")  # fmt: skip
+        if args.json.exists():
+            parser.error(f"--json: {args.json} exists; name a new file")
+        if not args.json.parent.is_dir():
+            parser.error(f"--json: no directory {args.json.parent}")
     budget, rounds = (2_000, 3) if args.quick else (4_000, 7)
     if args.threads:
         # torch's OpenMP threads otherwise spin on a core for a while after each step, which the
         # next contender's wall clock would pay for; set before torch is first imported.
         os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-    machine()
+    started, start_load, start_yardstick = _now(), os.getloadavg()[0], yardstick()
+    modules = machine()
+    record: dict[str, Any] = {
+        "benchmark": "benchmarks/bench_vector.py",
+        "command": " ".join(["python", "benchmarks/bench_vector.py", *sys.argv[1:]]),
+        "commit": _commit(),
+        "date": started.strftime("%Y-%m-%d"),
+        "measure": MEASURE.replace("interleaved rounds", f"{rounds} interleaved rounds"),
+        "copy_steps_per_second": {},
+        "memory_n1024": [],
+    }
+    tables = record["copy_steps_per_second"]
     if args.threads or args.resets:
         (threads_tables if args.threads else resets_tables)(rounds, budget)
         print_end()
@@ -425,17 +498,28 @@ def main() -> None:
             "ratio to parallel_env (median) | min-max |" + extra
         )
         print("|---|---|---|---|---|---|" + ("---|---|" if discrimination else ""))
+        table: dict[str, dict[str, Any]] = {}
+        tables[title] = table
         for name, values in rates.items():
             median = statistics.median(values)
             row = f"| {name} | {median:,.0f} | {max(values):,.0f} | {1e6 / median:.2f} |"
+            table[name] = {"median": round(median), "best": round(max(values))}
             for baseline in (BASELINE, VERDICT_LOOP) if discrimination else (BASELINE,):
                 ratios = within_rounds(values, rates[baseline])
                 row += f" {statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
+                key = "ratio" if baseline == BASELINE else "ratio_to_verdict_loop"
+                table[name][f"{key}_median"], table[name][f"{key}_min_max"] = _ratio_cells(ratios)
             print(row)
+        anchor: dict[str, Any] = {}
+        table["vector_env / VMAS, same N, within rounds"] = anchor
         for n in SIZES:  # the anchor, at the same N, in the same rounds
             ours, theirs = f"vector_env, N={n}", f"VMAS simple_spread (CPU), N={n}"
             if theirs in rates:
                 print(f"\n{ours} / VMAS at N={n}: {spread(rates[ours], rates[theirs])}", end="")
+                median, span = _ratio_cells(within_rounds(rates[ours], rates[theirs]), 2)
+                anchor[f"N={n}"] = {"median": median, "min_max": span}
+        if not anchor:
+            del table["vector_env / VMAS, same N, within rounds"]
         print()
     if no_vmas:
         print("\n(vmas is not installed: no VMAS rows)")
@@ -449,10 +533,26 @@ def main() -> None:
         run(long_steps // 2)
         middle = rss_mib()
         run(long_steps // 2)
-        print(f"- reward={reward!r}: resident {before:.0f} MiB after warm-up, {middle:.0f} MiB "
-              f"after {long_steps // 2:,} more steps, {rss_mib():.0f} MiB after {long_steps:,} "
-              f"({long_steps * 1024:,} copy-steps)")  # fmt: skip
+        line = (f"reward={reward!r}: resident {before:.0f} MiB after warm-up, {middle:.0f} MiB "
+                f"after {long_steps // 2:,} more steps, {rss_mib():.0f} MiB after {long_steps:,} "
+                f"({long_steps * 1024:,} copy-steps)")  # fmt: skip
+        print(f"- {line}")
+        record["memory_n1024"].append(line)
     print_end()
+    if args.json is not None:
+        ended = _now()
+        record["time_utc"] = f"{started:%H:%M}-{ended:%H:%M}"
+        record["machine"] = {
+            "cpu": f"{cpu_model()}, {os.cpu_count()} logical CPUs",
+            "yardstick_s": {"start": round(start_yardstick, 3), "end": round(yardstick(), 3)},
+            "load_average": {"start": round(start_load, 2), "end": round(os.getloadavg()[0], 2)},
+            "python": platform.python_version(),
+            **{m.__name__: m.__version__ for m in modules},
+        }
+        partial = args.json.with_name(args.json.name + ".partial")
+        partial.write_text(json.dumps(record, indent=2) + "\n")
+        partial.replace(args.json)  # whole or not at all
+        print(f"\nwrote {args.json}")
 
 
 if __name__ == "__main__":
