@@ -127,9 +127,16 @@ def rotation(name: str, value: Any) -> np.ndarray:
     """Return ``value`` as a read-only float64 ``(3, 3)`` proper rotation; ValueError unless it is
     a finite numeric array of that shape with orthonormal rows and determinant +1."""
     array = _float_array(name, value, (3, 3))
-    if np.abs(array @ array.T - np.eye(3)).max() > ORTHONORMAL_TOLERANCE:
-        raise ValueError(f"{name} must be orthonormal (R R^T = I), got {value!r}")
-    if np.linalg.det(array) < 0:
+    # On the nine floats, not with numpy's matmul and det: a check at every camera of every
+    # reset, where numpy's calls on a 3 x 3 cost more than the arithmetic.
+    rows = array.tolist()
+    for i in range(3):
+        for j in range(i, 3):
+            dot = rows[i][0] * rows[j][0] + rows[i][1] * rows[j][1] + rows[i][2] * rows[j][2]
+            if abs(dot - (1.0 if i == j else 0.0)) > ORTHONORMAL_TOLERANCE:
+                raise ValueError(f"{name} must be orthonormal (R R^T = I), got {value!r}")
+    (a, b, c), (d, e, f), (g, h, k) = rows
+    if a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) < 0:
         raise ValueError(f"{name} must be a proper rotation (det +1), not a reflection")
     array.flags.writeable = False
     return array
