@@ -54,7 +54,7 @@ Run by hand::
     python benchmarks/bench_vector.py --resets   # the resets' table alone
     python benchmarks/bench_vector.py --json benchmarks/results/vector-DATE-COMMIT-MACHINE.json
 
-``--json PATH`` also writes the main tables and the memory check to ``PATH`` (a new file: an
+``--json PATH`` also writes the tables (and the memory check) to ``PATH`` (a new file: an
 existing one is refused before anything runs), the form of ``benchmarks/results/vector-*.json``:
 the command, the commit (``git describe --always --dirty``), the date and hours (UTC), the
 machine (versions, load and yardstick at the start and the end) and every table's numbers.
@@ -259,6 +259,20 @@ MEASURE = (
 )
 
 
+THREADS_MEASURE = (
+    "copy-steps per second by the wall clock, {} interleaved rounds in a rotated order; median, "
+    "the process CPU per copy-step (us), and the ratio to parallel_env with the verdict reward in "
+    "a Python loop within each round (median, min-max); then the ratios between contenders "
+    "within the rounds"
+)
+RESETS_MEASURE = (
+    "copy-steps per second, thread CPU time, {} interleaved rounds in a rotated order (the vector "
+    "env one whole 50-game episode a round); median, and the ratio to parallel_env with "
+    "num_games=50 in a Python loop within each round (median, min-max); then num_games=50 over "
+    "num_games=10000 within the rounds"
+)
+
+
 def _commit() -> str:
     """The checkout's ``git describe --always --dirty``, or "unknown" outside a git checkout."""
     try:
@@ -314,10 +328,12 @@ def spread(values: list[float], baseline: list[float]) -> str:
 
 def print_rates(
     rates: dict[str, list[float]], baseline: str, extra: dict[str, dict[str, float]]
-) -> None:
+) -> dict[str, dict[str, Any]]:
     """Print a table of ``rates``: each contender's median copy-steps per second, us per
     copy-step, the ``extra`` columns (name -> contender -> value) and its ratio to ``baseline``
-    within the rounds (median, min-max)."""
+    within the rounds (median, min-max); return those numbers, contender by contender (what
+    ``--json`` records)."""
+    table: dict[str, dict[str, Any]] = {}
     names = "".join(f" {column} |" for column in extra)
     head = "| contender | copy-steps/s (median) | us per copy-step |"
     print(f"{head}{names} ratio to {baseline} (median) | min-max |")
@@ -330,6 +346,18 @@ def print_rates(
             f"| {name} | {median:,.0f} | {1e6 / median:.2f} |{cells} "
             f"{statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
         )
+        table[name] = {"median": round(median)}
+        table[name].update({label: round(column[name], 2) for label, column in extra.items()})
+        table[name]["ratio_median"], table[name]["ratio_min_max"] = _ratio_cells(ratios)
+    return table
+
+
+def print_spread(label: str, values: list[float], baseline: list[float], table: dict) -> None:
+    """Print ``- label: `` and the :func:`spread` of ``values`` over ``baseline``; record it in
+    ``table["ratios"][label]`` (median, min-max)."""
+    print(f"- {label}: {spread(values, baseline)}")
+    median, span = _ratio_cells(within_rounds(values, baseline), 2)
+    table.setdefault("ratios", {})[label] = {"median": median, "min_max": span}
 
 
 def with_cpu(runner: Runner, copies: int, out: list[float]) -> Runner:
@@ -344,8 +372,9 @@ def with_cpu(runner: Runner, copies: int, out: list[float]) -> Runner:
     return run
 
 
-def threads_tables(rounds: int, budget: int) -> None:
-    """The ``--threads`` tables (the module docstring), at N = 1024."""
+def threads_tables(rounds: int, budget: int, tables: dict[str, Any]) -> None:
+    """The ``--threads`` tables (the module docstring), at N = 1024; their numbers into
+    ``tables``, by title."""
     n = 1024
     counts = sorted({1, os.cpu_count() or 1})
     wall = time.perf_counter
@@ -377,7 +406,8 @@ def threads_tables(rounds: int, budget: int) -> None:
         )
         print(f"\n## threads, {title}: copy-steps per second, wall clock ({rounds} rounds)\n")
         process = {name: statistics.median(values) for name, values in cpu.items()}
-        print_rates(rates, VERDICT_LOOP, {"us per copy-step, process CPU": process})
+        table = {"contenders": print_rates(rates, VERDICT_LOOP, {"us_process_cpu": process})}
+        tables[f"threads, {title}"] = table
         print()
         # VMAS at its faster thread count in each round: the anchor at its best on this machine
         vmas = [name for name in rates if name.startswith("VMAS")]
@@ -391,11 +421,12 @@ def threads_tables(rounds: int, budget: int) -> None:
                 others["VMAS at its faster thread count"] = best
             for other, values in others.items():
                 if other != ours:
-                    print(f"- {ours} / {other}: {spread(rates[ours], values)}")
+                    print_spread(f"{ours} / {other}", rates[ours], values, table)
 
 
-def resets_tables(rounds: int, budget: int) -> None:
-    """The ``--resets`` tables (the module docstring), at N = 1024."""
+def resets_tables(rounds: int, budget: int, tables: dict[str, Any]) -> None:
+    """The ``--resets`` tables (the module docstring), at N = 1024; their numbers into
+    ``tables``, by title."""
     n = 1024
     episode = 50 * 4  # steps of a 50-game episode with feedback
     for reward in ("verdict", "discrimination"):
@@ -417,11 +448,13 @@ def resets_tables(rounds: int, budget: int) -> None:
         print(
             f"\n## resets, reward={reward!r}, T=10: copy-steps per second, CPU time ({rounds} rounds)\n"
         )
-        print_rates(rates, loop, {})
+        table = tables[f"resets, reward={reward!r}, T=10"] = {
+            "contenders": print_rates(rates, loop, {})
+        }
         with_resets, without = (rates[f"vector_env, N={n}, num_games={g}"] for g in (50, 10000))
-        print(
-            "\n- num_games=50 / num_games=10000 (what the resets leave): "
-            + spread(with_resets, without)
+        print()
+        print_spread(
+            "num_games=50 / num_games=10000 (what the resets leave)", with_resets, without, table
         )
 
 
@@ -433,13 +466,10 @@ def main() -> None:
     only.add_argument("--threads", action="store_true", help="only the threads' tables")
     only.add_argument("--resets", action="store_true", help="only the resets' tables")
     parser.add_argument(
-        "--json", type=Path, metavar="PATH", help="also write the main tables to PATH (a new file)"
+        "--json", type=Path, metavar="PATH", help="also write the tables to PATH (a new file)"
     )
     args = parser.parse_args()
     if args.json is not None:
-        if args.threads or args.resets:
-            parser.error("--json records the main tables and the memory check, not --threads "
-                         "or --resets")  # fmt: skip
         if args.json.exists():
             parser.error(f"--json: {args.json} exists; name a new file")
         if not args.json.parent.is_dir():
@@ -463,8 +493,11 @@ def main() -> None:
     }
     tables = record["copy_steps_per_second"]
     if args.threads or args.resets:
-        (threads_tables if args.threads else resets_tables)(rounds, budget)
+        (threads_tables if args.threads else resets_tables)(rounds, budget, tables)
         print_end()
+        record["measure"] = (THREADS_MEASURE if args.threads else RESETS_MEASURE).format(rounds)
+        del record["memory_n1024"]
+        _write(args.json, record, started, start_load, start_yardstick, modules)
         return
     no_vmas = False
     for title, settings in {} if args.memory else SETTINGS.items():
@@ -539,20 +572,32 @@ def main() -> None:
         print(f"- {line}")
         record["memory_n1024"].append(line)
     print_end()
-    if args.json is not None:
-        ended = _now()
-        record["time_utc"] = f"{started:%H:%M}-{ended:%H:%M}"
-        record["machine"] = {
-            "cpu": f"{cpu_model()}, {os.cpu_count()} logical CPUs",
-            "yardstick_s": {"start": round(start_yardstick, 3), "end": round(yardstick(), 3)},
-            "load_average": {"start": round(start_load, 2), "end": round(os.getloadavg()[0], 2)},
-            "python": platform.python_version(),
-            **{m.__name__: m.__version__ for m in modules},
-        }
-        partial = args.json.with_name(args.json.name + ".partial")
-        partial.write_text(json.dumps(record, indent=2) + "\n")
-        partial.replace(args.json)  # whole or not at all
-        print(f"\nwrote {args.json}")
+    _write(args.json, record, started, start_load, start_yardstick, modules)
+
+
+def _write(
+    path: Path | None,
+    record: dict[str, Any],
+    started: datetime.datetime,
+    start_load: float,
+    start_yardstick: float,
+    modules: list,
+) -> None:
+    """Write ``record`` with its hours and machine to ``path`` (``--json``), if one was named."""
+    if path is None:
+        return
+    record["time_utc"] = f"{started:%H:%M}-{_now():%H:%M}"
+    record["machine"] = {
+        "cpu": f"{cpu_model()}, {os.cpu_count()} logical CPUs",
+        "yardstick_s": {"start": round(start_yardstick, 3), "end": round(yardstick(), 3)},
+        "load_average": {"start": round(start_load, 2), "end": round(os.getloadavg()[0], 2)},
+        "python": platform.python_version(),
+        **{m.__name__: m.__version__ for m in modules},
+    }
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(json.dumps(record, indent=2) + "\n")
+    partial.replace(path)  # whole or not at all
+    print(f"\nwrote {path}")
 
 
 if __name__ == "__main__":
