@@ -316,14 +316,11 @@ def within_rounds(values: list[float], baseline: list[float]) -> list[float]:
     return sorted(a / b for a, b in zip(values, baseline, strict=True))
 
 
-def spread(values: list[float], baseline: list[float]) -> str:
-    """Return the ratio of ``values`` to ``baseline`` within the rounds, as the tables' summary
-    lines print it: the median and the range."""
-    ratios = within_rounds(values, baseline)
-    return (
-        f"{statistics.median(ratios):.2f}x (median over the rounds; "
-        f"{ratios[0]:.2f}-{ratios[-1]:.2f})"
-    )
+def spread(values: list[float], baseline: list[float]) -> tuple[str, dict[str, Any]]:
+    """Return the ratio of ``values`` to ``baseline`` within the rounds (the median and the
+    range) as the tables' summary lines print it, and as ``--json`` records it."""
+    median, span = _ratio_cells(within_rounds(values, baseline), 2)
+    return f"{median:.2f}x (median over the rounds; {span})", {"median": median, "min_max": span}
 
 
 def print_rates(
@@ -342,22 +339,20 @@ def print_rates(
         median = statistics.median(values)
         ratios = within_rounds(values, rates[baseline])
         cells = "".join(f" {column[name]:.2f} |" for column in extra.values())
-        print(
-            f"| {name} | {median:,.0f} | {1e6 / median:.2f} |{cells} "
-            f"{statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
-        )
+        ratio, span = _ratio_cells(ratios)
+        print(f"| {name} | {median:,.0f} | {1e6 / median:.2f} |{cells} {ratio:.1f} | {span} |")
         table[name] = {"median": round(median)}
         table[name].update({label: round(column[name], 2) for label, column in extra.items()})
-        table[name]["ratio_median"], table[name]["ratio_min_max"] = _ratio_cells(ratios)
+        table[name]["ratio_median"], table[name]["ratio_min_max"] = ratio, span
     return table
 
 
 def print_spread(label: str, values: list[float], baseline: list[float], table: dict) -> None:
     """Print ``- label: `` and the :func:`spread` of ``values`` over ``baseline``; record it in
     ``table["ratios"][label]`` (median, min-max)."""
-    print(f"- {label}: {spread(values, baseline)}")
-    median, span = _ratio_cells(within_rounds(values, baseline), 2)
-    table.setdefault("ratios", {})[label] = {"median": median, "min_max": span}
+    text, cells = spread(values, baseline)
+    table.setdefault("ratios", {})[label] = cells
+    print(f"- {label}: {text}")
 
 
 def with_cpu(runner: Runner, copies: int, out: list[float]) -> Runner:
@@ -538,19 +533,19 @@ def main() -> None:
             row = f"| {name} | {median:,.0f} | {max(values):,.0f} | {1e6 / median:.2f} |"
             table[name] = {"median": round(median), "best": round(max(values))}
             for baseline in (BASELINE, VERDICT_LOOP) if discrimination else (BASELINE,):
-                ratios = within_rounds(values, rates[baseline])
-                row += f" {statistics.median(ratios):.1f} | {ratios[0]:.1f}-{ratios[-1]:.1f} |"
+                ratio, span = _ratio_cells(within_rounds(values, rates[baseline]))
+                row += f" {ratio:.1f} | {span} |"
                 key = "ratio" if baseline == BASELINE else "ratio_to_verdict_loop"
-                table[name][f"{key}_median"], table[name][f"{key}_min_max"] = _ratio_cells(ratios)
+                table[name][f"{key}_median"], table[name][f"{key}_min_max"] = ratio, span
             print(row)
         anchor: dict[str, Any] = {}
         table["vector_env / VMAS, same N, within rounds"] = anchor
         for n in SIZES:  # the anchor, at the same N, in the same rounds
             ours, theirs = f"vector_env, N={n}", f"VMAS simple_spread (CPU), N={n}"
             if theirs in rates:
-                print(f"\n{ours} / VMAS at N={n}: {spread(rates[ours], rates[theirs])}", end="")
-                median, span = _ratio_cells(within_rounds(rates[ours], rates[theirs]), 2)
-                anchor[f"N={n}"] = {"median": median, "min_max": span}
+                text, cells = spread(rates[ours], rates[theirs])
+                anchor[f"N={n}"] = cells
+                print(f"\n{ours} / VMAS at N={n}: {text}", end="")
         if not anchor:
             del table["vector_env / VMAS, same N, within rounds"]
         print()
