@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from imitation_env.robot import HAND_PITCH, Arm, ArmGeometry, elevation_bounds_into
@@ -31,9 +31,14 @@ def rule_joints(draw: st.DrawFn) -> np.ndarray:
     """
     base = draw(st.floats(G.joint_low[0], G.joint_high[0]))
     shoulder = draw(st.floats(G.joint_low[1], G.joint_high[1]))
-    elbow = draw(st.floats(max(G.joint_low[2], -math.pi), min(G.joint_high[2], 0.0)))
+    # The elbows whose rule pitch is within its limits, drawn from directly: filtering them out
+    # of the whole range rejects so many draws that Hypothesis's health check can fail.
+    low = max(G.joint_low[2], -math.pi, HAND_PITCH - shoulder - G.joint_high[3])
+    high = min(G.joint_high[2], 0.0, HAND_PITCH - shoulder - G.joint_low[3])
+    assume(low <= high)
+    elbow = draw(st.floats(low, high))
     wrist_pitch = HAND_PITCH - shoulder - elbow
-    assume(G.joint_low[3] <= wrist_pitch <= G.joint_high[3])
+    assume(G.joint_low[3] <= wrist_pitch <= G.joint_high[3])  # rounding at the interval's ends
     wrist_radius = G.upper_arm * math.cos(shoulder) + G.forearm * math.cos(shoulder + elbow)
     assume(wrist_radius >= 0.0)
     q = np.array([base, shoulder, elbow, wrist_pitch, 0.0])
@@ -42,6 +47,10 @@ def rule_joints(draw: st.DrawFn) -> np.ndarray:
 
 
 reachable_points = rule_joints().map(ARM.forward_kinematics)
+# rule_joints can reject a third of its draws, most of them below min_height: Hypothesis favours
+# the ranges' ends, where the arm points down. That filtering is the strategy's own, so the
+# tests that draw from it allow it rather than fail a health check at random.
+FILTERED = [HealthCheck.filter_too_much]
 any_points = st.tuples(finite, finite, finite).map(np.array)
 points_near = st.tuples(near, near, near).map(np.array)
 
@@ -49,7 +58,7 @@ points_near = st.tuples(near, near, near).map(np.array)
 # --- inverse and forward kinematics ---------------------------------------------------------------
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=400, deadline=None, suppress_health_check=FILTERED)
 @given(reachable_points)
 def test_ik_then_fk_returns_every_reachable_point(point: np.ndarray) -> None:
     q = ARM.inverse_kinematics(point)
@@ -58,7 +67,7 @@ def test_ik_then_fk_returns_every_reachable_point(point: np.ndarray) -> None:
     np.testing.assert_allclose(ARM.reachable_point(point), point, rtol=0, atol=1e-9)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, suppress_health_check=FILTERED)
 @given(rule_joints())
 def test_ik_recovers_the_rule_configuration(q: np.ndarray) -> None:
     solved = ARM.inverse_kinematics(ARM.forward_kinematics(q))
@@ -150,7 +159,7 @@ def test_workspace_box_matches_the_documented_numbers() -> None:
     assert not ARM.workspace_low.flags.writeable
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, suppress_health_check=FILTERED)
 @given(reachable_points)
 def test_workspace_box_contains_the_reachable_set(point: np.ndarray) -> None:
     assert (point >= ARM.workspace_low).all()
@@ -213,7 +222,7 @@ def test_sample_reachable_is_deterministic_and_uses_only_rng() -> None:
 # --- motions --------------------------------------------------------------------------------------
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150, deadline=None, suppress_health_check=FILTERED)
 @given(
     st.one_of(reachable_points, points_near),
     st.one_of(reachable_points, points_near),
