@@ -145,6 +145,12 @@ HAND_PITCH = -math.pi / 2
 """
 
 _HALF_PI = math.pi / 2
+# pi/2 - _HALF_PI: the next 53 bits of pi/2 (cos(-_HALF_PI) is this float in every correctly
+# rounded libm).
+_HALF_PI_LOW = 6.123233995736766e-17
+# The hand's elevation within this of HAND_PITCH (2^20 ulps) has its cosine and sine in closed
+# form (forward_point); the rule keeps it within a few ulps.
+_HAND_NEAR = 2.0**-32
 _TWO_PI = 2 * math.pi
 # Grid over the wrist distance used to validate a geometry and to tabulate its workspace; the
 # bounds of the elevation interval are smooth in the distance, so this is far finer than needed.
@@ -246,6 +252,12 @@ def solve_into(arm, x, y, z, out):
     out[0], out[1], out[2], out[3], out[4] = solve(arm, x, y, z)
 
 
+# Not inlined: LLVM would compute an inlined libm call on both sides of forward_point's branch.
+@numba.njit(cache=True)
+def _cos_sin(angle):
+    return math.cos(angle), math.sin(angle)
+
+
 @numba.njit(cache=True, inline="always")
 def forward_point(arm, base, shoulder, elbow, pitch):
     """Kernel: the forward kinematics of one posture (rad; the roll moves no point): (x, y, z), m."""
@@ -253,8 +265,18 @@ def forward_point(arm, base, shoulder, elbow, pitch):
     e1 = shoulder
     e2 = e1 + elbow
     e3 = e2 + pitch
-    radius = p.upper_arm * math.cos(e1) + p.forearm * math.cos(e2) + p.hand * math.cos(e3)
-    height = p.upper_arm * math.sin(e1) + p.forearm * math.sin(e2) + p.hand * math.sin(e3)
+    # The rule holds e3 at HAND_PITCH up to the rounding of the sum (a few ulps), where
+    # cos(e3) = sin(e3 + pi/2) rounds to e3 + pi/2 (exact in two terms: e3 + _HALF_PI has no
+    # rounding error, Sterbenz) and sin(e3) to -1: the correctly rounded values, which are libm's
+    # (tests/test_robot.py compares them over the whole interval), without a call to sincos.
+    near = e3 + _HALF_PI
+    if -_HAND_NEAR <= near <= _HAND_NEAR:
+        cos3 = near + _HALF_PI_LOW
+        sin3 = -1.0
+    else:
+        cos3, sin3 = _cos_sin(e3)
+    radius = p.upper_arm * math.cos(e1) + p.forearm * math.cos(e2) + p.hand * cos3
+    height = p.upper_arm * math.sin(e1) + p.forearm * math.sin(e2) + p.hand * sin3
     return radius * math.cos(base), radius * math.sin(base), p.base_height + height
 
 

@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from imitation_env.robot import HAND_PITCH, Arm, ArmGeometry, elevation_bounds_into
+from imitation_env.robot import (
+    ARM_RECORD,
+    HAND_PITCH,
+    Arm,
+    ArmGeometry,
+    elevation_bounds_into,
+    forward_point,
+)
 
 ARM = Arm()
 G = ARM.geometry
@@ -128,6 +136,36 @@ def test_forward_kinematics_is_vectorised_over_leading_axes() -> None:
     assert points.dtype == np.float64
     for index in np.ndindex(4, 6):
         np.testing.assert_allclose(points[index], ARM.forward_kinematics(q[index]), atol=1e-15)
+
+
+@numba.njit
+def _hand_mismatches(hand_only, elevations):
+    # forward_point of a posture whose only link is a unit hand at the given elevations, against
+    # libm's cosine and sine: (x, z) is (cos e3, sin e3) exactly (every other term is an exact 0).
+    bad = 0
+    for e3 in elevations:
+        x, y, z = forward_point(hand_only, 0.0, 0.0, 0.0, e3)
+        if x != math.cos(e3) or y != 0.0 or z != math.sin(e3):
+            bad += 1
+    return bad
+
+
+def test_the_vertical_hand_gives_libms_cosine_and_sine() -> None:
+    # The rule holds the hand's elevation within a few ulps of HAND_PITCH, where forward_point
+    # has the cosine and sine in closed form: every float of the 2^20 ulps either side of it
+    # (past the closed form's interval too), and angles far from it, must give libm's values.
+    hand_only = np.zeros(1, dtype=ARM_RECORD)
+    hand_only[0]["hand"] = 1.0
+    ulps = np.arange(-(2**20) - 64, 2**20 + 65, dtype=np.float64)
+    near_vertical = HAND_PITCH + ulps * 2.0**-52
+    assert np.all(np.diff(near_vertical) > 0)  # 2^21 + 129 distinct floats, in order
+    rng = np.random.default_rng(0)
+    # every scale of offset, so that a closed form used too far from HAND_PITCH is caught
+    scales = np.repeat(2.0 ** -np.arange(0.0, 53.0, 0.25), 64)
+    offsets = scales * rng.uniform(-2.0, 2.0, scales.size)
+    far = np.concatenate([HAND_PITCH + offsets, rng.uniform(-3.5, 3.5, 10_000)])
+    assert _hand_mismatches(hand_only, near_vertical) == 0
+    assert _hand_mismatches(hand_only, far) == 0
 
 
 def test_roll_does_not_move_the_gripper_point() -> None:
