@@ -252,7 +252,7 @@ def machine() -> list:
 
 
 MEASURE = (
-    "copy-steps per second, thread CPU time, interleaved rounds in a rotated order; median, "
+    "copy-steps per second, thread CPU time, {} interleaved rounds in a rotated order; median, "
     "best, and the ratio to parallel_env in a Python loop of the same settings within each round "
     "(median, min-max); the discrimination tables also give each contender's ratio to "
     "parallel_env with the verdict reward, timed in the same rounds"
@@ -477,23 +477,22 @@ def main() -> None:
 
     started, start_load, start_yardstick = _now(), os.getloadavg()[0], yardstick()
     modules = machine()
+    measure = THREADS_MEASURE if args.threads else RESETS_MEASURE if args.resets else MEASURE
     record: dict[str, Any] = {
         "benchmark": "benchmarks/bench_vector.py",
         "command": " ".join(["python", "benchmarks/bench_vector.py", *sys.argv[1:]]),
         "commit": _commit(),
         "date": started.strftime("%Y-%m-%d"),
-        "measure": MEASURE.replace("interleaved rounds", f"{rounds} interleaved rounds"),
+        "measure": measure.format(rounds),
         "copy_steps_per_second": {},
-        "memory_n1024": [],
     }
     tables = record["copy_steps_per_second"]
     if args.threads or args.resets:
         (threads_tables if args.threads else resets_tables)(rounds, budget, tables)
         print_end()
-        record["measure"] = (THREADS_MEASURE if args.threads else RESETS_MEASURE).format(rounds)
-        del record["memory_n1024"]
         _write(args.json, record, started, start_load, start_yardstick, modules)
         return
+    record["memory_n1024"] = []
     no_vmas = False
     for title, settings in {} if args.memory else SETTINGS.items():
         runners: dict[str, tuple[Runner, int]] = {BASELINE: (parallel_runner(settings), 1)}
