@@ -47,6 +47,7 @@ from torchrl.modules import IndependentNormal, MultiAgentMLP, ProbabilisticActor
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from baselines.rl.evaluation import evaluate_population, population_table
+from baselines.rl.marl import collector_options
 from baselines.rl.warm_start import warm_start
 from imitation_env import imitation_game_v0
 from imitation_env.torchrl import ImitationGameTorchRLEnv
@@ -218,8 +219,9 @@ def main(args: Arguments) -> dict:
         )  # fmt: skip
 
     collector = Collector(
-        env, actor, frames_per_batch=args.frames_per_batch, total_frames=args.frames, device="cpu"
-    )
+        env, actor, frames_per_batch=args.frames_per_batch, total_frames=args.frames,
+        device="cpu", **collector_options(),  # the env as it is, on every TorchRL version
+    )  # fmt: skip
     buffer = ReplayBuffer(
         storage=LazyTensorStorage(args.frames_per_batch),
         sampler=SamplerWithoutReplacement(),

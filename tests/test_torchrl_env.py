@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -145,6 +146,34 @@ def test_a_sync_data_collector_with_a_random_policy_runs() -> None:
     # every copy ended an episode every 8 steps: 30 steps per copy, reset each time
     assert batch["next", "done"].any()
     assert (batch["agent", "active"].sum(dim=2) == 1).all()
+
+
+def test_the_projects_collector_options_leave_the_env_as_it_is() -> None:
+    # TorchRL 0.15 warns that from 0.16 a collector appends an InitTracker for any module policy;
+    # with collector_options() it neither warns nor changes the env, and no "is_init" appears
+    from tensordict.nn import TensorDictModule
+
+    from baselines.rl.marl import collector_options
+
+    env = ImitationGameTorchRLEnv(num_envs=4, **SMALL)
+    env.set_seed(1)
+    size = env.observation_spec["agent", "observation"].shape[-1]
+    actor = TensorDictModule(
+        torch.nn.Sequential(torch.nn.Linear(size, 7), torch.nn.Tanh()),
+        [("agent", "observation")],
+        [("agent", "action")],
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FutureWarning)
+        collector = Collector(
+            env, actor, frames_per_batch=40, total_frames=40, **collector_options()
+        )
+        batch = next(iter(collector))
+    assert collector.env is env  # not a TransformedEnv
+    collector.shutdown()
+    assert "is_init" not in batch.keys(True, True)
+    assert "is_init" not in batch["next"].keys(True, True)
+    assert batch["agent", "action"].abs().max() <= 1
 
 
 @pytest.mark.parametrize(

@@ -1,10 +1,13 @@
 """Multi-agent PPO on the discrimination task: IPPO and MAPPO (TorchRL), shared IPPO (SB3 + SuperSuit).
 
-The population plays the parallel game with ``reward="discrimination"``
-(:mod:`imitation_env.motions`), the environment's intents (``intents=``) and its similarity
-shaping (``similarity=``, :func:`parallel_game`), every seat through the flat encoding
-(:class:`~imitation_env.flat.FlatSeatsParallel`), wrapped by TorchRL's ``PettingZooWrapper`` into
-one group ``"agent"`` of ``N`` agents. The networks are TorchRL's ``MultiAgentMLP``:
+The population plays the game with ``reward="discrimination"`` (:mod:`imitation_env.motions`),
+the environment's intents (``intents=``) and its similarity shaping (``similarity=``,
+:func:`game_settings`), as one group ``"agent"`` of ``N`` agents (:func:`make_env`):
+``num_envs`` copies of the vector game as one batched TorchRL env
+(:class:`~imitation_env.torchrl.ImitationGameTorchRLEnv`; ``seats="acting"`` for a group of the
+acting seat alone), or, with ``num_envs=0``, the parallel game (:func:`parallel_game`), every seat
+through the flat encoding (:class:`~imitation_env.flat.FlatSeatsParallel`), wrapped by TorchRL's
+``PettingZooWrapper``. The networks are TorchRL's ``MultiAgentMLP``:
 
 * the actor: per-agent input (its own observation), a ``TanhNormal`` head on the ``[-1, 1]^7``
   flat action; ``shared=True`` one set of parameters for every agent (parameter sharing), else
@@ -35,10 +38,12 @@ the AEC game (deterministic: the ``TanhNormal``'s mode), so a learned population
 played next to the paper's agents; :func:`save` and :func:`load_population` store and restore it
 (``model.pt``: the actor's and critic's weights and the configuration).
 
-``library="sb3"``: the same game and wrappers through SuperSuit's vector env
-(``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1``) and one Stable-Baselines3 PPO model for
-every seat: IPPO with parameter sharing (SB3 has no centralised critic or per-agent models), about
-twenty times more environment steps per second than TorchRL's collector here.
+``library="sb3"``: one Stable-Baselines3 PPO model for every seat, IPPO with parameter sharing
+(SB3 has no centralised critic or per-agent models), over the acting seats of ``num_envs``
+copies of the vector game (:class:`~imitation_env.sb3.ActingSeatsVecEnv`) or, with
+``num_envs=0``, over the same game and wrappers through SuperSuit's vector env
+(``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1``). ``benchmarks/bench_training.py``
+measures both libraries' throughput.
 :func:`train_sb3` trains it, :func:`sb3_population` seats it.
 
 torch, tensordict, TorchRL, Stable-Baselines3 and SuperSuit are imported when these functions run
@@ -74,6 +79,7 @@ __all__ = [
     "VectorTotals",
     "acting_advantages",
     "build_modules",
+    "collector_options",
     "fit_intents",
     "game_settings",
     "group_size",
@@ -725,6 +731,22 @@ def _repertoire_stats(invention: Any) -> dict[str, int | None]:
     }
 
 
+def collector_options() -> dict[str, Any]:
+    """Return the keyword arguments that keep TorchRL's ``Collector`` from adding transforms to
+    the env for the policy: ``{"auto_register_policy_transforms": False}`` where ``Collector``
+    takes it (TorchRL >= 0.15), else ``{}``.
+
+    From TorchRL 0.16 a collector appends an ``InitTracker`` to the env of any module policy
+    unless told not to (0.15 warns that it will). The actors here are feed-forward and need no
+    transform, so the batches keep the same keys on every TorchRL version."""
+    import inspect
+
+    from torchrl.collectors import Collector
+
+    name = "auto_register_policy_transforms"
+    return {name: False} if name in inspect.signature(Collector).parameters else {}
+
+
 def _collector(config: MarlConfig, env: Any, actor: Any) -> tuple[Any, Any]:
     """Return ``(collector, buffer)``: batches of ``frames_per_batch`` steps of ``actor`` in
     ``env`` up to ``frames``, and the buffer that serves one batch as shuffled minibatches."""
@@ -739,6 +761,7 @@ def _collector(config: MarlConfig, env: Any, actor: Any) -> tuple[Any, Any]:
         frames_per_batch=config.frames_per_batch,
         total_frames=config.frames,
         device="cpu",
+        **collector_options(),
     )
     buffer = ReplayBuffer(
         storage=LazyTensorStorage(config.frames_per_batch),
