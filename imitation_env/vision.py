@@ -105,7 +105,6 @@ from typing import Literal, get_args
 import numba
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.spatial.transform import Rotation
 
 from imitation_env import checks
 from imitation_env.noise import HEAD_AXES, OPTICAL_CENTRE
@@ -234,9 +233,10 @@ class Camera:
     def random(cls, rng: np.random.Generator, max_translation: float = 0.5) -> Camera:
         """Return a camera: uniformly random rotation, translation with ``|t| <= max_translation``.
 
-        Draws only from ``rng``: the rotation by ``scipy.spatial.transform.Rotation.random``
-        (uniform over SO(3)), then 3 Gaussians and 1 uniform for the translation (uniform in the
-        ball); a degenerate (near-zero) Gaussian vector is redrawn, which has probability ~0.
+        Draws only from ``rng``: 4 Gaussians for the rotation (uniform over SO(3): the draws and
+        the matrix of ``scipy.spatial.transform.Rotation.random(rng=rng)``), then 3 Gaussians and
+        1 uniform for the translation (uniform in the ball); a degenerate (near-zero) Gaussian
+        vector is redrawn, which has probability ~0.
         """
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
@@ -253,7 +253,7 @@ def random_pose(rng: np.random.Generator, max_translation: float) -> tuple[np.nd
 
     For code that needs a random camera's map and not the camera (the vector env's resets).
     """
-    rotation = Rotation.random(rng=rng).as_matrix()
+    rotation = _random_rotation(rng)
     direction = rng.standard_normal(3)
     norm = np.linalg.norm(direction)
     while norm < 1e-12:
@@ -261,6 +261,27 @@ def random_pose(rng: np.random.Generator, max_translation: float) -> tuple[np.nd
         norm = np.linalg.norm(direction)
     radius = max_translation * rng.random() ** (1.0 / 3.0)
     return rotation, radius * direction / norm
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    # The unit quaternion of 4 Gaussians (x, y, z, w), as a matrix. On Python floats, in this
+    # order, it is exactly scipy's Rotation.random(rng=rng).as_matrix() (tests/test_vision.py),
+    # without the cost of scipy's array machinery at every camera of every reset.
+    x, y, z, w = rng.standard_normal(4).tolist()
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    while norm < 1e-12:
+        x, y, z, w = rng.standard_normal(4).tolist()
+        norm = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    xx, yy, zz, ww = x * x, y * y, z * z, w * w
+    xy, zw, xz, yw, yz, xw = x * y, z * w, x * z, y * w, y * z, x * w
+    return np.array(
+        [
+            [xx - yy - zz + ww, 2 * (xy - zw), 2 * (xz + yw)],
+            [2 * (xy + zw), -xx + yy - zz + ww, 2 * (yz - xw)],
+            [2 * (xz - yw), 2 * (yz + xw), -xx - yy + zz + ww],
+        ]
+    )
 
 
 @dataclass(frozen=True, eq=False)

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 from imitation_env.noise import OPTICAL_CENTRE, Noise, NoiseAnchor
 from imitation_env.robot import Arm
-from imitation_env.vision import OBSERVATION_BOUND, Camera
+from imitation_env.vision import OBSERVATION_BOUND, Camera, random_pose
 
 ARM = Arm()
 EXTENT = ARM.workspace_high - ARM.workspace_low
@@ -61,6 +62,19 @@ def test_random_camera_uses_only_the_given_generator() -> None:
     np.testing.assert_array_equal(a.rotation, b.rotation)
     c = Camera.random(np.random.default_rng(6))
     assert not np.array_equal(a.rotation, c.rotation)
+
+
+@settings(max_examples=300, deadline=None)
+@given(seeds)
+def test_a_random_cameras_rotation_is_scipys_from_the_same_draws(seed: int) -> None:
+    # the matrix of Rotation.random bit for bit, and the stream left where scipy leaves it
+    ours, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+    for _ in range(20):
+        rotation, translation = random_pose(ours, 0.5)
+        np.testing.assert_array_equal(rotation, Rotation.random(rng=theirs).as_matrix())
+        direction = theirs.standard_normal(3)
+        radius = 0.5 * theirs.random() ** (1.0 / 3.0)
+        np.testing.assert_array_equal(translation, radius * direction / np.linalg.norm(direction))
 
 
 def test_random_rotations_are_uniform() -> None:
