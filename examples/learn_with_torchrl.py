@@ -200,7 +200,7 @@ def main(args: Arguments) -> dict:
             num_games=50,
         )
     )  # fmt: skip
-    env = ImitationGameTorchRLEnv(env=game)
+    env = ImitationGameTorchRLEnv(env=game, return_state=False)  # no critic reads the state
     env.set_seed(args.seed)
     observation_size = int(env.observation_spec["agent", "observation"].shape[-1])
     actor, critic = make_actor(args, observation_size), make_critic(args, observation_size)

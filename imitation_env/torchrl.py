@@ -19,7 +19,9 @@ with ``return_state=True`` (one group ``"agent"`` of every agent), batched:
 * ``("agent", "done")``, ``("agent", "terminated")``, ``("agent", "truncated")`` (N, A, 1) bool and
   ``"done"``, ``"terminated"``, ``"truncated"`` (N, 1) bool: an episode ends by truncation
   (``num_games`` games or ``max_cycles`` steps), every agent of a copy together; nothing terminates;
-* ``"state"`` (N, S) float32, each copy's ``parallel_env.state()``;
+* ``"state"`` (N, S) float32, each copy's ``parallel_env.state()`` (``return_state=False``: no
+  such key, and no state computed, as ``PettingZooWrapper(return_state=False)``; for learners
+  without a critic on it);
 * ``("agent", "active")`` (N, A, 1) bool, the acting mask: True for the seat that acts at the next
   step (exactly one per copy; none in ``"next"`` at the step that ends its episode), so that a
   loss can weight each seat's transition by it (the idle seats' actions change nothing).
@@ -84,9 +86,11 @@ class ImitationGameTorchRLEnv(EnvBase):
         env: Any = None,
         device: Any = "cpu",
         seats: str = "every",
+        return_state: bool = True,
         **kwargs: Any,
     ) -> None:
         checks.choice("seats", seats, imitation_game_v0.SEATS)
+        self.return_state = checks.boolean("return_state", return_state)
         if env is None:
             if num_envs is None:
                 raise TypeError(
@@ -130,12 +134,18 @@ class ImitationGameTorchRLEnv(EnvBase):
                     },
                     shape=group,
                 ),
-                "state": Bounded(
-                    low=torch.as_tensor(state.low),
-                    high=torch.as_tensor(state.high),
-                    shape=state.shape,
-                    dtype=torch.float32,
-                    device=self.device,
+                **(
+                    {
+                        "state": Bounded(
+                            low=torch.as_tensor(state.low),
+                            high=torch.as_tensor(state.high),
+                            shape=state.shape,
+                            dtype=torch.float32,
+                            device=self.device,
+                        )
+                    }
+                    if self.return_state
+                    else {}
                 ),
             },
             shape=(n,),
@@ -240,7 +250,7 @@ class ImitationGameTorchRLEnv(EnvBase):
                     batch_size=self._group,
                     device=self.device,
                 ),
-                "state": self._tensor(self.vector_env.state()),
+                **({"state": self._tensor(self.vector_env.state())} if self.return_state else {}),
                 "done": no,
                 "terminated": no.clone(),
                 "truncated": no.clone(),
@@ -277,7 +287,7 @@ class ImitationGameTorchRLEnv(EnvBase):
                     batch_size=self._group,
                     device=self.device,
                 ),
-                "state": self._tensor(state),
+                **({"state": self._tensor(state)} if state is not None else {}),
                 "done": truncated,
                 "terminated": no,
                 "truncated": truncated.clone(),
@@ -302,30 +312,37 @@ class ImitationGameTorchRLEnv(EnvBase):
             self._obs = obs
             self._marker = env.active[..., None]
 
-    def _step_every(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Step every seat: ``(observations, rewards, done, state, active)`` of the "next" keys."""
+    def _step_every(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+        """Step every seat: ``(observations, rewards, done, state, active)`` of the "next" keys
+        (``state`` None without ``return_state``)."""
         obs, rewards, _, truncations, infos = self.vector_env.step(actions)
-        state = self.vector_env.state()
+        state = self.vector_env.state() if self.return_state else None
         self._first(obs)
         out_obs, active = obs, self._marker
         assert active is not None
         done = truncations[:, 0]  # nothing terminates: an episode ends by truncation
         if done.any():  # the ended copies' last observation; the vector env already started anew
             out_obs = np.where(done[:, None, None], infos["final_obs"], obs)
-            state = np.where(done[:, None], infos["final_state"], state)
+            if state is not None:
+                state = np.where(done[:, None], infos["final_state"], state)
             active = active & ~done[:, None, None]
         return out_obs, rewards[..., None], done, state, active
 
-    def _step_acting(self, actions: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _step_acting(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
         """Step the acting seats (:meth:`ImitationGameVectorEnv.step_acting`): the "next" keys."""
         env = self.vector_env
         step = env.step_acting(actions[:, 0])
-        state = env.state()
+        state = env.state() if self.return_state else None
         self._obs = step.obs[:, None]
         self._marker = env.acting_agent[:, None, None]
         seat = self._marker
         if step.done.any():
-            state = np.where(step.done[:, None], step.infos["final_state"], state)
+            if state is not None:
+                state = np.where(step.done[:, None], step.infos["final_state"], state)
             seat = np.where(step.done[:, None, None], step.seat[:, None, None], seat)
         return step.next_obs[:, None], step.reward[:, None, None], step.done, state, seat
 

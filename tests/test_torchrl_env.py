@@ -71,6 +71,25 @@ def test_a_rollout_is_the_vector_envs_with_the_last_observation_and_state_at_don
             td = env.reset(td.set("_reset", torch.ones(2, 1, dtype=torch.bool)))
 
 
+@pytest.mark.parametrize("seats", ["every", "acting"])
+def test_without_the_state_the_rollout_is_the_same_but_for_its_key(seats: str) -> None:
+    # return_state=False drops "state" from the specs and every step, and changes nothing else
+    with_state = ImitationGameTorchRLEnv(num_envs=2, seats=seats, **SMALL)
+    without = ImitationGameTorchRLEnv(num_envs=2, seats=seats, return_state=False, **SMALL)
+    check_env_specs(without)
+    assert "state" not in set(without.observation_spec.keys(True, True))
+    rollouts = []
+    for env in (with_state, without):
+        env.set_seed(3)
+        torch.manual_seed(0)  # the same random actions
+        rollouts.append(env.rollout(20, break_when_any_done=False))
+    full, lean = rollouts
+    full_keys, lean_keys = (set(rollout.keys(True, True)) for rollout in rollouts)
+    assert full_keys - lean_keys == {"state", ("next", "state")}
+    assert lean_keys <= full_keys
+    assert (full.exclude("state", ("next", "state")) == lean).all()
+
+
 def test_the_acting_seats_keys_shapes_and_specs() -> None:
     env = ImitationGameTorchRLEnv(num_envs=3, seats="acting", **{**SMALL, "num_agents": 3})
     env.set_seed(0)

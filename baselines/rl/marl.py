@@ -496,7 +496,10 @@ def make_env(config: MarlConfig, seed: int):
                 config.num_envs, config.num_threads, **game_settings(config, config.num_envs)
             )
         )
-        batched = ImitationGameTorchRLEnv(env=vector, seats=config.seats)
+        # the state only for the critic that reads it, as PettingZooWrapper below
+        batched = ImitationGameTorchRLEnv(
+            env=vector, seats=config.seats, return_state=config.critic == "mappo"
+        )
         batched.set_seed(seed)
         return batched, vector
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
