@@ -29,16 +29,17 @@ The discrimination tables also time ``parallel_env`` with the verdict reward, wh
 measure the discrimination reward against, and give each contender's ratio to it as well.
 Then the resident memory before, during and after a long run at N = 1024 (no growth expected).
 
-``--threads`` times instead ``vector_env(num_envs=1024, num_threads=k)`` for k = 1 and the
-machine's core count, 2 agents, T = 10 and 50, both rewards, against the verdict reward's loop and
-VMAS with torch on as many threads, in the same rotated rounds. These tables are timed by the wall
-clock (``time.perf_counter``), for every contender: a thread's CPU time does not see the other
-threads' work, and the process's sums it, so neither measures how much sooner a step ends. They
-also give each contender's process CPU time per copy-step (what the threads cost). On a shared
-machine the wall clock also counts other processes' load: read the ratios, taken within each round.
-torch's OpenMP threads wait passively (``OMP_WAIT_POLICY=PASSIVE``, unless set otherwise), so that
-they do not spin on the core the next contender runs on; each vector env row is also compared with
-VMAS at whichever of its thread counts was faster in the round.
+``--threads`` times instead ``vector_env(num_envs=N, num_threads=k)`` for N = 64, 256 and 1024
+and k = 1 and the machine's core count, 2 agents, T = 10 and 50, both rewards, against the verdict
+reward's loop and VMAS (N = 1024) with torch on as many threads, in the same rotated rounds.
+These tables are timed by the wall clock (``time.perf_counter``), for every contender: a thread's
+CPU time does not see the other threads' work, and the process's sums it, so neither measures how
+much sooner a step ends. They also give each contender's process CPU time per copy-step (what
+the threads cost). On a shared machine the wall clock also counts other processes' load: read the
+ratios, taken within each round. torch's OpenMP threads wait passively (``OMP_WAIT_POLICY=PASSIVE``,
+unless set otherwise), so that they do not spin on the core the next contender runs on; each
+vector env is compared with its one-thread self at the same N, and at N = 1024 with VMAS at
+whichever of its thread counts was faster in the round.
 
 ``--resets`` times instead what a training's episodes cost: 2 agents, T = 10, both rewards, with
 ``num_games=50`` (``MarlConfig``'s and the BenchMARL task's episode: every copy resets every 200
@@ -367,29 +368,36 @@ def with_cpu(runner: Runner, copies: int, out: list[float]) -> Runner:
     return run
 
 
+THREAD_SIZES = (64, 256, 1024)
+"""The N of the ``--threads`` tables' vector envs (VMAS at the largest)."""
+
+
 def threads_tables(rounds: int, budget: int, tables: dict[str, Any]) -> None:
-    """The ``--threads`` tables (the module docstring), at N = 1024; their numbers into
-    ``tables``, by title."""
-    n = 1024
+    """The ``--threads`` tables (the module docstring), at each N of :data:`THREAD_SIZES`;
+    their numbers into ``tables``, by title."""
+    n = THREAD_SIZES[-1]
     counts = sorted({1, os.cpu_count() or 1})
     wall = time.perf_counter
     for title in [t for t in SETTINGS if t.startswith("2 agents")]:
         settings = SETTINGS[title]
         verdict = {k: v for k, v in settings.items() if k != "reward"}
         runners: dict[str, tuple[Runner, int]] = {VERDICT_LOOP: (parallel_runner(verdict, wall), 1)}
-        for k in counts:
-            runners[f"vector_env, N={n}, num_threads={k}"] = (
-                vector_runner(settings, n, k, wall),
-                n,
-            )
+        for size in THREAD_SIZES:
+            for k in counts:
+                runners[f"vector_env, N={size}, num_threads={k}"] = (
+                    vector_runner(settings, size, k, wall),
+                    size,
+                )
         for k in counts:
             runner = vmas_runner(settings["num_agents"], n, k, wall)
             if runner is not None:
                 runners[f"VMAS simple_spread (CPU), N={n}, torch threads={k}"] = (runner, n)
-        # 40 steps of the batched contenders a round (4 of the main tables' rounds): a round of
-        # wall clock must outlast the threads' wake-ups and the host's hiccups.
+        # The batched contenders step 40 x 1024 copy-steps a round, at least 40 steps (4 of the
+        # main tables' rounds at N = 1024): a round of wall clock must outlast the threads'
+        # wake-ups and the host's hiccups, at every N.
         steps = {
-            name: whole_games(max(40, budget // m), settings) for name, (_, m) in runners.items()
+            name: whole_games(max(40, (budget if m == 1 else 40 * n) // m), settings)
+            for name, (_, m) in runners.items()
         }
         for name, (run, _) in runners.items():
             run(max(2, steps[name] // 10, window_filling_steps(settings)))
@@ -407,16 +415,16 @@ def threads_tables(rounds: int, budget: int, tables: dict[str, Any]) -> None:
         # VMAS at its faster thread count in each round: the anchor at its best on this machine
         vmas = [name for name in rates if name.startswith("VMAS")]
         best = [max(rates[name][r] for name in vmas) for r in range(rounds)] if vmas else []
-        for k in counts:
-            ours = f"vector_env, N={n}, num_threads={k}"
-            others = {
-                f"vector_env, N={n}, num_threads=1": rates[f"vector_env, N={n}, num_threads=1"]
-            }
-            if best:
-                others["VMAS at its faster thread count"] = best
-            for other, values in others.items():
-                if other != ours:
-                    print_spread(f"{ours} / {other}", rates[ours], values, table)
+        for size in THREAD_SIZES:
+            for k in counts:
+                ours = f"vector_env, N={size}, num_threads={k}"
+                one = f"vector_env, N={size}, num_threads=1"
+                others = {one: rates[one]}
+                if best and size == n:
+                    others["VMAS at its faster thread count"] = best
+                for other, values in others.items():
+                    if other != ours:
+                        print_spread(f"{ours} / {other}", rates[ours], values, table)
 
 
 def resets_tables(rounds: int, budget: int, tables: dict[str, Any]) -> None:
