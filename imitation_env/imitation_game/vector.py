@@ -51,8 +51,9 @@ No rendering.
 about N / k copies: the compiled loop releases the GIL, and a range reads and writes only its own
 copies' arrays (and its own scratch of the verdict). So every value is the same for every k; only
 the time a step takes changes, and only the step is threaded (the resets, the state and the checks
-of the actions run in the calling thread). ``close()`` ends the threads; a pickled or copied env
-starts its own.
+of the actions run in the calling thread). With too few copies a thread the hand-off outweighs the
+work and a step takes longer (``benchmarks/bench_vector.py --threads`` times N = 64, 256 and 1024).
+``close()`` ends the threads; a pickled or copied env starts its own.
 
 API (Gymnasium's vector conventions, with an agent axis)
 --------------------------------------------------------
