@@ -119,37 +119,30 @@ class ImitationGameTorchRLEnv(EnvBase):
             if acting
             else {"active": Categorical(2, shape=(*group, 1), dtype=torch.bool, device=self.device)}
         )
-        self.observation_spec = Composite(
-            {
-                GROUP: Composite(
-                    {
-                        "observation": Bounded(
-                            low=_batched(observation.low, group),
-                            high=_batched(observation.high, group),
-                            shape=(*group, *observation.shape),
-                            dtype=torch.float32,
-                            device=self.device,
-                        ),
-                        **marker,
-                    },
-                    shape=group,
-                ),
-                **(
-                    {
-                        "state": Bounded(
-                            low=torch.as_tensor(state.low),
-                            high=torch.as_tensor(state.high),
-                            shape=state.shape,
-                            dtype=torch.float32,
-                            device=self.device,
-                        )
-                    }
-                    if self.return_state
-                    else {}
-                ),
-            },
-            shape=(n,),
-        )
+        observations: dict[str, Any] = {
+            GROUP: Composite(
+                {
+                    "observation": Bounded(
+                        low=_batched(observation.low, group),
+                        high=_batched(observation.high, group),
+                        shape=(*group, *observation.shape),
+                        dtype=torch.float32,
+                        device=self.device,
+                    ),
+                    **marker,
+                },
+                shape=group,
+            )
+        }
+        if self.return_state:
+            observations["state"] = Bounded(
+                low=torch.as_tensor(state.low),
+                high=torch.as_tensor(state.high),
+                shape=state.shape,
+                dtype=torch.float32,
+                device=self.device,
+            )
+        self.observation_spec = Composite(observations, shape=(n,))
         self.action_spec = Composite(
             {
                 GROUP: Composite(
@@ -318,17 +311,14 @@ class ImitationGameTorchRLEnv(EnvBase):
         """Step every seat: ``(observations, rewards, done, state, active)`` of the "next" keys
         (``state`` None without ``return_state``)."""
         obs, rewards, _, truncations, infos = self.vector_env.step(actions)
-        state = self.vector_env.state() if self.return_state else None
         self._first(obs)
         out_obs, active = obs, self._marker
         assert active is not None
         done = truncations[:, 0]  # nothing terminates: an episode ends by truncation
         if done.any():  # the ended copies' last observation; the vector env already started anew
             out_obs = np.where(done[:, None, None], infos["final_obs"], obs)
-            if state is not None:
-                state = np.where(done[:, None], infos["final_state"], state)
             active = active & ~done[:, None, None]
-        return out_obs, rewards[..., None], done, state, active
+        return out_obs, rewards[..., None], done, self._next_state(done, infos), active
 
     def _step_acting(
         self, actions: np.ndarray
@@ -336,15 +326,21 @@ class ImitationGameTorchRLEnv(EnvBase):
         """Step the acting seats (:meth:`ImitationGameVectorEnv.step_acting`): the "next" keys."""
         env = self.vector_env
         step = env.step_acting(actions[:, 0])
-        state = env.state() if self.return_state else None
         self._obs = step.obs[:, None]
         self._marker = env.acting_agent[:, None, None]
         seat = self._marker
         if step.done.any():
-            if state is not None:
-                state = np.where(step.done[:, None], step.infos["final_state"], state)
             seat = np.where(step.done[:, None, None], step.seat[:, None, None], seat)
+        state = self._next_state(step.done, step.infos)
         return step.next_obs[:, None], step.reward[:, None, None], step.done, state, seat
+
+    def _next_state(self, done: np.ndarray, infos: dict[str, Any]) -> np.ndarray | None:
+        """The "next" state after a step whose copies ``done`` ended their episode (their last
+        state, from ``infos``), or None without ``return_state``."""
+        if not self.return_state:
+            return None
+        state = self.vector_env.state()
+        return np.where(done[:, None], infos["final_state"], state) if done.any() else state
 
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(np.ascontiguousarray(array), device=self.device)
