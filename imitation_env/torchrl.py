@@ -122,39 +122,19 @@ class ImitationGameTorchRLEnv(EnvBase):
         observations: dict[str, Any] = {
             GROUP: Composite(
                 {
-                    "observation": Bounded(
-                        low=_batched(observation.low, group),
-                        high=_batched(observation.high, group),
-                        shape=(*group, *observation.shape),
-                        dtype=torch.float32,
-                        device=self.device,
-                    ),
+                    "observation": _box(observation, group, self.device),
                     **marker,
                 },
                 shape=group,
             )
         }
         if self.return_state:
-            observations["state"] = Bounded(
-                low=torch.as_tensor(state.low),
-                high=torch.as_tensor(state.high),
-                shape=state.shape,
-                dtype=torch.float32,
-                device=self.device,
-            )
+            observations["state"] = _box(state, (), self.device)  # the vector env's, batched
         self.observation_spec = Composite(observations, shape=(n,))
         self.action_spec = Composite(
             {
                 GROUP: Composite(
-                    {
-                        "action": Bounded(
-                            low=_batched(action.low, group),
-                            high=_batched(action.high, group),
-                            shape=(*group, *action.shape),
-                            dtype=torch.float32,
-                            device=self.device,
-                        )
-                    },
+                    {"action": _box(action, group, self.device)},
                     shape=group,
                 )
             },
@@ -359,6 +339,13 @@ class ImitationGameTorchRLEnv(EnvBase):
         return mask
 
 
-def _batched(bound: np.ndarray, shape: tuple[int, ...]) -> torch.Tensor:
-    """``bound`` repeated over the leading ``shape``, as a float32 tensor."""
-    return torch.as_tensor(np.broadcast_to(bound, (*shape, *bound.shape)).astype(np.float32))
+def _box(space: Any, batch: tuple[int, ...], device: Any) -> Bounded:
+    """The float32 ``Bounded`` spec of the Gymnasium ``Box`` ``space`` repeated over the leading
+    ``batch`` dimensions."""
+    low, high = (
+        torch.as_tensor(np.broadcast_to(b, (*batch, *b.shape)).astype(np.float32))
+        for b in (space.low, space.high)
+    )
+    return Bounded(
+        low=low, high=high, shape=(*batch, *space.shape), dtype=torch.float32, device=device
+    )
